@@ -1,0 +1,117 @@
+"""Binning of beliefs on the ``bins x bins`` grid over the area: entropy and the belief image.
+
+Positions ``(..., N, 2)`` are ``[n, e]`` metres in ``[0, area]``; bin ``(i, k)`` covers north
+``[i, i + 1) * area / bins`` and east ``[k, k + 1) * area / bins``. Entropy in nats.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+def bin_index(positions: NDArray[np.floating], area: float, bins: int) -> NDArray[np.int64]:
+    """Flat bin ``i * bins + k`` of each position: ``(..., N)``."""
+    scale = positions.dtype.type(bins / area) if positions.dtype.kind == "f" else bins / area
+    cell_n = (positions[..., 0] * scale).astype(np.int64)
+    cell_e = (positions[..., 1] * scale).astype(np.int64)
+    np.clip(cell_n, 0, bins - 1, out=cell_n)
+    np.clip(cell_e, 0, bins - 1, out=cell_e)
+    cell_n *= bins
+    cell_n += cell_e
+    return cell_n
+
+
+def bin_mass(
+    positions: NDArray[np.floating],
+    weights: NDArray[np.floating] | None,
+    area: float,
+    bins: int,
+) -> NDArray[np.float64]:
+    """Probability mass per bin ``(..., bins * bins)``; ``weights (..., N)`` or uniform if None."""
+    flat = bin_index(positions, area, bins)
+    lead = flat.shape[:-1]
+    n = flat.shape[-1]
+    rows = int(np.prod(lead)) if lead else 1
+    offsets = (np.arange(rows, dtype=np.int64) * bins * bins)[:, None]
+    idx = (flat.reshape(rows, n) + offsets).ravel()
+    if weights is None:
+        mass = np.bincount(idx, minlength=rows * bins * bins) / n
+    else:
+        mass = np.bincount(idx, weights=np.asarray(weights, np.float64).ravel(),
+                           minlength=rows * bins * bins)
+    return mass.reshape(*lead, bins * bins)
+
+
+@functools.lru_cache(maxsize=8)
+def _count_log_count(n: int) -> NDArray[np.float64]:
+    c = np.arange(n + 1, dtype=np.float64)
+    out = np.zeros(n + 1)
+    out[1:] = c[1:] * np.log(c[1:])
+    return out
+
+
+def entropy(
+    positions: NDArray[np.floating],
+    weights: NDArray[np.floating] | None,
+    area: float,
+    bins: int,
+) -> NDArray[np.float64]:
+    """Entropy ``-sum p log p`` (nats) of the binned belief, per leading row: ``(...)``.
+
+    With equal weights (``weights=None``) it is ``log N - sum c log c / N`` from the integer
+    counts ``c``, read from a table.
+    """
+    n = positions.shape[-2]
+    if weights is None:
+        flat = bin_index(positions, area, bins)
+        lead = flat.shape[:-1]
+        rows = int(np.prod(lead)) if lead else 1
+        offsets = (np.arange(rows, dtype=np.int64) * bins * bins)[:, None]
+        counts = np.bincount((flat.reshape(rows, n) + offsets).ravel(),
+                             minlength=rows * bins * bins).reshape(rows, -1)
+        clogc = _count_log_count(n)[counts].sum(axis=1)
+        return (np.log(n) - clogc / n).reshape(lead)
+    return entropy_of_mass(bin_mass(positions, weights, area, bins))
+
+
+def belief_image(
+    positions: NDArray[np.floating],
+    weights: NDArray[np.floating] | None,
+    area: float,
+    bins: int,
+) -> NDArray[np.float32]:
+    """The belief as an image ``(..., bins, bins)`` (rows north, columns east), float32 in
+    ``[0, 1]``: mass per bin divided by the largest bin's mass."""
+    mass = bin_mass(positions, weights, area, bins)
+    peak = mass.max(axis=-1, keepdims=True)
+    image = (mass / np.where(peak > 0, peak, 1.0)).astype(np.float32)
+    return image.reshape(*mass.shape[:-1], bins, bins)
+
+
+def gaussian_bin_mass(
+    mean: NDArray[np.floating], cov: NDArray[np.floating], area: float, bins: int
+) -> NDArray[np.float64]:
+    """Mass per bin ``(..., bins * bins)`` of a 2-D Gaussian ``mean (..., 2)``, ``cov (..., 2, 2)``
+    restricted to the area (renormalised), from its density at the bin centres."""
+    centres = (np.arange(bins) + 0.5) * (area / bins)
+    gn, ge = np.meshgrid(centres, centres, indexing="ij")
+    grid = np.stack([gn.ravel(), ge.ravel()], axis=-1)  # (bins^2, 2)
+    cov = np.asarray(cov, dtype=np.float64) + 1e-9 * np.eye(2)
+    inv = np.linalg.inv(cov)
+    d = grid - np.asarray(mean, dtype=np.float64)[..., None, :]
+    maha = np.einsum("...ki,...ij,...kj->...k", d, inv, d)
+    logp = -0.5 * maha
+    logp -= logp.max(axis=-1, keepdims=True)
+    p = np.exp(logp)
+    return p / p.sum(axis=-1, keepdims=True)
+
+
+def entropy_of_mass(mass: NDArray[np.floating]) -> NDArray[np.float64]:
+    """``-sum p log p`` over the last axis (nats)."""
+    m = np.asarray(mass, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        terms = np.where(m > 0, m * np.log(np.where(m > 0, m, 1.0)), 0.0)
+    return -terms.sum(axis=-1)

@@ -1,0 +1,161 @@
+"""Resamplers for batches of particle weights, driven by the caller's generator(s).
+
+Each resampler maps weights ``(..., N)`` (rows summing to 1) to indices ``(..., N)`` into the
+last axis. ``rng`` is one ``numpy.random.Generator`` (any leading shape), or a sequence of
+``B`` generators, one per leading row, so that a batch draws what single environments draw.
+The ``*_from_uniforms`` forms take the uniforms themselves; they give filterpy's
+``monte_carlo.resampling`` indices for the same uniforms (filterpy reads the global RNG and
+loops in Python; these are vectorised and O(N) for stratified and systematic).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from multiseek.rng import Generators, uniform
+
+Indices = NDArray[np.int64]
+RNG = np.random.Generator | Generators
+
+
+def _draw(rng: RNG, lead: tuple[int, ...], count: int) -> NDArray[np.float64]:
+    if isinstance(rng, np.random.Generator):
+        return rng.random((*lead, count))
+    if len(lead) == 0 or len(rng) != lead[0]:
+        raise ValueError(f"need one generator per leading row, got {len(rng)} for {lead}")
+    return uniform(rng, (*lead[1:], count))
+
+
+def _cumulative(weights: NDArray[np.floating]) -> NDArray[np.float64]:
+    cum = np.cumsum(np.asarray(weights, dtype=np.float64), axis=-1)
+    cum /= cum[..., -1:]
+    cum[..., -1] = 1.0
+    return cum
+
+
+def _differences(below: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Counts per particle from the cumulative counts ``below (..., N)``."""
+    counts = below.copy()
+    counts[..., 1:] -= below[..., :-1]
+    return counts
+
+
+def _repeat_counts(counts: NDArray[np.int64]) -> Indices:
+    """Indices that repeat particle ``i`` ``counts[..., i]`` times, row by row."""
+    shape = counts.shape
+    n = shape[-1]
+    flat = counts.reshape(-1, n)
+    source = np.repeat(np.arange(flat.size, dtype=np.int64), flat.ravel())
+    rows = np.arange(flat.shape[0], dtype=np.int64)[:, None] * n
+    return (source.reshape(flat.shape) - rows).reshape(shape)
+
+
+def stratified_from_uniforms(weights: NDArray, u: NDArray) -> Indices:
+    """Stratified: one position ``(k + u_k) / N`` in each of ``N`` strata; ``u (..., N)``."""
+    n = weights.shape[-1]
+    cum = _cumulative(weights)
+    scaled = cum * n
+    k = np.minimum(np.floor(scaled).astype(np.int64), n - 1)
+    frac = scaled - k
+    # positions strictly below c: all strata under floor(N c), plus stratum k if its point is
+    rows = np.arange(k.size // n, dtype=np.int64).reshape(*k.shape[:-1], 1) * n
+    below = k + (u.ravel()[k + rows] < frac)
+    below[..., -1] = n
+    return _repeat_counts(_differences(below))
+
+
+def systematic_from_uniforms(weights: NDArray, u: NDArray) -> Indices:
+    """Systematic: positions ``(k + u) / N`` with one offset ``u (..., 1)`` per row."""
+    n = weights.shape[-1]
+    cum = _cumulative(weights)
+    below = np.ceil(cum * n - u).astype(np.int64)
+    below = np.clip(below, 0, n)
+    below[..., -1] = n
+    return _repeat_counts(_differences(below))
+
+
+def _search_rows(cum: NDArray[np.float64], positions: NDArray[np.float64], side: str) -> Indices:
+    """Row-wise ``searchsorted`` of ``positions (..., K)`` into ``cum (..., N)``."""
+    n = cum.shape[-1]
+    lead = cum.shape[:-1]
+    c = cum.reshape(-1, n)
+    p = positions.reshape(c.shape[0], -1)
+    offsets = np.arange(c.shape[0], dtype=np.float64)[:, None] * 2.0
+    idx = np.searchsorted((c + offsets).ravel(), (p + offsets).ravel(), side=side)  # type: ignore[call-overload]
+    idx = idx.reshape(p.shape) - np.arange(c.shape[0])[:, None] * n
+    return np.clip(idx, 0, n - 1).reshape(*lead, -1)
+
+
+def multinomial_from_uniforms(weights: NDArray, u: NDArray) -> Indices:
+    """Multinomial: ``N`` independent draws from the weights; ``u (..., N)``."""
+    return _search_rows(_cumulative(weights), u, side="left")
+
+
+def residual_from_uniforms(weights: NDArray, u: NDArray) -> Indices:
+    """Residual: ``floor(N w_i)`` copies of each particle, the remaining ``R`` slots drawn
+    multinomially from the residual weights with the first ``R`` uniforms of ``u (..., N)``."""
+    w = np.asarray(weights, dtype=np.float64)
+    n = w.shape[-1]
+    copies = np.floor(n * w).astype(np.int64)
+    fixed = _repeat_counts_padded(copies)  # (..., N), -1 where the slot is free
+    residual = n * w - copies
+    total = residual.sum(axis=-1, keepdims=True)
+    residual = np.where(total > 0, residual / np.where(total > 0, total, 1.0), 1.0 / n)
+    drawn = _search_rows(_cumulative(residual), u, side="left")
+    free = fixed < 0
+    # slot k + r of a row takes the r-th residual draw
+    first_free = (~free).sum(axis=-1, keepdims=True)
+    slot = np.arange(n) - first_free
+    draws = np.take_along_axis(drawn, np.clip(slot, 0, n - 1), axis=-1)
+    return np.where(free, draws, fixed)
+
+
+def _repeat_counts_padded(counts: NDArray[np.int64]) -> Indices:
+    """Like ``_repeat_counts`` for rows whose counts sum to at most N; free slots are -1."""
+    shape = counts.shape
+    n = shape[-1]
+    flat = counts.reshape(-1, n)
+    out = np.full(flat.shape, -1, dtype=np.int64)
+    filled = flat.sum(axis=1)
+    source = np.repeat(np.tile(np.arange(n, dtype=np.int64), flat.shape[0]), flat.ravel())
+    rows = np.repeat(np.arange(flat.shape[0]), filled)
+    cols = np.arange(source.size) - np.repeat(np.cumsum(filled) - filled, filled)
+    out[rows, cols] = source
+    return out.reshape(shape)
+
+
+def stratified(weights: NDArray, rng: RNG) -> Indices:
+    """Stratified resampling (the paper's): low variance, one draw per stratum."""
+    return stratified_from_uniforms(weights, _draw(rng, weights.shape[:-1], weights.shape[-1]))
+
+
+def systematic(weights: NDArray, rng: RNG) -> Indices:
+    """Systematic resampling: one offset per row."""
+    return systematic_from_uniforms(weights, _draw(rng, weights.shape[:-1], 1))
+
+
+def multinomial(weights: NDArray, rng: RNG) -> Indices:
+    """Multinomial resampling: independent draws (the highest variance)."""
+    return multinomial_from_uniforms(weights, _draw(rng, weights.shape[:-1], weights.shape[-1]))
+
+
+def residual(weights: NDArray, rng: RNG) -> Indices:
+    """Residual resampling: deterministic copies, then multinomial on the remainder."""
+    return residual_from_uniforms(weights, _draw(rng, weights.shape[:-1], weights.shape[-1]))
+
+
+RESAMPLERS: dict[str, Callable[[NDArray, RNG], Indices]] = {
+    "stratified": stratified,
+    "systematic": systematic,
+    "multinomial": multinomial,
+    "residual": residual,
+}
+
+
+def effective_sample_size(weights: NDArray[np.floating]) -> NDArray[np.float64]:
+    """``1 / sum w^2`` per row, for normalised weights ``(..., N)``."""
+    w = np.asarray(weights, dtype=np.float64)
+    return 1.0 / np.sum(w * w, axis=-1)

@@ -1,0 +1,196 @@
+"""ScenarioConfig: every default of the model (SPEC sections 1-5), validated at construction.
+
+Units: metres, seconds, radians unless a field name says ``_deg``. Frames: north ``n`` and east
+``e`` in ``[0, area_size]``; headings east of north.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+TARGET_MOTIONS = ("patrol", "constant_velocity", "stationary", "waypoints", "flee")
+SENSORS = ("bearing", "fov")
+RESAMPLERS = ("stratified", "systematic", "multinomial", "residual")
+ACTION_MODES = ("discrete", "continuous")
+OBS_MODES = ("paper", "rich", "grid")
+BELIEFS = ("particle", "ekf")
+MOTION_MODELS = ("cv", "manoeuvre")
+TARGET_REWARDS = ("entropy", "tracking_error")
+BACKENDS = ("numpy", "torch")
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """The scenario, its sensor, belief, reward and agent interface (SPEC.md)."""
+
+    # world (SPEC 1)
+    area_size: float = 200.0
+    dt: float = 1.0
+    max_steps: int = 100
+    n_seekers: int = 1
+    n_targets: int = 1
+    seeker_speed: float = 5.0
+    target_speed: float = 1.7
+    target_motion: str = "patrol"
+    patrol_margin: float = 10.0
+    learned_target: bool = False
+    # sensor (SPEC 2)
+    sensor: str = "bearing"
+    bearing_sigma_deg: float = 5.0
+    fov_cone_deg: float = 120.0
+    fov_alpha: float = 0.1
+    # belief (SPEC 3)
+    belief: str = "particle"
+    n_particles: int = 2000
+    prior_velocity: float = 2.0
+    position_noise: float = 1.0
+    velocity_noise: float = 0.05
+    motion_model: str = "cv"
+    manoeuvre_fraction: float = 0.2
+    manoeuvre_velocity_noise: float = 0.5
+    resampler: str = "stratified"
+    resample_ess: float = 1.0
+    entropy_bins: int = 50
+    # reward (SPEC 4)
+    safe_distance: float = 15.0
+    collision_weight: float = 1.0
+    target_reward: str = "entropy"
+    settle_steps: int = 25
+    localize_threshold: float = 10.0
+    # agent interface (SPEC 5)
+    action_mode: str = "discrete"
+    target_action_mode: str | None = None
+    obs_mode: str = "paper"
+    render_history: int = 12
+    backend: str = "numpy"
+    device: str = "cpu"
+
+    def __post_init__(self) -> None:
+        positive = (
+            "area_size",
+            "dt",
+            "max_steps",
+            "n_seekers",
+            "n_targets",
+            "seeker_speed",
+            "bearing_sigma_deg",
+            "fov_cone_deg",
+            "n_particles",
+            "prior_velocity",
+            "entropy_bins",
+            "safe_distance",
+        )
+        non_negative = (
+            "target_speed",
+            "patrol_margin",
+            "position_noise",
+            "velocity_noise",
+            "manoeuvre_velocity_noise",
+            "collision_weight",
+            "settle_steps",
+            "localize_threshold",
+            "render_history",
+        )
+        integers = ("max_steps", "n_seekers", "n_targets", "n_particles", "entropy_bins")
+        integers += ("settle_steps", "render_history")
+        for name in integers:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ValueError(f"ScenarioConfig.{name} must be an integer, got {value!r}")
+        for name in positive + non_negative:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"ScenarioConfig.{name} must be a number, got {value!r}")
+            if not math.isfinite(value):
+                raise ValueError(f"ScenarioConfig.{name} must be finite, got {value!r}")
+            if name in positive and value <= 0:
+                raise ValueError(f"ScenarioConfig.{name} must be positive, got {value!r}")
+            if value < 0:
+                raise ValueError(f"ScenarioConfig.{name} must be non-negative, got {value!r}")
+        for name, low, high in (
+            ("fov_alpha", 0.0, 1.0),
+            ("manoeuvre_fraction", 0.0, 1.0),
+            ("resample_ess", 0.0, 1.0),
+        ):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"ScenarioConfig.{name} must be a number, got {value!r}")
+            if not (low <= value <= high):
+                raise ValueError(f"ScenarioConfig.{name} must lie in [{low}, {high}], got {value!r}")
+        if self.fov_cone_deg > 180:
+            raise ValueError(
+                f"ScenarioConfig.fov_cone_deg must be at most 180, got {self.fov_cone_deg!r}"
+            )
+        if 2 * self.patrol_margin >= self.area_size:
+            raise ValueError(
+                f"ScenarioConfig.patrol_margin must be under half of area_size, "
+                f"got {self.patrol_margin!r}"
+            )
+        for name, choices in (
+            ("target_motion", TARGET_MOTIONS),
+            ("sensor", SENSORS),
+            ("resampler", RESAMPLERS),
+            ("action_mode", ACTION_MODES),
+            ("obs_mode", OBS_MODES),
+            ("belief", BELIEFS),
+            ("motion_model", MOTION_MODELS),
+            ("target_reward", TARGET_REWARDS),
+            ("backend", BACKENDS),
+        ):
+            value = getattr(self, name)
+            if value not in choices:
+                raise ValueError(f"ScenarioConfig.{name} must be one of {choices}, got {value!r}")
+        if self.target_action_mode is not None and self.target_action_mode not in ACTION_MODES:
+            raise ValueError(
+                f"ScenarioConfig.target_action_mode must be None or one of {ACTION_MODES}, "
+                f"got {self.target_action_mode!r}"
+            )
+        if not isinstance(self.learned_target, bool):
+            raise ValueError(
+                f"ScenarioConfig.learned_target must be a bool, got {self.learned_target!r}"
+            )
+        if not isinstance(self.device, str):
+            raise ValueError(f"ScenarioConfig.device must be a string, got {self.device!r}")
+
+    # derived quantities -------------------------------------------------------------------
+    @property
+    def bearing_sigma(self) -> float:
+        """Bearing noise standard deviation, radians."""
+        return math.radians(self.bearing_sigma_deg)
+
+    @property
+    def target_actions(self) -> str:
+        """Action form of learned targets (defaults to the seekers' ``action_mode``)."""
+        return self.target_action_mode or self.action_mode
+
+    @property
+    def seeker_names(self) -> list[str]:
+        return [f"seeker_{i}" for i in range(self.n_seekers)]
+
+    @property
+    def target_names(self) -> list[str]:
+        return [f"target_{j}" for j in range(self.n_targets)] if self.learned_target else []
+
+    def replace(self, **changes: Any) -> ScenarioConfig:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fields as plain JSON-friendly values."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_kwargs(cls, config: ScenarioConfig | None = None, **kwargs: Any) -> ScenarioConfig:
+        """Build from ``config=`` and/or field keywords; unknown keywords are a ValueError."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(kwargs) - names)
+        if unknown:
+            raise ValueError(f"unknown ScenarioConfig field(s): {', '.join(unknown)}")
+        if config is None:
+            return cls(**kwargs)
+        if not isinstance(config, cls):
+            raise ValueError(f"config must be a ScenarioConfig, got {type(config).__name__}")
+        return dataclasses.replace(config, **kwargs) if kwargs else config

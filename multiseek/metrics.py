@@ -1,0 +1,96 @@
+"""Per-episode metrics (SPEC 4), accumulated step by step for a batch of environments.
+
+``tracking_error``: mean over steps of the distance (metres) between the true and estimated
+target positions (averaged over targets); ``tracking_error_settled``: the same over steps
+``settle_steps + 1 .. max_steps``; ``collision_rate``: fraction of steps on which some seeker
+is within ``safe_distance`` of a true target; ``average_cost``: mean seeker reward;
+``time_to_localize``: first step after which the error stays under ``localize_threshold``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from multiseek.config import ScenarioConfig
+
+METRIC_NAMES = (
+    "tracking_error",
+    "tracking_error_settled",
+    "collision_rate",
+    "average_cost",
+    "time_to_localize",
+)
+
+
+class EpisodeMetrics:
+    """Per-step records ``(B, max_steps)`` and the episode summary of each environment."""
+
+    def __init__(self, config: ScenarioConfig, batch_size: int) -> None:
+        self.config = config
+        shape = (batch_size, config.max_steps)
+        self.error = np.zeros(shape)
+        self.collided = np.zeros(shape, dtype=bool)
+        self.reward = np.zeros(shape)
+
+    def reset(self, env_ids: Sequence[int] | None = None) -> None:
+        ids = slice(None) if env_ids is None else list(env_ids)
+        self.error[ids] = 0.0
+        self.collided[ids] = False
+        self.reward[ids] = 0.0
+
+    def record(
+        self,
+        step: NDArray[np.integer],
+        error: NDArray[np.floating],
+        collided: NDArray[np.bool_],
+        reward: NDArray[np.floating],
+    ) -> None:
+        """Record step ``step (B,)`` (1-based) of each environment."""
+        rows = np.arange(self.error.shape[0])
+        col = np.asarray(step) - 1
+        self.error[rows, col] = error
+        self.collided[rows, col] = collided
+        self.reward[rows, col] = reward
+
+    def summary(self, env: int, steps: int | None = None) -> dict[str, Any]:
+        """The metrics of environment ``env`` over its first ``steps`` steps."""
+        steps = self.config.max_steps if steps is None else steps
+        return summarize(
+            self.error[env, :steps],
+            self.collided[env, :steps],
+            self.reward[env, :steps],
+            self.config.settle_steps,
+            self.config.localize_threshold,
+        )
+
+
+def summarize(
+    error: NDArray[np.floating],
+    collided: NDArray[np.bool_],
+    reward: NDArray[np.floating],
+    settle_steps: int,
+    localize_threshold: float,
+) -> dict[str, Any]:
+    """SPEC 4 metrics of one episode from its per-step error, collision and reward."""
+    steps = len(error)
+    if steps == 0:
+        raise ValueError("summarize needs at least one step")
+    settled = error[settle_steps:] if steps > settle_steps else error[-1:]
+    above = np.nonzero(error >= localize_threshold)[0]
+    if len(above) == 0:
+        ttl: int | None = 1
+    elif above[-1] + 1 < steps:
+        ttl = int(above[-1]) + 2
+    else:
+        ttl = None
+    return {
+        "tracking_error": float(np.mean(error)),
+        "tracking_error_settled": float(np.mean(settled)),
+        "collision_rate": float(np.mean(collided)),
+        "average_cost": float(np.mean(reward)),
+        "time_to_localize": ttl,
+    }

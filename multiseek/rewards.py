@@ -1,0 +1,28 @@
+"""Rewards (SPEC 4): ``r_i = -(mean_j H_j + lambda * sum_j C_ij)`` for seeker ``i``;
+a learned target ``j`` earns ``+H_j`` (or its tracking error, ``target_reward``)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from multiseek.config import ScenarioConfig
+
+
+def seeker_rewards(
+    entropy: NDArray[np.floating], collision: NDArray[np.floating], config: ScenarioConfig
+) -> NDArray[np.float64]:
+    """Per-seeker rewards ``(B, S)`` from entropies ``(B, T)`` (nats) and collision penalties
+    ``(B, S, T)`` (belief mass within ``safe_distance``)."""
+    info = entropy.mean(axis=-1, keepdims=True)
+    return -(info + config.collision_weight * collision.sum(axis=-1))
+
+
+def target_rewards(
+    entropy: NDArray[np.floating], tracking_error: NDArray[np.floating], config: ScenarioConfig
+) -> NDArray[np.float64]:
+    """Per-target rewards ``(B, T)``: the entropy of the seekers' belief of it (zero-sum with
+    their information term), or its tracking error in units of ``safe_distance``."""
+    if config.target_reward == "tracking_error":
+        return np.asarray(tracking_error / config.safe_distance, dtype=np.float64)
+    return np.asarray(entropy, dtype=np.float64)

@@ -1,0 +1,186 @@
+"""The batched simulator: the one place where world, sensor, belief, rewards and metrics meet.
+
+``Simulator(config, batch_size)`` holds ``B`` environments. ``reset(rngs, options, env_ids)``
+draws initial states; ``step(seeker_u, target_u)`` moves seekers ``(B, S, 2)`` and targets
+``(B, T, 2)`` (velocities as fractions of full speed, ``[north, east]``), draws the readings,
+updates the belief (predict, weight, resample) and scores the new state. Everything is
+batch-first; the PettingZoo env is this at ``B = 1``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from multiseek.belief.particle import ParticleBelief
+from multiseek.config import ScenarioConfig
+from multiseek.metrics import EpisodeMetrics
+from multiseek.rewards import seeker_rewards, target_rewards
+from multiseek.rng import Generators
+from multiseek.world import dynamics
+from multiseek.world.sensors import Sensor, make_sensor
+from multiseek.world.state import WorldState
+
+
+class Belief(Protocol):
+    """What the simulator needs of a belief (particle filter or EKF), batch-first."""
+
+    reset_flags: NDArray[np.bool_]
+
+    def initialize(self, rngs: Generators, env_ids: Sequence[int] | None = None) -> None: ...
+    def predict(self, rngs: Generators, dt: float) -> None: ...
+    def update(
+        self, rngs: Generators, z: NDArray, seekers: NDArray, sensor: Sensor
+    ) -> NDArray[np.bool_]: ...
+    def resample(self, rngs: Generators) -> None: ...
+    def estimate(self) -> NDArray[np.float64]: ...
+    def covariance(self) -> NDArray[np.float64]: ...
+    def spread(self) -> NDArray[np.float64]: ...
+    def entropy(self) -> NDArray[np.float64]: ...
+    def mass_within(self, points: NDArray, radius: float) -> NDArray[np.float64]: ...
+    def image(self) -> NDArray[np.float32]: ...
+
+
+def make_belief(config: ScenarioConfig, batch_size: int) -> Belief:
+    """The belief the config names (``particle`` or ``ekf``)."""
+    if config.belief == "ekf":
+        from multiseek.belief.ekf import EKFBelief
+
+        return EKFBelief(config, batch_size)
+    return ParticleBelief(config, batch_size)
+
+
+@dataclass
+class StepResult:
+    """What one batched step produced (all after the step's motion and update)."""
+
+    seeker_rewards: NDArray[np.float64]  # (B, S)
+    target_rewards: NDArray[np.float64]  # (B, T)
+    truncated: NDArray[np.bool_]  # (B,)
+
+
+def _check_states(name: str, value: Any, shape: tuple[int, int], area: float) -> NDArray:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != shape:
+        raise ValueError(f"reset option {name!r} must have shape {shape}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"reset option {name!r} must be finite, got {arr.tolist()}")
+    pos = arr[:, :2]
+    if np.any(pos < 0) or np.any(pos > area):
+        raise ValueError(f"reset option {name!r} positions must lie in [0, {area}], got {pos.tolist()}")
+    return arr
+
+
+class Simulator:
+    """``B`` environments of one scenario, stepped together."""
+
+    def __init__(self, config: ScenarioConfig, batch_size: int = 1) -> None:
+        if batch_size < 1:
+            raise ValueError(f"batch_size must be positive, got {batch_size}")
+        self.config = config
+        self.batch_size = batch_size
+        self.sensor: Sensor = make_sensor(config)
+        self.state = WorldState.empty(batch_size, config.n_seekers, config.n_targets)
+        self.belief = make_belief(config, batch_size)
+        self.metrics = EpisodeMetrics(config, batch_size)
+        self.rngs: list[np.random.Generator] = [np.random.default_rng(0)] * batch_size
+        b, s, t = batch_size, config.n_seekers, config.n_targets
+        self.measurements = np.full((b, s, t), np.nan)
+        self.seeker_reward = np.zeros((b, s))
+        self.target_reward = np.zeros((b, t))
+        self._refresh(np.arange(b))
+
+    # ------------------------------------------------------------------ reset
+    def reset(
+        self,
+        rngs: Generators,
+        options: Mapping[str, Any] | None = None,
+        env_ids: Sequence[int] | None = None,
+    ) -> None:
+        """Start new episodes in ``env_ids`` (all if None), ``rngs[i]`` driving ``env_ids[i]``
+        from now on. ``options`` may fix ``seekers`` ``(S, 3)`` and ``targets`` ``(T, 4)``."""
+        c = self.config
+        ids = list(range(self.batch_size)) if env_ids is None else list(env_ids)
+        rngs = list(rngs)
+        if len(rngs) != len(ids):
+            raise ValueError(f"expected {len(ids)} generators, got {len(rngs)}")
+        options = options or {}
+        seekers = targets = None
+        if options.get("seekers") is not None:
+            seekers = _check_states("seekers", options["seekers"], (c.n_seekers, 3), c.area_size)
+            seekers[:, 2] = np.mod(seekers[:, 2], 2 * np.pi)
+        if options.get("targets") is not None:
+            targets = _check_states("targets", options["targets"], (c.n_targets, 4), c.area_size)
+        st = self.state
+        for rng, b in zip(rngs, ids, strict=True):
+            self.rngs[b] = rng
+            init_targets, waypoints = dynamics.initial_targets(rng, c)
+            st.targets[b] = init_targets if targets is None else targets
+            st.waypoints[b] = waypoints
+            if seekers is None:
+                st.seekers[b, :, :2] = c.area_size / 2
+                st.seekers[b, :, 2] = 0.0
+            else:
+                st.seekers[b] = seekers
+            st.step[b] = 0
+        self.belief.initialize(rngs, ids)
+        self.metrics.reset(ids)
+        self.measurements[ids] = np.nan
+        self.seeker_reward[ids] = 0.0
+        self.target_reward[ids] = 0.0
+        self._refresh(np.asarray(ids))
+
+    # ------------------------------------------------------------------- step
+    def step(
+        self, seeker_u: NDArray[np.floating], target_u: NDArray[np.floating] | None = None
+    ) -> StepResult:
+        """Advance every environment by one step ``dt``."""
+        c = self.config
+        st = self.state
+        rngs = self.rngs
+        if c.learned_target:
+            if target_u is None:
+                raise ValueError("learned_target=True needs target velocities")
+            target_vel = dynamics.clip_norm(target_u) * c.target_speed
+        else:
+            target_vel, st.waypoints = dynamics.scripted_target_velocity(
+                st.targets, st.seekers, st.waypoints, rngs, c
+            )
+        st.seekers = dynamics.move_seekers(st.seekers, seeker_u, c)
+        st.targets = dynamics.move_targets(st.targets, target_vel, c)
+        st.step = st.step + 1
+        z = self.sensor.sample(rngs, st.seekers, st.targets)
+        self.measurements = z
+        belief = self.belief
+        belief.predict(rngs, c.dt)
+        belief.update(rngs, z, st.seekers, self.sensor)
+        belief.resample(rngs)
+        self._refresh(None)
+        collided = np.any(self.true_distance < c.safe_distance, axis=(1, 2))
+        self.metrics.record(
+            st.step, self.tracking_error.mean(axis=1), collided, self.seeker_reward.mean(axis=1)
+        )
+        return StepResult(self.seeker_reward, self.target_reward, st.step >= c.max_steps)
+
+    def _refresh(self, env_ids: NDArray[np.integer] | None) -> None:
+        """Recompute the scores of the current state and belief."""
+        c = self.config
+        st = self.state
+        self.entropy = self.belief.entropy()
+        self.collision = self.belief.mass_within(st.seekers, c.safe_distance)
+        est = self.belief.estimate()
+        self.tracking_error = np.linalg.norm(st.targets[..., :2] - est[..., :2], axis=-1)
+        delta = st.targets[:, None, :, :2] - st.seekers[:, :, None, :2]
+        self.true_distance = np.linalg.norm(delta, axis=-1)  # (B, S, T)
+        if env_ids is None:
+            self.seeker_reward = seeker_rewards(self.entropy, self.collision, c)
+            self.target_reward = target_rewards(self.entropy, self.tracking_error, c)
+
+    # -------------------------------------------------------------- summaries
+    def episode_metrics(self, env: int) -> dict[str, Any]:
+        """SPEC 4 metrics of environment ``env`` over the steps taken so far."""
+        return self.metrics.summary(env, int(self.state.step[env]))

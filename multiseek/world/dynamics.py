@@ -1,0 +1,163 @@
+"""Kinematics of seekers and targets, and the scripted target motions (SPEC 1).
+
+All first order: ``pos += vel * dt``. Positions are ``[n, e]`` metres in ``[0, area]``,
+velocities ``[vn, ve]`` m/s, headings radians east of north. Arrays are batch-first.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from multiseek.config import ScenarioConfig
+
+N_DIRECTIONS = 12
+HOLD_ACTION = 12
+N_DISCRETE_ACTIONS = 13
+_DIRECTION_ANGLES = np.arange(N_DIRECTIONS) * (2 * np.pi / N_DIRECTIONS)
+# unit velocity [north, east] of each discrete action; the last row (hold) is zero
+DISCRETE_VELOCITIES = np.concatenate(
+    [np.stack([np.cos(_DIRECTION_ANGLES), np.sin(_DIRECTION_ANGLES)], axis=1), np.zeros((1, 2))]
+)
+# wall steering of the `flee` heuristic starts this far from a wall, metres
+FLEE_WALL_RANGE = 30.0
+
+
+def discrete_velocity(actions: NDArray[np.integer]) -> NDArray[np.float64]:
+    """Velocity as a fraction of full speed ``(..., 2)`` [north, east] for actions ``k < 12``
+    (heading ``k * 30 deg``) and ``12`` (hold)."""
+    return DISCRETE_VELOCITIES[np.asarray(actions, dtype=np.int64)]
+
+
+def clip_norm(u: NDArray[np.floating], limit: float = 1.0) -> NDArray[np.float64]:
+    """Scale each last-axis vector down to norm ``limit`` where it is longer."""
+    u = np.asarray(u, dtype=np.float64)
+    norm = np.linalg.norm(u, axis=-1, keepdims=True)
+    scale = np.where(norm > limit, limit / np.maximum(norm, 1e-300), 1.0)
+    return u * scale
+
+
+def move_seekers(
+    seekers: NDArray[np.float64], u_fraction: NDArray[np.floating], config: ScenarioConfig
+) -> NDArray[np.float64]:
+    """Seekers ``(B, S, 3)`` after flying velocity ``u_fraction * seeker_speed`` for ``dt``.
+
+    The norm of ``u_fraction`` is clipped to 1; the heading turns to the direction of travel and
+    is kept while holding; positions are clipped to the area.
+    """
+    u = clip_norm(u_fraction) * config.seeker_speed
+    out = seekers.copy()
+    out[..., :2] = np.clip(seekers[..., :2] + u * config.dt, 0.0, config.area_size)
+    moving = np.linalg.norm(u, axis=-1) > 1e-9
+    heading = np.mod(np.arctan2(u[..., 1], u[..., 0]), 2 * np.pi)
+    out[..., 2] = np.where(moving, heading, seekers[..., 2])
+    return out
+
+
+def move_targets(
+    targets: NDArray[np.float64], velocity: NDArray[np.floating], config: ScenarioConfig
+) -> NDArray[np.float64]:
+    """Targets ``(B, T, 4)`` after flying ``velocity`` (m/s) for ``dt``.
+
+    A target that would leave the area is reflected off the wall and its velocity component
+    flipped (the patrol never reaches a wall within an episode; others bounce).
+    """
+    area = config.area_size
+    vel = np.array(velocity, dtype=np.float64)
+    pos = targets[..., :2] + vel * config.dt
+    low, high = pos < 0.0, pos > area
+    pos = np.where(low, -pos, np.where(high, 2 * area - pos, pos))
+    vel = np.where(low | high, -vel, vel)
+    out = np.empty_like(targets)
+    out[..., :2] = np.clip(pos, 0.0, area)
+    out[..., 2:] = vel
+    return out
+
+
+def initial_targets(
+    rng: np.random.Generator, config: ScenarioConfig
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Initial targets ``(T, 4)`` and waypoints ``(T, 2)`` of one environment (SPEC 1).
+
+    ``patrol``: a random corner of the inner box (``patrol_margin`` from the walls), flying at
+    ``target_speed`` along one of its two edges toward the adjacent corner. The other motions
+    start uniformly in the inner box: ``constant_velocity`` and ``flee`` on a random heading,
+    ``stationary`` at rest, ``waypoints`` toward a first random waypoint.
+    """
+    t = config.n_targets
+    low, high = config.patrol_margin, config.area_size - config.patrol_margin
+    speed = config.target_speed
+    targets = np.zeros((t, 4))
+    waypoints = rng.uniform(low, high, size=(t, 2))
+    motion = config.target_motion
+    if motion == "patrol":
+        corners = rng.integers(0, 4, size=t)
+        along_north = rng.integers(0, 2, size=t).astype(bool)
+        corner_n = np.where(corners // 2 == 0, low, high)
+        corner_e = np.where(corners % 2 == 0, low, high)
+        sign_n = np.where(corner_n == low, 1.0, -1.0)
+        sign_e = np.where(corner_e == low, 1.0, -1.0)
+        targets[:, 0], targets[:, 1] = corner_n, corner_e
+        targets[:, 2] = np.where(along_north, sign_n * speed, 0.0)
+        targets[:, 3] = np.where(along_north, 0.0, sign_e * speed)
+    else:
+        targets[:, :2] = rng.uniform(low, high, size=(t, 2))
+        if motion in ("constant_velocity", "flee"):
+            heading = rng.uniform(0.0, 2 * np.pi, size=t)
+            targets[:, 2], targets[:, 3] = speed * np.cos(heading), speed * np.sin(heading)
+        elif motion == "waypoints":
+            targets[:, 2:] = _toward(targets[:, :2], waypoints, speed)
+    return targets, waypoints
+
+
+def _toward(
+    pos: NDArray[np.float64], goal: NDArray[np.float64], speed: float
+) -> NDArray[np.float64]:
+    delta = goal - pos
+    dist = np.linalg.norm(delta, axis=-1, keepdims=True)
+    return speed * delta / np.maximum(dist, 1e-9)
+
+
+def scripted_target_velocity(
+    state_targets: NDArray[np.float64],
+    seekers: NDArray[np.float64],
+    waypoints: NDArray[np.float64],
+    rngs: list[np.random.Generator],
+    config: ScenarioConfig,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The scripted velocity ``(B, T, 2)`` of each target for the coming step, and the waypoints.
+
+    ``patrol``, ``constant_velocity``: keep the current velocity; ``stationary``: zero;
+    ``waypoints``: toward the waypoint at full speed, a new random waypoint (drawn from
+    ``rngs[b]``) once within one step of it; ``flee``: away from the nearest seeker at full
+    speed, steered off the walls.
+    """
+    motion = config.target_motion
+    speed = config.target_speed
+    vel = state_targets[..., 2:].copy()
+    if motion == "stationary":
+        return np.zeros_like(vel), waypoints
+    if motion == "waypoints":
+        waypoints = waypoints.copy()
+        pos = state_targets[..., :2]
+        reached = np.linalg.norm(waypoints - pos, axis=-1) <= speed * config.dt
+        low, high = config.patrol_margin, config.area_size - config.patrol_margin
+        for b, j in zip(*np.nonzero(reached), strict=True):
+            waypoints[b, j] = rngs[b].uniform(low, high, size=2)
+        return _toward(pos, waypoints, speed), waypoints
+    if motion == "flee":
+        pos = state_targets[..., :2]  # (B, T, 2)
+        away = pos[:, :, None, :] - seekers[:, None, :, :2]  # (B, T, S, 2)
+        dist = np.linalg.norm(away, axis=-1)
+        nearest = np.argmin(dist, axis=-1)  # (B, T)
+        away = np.take_along_axis(away, nearest[..., None, None], axis=2)[:, :, 0]
+        away = away / np.maximum(np.linalg.norm(away, axis=-1, keepdims=True), 1e-9)
+        area = config.area_size
+        push = np.clip((FLEE_WALL_RANGE - pos) / FLEE_WALL_RANGE, 0.0, None)
+        push -= np.clip((pos - (area - FLEE_WALL_RANGE)) / FLEE_WALL_RANGE, 0.0, None)
+        direction = away + 2.0 * push
+        norm = np.linalg.norm(direction, axis=-1, keepdims=True)
+        fallback = np.broadcast_to(np.array([1.0, 0.0]), direction.shape)
+        direction = np.where(norm > 1e-9, direction / np.maximum(norm, 1e-9), fallback)
+        return speed * direction, waypoints
+    return vel, waypoints

@@ -1,0 +1,185 @@
+"""Sensors: the bearing-only antenna (SPEC 2) and Dressel's field-of-view antenna.
+
+A sensor draws one reading per seeker per target and scores particles against readings.
+Seekers ``(B, S, 3)`` are ``[n, e, h]`` (metres, radians east of north); targets
+``(B, T, 4)`` and particles ``(B, T, N, 4)`` are ``[n, e, vn, ve]``. Readings ``z`` are
+``(B, S, T)``: for ``bearing`` the bearing relative to the seeker's heading in ``[0, 2 pi)``
+radians; for ``fov`` 0.0 or 1.0.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from multiseek.config import ScenarioConfig
+from multiseek.rng import Generators, as_generators, standard_normal, uniform
+
+TWO_PI = 2 * np.pi
+
+
+def wrap_pi(angle: NDArray[np.floating]) -> NDArray[np.floating]:
+    """Wrap radians to ``[-pi, pi)``."""
+    return np.mod(angle + np.pi, TWO_PI) - np.pi
+
+
+def wrap_residual(angle: NDArray[np.floating]) -> NDArray[np.floating]:
+    """Wrap radians to ``[-pi, pi]`` (the two ends are the same angle) in the input's dtype:
+    ``angle - 2 pi round(angle / 2 pi)``, cheaper than ``wrap_pi`` for likelihoods."""
+    dtype = angle.dtype.type
+    turns = np.rint(angle * dtype(1 / TWO_PI))
+    turns *= dtype(TWO_PI)
+    return np.subtract(angle, turns, out=turns)
+
+
+def wrap_2pi(angle: NDArray[np.floating]) -> NDArray[np.floating]:
+    """Wrap radians to ``[0, 2 pi)``."""
+    out = np.mod(angle, TWO_PI)
+    return np.where(out >= TWO_PI, 0.0, out)
+
+
+def true_bearing(seekers: NDArray[np.floating], points: NDArray[np.floating]) -> NDArray:
+    """Bearing east of north ``atan2(e - se, n - sn)`` from each seeker ``(B, S, 3)`` to each
+    point ``(B, T, 2+)``: ``(B, S, T)`` radians in ``(-pi, pi]``."""
+    dn = points[:, None, :, 0] - seekers[:, :, None, 0]
+    de = points[:, None, :, 1] - seekers[:, :, None, 1]
+    return np.arctan2(de, dn)
+
+
+def relative_bearing_to_particles(
+    seekers: NDArray[np.floating], particles: NDArray[np.floating]
+) -> NDArray[np.floating]:
+    """Bearing of each particle ``(B, T, N, 4)`` relative to each seeker's heading:
+    ``(B, S, T, N)`` radians (not wrapped). Computed in the particles' dtype."""
+    s = seekers.astype(particles.dtype)[:, :, None, None, :]
+    dn = particles[:, None, :, :, 0] - s[..., 0]
+    de = particles[:, None, :, :, 1] - s[..., 1]
+    out = np.arctan2(de, dn, out=de)
+    out -= s[..., 2]
+    return out
+
+
+class Sensor(Protocol):
+    """One reading per seeker per target; log-likelihoods vectorised over batch and particles."""
+
+    name: str
+    #: per-seeker log-likelihood below which a reading is treated as impossible under a particle
+    gate_log_likelihood: float
+
+    def sample(
+        self,
+        rng: np.random.Generator | Generators,
+        seekers: NDArray[np.floating],
+        targets: NDArray[np.floating],
+    ) -> NDArray[np.float64]:
+        """Readings ``(B, S, T)`` for seekers ``(B, S, 3)`` and targets ``(B, T, 4)``."""
+        ...
+
+    def log_likelihood(
+        self, z: NDArray[np.floating], seekers: NDArray[np.floating], particles: NDArray
+    ) -> NDArray[np.floating]:
+        """``log p(z | particle)`` summed over seekers: ``(B, T, N)`` for ``z (B, S, T)``,
+        seekers ``(B, S, 3)`` and particles ``(B, T, N, 4)``."""
+        ...
+
+
+class BearingSensor:
+    """The paper's antenna: ``z = wrap(beta - h + N(0, sigma^2))`` in ``[0, 2 pi)``."""
+
+    name = "bearing"
+
+    def __init__(self, sigma: float) -> None:
+        if not (math.isfinite(sigma) and sigma > 0):
+            raise ValueError(f"BearingSensor sigma must be positive and finite, got {sigma!r}")
+        self.sigma = float(sigma)
+        self._log_norm = -math.log(self.sigma * math.sqrt(2 * math.pi))
+        # a reading more than 6 sigma from every particle is treated as impossible
+        self.gate_log_likelihood = self._log_norm - 0.5 * 6.0**2
+
+    def sample(
+        self,
+        rng: np.random.Generator | Generators,
+        seekers: NDArray[np.floating],
+        targets: NDArray[np.floating],
+    ) -> NDArray[np.float64]:
+        rngs = as_generators(rng, seekers.shape[0])
+        noise = standard_normal(rngs, (seekers.shape[1], targets.shape[1]))
+        beta = true_bearing(seekers, targets)
+        return wrap_2pi(beta - seekers[:, :, None, 2] + self.sigma * noise)
+
+    def log_likelihood(
+        self, z: NDArray[np.floating], seekers: NDArray[np.floating], particles: NDArray
+    ) -> NDArray[np.floating]:
+        predicted = relative_bearing_to_particles(seekers, particles)  # (B, S, T, N)
+        dtype = particles.dtype.type
+        np.subtract(z[..., None].astype(dtype), predicted, out=predicted)
+        residual = wrap_residual(predicted)
+        residual *= dtype(np.sqrt(0.5) / self.sigma)
+        np.square(residual, out=residual)
+        ll = residual.sum(axis=1) if residual.shape[1] > 1 else residual[:, 0]
+        np.subtract(dtype(self._log_norm * z.shape[1]), ll, out=ll)
+        return ll
+
+    def jacobian(self, seeker: NDArray[np.floating], point: NDArray[np.floating]) -> NDArray:
+        """``d beta / d [n, e]`` at ``point (..., 2+)`` seen from ``seeker (..., 3)``: ``(..., 2)``
+        per metre (for the EKF and the Cramer-Rao bound)."""
+        dn = point[..., 0] - seeker[..., 0]
+        de = point[..., 1] - seeker[..., 1]
+        r2 = np.maximum(dn**2 + de**2, 1e-9)
+        return np.stack([-de / r2, dn / r2], axis=-1)
+
+
+class FovSensor:
+    """Dressel's field-of-view antenna: 1 with probability ``1 - alpha`` when the target lies in
+    the front cone of ``cone`` radians around the heading, ``alpha`` in the back cone, 0.5 on
+    the sides."""
+
+    name = "fov"
+
+    def __init__(self, cone: float, alpha: float) -> None:
+        if not (0 < cone <= np.pi):
+            raise ValueError(f"FovSensor cone must lie in (0, pi], got {cone!r}")
+        if not (0 <= alpha <= 1):
+            raise ValueError(f"FovSensor alpha must lie in [0, 1], got {alpha!r}")
+        self.half_cone = 0.5 * float(cone)
+        self.alpha = float(alpha)
+        low = min(alpha, 1 - alpha, 0.5)
+        self.gate_log_likelihood = math.log(low) - 1e-9 if low > 0 else -math.inf
+
+    def probability_one(self, relative: NDArray[np.floating]) -> NDArray[np.floating]:
+        """P(z = 1) for a bearing relative to the heading (radians)."""
+        off = np.abs(wrap_pi(relative))
+        dtype = off.dtype.type
+        front = off < self.half_cone
+        back = off > np.pi - self.half_cone
+        return np.where(front, dtype(1 - self.alpha), np.where(back, dtype(self.alpha), dtype(0.5)))
+
+    def sample(
+        self,
+        rng: np.random.Generator | Generators,
+        seekers: NDArray[np.floating],
+        targets: NDArray[np.floating],
+    ) -> NDArray[np.float64]:
+        rngs = as_generators(rng, seekers.shape[0])
+        u = uniform(rngs, (seekers.shape[1], targets.shape[1]))
+        relative = true_bearing(seekers, targets) - seekers[:, :, None, 2]
+        return (u < self.probability_one(relative)).astype(np.float64)
+
+    def log_likelihood(
+        self, z: NDArray[np.floating], seekers: NDArray[np.floating], particles: NDArray
+    ) -> NDArray[np.floating]:
+        p_one = self.probability_one(relative_bearing_to_particles(seekers, particles))
+        one = z[..., None].astype(p_one.dtype) > 0.5
+        with np.errstate(divide="ignore"):
+            ll = np.log(np.where(one, p_one, 1 - p_one))
+        return ll.sum(axis=1)
+
+
+def make_sensor(config: ScenarioConfig) -> BearingSensor | FovSensor:
+    """The sensor the config names."""
+    if config.sensor == "fov":
+        return FovSensor(math.radians(config.fov_cone_deg), config.fov_alpha)
+    return BearingSensor(config.bearing_sigma)
