@@ -87,7 +87,10 @@ class Simulator:
         self.state = WorldState.empty(batch_size, config.n_seekers, config.n_targets)
         self.belief = make_belief(config, batch_size)
         self.metrics = EpisodeMetrics(config, batch_size)
+        # world stream (targets, sensor noise) and belief stream of each environment
         self.rngs: list[np.random.Generator] = [np.random.default_rng(0)] * batch_size
+        self.belief_rngs: list[np.random.Generator] = [np.random.default_rng(1)] * batch_size
+        self.belief_seeds = np.zeros(batch_size, dtype=np.int64)
         b, s, t = batch_size, config.n_seekers, config.n_targets
         self.measurements = np.full((b, s, t), np.nan)
         self.seeker_reward = np.zeros((b, s))
@@ -118,6 +121,10 @@ class Simulator:
         st = self.state
         for rng, b in zip(rngs, ids, strict=True):
             self.rngs[b] = rng
+            # the belief draws from its own stream, seeded from the world's, so that a filter
+            # replayed on the same readings with `belief_seeds[b]` reproduces it exactly
+            self.belief_seeds[b] = rng.integers(0, 2**62)
+            self.belief_rngs[b] = np.random.default_rng(int(self.belief_seeds[b]))
             init_targets, waypoints = dynamics.initial_targets(rng, c)
             st.targets[b] = init_targets if targets is None else targets
             st.waypoints[b] = waypoints
@@ -127,7 +134,7 @@ class Simulator:
             else:
                 st.seekers[b] = seekers
             st.step[b] = 0
-        self.belief.initialize(rngs, ids)
+        self.belief.initialize([self.belief_rngs[b] for b in ids], ids)
         self.metrics.reset(ids)
         self.measurements[ids] = np.nan
         self.seeker_reward[ids] = 0.0
@@ -156,9 +163,10 @@ class Simulator:
         z = self.sensor.sample(rngs, st.seekers, st.targets)
         self.measurements = z
         belief = self.belief
-        belief.predict(rngs, c.dt)
-        belief.update(rngs, z, st.seekers, self.sensor)
-        belief.resample(rngs)
+        belief_rngs = self.belief_rngs
+        belief.predict(belief_rngs, c.dt)
+        belief.update(belief_rngs, z, st.seekers, self.sensor)
+        belief.resample(belief_rngs)
         self._refresh(None)
         collided = np.any(self.true_distance < c.safe_distance, axis=(1, 2))
         self.metrics.record(

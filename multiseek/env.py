@@ -1,0 +1,326 @@
+"""The PettingZoo face: ``MultiSeekEnv``, a ``ParallelEnv`` over the batched Simulator at B = 1.
+
+Agents ``seeker_0 ... seeker_{S-1}`` and, with ``learned_target=True``, ``target_0 ...``.
+Actions: ``Discrete(13)`` (``k < 12``: full speed on heading ``k * 30 deg`` east of north;
+``12``: hold) or ``Box(-1, 1, (2,), float32)`` (velocity ``[north, east]`` as a fraction of
+full speed). Observations as in ``multiseek.observations``. Every bad call raises
+``ValueError`` before anything changes.
+"""
+
+from __future__ import annotations
+
+import collections
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from numpy.typing import NDArray
+from pettingzoo import ParallelEnv
+from pettingzoo.utils import parallel_to_aec
+from pettingzoo.utils.env import AECEnv
+
+from multiseek import observations as obs_lib
+from multiseek.config import ScenarioConfig
+from multiseek.render import FrameRenderer, HumanViewer
+from multiseek.sim import Simulator
+from multiseek.world.dynamics import N_DISCRETE_ACTIONS, discrete_velocity
+from multiseek.world.sensors import Sensor
+
+AgentID = str
+
+
+@dataclass(frozen=True)
+class BeliefView:
+    """What a controller may see of one environment: the seekers (fully observable) and the
+    belief (read-only arrays), never the true targets. Shapes: ``seekers (S, 3)``,
+    ``particles (T, N, 4)``, ``weights (T, N)``, ``estimate (T, 4)``, ``covariance (T, 4, 4)``,
+    ``entropy (T,)``; ``seeker_index`` is the index of the asking seeker (or -1)."""
+
+    config: ScenarioConfig
+    sensor: Sensor
+    seeker_index: int
+    seekers: NDArray[np.float64]
+    particles: NDArray[np.float32]
+    weights: NDArray[np.float64]
+    estimate: NDArray[np.float64]
+    covariance: NDArray[np.float64]
+    entropy: NDArray[np.float64]
+    step: int
+
+
+def _read_only(x: NDArray) -> NDArray:
+    view = x.view()
+    view.flags.writeable = False
+    return view
+
+
+def action_space(mode: str) -> spaces.Space[Any]:
+    """The action space of an agent in ``mode`` (``discrete`` or ``continuous``)."""
+    if mode == "discrete":
+        return spaces.Discrete(N_DISCRETE_ACTIONS)
+    return spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+
+
+def parse_action(agent: str, action: Any, mode: str) -> NDArray[np.float64]:
+    """The velocity fraction ``(2,)`` [north, east] of one agent's action, or a ValueError
+    naming the agent and the value."""
+    if mode == "discrete":
+        arr = np.asarray(action)
+        if arr.size != 1 or arr.dtype.kind not in "iu" or isinstance(action, bool):
+            raise ValueError(
+                f"action of {agent!r} must be an integer in [0, {N_DISCRETE_ACTIONS}), "
+                f"got {action!r}"
+            )
+        k = int(arr.reshape(()))
+        if not 0 <= k < N_DISCRETE_ACTIONS:
+            raise ValueError(
+                f"action of {agent!r} must be in [0, {N_DISCRETE_ACTIONS}), got {action!r}"
+            )
+        return discrete_velocity(k)
+    try:
+        arr = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"action of {agent!r} must be 2 numbers, got {action!r}") from err
+    if arr.shape != (2,):
+        raise ValueError(f"action of {agent!r} must have shape (2,), got {arr.shape}: {action!r}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"action of {agent!r} must be finite, got {arr.tolist()}")
+    if np.any(np.abs(arr) > 1.0):
+        raise ValueError(f"action of {agent!r} must lie in [-1, 1], got {arr.tolist()}")
+    return arr
+
+
+class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
+    """Seekers with bearing-only antennas tracking radio targets (PettingZoo ParallelEnv)."""
+
+    metadata = {
+        "name": "multiseek_v0",
+        "render_modes": ["human", "rgb_array"],
+        "is_parallelizable": True,
+        "render_fps": 4,
+    }
+
+    def __init__(
+        self, render_mode: str | None = None, config: ScenarioConfig | None = None, **kwargs: Any
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                f"got {render_mode!r}"
+            )
+        self.config = ScenarioConfig.from_kwargs(config, **kwargs)
+        self.render_mode = render_mode
+        c = self.config
+        self.seekers = c.seeker_names
+        self.targets = c.target_names
+        self.possible_agents = self.seekers + self.targets
+        self.agents: list[AgentID] = []
+        seeker_obs = obs_lib.seeker_observation_space(c)
+        self.observation_spaces = {a: seeker_obs for a in self.seekers}
+        self.action_spaces = {a: action_space(c.action_mode) for a in self.seekers}
+        if self.targets:
+            target_obs = obs_lib.target_observation_space(c)
+            self.observation_spaces.update({a: target_obs for a in self.targets})
+            self.action_spaces.update({a: action_space(c.target_actions) for a in self.targets})
+        self._sim = Simulator(c, 1)
+        self._has_reset = False
+        self._history: collections.deque[NDArray[np.float64]] = collections.deque(
+            maxlen=max(c.render_history, 1)
+        )
+        self._renderer: FrameRenderer | None = None
+        self._viewer: HumanViewer | None = None
+        self.np_random, self._np_random_seed = seeding.np_random()
+
+    # ------------------------------------------------------------------ spaces
+    def observation_space(self, agent: AgentID) -> spaces.Space[Any]:
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent: AgentID) -> spaces.Space[Any]:
+        return self.action_spaces[agent]
+
+    # ------------------------------------------------------------------- reset
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[AgentID, NDArray[np.float32]], dict[AgentID, dict[str, Any]]]:
+        if seed is not None:
+            self.np_random, self._np_random_seed = seeding.np_random(seed)
+        fixed = {k: options[k] for k in ("seekers", "targets") if options and k in options}
+        self._sim.reset([self.np_random], fixed)
+        self._has_reset = True
+        self.agents = self.possible_agents[:]
+        self._history.clear()
+        self._history.append(self._sim.state.seekers[0].copy())
+        return self._observations(), self._infos(first=True)
+
+    # -------------------------------------------------------------------- step
+    def _parse_actions(
+        self, actions: Mapping[AgentID, Any]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+        if not self._has_reset:
+            raise ValueError("step() called before reset(); call reset() first")
+        if not self.agents:
+            raise ValueError("step() called after the episode ended; call reset() first")
+        if not isinstance(actions, Mapping):
+            raise ValueError(f"actions must be a dict keyed by agent, got {type(actions).__name__}")
+        missing = [a for a in self.agents if a not in actions]
+        unknown = [a for a in actions if a not in self.agents]
+        if missing or unknown:
+            raise ValueError(f"actions must name every agent: missing {missing}, unknown {unknown}")
+        c = self.config
+        seeker_u = np.stack([parse_action(a, actions[a], c.action_mode) for a in self.seekers])
+        target_u = None
+        if self.targets:
+            target_u = np.stack(
+                [parse_action(a, actions[a], c.target_actions) for a in self.targets]
+            )[None]
+        return seeker_u[None], target_u
+
+    def step(self, actions: Mapping[AgentID, Any]) -> tuple[
+        dict[AgentID, NDArray[np.float32]],
+        dict[AgentID, float],
+        dict[AgentID, bool],
+        dict[AgentID, bool],
+        dict[AgentID, dict[str, Any]],
+    ]:
+        seeker_u, target_u = self._parse_actions(actions)
+        result = self._sim.step(seeker_u, target_u)
+        self._history.append(self._sim.state.seekers[0].copy())
+        observations = self._observations()
+        rewards = {a: float(r) for a, r in zip(self.seekers, result.seeker_rewards[0], strict=True)}
+        if self.targets:
+            rewards.update(
+                {a: float(r) for a, r in zip(self.targets, result.target_rewards[0], strict=True)}
+            )
+        done = bool(result.truncated[0])
+        terminations = dict.fromkeys(self.agents, False)
+        truncations = dict.fromkeys(self.agents, done)
+        infos = self._infos(first=False)
+        if done:
+            episode = self._sim.episode_metrics(0)
+            for info in infos.values():
+                info["episode"] = episode
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return observations, rewards, terminations, truncations, infos
+
+    # ----------------------------------------------------------- obs and infos
+    def _observations(self) -> dict[AgentID, NDArray[np.float32]]:
+        seeker_obs = obs_lib.seeker_observations(self._sim)[0]
+        out = {a: seeker_obs[i] for i, a in enumerate(self.seekers)}
+        if self.targets:
+            target_obs = obs_lib.target_observations(self._sim)[0]
+            out.update({a: target_obs[j] for j, a in enumerate(self.targets)})
+        return out
+
+    def _infos(self, first: bool) -> dict[AgentID, dict[str, Any]]:
+        sim = self._sim
+        est = sim.belief.estimate()[0]
+        entropy = sim.entropy[0]
+        error = sim.tracking_error[0]
+        dist = sim.true_distance[0]
+        reset = sim.belief.reset_flags[0]
+        infos: dict[AgentID, dict[str, Any]] = {}
+        for i, a in enumerate(self.seekers):
+            info: dict[str, Any] = {
+                "entropy": float(entropy.mean()),
+                "collision_penalty": float(sim.collision[0, i].sum()),
+                "tracking_error": float(error.mean()),
+                "estimate": est.copy(),
+                "true_distance": dist[i].copy(),
+                "filter_reset": bool(reset.any()) and not first,
+            }
+            if not first:
+                info["measurement"] = sim.measurements[0, i].copy()
+            infos[a] = info
+        for j, a in enumerate(self.targets):
+            infos[a] = {
+                "entropy": float(entropy[j]),
+                "tracking_error": float(error[j]),
+                "estimate": est[j].copy(),
+                "true_distance": dist[:, j].copy(),
+                "filter_reset": bool(reset[j]) and not first,
+            }
+        return infos
+
+    # ---------------------------------------------------------------- controllers
+    def belief_view(self, agent: AgentID | None = None) -> BeliefView:
+        """A read-only view of the belief for a controller (never the true targets)."""
+        if not self._has_reset:
+            raise ValueError("belief_view() called before reset()")
+        if agent is not None and agent not in self.possible_agents:
+            raise ValueError(f"unknown agent {agent!r}")
+        sim = self._sim
+        index = self.seekers.index(agent) if agent in self.seekers else -1
+        belief = sim.belief
+        return BeliefView(
+            config=self.config,
+            sensor=sim.sensor,
+            seeker_index=index,
+            seekers=_read_only(sim.state.seekers[0]),
+            particles=_read_only(belief.particles[0]),
+            weights=_read_only(np.broadcast_to(belief.weights[0], belief.particles.shape[1:3])),
+            estimate=_read_only(belief.estimate()[0]),
+            covariance=_read_only(belief.covariance()[0]),
+            entropy=_read_only(sim.entropy[0]),
+            step=int(sim.state.step[0]),
+        )
+
+    @property
+    def simulator(self) -> Simulator:
+        """The batched core under this env (B = 1)."""
+        return self._sim
+
+    def state(self) -> NDArray[np.float32]:
+        """The global true state (for centralised critics): seekers ``[n, e, h]`` then
+        targets ``[n, e, vn, ve]``, flattened."""
+        st = self._sim.state
+        return np.concatenate([st.seekers[0].ravel(), st.targets[0].ravel()]).astype(np.float32)
+
+    # ------------------------------------------------------------------ render
+    def render(self) -> NDArray[np.uint8] | None:
+        if self.render_mode is None:
+            import gymnasium
+
+            gymnasium.logger.warn("render() called without a render_mode; pass render_mode=...")
+            return None
+        if self._renderer is None:
+            self._renderer = FrameRenderer()
+        sim = self._sim
+        c = self.config
+        frame = self._renderer.render(
+            area=c.area_size,
+            particles=sim.belief.particles[0],
+            seeker_history=list(self._history),
+            targets=sim.state.targets[0],
+            estimates=sim.belief.estimate()[0],
+            title=f"step {int(sim.state.step[0])}  H = {float(sim.entropy[0].mean()):.2f} nats",
+            safe_distance=c.safe_distance,
+        )
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._viewer is None:
+            self._viewer = HumanViewer()
+        self._viewer.show(frame)
+        return None
+
+    def close(self) -> None:
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+        self._renderer = None
+
+
+def parallel_env(render_mode: str | None = None, **kwargs: Any) -> MultiSeekEnv:
+    """The PettingZoo ``ParallelEnv``; keywords are ``ScenarioConfig`` fields or ``config=``."""
+    return MultiSeekEnv(render_mode=render_mode, **kwargs)
+
+
+def env(render_mode: str | None = None, **kwargs: Any) -> AECEnv[AgentID, Any, Any]:
+    """The AEC form (``parallel_to_aec``) of ``parallel_env``."""
+    return parallel_to_aec(parallel_env(render_mode=render_mode, **kwargs))
+
+

@@ -1,0 +1,157 @@
+"""Single-agent Gymnasium faces over the PettingZoo env: ``SeekerEnv`` (one seeker learns,
+the targets and any teammates follow embedded policies) and ``TargetEnv`` (one target learns
+against embedded seeker controllers).
+
+An embedded policy is any callable ``policy(observation, view) -> action`` where ``view`` is
+the read-only ``BeliefView`` of that agent (``baselines`` controllers are such callables).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from multiseek.config import ScenarioConfig
+from multiseek.env import BeliefView, MultiSeekEnv
+from multiseek.world.dynamics import DISCRETE_VELOCITIES, HOLD_ACTION
+
+Policy = Callable[[NDArray[np.float32], BeliefView], Any]
+
+
+def hold_policy(mode: str) -> Policy:
+    """A policy that holds position (``12`` or a zero velocity)."""
+    action: Any = HOLD_ACTION if mode == "discrete" else np.zeros(2, dtype=np.float32)
+    return lambda obs, view: action
+
+
+def keep_velocity_policy(mode: str) -> Policy:
+    """A target policy that keeps its current velocity (read from its own observation,
+    ``obs[2:4]`` = velocity / target speed), as the scripted patrol does."""
+
+    def policy(obs: NDArray[np.float32], view: BeliefView) -> Any:
+        v = np.asarray(obs[2:4], dtype=np.float64)
+        if mode == "continuous":
+            return np.clip(v, -1, 1).astype(np.float32)
+        if np.linalg.norm(v) < 1e-6:
+            return HOLD_ACTION
+        return int(np.argmax(DISCRETE_VELOCITIES[:12] @ v))
+
+    return policy
+
+
+class _SingleAgentEnv(gym.Env[NDArray[np.float32], Any]):
+    """One agent of a ``MultiSeekEnv`` as a ``gymnasium.Env``; the others are policies."""
+
+    metadata = MultiSeekEnv.metadata
+
+    def __init__(
+        self, agent: str, policies: dict[str, Policy], env: MultiSeekEnv
+    ) -> None:
+        self.env = env
+        self.agent = agent
+        self.policies = policies
+        self.render_mode = env.render_mode
+        self.observation_space = env.observation_space(agent)
+        self.action_space = env.action_space(agent)
+        self.config = env.config
+        self._obs: dict[str, NDArray[np.float32]] = {}
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        super().reset(seed=seed)
+        if seed is None and not hasattr(self, "_seeded"):
+            seed = int(self.np_random.integers(0, 2**31))
+        self._seeded = True
+        self._obs, infos = self.env.reset(seed=seed, options=options)
+        return self._obs[self.agent], infos[self.agent]
+
+    def step(
+        self, action: Any
+    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        if self.env.agents:
+            for other, policy in self.policies.items():
+                if other not in self._obs:
+                    raise ValueError(f"no observation for {other!r}")
+        actions = {a: p(self._obs[a], self.env.belief_view(a)) for a, p in self.policies.items()}
+        actions[self.agent] = action
+        self._obs, rewards, terms, truncs, infos = self.env.step(actions)
+        return (
+            self._obs[self.agent],
+            rewards[self.agent],
+            terms[self.agent],
+            truncs[self.agent],
+            infos[self.agent],
+        )
+
+    def belief_view(self) -> BeliefView:
+        return self.env.belief_view(self.agent)
+
+    def render(self) -> NDArray[np.uint8] | None:  # type: ignore[override]
+        return self.env.render()
+
+    def close(self) -> None:
+        self.env.close()
+
+
+class SeekerEnv(_SingleAgentEnv):
+    """``seeker_0`` as a ``gymnasium.Env`` (registered as ``multiseek/Seeker-v0``).
+
+    ``target_policy``: None for the scripted ``target_motion``, or a callable driving every
+    target (learned-target mode). ``teammate_policy`` drives the other seekers (default: hold).
+    Other keywords are ``ScenarioConfig`` fields, or ``config=``.
+    """
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        target_policy: Policy | None = None,
+        teammate_policy: Policy | None = None,
+        config: ScenarioConfig | None = None,
+        **kwargs: Any,
+    ) -> None:
+        cfg = ScenarioConfig.from_kwargs(config, **kwargs)
+        if target_policy is not None and not cfg.learned_target:
+            cfg = cfg.replace(learned_target=True)
+        env = MultiSeekEnv(render_mode=render_mode, config=cfg)
+        if cfg.learned_target and target_policy is None:
+            target_policy = keep_velocity_policy(cfg.target_actions)
+        policies: dict[str, Policy] = {}
+        teammate = teammate_policy or hold_policy(cfg.action_mode)
+        for a in env.seekers[1:]:
+            policies[a] = teammate
+        for a in env.targets:
+            assert target_policy is not None
+            policies[a] = target_policy
+        super().__init__("seeker_0", policies, env)
+
+
+class TargetEnv(_SingleAgentEnv):
+    """``target_0`` (learned) as a ``gymnasium.Env`` against embedded seeker controllers.
+
+    ``seeker_policy`` drives every seeker (default: hold); ``other_target_policy`` the other
+    targets (default: keep velocity). Its reward is the entropy of the seekers' belief of it.
+    """
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        seeker_policy: Policy | None = None,
+        other_target_policy: Policy | None = None,
+        config: ScenarioConfig | None = None,
+        **kwargs: Any,
+    ) -> None:
+        cfg = ScenarioConfig.from_kwargs(config, **kwargs)
+        if not cfg.learned_target:
+            cfg = cfg.replace(learned_target=True)
+        env = MultiSeekEnv(render_mode=render_mode, config=cfg)
+        seeker = seeker_policy or hold_policy(cfg.action_mode)
+        policies: dict[str, Policy] = dict.fromkeys(env.seekers, seeker)
+        other = other_target_policy or keep_velocity_policy(cfg.target_actions)
+        for a in env.targets[1:]:
+            policies[a] = other
+        super().__init__("target_0", policies, env)
