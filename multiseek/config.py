@@ -119,7 +119,9 @@ class ScenarioConfig:
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ValueError(f"ScenarioConfig.{name} must be a number, got {value!r}")
             if not (low <= value <= high):
-                raise ValueError(f"ScenarioConfig.{name} must lie in [{low}, {high}], got {value!r}")
+                raise ValueError(
+                    f"ScenarioConfig.{name} must lie in [{low}, {high}], got {value!r}"
+                )
         if self.fov_cone_deg > 180:
             raise ValueError(
                 f"ScenarioConfig.fov_cone_deg must be at most 180, got {self.fov_cone_deg!r}"

@@ -178,7 +178,9 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
             )[None]
         return seeker_u[None], target_u
 
-    def step(self, actions: Mapping[AgentID, Any]) -> tuple[
+    def step(
+        self, actions: Mapping[AgentID, Any]
+    ) -> tuple[
         dict[AgentID, NDArray[np.float32]],
         dict[AgentID, float],
         dict[AgentID, bool],
@@ -322,5 +324,3 @@ def parallel_env(render_mode: str | None = None, **kwargs: Any) -> MultiSeekEnv:
 def env(render_mode: str | None = None, **kwargs: Any) -> AECEnv[AgentID, Any, Any]:
     """The AEC form (``parallel_to_aec``) of ``parallel_env``."""
     return parallel_to_aec(parallel_env(render_mode=render_mode, **kwargs))
-
-

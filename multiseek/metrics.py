@@ -50,11 +50,12 @@ class EpisodeMetrics:
         reward: NDArray[np.floating],
     ) -> None:
         """Record step ``step (B,)`` (1-based) of each environment."""
-        rows = np.arange(self.error.shape[0])
         col = np.asarray(step) - 1
-        self.error[rows, col] = error
-        self.collided[rows, col] = collided
-        self.reward[rows, col] = reward
+        rows = np.nonzero(col < self.error.shape[1])[0]  # steps past max_steps are not kept
+        col = col[rows]
+        self.error[rows, col] = np.asarray(error)[rows]
+        self.collided[rows, col] = np.asarray(collided)[rows]
+        self.reward[rows, col] = np.asarray(reward)[rows]
 
     def summary(self, env: int, steps: int | None = None) -> dict[str, Any]:
         """The metrics of environment ``env`` over its first ``steps`` steps."""

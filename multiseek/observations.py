@@ -72,8 +72,14 @@ def seeker_observations(sim: Simulator) -> NDArray[np.float32]:
         pos = seekers[..., :2]
         h = seekers[..., 2]
         own = np.stack(
-            [np.sin(h), np.cos(h), pos[..., 0] / a, 1 - pos[..., 0] / a, pos[..., 1] / a,
-             1 - pos[..., 1] / a],
+            [
+                np.sin(h),
+                np.cos(h),
+                pos[..., 0] / a,
+                1 - pos[..., 0] / a,
+                pos[..., 1] / a,
+                1 - pos[..., 1] / a,
+            ],
             axis=-1,
         )
         rel = (est[:, None, :, :2] - pos[:, :, None, :]) / a  # (B, S, T, 2)

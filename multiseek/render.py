@@ -11,15 +11,15 @@ from collections.abc import Sequence
 import matplotlib
 
 matplotlib.use("Agg", force=False)
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.markers import MarkerStyle  # noqa: E402
-from matplotlib.path import Path  # noqa: E402
-from matplotlib.transforms import Affine2D  # noqa: E402
-from numpy.typing import NDArray  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.markers import MarkerStyle
+from matplotlib.path import Path
+from matplotlib.transforms import Affine2D
+from numpy.typing import NDArray
 
 SEEKER_COLOURS = ("tab:blue", "tab:green", "tab:purple", "tab:orange", "tab:cyan", "tab:olive")
 _CHEVRON = Path([(-0.8, -0.6), (0.0, 0.6), (0.8, -0.6), (0.0, -0.1), (-0.8, -0.6)], closed=True)
@@ -57,8 +57,15 @@ def draw_scene(
     for age, poses in enumerate(seeker_history):
         alpha = 0.15 + 0.85 * (age + 1) / max(ages, 1)
         for i, (n, e, h) in enumerate(np.asarray(poses)):
-            ax.plot(e, n, marker=chevron(float(h)), markersize=9, linestyle="none",
-                    color=SEEKER_COLOURS[i % len(SEEKER_COLOURS)], alpha=alpha)
+            ax.plot(
+                e,
+                n,
+                marker=chevron(float(h)),
+                markersize=9,
+                linestyle="none",
+                color=SEEKER_COLOURS[i % len(SEEKER_COLOURS)],
+                alpha=alpha,
+            )
     if safe_distance is not None and ages:
         for n, e, _ in np.asarray(seeker_history[-1]):
             ax.add_patch(plt.Circle((e, n), safe_distance, fill=False, ls=":", color="grey"))

@@ -71,7 +71,9 @@ def _check_states(name: str, value: Any, shape: tuple[int, int], area: float) ->
         raise ValueError(f"reset option {name!r} must be finite, got {arr.tolist()}")
     pos = arr[:, :2]
     if np.any(pos < 0) or np.any(pos > area):
-        raise ValueError(f"reset option {name!r} positions must lie in [0, {area}], got {pos.tolist()}")
+        raise ValueError(
+            f"reset option {name!r} positions must lie in [0, {area}], got {pos.tolist()}"
+        )
     return arr
 
 

@@ -48,9 +48,7 @@ class _SingleAgentEnv(gym.Env[NDArray[np.float32], Any]):
 
     metadata = MultiSeekEnv.metadata
 
-    def __init__(
-        self, agent: str, policies: dict[str, Policy], env: MultiSeekEnv
-    ) -> None:
+    def __init__(self, agent: str, policies: dict[str, Policy], env: MultiSeekEnv) -> None:
         self.env = env
         self.agent = agent
         self.policies = policies
@@ -70,9 +68,7 @@ class _SingleAgentEnv(gym.Env[NDArray[np.float32], Any]):
         self._obs, infos = self.env.reset(seed=seed, options=options)
         return self._obs[self.agent], infos[self.agent]
 
-    def step(
-        self, action: Any
-    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+    def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         if self.env.agents:
             for other, policy in self.policies.items():
                 if other not in self._obs:

@@ -40,8 +40,9 @@ def bin_mass(
     if weights is None:
         mass = np.bincount(idx, minlength=rows * bins * bins) / n
     else:
-        mass = np.bincount(idx, weights=np.asarray(weights, np.float64).ravel(),
-                           minlength=rows * bins * bins)
+        mass = np.bincount(
+            idx, weights=np.asarray(weights, np.float64).ravel(), minlength=rows * bins * bins
+        )
     return mass.reshape(*lead, bins * bins)
 
 
@@ -70,8 +71,9 @@ def entropy(
         lead = flat.shape[:-1]
         rows = int(np.prod(lead)) if lead else 1
         offsets = (np.arange(rows, dtype=np.int64) * bins * bins)[:, None]
-        counts = np.bincount((flat.reshape(rows, n) + offsets).ravel(),
-                             minlength=rows * bins * bins).reshape(rows, -1)
+        counts = np.bincount(
+            (flat.reshape(rows, n) + offsets).ravel(), minlength=rows * bins * bins
+        ).reshape(rows, -1)
         clogc = _count_log_count(n)[counts].sum(axis=1)
         return (np.log(n) - clogc / n).reshape(lead)
     return entropy_of_mass(bin_mass(positions, weights, area, bins))

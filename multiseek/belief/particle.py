@@ -126,7 +126,9 @@ class ParticleBelief:
             for b, j in zip(*np.nonzero(bad), strict=True):
                 self.state[:, b, j] = self.prior(rngs[b], self.config.n_particles).T
                 row = sensor.log_likelihood(
-                    z[b : b + 1, :, j : j + 1], seekers[b : b + 1], self.particles[b : b + 1, j : j + 1]
+                    z[b : b + 1, :, j : j + 1],
+                    seekers[b : b + 1],
+                    self.particles[b : b + 1, j : j + 1],
                 )[0, 0]
                 ll[b, j] = row if np.isfinite(row).any() else 0.0
             peak = ll.max(axis=-1)
@@ -195,7 +197,10 @@ class ParticleBelief:
             if w is None:
                 var = self.state[:2].var(axis=-1, dtype=np.float64).transpose(1, 2, 0)
             else:
-                d = self.state[:2].astype(np.float64) - self.estimate()[None, :, :, :2].transpose(3, 0, 1)[..., None]
+                d = (
+                    self.state[:2].astype(np.float64)
+                    - self.estimate()[None, :, :, :2].transpose(3, 0, 1)[..., None]
+                )
                 var = np.einsum("btn,kbtn->btk", w, d * d)
             self._cached["spread"] = np.sqrt(var)
         return self._cached["spread"]

@@ -8,7 +8,7 @@ from multiseek.world.dynamics import (
     move_targets,
     scripted_target_velocity,
 )
-from multiseek.world.sensors import BearingSensor, FovSensor, Sensor, make_sensor, wrap_pi, wrap_2pi
+from multiseek.world.sensors import BearingSensor, FovSensor, Sensor, make_sensor, wrap_2pi, wrap_pi
 from multiseek.world.state import WorldState
 
 __all__ = [

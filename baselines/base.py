@@ -1,0 +1,112 @@
+"""The controller interface and the registry of controllers by name.
+
+A controller maps what a seeker may know (its observation and a read-only ``BeliefView``:
+seeker poses and the belief, never the true target) to an action of the env's action space.
+Controllers are callables ``controller(observation, view) -> action``, so they plug into
+``multiseek.SeekerEnv`` / ``TargetEnv`` as embedded policies.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from multiseek.config import ScenarioConfig
+from multiseek.env import BeliefView
+from multiseek.world.dynamics import DISCRETE_VELOCITIES, HOLD_ACTION
+
+
+class Controller(ABC):
+    """Base class of seeker controllers. Subclasses set ``name`` and implement ``act``."""
+
+    name: ClassVar[str] = "controller"
+    #: action modes the controller can produce
+    action_modes: ClassVar[tuple[str, ...]] = ("discrete", "continuous")
+
+    def __init__(self, config: ScenarioConfig, seed: int | None = None) -> None:
+        if config.action_mode not in self.action_modes:
+            raise ValueError(
+                f"controller {self.name!r} supports action_mode {self.action_modes}, "
+                f"got {config.action_mode!r}"
+            )
+        self.config = config
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self, seed: int | None = None) -> None:
+        """Start a new episode; ``seed`` re-seeds the controller's own randomness."""
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+
+    @abstractmethod
+    def act(self, observation: NDArray[np.float32], view: BeliefView) -> Any:
+        """The action for the seeker ``view.seeker_index``."""
+
+    def __call__(self, observation: NDArray[np.float32], view: BeliefView) -> Any:
+        return self.act(observation, view)
+
+    def velocity_action(self, u_fraction: NDArray[np.floating]) -> Any:
+        """A velocity ``[north, east]`` (fraction of full speed) as an action of the config's
+        action mode: itself (norm clipped to 1) or the nearest of the 12 headings (hold when
+        the velocity is under half speed)."""
+        return velocity_to_action(u_fraction, self.config.action_mode)
+
+
+def velocity_to_action(u_fraction: NDArray[np.floating], mode: str) -> Any:
+    """See ``Controller.velocity_action``."""
+    u = np.asarray(u_fraction, dtype=np.float64)
+    norm = float(np.linalg.norm(u))
+    if mode == "continuous":
+        return (u / max(norm, 1.0)).astype(np.float32)
+    if norm < 0.5:
+        return HOLD_ACTION
+    return int(np.argmax(DISCRETE_VELOCITIES[:12] @ (u / norm)))
+
+
+ControllerFactory = Callable[..., Controller]
+_REGISTRY: dict[str, ControllerFactory] = {}
+C = TypeVar("C", bound=type[Controller])
+
+
+def register(name: str) -> Callable[[C], C]:
+    """Class decorator: make the controller available as ``make(name, config)``."""
+
+    def wrap(cls: C) -> C:
+        cls.name = name
+        _REGISTRY[name] = cls
+        return cls
+
+    return wrap
+
+
+def register_factory(name: str, factory: ControllerFactory) -> None:
+    """Register a factory ``factory(config, seed=None, **kwargs) -> Controller``."""
+    _REGISTRY[name] = factory
+
+
+def available() -> list[str]:
+    """Names of the registered controllers."""
+    _load_builtin()
+    return sorted(_REGISTRY)
+
+
+def make(name: str, config: ScenarioConfig, seed: int | None = None, **kwargs: Any) -> Controller:
+    """The controller ``name`` for ``config``; an unknown name is a ValueError."""
+    _load_builtin()
+    if name not in _REGISTRY:
+        raise ValueError(f"unknown controller {name!r}; available: {', '.join(sorted(_REGISTRY))}")
+    return _REGISTRY[name](config, seed=seed, **kwargs)
+
+
+def _load_builtin() -> None:
+    import importlib
+
+    for module in ("baselines.simple", "baselines.greedy", "baselines.mpc", "baselines.learned"):
+        try:
+            importlib.import_module(module)
+        except ModuleNotFoundError as err:
+            if err.name != module:
+                raise

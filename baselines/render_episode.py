@@ -1,0 +1,59 @@
+"""Render one episode of a controller to a GIF (every step) or a PNG strip (a few frames)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from PIL import Image
+
+from baselines.base import make
+from multiseek.config import ScenarioConfig
+from multiseek.env import MultiSeekEnv
+
+
+def scenario(target: str, n_seekers: int = 1, **kwargs: Any) -> ScenarioConfig:
+    """The config of a named target (a scripted motion, or ``evasive``: the shipped model)."""
+    if target == "evasive":
+        return ScenarioConfig(n_seekers=n_seekers, learned_target=True, **kwargs)
+    return ScenarioConfig(n_seekers=n_seekers, target_motion=target, **kwargs)
+
+
+def target_policies(env: MultiSeekEnv, target: str) -> dict[str, Any]:
+    if target != "evasive":
+        return {}
+    from baselines.learned import load_evasive_target
+
+    policy = load_evasive_target(env.config)
+    return dict.fromkeys(env.targets, policy)
+
+
+def render_episode(
+    controller: str,
+    target: str,
+    seed: int,
+    out: Path,
+    n_seekers: int = 1,
+    frames: int = 6,
+) -> dict[str, Any]:
+    """Play one episode and write it; returns the frame count and the episode metrics."""
+    from baselines.rollout import rollout
+
+    config = scenario(target, n_seekers)
+    env = MultiSeekEnv(render_mode="rgb_array", config=config)
+    ctl = make(controller, config, seed=seed)
+    policies: dict[str, Any] = dict.fromkeys(env.seekers, ctl)
+    policies.update(target_policies(env, target))
+    shots: list[np.ndarray] = []
+    episode = rollout(env, policies, seed=seed, on_step=lambda e: shots.append(e.render()))
+    if out.suffix.lower() == ".gif":
+        images = [Image.fromarray(f) for f in shots]
+        images[0].save(out, save_all=True, append_images=images[1:], duration=150, loop=0)
+        count = len(images)
+    else:
+        pick = np.linspace(0, len(shots) - 1, max(frames, 1)).round().astype(int)
+        strip = np.concatenate([shots[i] for i in pick], axis=1)
+        Image.fromarray(strip).save(out)
+        count = len(pick)
+    return {"frames": count, "metrics": episode.metrics}

@@ -1,0 +1,74 @@
+"""Run controllers through whole episodes of the PettingZoo env (the loop every tool shares)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from multiseek.env import MultiSeekEnv
+from multiseek.wrappers import Policy
+
+
+@dataclass
+class Episode:
+    """What one episode produced: the metrics of SPEC 4, the per-decision times (ms) and,
+    when recorded, the per-step true and believed states."""
+
+    metrics: dict[str, Any]
+    decision_ms: list[float] = field(default_factory=list)
+    seekers: list[np.ndarray] = field(default_factory=list)  # each (S, 3)
+    targets: list[np.ndarray] = field(default_factory=list)  # each (T, 4)
+    estimates: list[np.ndarray] = field(default_factory=list)  # each (T, 4)
+    measurements: list[np.ndarray] = field(default_factory=list)  # each (S, T)
+
+
+def rollout(
+    env: MultiSeekEnv,
+    policies: Mapping[str, Policy],
+    seed: int | None = None,
+    options: dict[str, Any] | None = None,
+    record: bool = False,
+    on_step: Callable[[MultiSeekEnv], None] | None = None,
+) -> Episode:
+    """Play one episode from ``reset(seed)``; ``policies`` maps every agent to a policy
+    ``(observation, view) -> action``. Controllers with ``reset(seed)`` are re-seeded."""
+    missing = [a for a in env.possible_agents if a not in policies]
+    if missing:
+        raise ValueError(f"no policy for agents {missing}")
+    for p in {id(p): p for p in policies.values()}.values():
+        reset = getattr(p, "reset", None)
+        if callable(reset):
+            reset(seed)
+    obs, infos = env.reset(seed=seed, options=options)
+    episode = Episode(metrics={})
+    sim = env.simulator
+
+    def snapshot() -> None:
+        if record:
+            episode.seekers.append(sim.state.seekers[0].copy())
+            episode.targets.append(sim.state.targets[0].copy())
+            episode.estimates.append(sim.belief.estimate()[0].copy())
+
+    snapshot()
+    if on_step is not None:
+        on_step(env)
+    while env.agents:
+        actions = {}
+        for agent in env.agents:
+            view = env.belief_view(agent)
+            t0 = time.perf_counter()
+            actions[agent] = policies[agent](obs[agent], view)
+            if agent in env.seekers:
+                episode.decision_ms.append(1e3 * (time.perf_counter() - t0))
+        obs, _, _, _, infos = env.step(actions)
+        snapshot()
+        if record:
+            episode.measurements.append(sim.measurements[0].copy())
+        if on_step is not None:
+            on_step(env)
+    episode.metrics = infos[env.possible_agents[0]]["episode"]
+    return episode

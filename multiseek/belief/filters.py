@@ -1,0 +1,117 @@
+"""Standalone filters, driven as filterpy's are: ``predict(dt)``, ``update(z, seeker_poses)``.
+
+``ParticleFilter`` is the batched ``ParticleBelief`` at ``B = 1``, ``T = 1`` with its own seeded
+generator (no filtering logic of its own); ``BearingEKF`` (in ``multiseek.belief.ekf``) is its
+Gaussian counterpart. State ``[n, e, vn, ve]`` (metres in ``[0, area_size]``, m/s); seeker poses
+``(S, 3)`` ``[n, e, h]`` (metres, heading radians east of north); bearing readings ``z (S,)``
+relative to each seeker's heading, radians.
+
+Seeds: ``ParticleFilter(seed=s)`` draws from ``numpy.random.default_rng(s)`` exactly as the
+Simulator's belief of an environment whose ``belief_seeds[b]`` is ``s`` does (initialise, then
+per step predict, update, resample), so that a replayed log reproduces an env's estimates.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from multiseek.belief import grid
+from multiseek.belief.ekf import _config, check_dt, check_measurements
+from multiseek.belief.particle import ParticleBelief
+from multiseek.config import ScenarioConfig
+from multiseek.world.sensors import Sensor, make_sensor
+
+
+class ParticleFilter:
+    """The SPEC 3 particle filter for one target, standalone.
+
+    Keyword parameters override the matching ``config`` fields (``n_particles``, ``area_size``
+    m, ``bearing_sigma_deg``, ``position_noise`` m and ``velocity_noise`` m/s per step,
+    ``prior_velocity`` m/s, ``resampler``). ``seed`` (or ``rng``) fixes every draw.
+    """
+
+    def __init__(
+        self,
+        n_particles: int | None = None,
+        area_size: float | None = None,
+        bearing_sigma_deg: float | None = None,
+        position_noise: float | None = None,
+        velocity_noise: float | None = None,
+        prior_velocity: float | None = None,
+        resampler: str | None = None,
+        seed: int | None = None,
+        config: ScenarioConfig | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        cfg = _config(
+            config,
+            n_particles=n_particles,
+            area_size=area_size,
+            bearing_sigma_deg=bearing_sigma_deg,
+            position_noise=position_noise,
+            velocity_noise=velocity_noise,
+            prior_velocity=prior_velocity,
+            resampler=resampler,
+        )
+        self.config = cfg.replace(n_targets=1) if cfg.n_targets != 1 else cfg
+        if rng is not None and seed is not None:
+            raise ValueError("give ParticleFilter a seed or an rng, not both")
+        self.rng = rng if rng is not None else np.random.default_rng(seed)
+        self.sensor: Sensor = make_sensor(self.config)
+        self.belief = ParticleBelief(self.config, 1)
+        self.belief.initialize([self.rng])
+        self.resets = 0
+
+    def predict(self, dt: float = 1.0) -> None:
+        """Propagate the particles by ``dt`` seconds (the belief's motion model)."""
+        self.belief.predict([self.rng], check_dt(dt))
+
+    def update(self, z: Any, seeker_poses: Any, sensor: Sensor | None = None) -> bool:
+        """Weight by readings ``z (S,)`` from ``seeker_poses (S, 3)`` and resample. ``sensor``
+        defaults to the config's (bearing: radians relative to the heading; fov: 0 or 1).
+        Returns True when the filter re-initialised from the prior (an impossible reading)."""
+        zz, poses = check_measurements(z, seeker_poses)
+        sensor = self.sensor if sensor is None else sensor
+        flags = self.belief.update([self.rng], zz.reshape(1, -1, 1), poses[None], sensor)
+        self.belief.resample([self.rng])
+        reset = bool(flags[0, 0])
+        self.resets += int(reset)
+        return reset
+
+    @property
+    def estimate(self) -> NDArray[np.float64]:
+        """Weighted mean ``(4,)`` ``[n, e, vn, ve]``."""
+        return self.belief.estimate()[0, 0].copy()
+
+    @property
+    def x(self) -> NDArray[np.float64]:
+        """Alias of ``estimate`` (filterpy's name)."""
+        return self.estimate
+
+    @property
+    def cov(self) -> NDArray[np.float64]:
+        """Weighted covariance ``(4, 4)``."""
+        return self.belief.covariance()[0, 0].copy()
+
+    def entropy(self) -> float:
+        """Entropy (nats) of the particles binned on the ``entropy_bins`` grid."""
+        return float(self.belief.entropy()[0, 0])
+
+    @property
+    def particles(self) -> NDArray[np.float32]:
+        """Particles ``(N, 4)`` (a copy)."""
+        return self.belief.particles[0, 0].copy()
+
+    @property
+    def weights(self) -> NDArray[np.float64]:
+        """Normalised weights ``(N,)`` (a copy)."""
+        return np.broadcast_to(self.belief.weights[0, 0], (self.config.n_particles,)).copy()
+
+    def image(self) -> NDArray[np.float32]:
+        """The belief image ``(bins, bins)`` in ``[0, 1]``."""
+        c = self.config
+        w = None if self.belief.uniform_weights else self.belief.weights[0]
+        return grid.belief_image(self.belief.particles[0], w, c.area_size, c.entropy_bins)[0]

@@ -1,0 +1,223 @@
+"""The posterior Cramér-Rao bound (PCRB) of the target state along a flown seeker path.
+
+Tichavský, Muravchik and Nehorai's recursion for the information matrix ``J_k`` of the target
+state ``x = [n, e, vn, ve]`` (metres, m/s), with additive Gaussian process noise and a bearing
+sensor:
+
+    J_{k+1} = (Q + F J_k^-1 F^T)^-1 + sum_i H_i^T R^-1 H_i,
+
+``F`` the constant-velocity transition over ``dt``, ``Q`` the particle filter's process noise
+per step, ``H_i = d beta_i / d x`` the Jacobian (per metre) of the bearing ``beta_i =
+atan2(e - se_i, n - sn_i)`` (radians east of north) of seeker ``i`` at the target, and
+``R = sigma^2`` (radians^2). ``J_k^-1`` bounds the mean squared error matrix of any estimator
+of ``x_k`` from the readings of steps ``1..k``. Index ``k`` of the inputs is step ``k + 1``: the
+seekers ``(K, S, 3)`` and targets ``(K, 4)`` after the motion of that step, when its readings are
+taken (the simulator's and the metrics' convention); ``J_0`` is the prior, before step 1.
+
+Assumptions, stated so that the figures can be judged:
+
+- Prior ``J_0`` (SPEC 3): the uniform prior replaced by the Gaussian of the same covariance,
+  ``area^2 / 12`` per position axis and ``(2 v_max)^2 / 12`` per velocity axis. A uniform density
+  has no regular Fisher information; the Gaussian with its covariance is the usual stand-in, and
+  its information (``~4e-3`` per m^2) is forgotten after the first readings.
+- Motion model: the filter's, not the true target's: ``pos += vel dt + N(0, position_noise^2)``,
+  ``vel += N(0, velocity_noise^2)`` per step. The filter adds its position noise independently
+  of the velocity integration, so ``Q = diag(qp, qp, qv, qv)`` per step (not the
+  continuous-white-acceleration ``Q``), and it does not scale with ``dt``. The filter's velocity
+  clipping and wall reflection are ignored (they only matter near the prior's edges). With
+  ``motion_model="manoeuvre"`` the velocity noise is the mixture's variance, a Gaussian
+  approximation of a non-Gaussian noise (there the figure is an approximation, not a bound).
+- Sensor: the bearing noise is Gaussian without wrap (its 5 deg are far from ``pi``), one
+  reading per seeker per step; the seekers' headings do not matter (the heading is known and
+  subtracted).
+- Along a flown episode the Jacobians are taken at the true target positions (the bound along
+  the true trajectory). The patrol target flies at constant velocity, a trajectory of the
+  filter's model with the noise realised as zero, so the two are consistent; the bound is then
+  the one the filter's own model implies for that path.
+- Figures: ``position_bound`` is the root of the trace of the position block (metres), a bound on
+  the root mean squared position error. The metrics' tracking error is a mean *norm*, which for
+  Gaussian errors is ``0.80 .. 0.89`` of the root mean square (``sqrt(pi / 4)`` for isotropic
+  errors), so an efficient filter reads an ``efficiency`` (tracking error / bound) near 0.9, not 1.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from multiseek.config import ScenarioConfig
+from multiseek.world.sensors import BearingSensor
+
+FloatArray = NDArray[np.float64]
+
+
+# --------------------------------------------------------------------------- model matrices
+def transition_matrix(config: ScenarioConfig) -> FloatArray:
+    """Constant-velocity transition ``F (4, 4)`` over ``dt`` for ``[n, e, vn, ve]``."""
+    f = np.eye(4)
+    f[0, 2] = f[1, 3] = config.dt
+    return f
+
+
+def process_noise(config: ScenarioConfig) -> FloatArray:
+    """The particle filter's process noise ``Q (4, 4)`` per step: ``position_noise^2`` m^2 per
+    position axis and the velocity noise variance (m/s)^2 per velocity axis, diagonal."""
+    qv = config.velocity_noise**2
+    if config.motion_model == "manoeuvre":
+        f = config.manoeuvre_fraction
+        qv = (1 - f) * config.velocity_noise**2 + f * config.manoeuvre_velocity_noise**2
+    return np.diag([config.position_noise**2] * 2 + [qv] * 2)
+
+
+def prior_information(config: ScenarioConfig) -> FloatArray:
+    """``J_0 (4, 4)``: the inverse covariance of the uniform prior of SPEC 3 (positions over the
+    area: ``area^2 / 12`` m^2; velocities in ``[-v, v]``: ``(2 v)^2 / 12`` (m/s)^2)."""
+    pos_var = config.area_size**2 / 12.0
+    vel_var = (2.0 * config.prior_velocity) ** 2 / 12.0
+    return np.diag([1.0 / pos_var] * 2 + [1.0 / vel_var] * 2)
+
+
+def measurement_information(seekers: ArrayLike, targets: ArrayLike, sigma: float) -> FloatArray:
+    """``sum_i H_i^T R^-1 H_i``: ``(..., 4, 4)`` per m^2 for seekers ``(..., S, 3)`` (or
+    ``(..., S, 2)``) and targets ``(..., 4)`` (or ``(..., 2)``), bearing noise ``sigma`` radians."""
+    s = np.asarray(seekers, dtype=np.float64)
+    t = np.asarray(targets, dtype=np.float64)
+    h = BearingSensor(sigma).jacobian(s, t[..., None, :])  # (..., S, 2)
+    pos = np.einsum("...si,...sj->...ij", h, h) / sigma**2
+    out = np.zeros((*pos.shape[:-2], 4, 4))
+    out[..., :2, :2] = pos
+    return out
+
+
+# --------------------------------------------------------------------------- the recursion
+def _batched(
+    seeker_poses: ArrayLike, target_states: ArrayLike
+) -> tuple[FloatArray, FloatArray, bool]:
+    s = np.asarray(seeker_poses, dtype=np.float64)
+    t = np.asarray(target_states, dtype=np.float64)
+    single = t.ndim == 2
+    if single:
+        s, t = s[None], t[None]
+    if s.ndim != 4 or t.ndim != 3 or s.shape[:2] != t.shape[:2] or s.shape[-1] < 2:
+        raise ValueError(
+            "pcrb expects seeker_poses (B, K, S, 3) and target_states (B, K, 4) "
+            f"(or without B), got {s.shape} and {t.shape}"
+        )
+    if t.shape[-1] < 2:
+        raise ValueError(f"target_states need [n, e, ...], got shape {t.shape}")
+    return s, t, single
+
+
+def _symmetric(m: FloatArray) -> FloatArray:
+    return 0.5 * (m + np.swapaxes(m, -1, -2))
+
+
+def pcrb(
+    seeker_poses: ArrayLike,
+    target_states: ArrayLike,
+    config: ScenarioConfig,
+    *,
+    q: ArrayLike | None = None,
+    j0: ArrayLike | None = None,
+    sigma: float | None = None,
+) -> FloatArray:
+    """Bound covariances ``J_k^-1``: ``(B, K, 4, 4)`` (or ``(K, 4, 4)`` for unbatched input).
+
+    ``seeker_poses (B, K, S, 3)`` ``[n, e, h]`` and ``target_states (B, K, 4)`` ``[n, e, vn, ve]``
+    are the states of steps ``1..K`` (metres, radians east of north). ``q`` (process noise per
+    step, ``(4, 4)``, may be zero), ``j0`` (prior information, ``(4, 4)``) and ``sigma`` (bearing
+    noise, radians) default to the config's filter model and prior.
+    """
+    s, t, single = _batched(seeker_poses, target_states)
+    f = transition_matrix(config)
+    qm = process_noise(config) if q is None else np.asarray(q, dtype=np.float64)
+    jm = prior_information(config) if j0 is None else np.asarray(j0, dtype=np.float64)
+    sig = config.bearing_sigma if sigma is None else float(sigma)
+    if qm.shape != (4, 4) or jm.shape != (4, 4):
+        raise ValueError(f"q and j0 must be (4, 4), got {qm.shape} and {jm.shape}")
+    b, k = t.shape[:2]
+    info = measurement_information(s[..., :2], t[..., :2], sig)  # (B, K, 4, 4)
+    out = np.empty((b, k, 4, 4))
+    cov = np.broadcast_to(np.linalg.inv(jm), (b, 4, 4))
+    for step in range(k):
+        predicted = f @ cov @ f.T + qm  # (Q + F J^-1 F^T)
+        j = np.linalg.inv(predicted) + info[:, step]
+        cov = _symmetric(np.linalg.inv(_symmetric(j)))
+        out[:, step] = cov
+    return out[0] if single else out
+
+
+def position_bound(
+    seeker_poses: ArrayLike, target_states: ArrayLike, config: ScenarioConfig, **kwargs: object
+) -> FloatArray:
+    """``sqrt(trace)`` of the position block of the bound: ``(B, K)`` (or ``(K,)``) metres, a
+    lower bound on the root mean squared position error at each step. Keywords as ``pcrb``."""
+    cov = pcrb(seeker_poses, target_states, config, **kwargs)  # type: ignore[arg-type]
+    return np.sqrt(cov[..., 0, 0] + cov[..., 1, 1])
+
+
+def settled_mean(per_step: ArrayLike, settle_steps: int) -> FloatArray:
+    """Mean over steps ``settle_steps + 1 ..`` of ``(..., K)`` (the last step when ``K`` is not
+    longer than ``settle_steps``, as the metrics do)."""
+    x = np.asarray(per_step, dtype=np.float64)
+    steps = x.shape[-1]
+    return x[..., settle_steps:].mean(axis=-1) if steps > settle_steps else x[..., -1]
+
+
+def bound_settled(
+    seeker_poses: ArrayLike, target_states: ArrayLike, config: ScenarioConfig, **kwargs: object
+) -> FloatArray | float:
+    """The position bound averaged over steps ``settle_steps + 1 .. K`` (26-100 by default):
+    ``(B,)`` metres, or a float for unbatched input. Keywords as ``pcrb``."""
+    out = settled_mean(
+        position_bound(seeker_poses, target_states, config, **kwargs), config.settle_steps
+    )
+    return float(out) if out.ndim == 0 else out
+
+
+def episode_bound_settled(seekers: ArrayLike, targets: ArrayLike, config: ScenarioConfig) -> float:
+    """The settled bound of one recorded episode, metres: seekers ``(K, S, 3)`` and true targets
+    ``(K, T, 4)`` of steps ``1..K``; the per-target settled bounds averaged over targets (as
+    ``tracking_error_settled`` averages the error over targets)."""
+    s = np.asarray(seekers, dtype=np.float64)
+    t = np.asarray(targets, dtype=np.float64)
+    if s.ndim != 3 or t.ndim != 3 or s.shape[0] != t.shape[0]:
+        raise ValueError(
+            f"episode_bound_settled expects seekers (K, S, 3) and targets (K, T, 4), "
+            f"got {s.shape} and {t.shape}"
+        )
+    n_targets = t.shape[1]
+    s_b = np.broadcast_to(s[None], (n_targets, *s.shape))
+    t_b = np.moveaxis(t, 1, 0)  # (T, K, 4)
+    return float(np.mean(bound_settled(s_b, t_b, config)))
+
+
+def episode_position_bound(
+    seekers: ArrayLike, targets: ArrayLike, config: ScenarioConfig
+) -> FloatArray:
+    """Per-step position bound of one recorded episode averaged over targets: ``(K,)`` metres
+    for seekers ``(K, S, 3)`` and true targets ``(K, T, 4)``."""
+    s = np.asarray(seekers, dtype=np.float64)
+    t = np.asarray(targets, dtype=np.float64)
+    s_b = np.broadcast_to(s[None], (t.shape[1], *s.shape))
+    return position_bound(s_b, np.moveaxis(t, 1, 0), config).mean(axis=0)
+
+
+# --------------------------------------------------------------------------- closed form
+def triangulation_covariance(
+    seekers: ArrayLike, target: ArrayLike, sigma: float, readings: int = 1
+) -> FloatArray:
+    """Closed-form triangulation covariance ``(2, 2)`` m^2 of a fixed point ``target [n, e]``
+    from ``readings`` bearings per seeker of static seekers ``(S, 2+)`` (noise ``sigma`` rad).
+
+    Each reading constrains the point across its line of sight: information ``u u^T /
+    (sigma r)^2`` with ``r`` the range and ``u`` the unit vector normal to the line of sight;
+    the covariance is the inverse of their sum. For two seekers at right angles it is
+    ``sigma^2 (r_1^2 u_1 u_1^T + r_2^2 u_2 u_2^T) / readings``."""
+    s = np.asarray(seekers, dtype=np.float64)[:, :2]
+    p = np.asarray(target, dtype=np.float64)[:2]
+    d = p[None] - s  # line of sight (dn, de)
+    r = np.linalg.norm(d, axis=-1)
+    normal = np.stack([-d[:, 1], d[:, 0]], axis=-1) / r[:, None]
+    info = readings * np.einsum("s,si,sj->ij", 1.0 / (sigma * r) ** 2, normal, normal)
+    return np.linalg.inv(info)

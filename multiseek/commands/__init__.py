@@ -1,0 +1,1 @@
+"""Subcommands of the ``multiseek`` command line, one module each."""

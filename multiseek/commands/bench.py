@@ -1,0 +1,28 @@
+"""``multiseek bench``: simulator throughput (SPEC 7)."""
+
+from __future__ import annotations
+
+import argparse
+
+from multiseek import benchmark
+from multiseek.commands.common import positive_int, print_table, writable_path, write_json
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("bench", help="measure steps per second of the env and the batched core")
+    p.add_argument("--batch-size", type=positive_int, default=256)
+    p.add_argument("--episodes", type=positive_int, default=20, help="episodes of the single env")
+    p.add_argument("--json", metavar="PATH")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    out = writable_path(args.json, "--json")
+    result = benchmark.run(batch_size=args.batch_size, episodes=args.episodes)
+    print_table(
+        "multiseek bench",
+        ["figure", "value"],
+        [(k, v) for k, v in result.items()],
+    )
+    write_json(out, result)
+    return 0

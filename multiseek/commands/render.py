@@ -1,0 +1,39 @@
+"""``multiseek render``: one episode of a controller, as a GIF or a PNG strip of frames."""
+
+from __future__ import annotations
+
+import argparse
+
+from multiseek.commands.common import writable_path
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    from multiseek.config import TARGET_MOTIONS
+
+    p = sub.add_parser("render", help="render an episode of a controller to a GIF or PNG")
+    p.add_argument("--controller", default="circle")
+    p.add_argument("--target", default="patrol", choices=[*TARGET_MOTIONS, "evasive"])
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--n-seekers", type=int, default=1)
+    p.add_argument("--frames", type=int, default=6, help="frames in a PNG strip")
+    p.add_argument("--out", required=True, help="FILE.gif or FILE.png")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from baselines.render_episode import render_episode
+
+    out = writable_path(args.out, "--out")
+    assert out is not None
+    if out.suffix.lower() not in (".gif", ".png"):
+        raise ValueError(f"--out must end in .gif or .png, got {args.out!r}")
+    info = render_episode(
+        controller=args.controller,
+        target=args.target,
+        seed=args.seed,
+        n_seekers=args.n_seekers,
+        out=out,
+        frames=args.frames,
+    )
+    print(f"wrote {out} ({info['frames']} frames); episode: {info['metrics']}")
+    return 0
