@@ -389,10 +389,9 @@ class EKFBelief:
     ) -> NDArray[np.bool_]:
         """Fuse readings ``z (B, S, T)`` from seekers ``(B, S, 3)``; a non-finite reading is
         skipped. Returns the ``(B, T)`` flags of filters re-initialised after a divergence."""
-        if getattr(sensor, "name", None) != "bearing":
-            raise ValueError(
-                f"EKFBelief supports only the bearing sensor, got {getattr(sensor, 'name', sensor)!r}"
-            )
+        name = getattr(sensor, "name", sensor)
+        if name != "bearing":
+            raise ValueError(f"EKFBelief supports only the bearing sensor, got {name!r}")
         z = np.asarray(z, dtype=np.float64)
         seekers = np.asarray(seekers, dtype=np.float64)
         b, t = self.batch_size, self.config.n_targets
@@ -503,4 +502,4 @@ def _cholesky(cov: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.linalg.cholesky(cov)
     except np.linalg.LinAlgError:
         vals, vecs = np.linalg.eigh(0.5 * (cov + np.swapaxes(cov, -1, -2)))
-        return vecs * np.sqrt(np.maximum(vals, 0.0))[..., None, :]
+        return np.asarray(vecs * np.sqrt(np.maximum(vals, 0.0))[..., None, :], dtype=np.float64)
