@@ -499,7 +499,7 @@ def _cholesky(cov: NDArray[np.float64]) -> NDArray[np.float64]:
     """Lower Cholesky factors of ``(..., 4, 4)`` covariances (eigen fallback when one is only
     semi-definite)."""
     try:
-        return np.linalg.cholesky(cov)
+        return np.asarray(np.linalg.cholesky(cov), dtype=np.float64)
     except np.linalg.LinAlgError:
         vals, vecs = np.linalg.eigh(0.5 * (cov + np.swapaxes(cov, -1, -2)))
         return np.asarray(vecs * np.sqrt(np.maximum(vals, 0.0))[..., None, :], dtype=np.float64)
