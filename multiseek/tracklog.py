@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import csv
 import io
+import itertools
 import json
 import math
 from collections.abc import Iterator, Sequence
@@ -88,7 +89,7 @@ class BearingLog:
         if len(self) == 0:
             return
         starts = np.concatenate([[0], np.nonzero(np.diff(self.time) != 0)[0] + 1, [len(self)]])
-        for a, b in zip(starts[:-1], starts[1:], strict=True):
+        for a, b in itertools.pairwise(starts):
             yield float(self.time[a]), np.arange(a, b)
 
     @property
@@ -172,7 +173,7 @@ def _parse(text: str, name: str) -> BearingLog:
         )
     has_truth = all(truth)
     has_seeker = SEEKER_COLUMN in seen
-    col = {c: i for i, c in enumerate(header)}
+    index = {c: i for i, c in enumerate(header)}
     times: list[float] = []
     seekers: list[int] = []
     poses: list[tuple[float, float, float]] = []
@@ -188,7 +189,7 @@ def _parse(text: str, name: str) -> BearingLog:
         row += 1
         if len(fields) != len(header):
             raise _fail(name, row, line, f"expected {len(header)} fields, got {len(fields)}")
-        values = {c: fields[i].strip() for c, i in col.items()}
+        values = {c: fields[i].strip() for c, i in index.items()}
         t = _number(name, row, line, "time", values["time"])
         if times and t < times[-1]:
             raise _fail(name, row, line, f"time {t:g} goes backwards (previous row {times[-1]:g})")
