@@ -1,0 +1,60 @@
+"""``multiseek track LOG.csv``: replay a recorded bearing log through a filter (SPEC 7)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("track", help="replay a bearing log (CSV) through the PF or the EKF")
+    p.add_argument("log", metavar="LOG.csv", help="time, seeker_n, seeker_e, heading_deg, ...")
+    p.add_argument("--filter", default="particle", choices=("particle", "ekf"))
+    p.add_argument(
+        "--seed", type=int, default=None, help="particle filter seed (default: the log's)"
+    )
+    p.add_argument("--area-size", type=float, default=None, help="metres (default: the log's)")
+    p.add_argument("--out", metavar="EST.csv", help="write the per-step estimates")
+    p.add_argument("--plot", metavar="PATH", help="PNG of the track")
+    p.add_argument("--json", metavar="PATH", help="write the summary as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from multiseek.commands.common import print_table, writable_path, write_json
+    from multiseek.config import ScenarioConfig
+    from multiseek.tracklog import plot_track, read_log, replay, write_estimates
+
+    out = writable_path(args.out, "--out")
+    plot = writable_path(args.plot, "--plot")
+    json_path = writable_path(args.json, "--json")
+    log = read_log(args.log)
+    config = log.config or ScenarioConfig()
+    if args.area_size is not None:
+        config = config.replace(area_size=args.area_size)
+    est = replay(log, filter=args.filter, seed=args.seed, config=config)
+    summary = est.summary()
+    summary["seed"] = est.seed
+    summary["readings"] = len(log)
+    print_table(f"multiseek track {args.log}", ["figure", "value"], list(summary.items()))
+    every = max(len(est.time) // 10, 1)
+    std = est.std
+    err = est.error
+    rows: list[list[float | None]] = []
+    for k in [*range(0, len(est.time), every), len(est.time) - 1][:12]:
+        row: list[float | None] = [float(est.time[k]), *map(float, est.state[k])]
+        row += [float(std[k, 0]), float(std[k, 1])]
+        row.append(None if err is None else float(err[k]))
+        rows.append(row)
+    print_table(
+        "estimates (m, m/s)",
+        ["time", "n", "e", "vn", "ve", "std_n", "std_e", "error"],
+        rows,
+    )
+    if out is not None:
+        write_estimates(out, est)
+        print(f"wrote {out}")
+    if plot is not None:
+        plot_track(log, est, plot, area_size=config.area_size)
+        print(f"wrote {plot}")
+    write_json(json_path, summary)
+    return 0
