@@ -199,7 +199,7 @@ class ParticleBelief:
             else:
                 d = (
                     self.state[:2].astype(np.float64)
-                    - self.estimate()[None, :, :, :2].transpose(3, 0, 1)[..., None]
+                    - self.estimate()[..., :2].transpose(2, 0, 1)[..., None]
                 )
                 var = np.einsum("btn,kbtn->btk", w, d * d)
             self._cached["spread"] = np.sqrt(var)

@@ -1,0 +1,145 @@
+"""Physics with known answers (SPEC 1-2)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import multiseek
+from multiseek.config import ScenarioConfig
+from multiseek.world.dynamics import initial_targets, move_seekers
+from multiseek.world.sensors import BearingSensor
+
+SIGMA = math.radians(5.0)
+
+
+def _bearings(seeker: list[float], target: list[float], draws: int = 2000) -> np.ndarray:
+    sensor = BearingSensor(SIGMA)
+    rng = np.random.default_rng(0)
+    seekers = np.array([[seeker]])
+    targets = np.array([[target]])
+    return np.array([sensor.sample(rng, seekers, targets)[0, 0, 0] for _ in range(draws)])
+
+
+def test_target_due_east_reads_90_degrees() -> None:
+    z = _bearings([100, 100, 0.0], [100, 150, 0, 0])
+    assert np.degrees(np.median(z)) == pytest.approx(90.0, abs=0.5)
+    assert np.degrees(np.std(z)) == pytest.approx(5.0, rel=0.1)
+
+
+def test_bearing_is_relative_to_heading() -> None:
+    z = _bearings([100, 100, math.pi / 2], [100, 150, 0, 0])  # heading east, target east
+    wrapped = np.degrees(np.angle(np.exp(1j * z)))
+    assert np.median(wrapped) == pytest.approx(0.0, abs=0.5)
+
+
+def test_target_due_north_reads_near_0_or_360() -> None:
+    z = np.degrees(_bearings([100, 100, 0.0], [150, 100, 0, 0]))
+    assert np.all((z < 30) | (z > 330))
+    assert np.any(z < 5) and np.any(z > 355)  # both sides of the wrap occur
+    assert np.all((z >= 0) & (z < 360))
+
+
+def test_filter_is_not_hurt_by_the_wrap() -> None:
+    """Two seekers see a stationary target due north of one of them: readings straddle 0/360."""
+    errors = []
+    for seed in range(5):
+        env = multiseek.parallel_env(n_seekers=2, target_motion="stationary")
+        env.reset(
+            seed=seed,
+            options={"seekers": [[60, 100, 0.0], [100, 60, 0.0]], "targets": [[100, 100, 0, 0]]},
+        )
+        for _ in range(10):
+            _, _, _, _, infos = env.step({"seeker_0": 12, "seeker_1": 12})
+        errors.append(infos["seeker_0"]["tracking_error"])
+    assert np.median(errors) < 5.0
+
+
+def test_seeker_moves_5_m_per_step_and_holds_on_12() -> None:
+    env = multiseek.parallel_env()
+    env.reset(seed=0)
+    start = env.simulator.state.seekers[0, 0].copy()
+    env.step({"seeker_0": 3})  # heading 90 deg: due east
+    moved = env.simulator.state.seekers[0, 0]
+    assert moved[0] == pytest.approx(start[0], abs=1e-9)
+    assert moved[1] - start[1] == pytest.approx(5.0)
+    assert moved[2] == pytest.approx(math.pi / 2)
+    env.step({"seeker_0": 12})
+    held = env.simulator.state.seekers[0, 0]
+    np.testing.assert_allclose(held, moved)  # position and heading kept
+
+
+def test_each_discrete_heading() -> None:
+    cfg = ScenarioConfig()
+    for k in range(12):
+        u = np.array([[[math.cos(math.radians(30 * k)), math.sin(math.radians(30 * k))]]])
+        out = move_seekers(np.array([[[100.0, 100.0, 0.0]]]), u, cfg)[0, 0]
+        assert np.hypot(out[0] - 100, out[1] - 100) == pytest.approx(5.0)
+        assert math.degrees(out[2]) == pytest.approx(30 * k, abs=1e-9)
+
+
+def test_continuous_velocity_is_norm_clipped() -> None:
+    env = multiseek.parallel_env(action_mode="continuous")
+    env.reset(seed=0)
+    env.step({"seeker_0": np.array([1.0, 1.0], np.float32)})
+    s = env.simulator.state.seekers[0, 0]
+    assert np.hypot(s[0] - 100, s[1] - 100) == pytest.approx(5.0)
+    assert math.degrees(s[2]) == pytest.approx(45.0)
+
+
+def test_patrol_starts_on_inner_corner_and_moves_along_edge() -> None:
+    cfg = ScenarioConfig()
+    seen = set()
+    for seed in range(200):
+        targets, _ = initial_targets(np.random.default_rng(seed), cfg)
+        n, e, vn, ve = targets[0]
+        assert n in (10.0, 190.0) and e in (10.0, 190.0)
+        assert math.hypot(vn, ve) == pytest.approx(1.7)
+        assert (vn == 0) != (ve == 0)  # along one edge
+        # toward the adjacent corner (inward along the edge)
+        assert (vn > 0) == (n == 10.0) if vn else (ve > 0) == (e == 10.0)
+        seen.add((n, e, np.sign(vn), np.sign(ve)))
+    assert len(seen) == 8  # 4 corners x 2 edges
+    env = multiseek.parallel_env()
+    env.reset(seed=3)
+    before = env.simulator.state.targets[0, 0].copy()
+    env.step({"seeker_0": 12})
+    after = env.simulator.state.targets[0, 0]
+    assert np.hypot(*(after[:2] - before[:2])) == pytest.approx(1.7)
+
+
+def test_episode_truncates_after_100_steps() -> None:
+    env = multiseek.parallel_env()
+    env.reset(seed=0)
+    steps = 0
+    while env.agents:
+        _, _, terms, truncs, _ = env.step({"seeker_0": 12})
+        steps += 1
+        assert not any(terms.values())
+    assert steps == 100 and all(truncs.values())
+
+
+@pytest.mark.parametrize("motion", ["constant_velocity", "stationary", "waypoints", "flee"])
+def test_scripted_motions_stay_in_area_at_speed(motion: str) -> None:
+    env = multiseek.parallel_env(target_motion=motion)
+    env.reset(seed=5)
+    prev = env.simulator.state.targets[0, 0].copy()
+    while env.agents:
+        env.step({"seeker_0": int(np.random.default_rng(len(env.agents)).integers(13))})
+        t = env.simulator.state.targets[0, 0]
+        assert 0 <= t[0] <= 200 and 0 <= t[1] <= 200
+        step = float(np.hypot(*(t[:2] - prev[:2])))
+        assert step <= 1.7 + 1e-9
+        if motion == "stationary":
+            assert step == 0
+        prev = t.copy()
+
+
+def test_flee_moves_away_from_the_seeker() -> None:
+    env = multiseek.parallel_env(target_motion="flee")
+    env.reset(seed=0, options={"targets": [[100, 120, 0, 0]]})
+    env.step({"seeker_0": 12})
+    t = env.simulator.state.targets[0, 0]
+    assert t[1] == pytest.approx(121.7)  # seeker at (100, 100): due east is away
