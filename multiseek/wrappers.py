@@ -66,13 +66,14 @@ class _SingleAgentEnv(gym.Env[NDArray[np.float32], Any]):
             seed = int(self.np_random.integers(0, 2**31))
         self._seeded = True
         self._obs, infos = self.env.reset(seed=seed, options=options)
+        # embedded controllers with their own randomness are re-seeded from the env's seed
+        for policy in {id(p): p for p in self.policies.values()}.values():
+            reset = getattr(policy, "reset", None)
+            if callable(reset):
+                reset(int(self.np_random.integers(0, 2**31)))
         return self._obs[self.agent], infos[self.agent]
 
     def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
-        if self.env.agents:
-            for other, policy in self.policies.items():
-                if other not in self._obs:
-                    raise ValueError(f"no observation for {other!r}")
         actions = {a: p(self._obs[a], self.env.belief_view(a)) for a, p in self.policies.items()}
         actions[self.agent] = action
         self._obs, rewards, terms, truncs, infos = self.env.step(actions)
