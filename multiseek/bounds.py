@@ -108,8 +108,35 @@ def _batched(
     return s, t, single
 
 
-def _symmetric(m: FloatArray) -> FloatArray:
-    return 0.5 * (m + np.swapaxes(m, -1, -2))
+def _symmetric(m: NDArray[np.floating]) -> FloatArray:
+    return np.asarray(0.5 * (m + np.swapaxes(m, -1, -2)), dtype=np.float64)
+
+
+def _model(
+    config: ScenarioConfig, q: ArrayLike | None, j0: ArrayLike | None, sigma: float | None
+) -> tuple[FloatArray, FloatArray, FloatArray, float]:
+    f = transition_matrix(config)
+    qm = process_noise(config) if q is None else np.asarray(q, dtype=np.float64)
+    jm = prior_information(config) if j0 is None else np.asarray(j0, dtype=np.float64)
+    if qm.shape != (4, 4) or jm.shape != (4, 4):
+        raise ValueError(f"q and j0 must be (4, 4), got {qm.shape} and {jm.shape}")
+    sig = config.bearing_sigma if sigma is None else float(sigma)
+    if not (np.isfinite(sig) and sig > 0):
+        raise ValueError(f"sigma must be positive and finite, got {sig!r}")
+    return f, qm, jm, sig
+
+
+def _recursion(info: FloatArray, f: FloatArray, q: FloatArray, j0: FloatArray) -> FloatArray:
+    """``J_k^-1 (B, K, 4, 4)`` from the measurement information ``(B, K, 4, 4)`` of each step."""
+    b, k = info.shape[:2]
+    out = np.empty((b, k, 4, 4))
+    cov = np.broadcast_to(np.linalg.inv(j0), (b, 4, 4))
+    for step in range(k):
+        predicted = f @ cov @ f.T + q  # Q + F J_k^-1 F^T
+        j = np.linalg.inv(predicted) + info[:, step]
+        cov = _symmetric(np.linalg.inv(_symmetric(j)))
+        out[:, step] = cov
+    return out
 
 
 def pcrb(
@@ -121,30 +148,39 @@ def pcrb(
     j0: ArrayLike | None = None,
     sigma: float | None = None,
 ) -> FloatArray:
-    """Bound covariances ``J_k^-1``: ``(B, K, 4, 4)`` (or ``(K, 4, 4)`` for unbatched input).
+    """Bound covariances ``J_k^-1`` along each trajectory: ``(B, K, 4, 4)`` (or ``(K, 4, 4)`` for
+    unbatched input; m^2, m^2/s, (m/s)^2).
 
     ``seeker_poses (B, K, S, 3)`` ``[n, e, h]`` and ``target_states (B, K, 4)`` ``[n, e, vn, ve]``
     are the states of steps ``1..K`` (metres, radians east of north). ``q`` (process noise per
-    step, ``(4, 4)``, may be zero), ``j0`` (prior information, ``(4, 4)``) and ``sigma`` (bearing
-    noise, radians) default to the config's filter model and prior.
+    step, ``(4, 4)``, may be zero), ``j0`` (prior information, ``(4, 4)``, invertible) and
+    ``sigma`` (bearing noise, radians) default to the config's filter model and prior.
     """
     s, t, single = _batched(seeker_poses, target_states)
-    f = transition_matrix(config)
-    qm = process_noise(config) if q is None else np.asarray(q, dtype=np.float64)
-    jm = prior_information(config) if j0 is None else np.asarray(j0, dtype=np.float64)
-    sig = config.bearing_sigma if sigma is None else float(sigma)
-    if qm.shape != (4, 4) or jm.shape != (4, 4):
-        raise ValueError(f"q and j0 must be (4, 4), got {qm.shape} and {jm.shape}")
-    b, k = t.shape[:2]
-    info = measurement_information(s[..., :2], t[..., :2], sig)  # (B, K, 4, 4)
-    out = np.empty((b, k, 4, 4))
-    cov = np.broadcast_to(np.linalg.inv(jm), (b, 4, 4))
-    for step in range(k):
-        predicted = f @ cov @ f.T + qm  # (Q + F J^-1 F^T)
-        j = np.linalg.inv(predicted) + info[:, step]
-        cov = _symmetric(np.linalg.inv(_symmetric(j)))
-        out[:, step] = cov
+    f, qm, jm, sig = _model(config, q, j0, sigma)
+    out = _recursion(measurement_information(s[..., :2], t[..., :2], sig), f, qm, jm)
     return out[0] if single else out
+
+
+def expected_pcrb(
+    seeker_poses: ArrayLike,
+    target_states: ArrayLike,
+    config: ScenarioConfig,
+    *,
+    q: ArrayLike | None = None,
+    j0: ArrayLike | None = None,
+    sigma: float | None = None,
+) -> FloatArray:
+    """The unconditional (Bayesian) PCRB ``(K, 4, 4)`` of a batch of trajectories drawn from the
+    model: the same recursion with the measurement information averaged over the batch (a
+    Monte Carlo estimate of ``E[H^T R^-1 H]``). It bounds the batch-mean squared error matrix;
+    the recursion being concave in the information, it is never above the mean of the
+    per-trajectory ``pcrb``.
+    Arguments as ``pcrb`` (batched)."""
+    s, t, _ = _batched(seeker_poses, target_states)
+    f, qm, jm, sig = _model(config, q, j0, sigma)
+    info = measurement_information(s[..., :2], t[..., :2], sig).mean(axis=0, keepdims=True)
+    return _recursion(info, f, qm, jm)[0]
 
 
 def position_bound(
