@@ -1,0 +1,259 @@
+"""The EKF (standalone and as the env's belief) and the standalone particle filter (issue 5)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from multiseek.belief import BearingEKF, EKFBelief, ParticleFilter
+from multiseek.config import ScenarioConfig
+from multiseek.world.sensors import BearingSensor, wrap_2pi
+
+SIGMA = np.radians(5.0)
+
+
+def bearings(
+    rng: np.random.Generator, target: np.ndarray, poses: np.ndarray, sigma: float = SIGMA
+) -> np.ndarray:
+    """Noisy relative bearings ``(S,)`` of ``target [n, e]`` from ``poses (S, 3)``."""
+    beta = np.arctan2(target[1] - poses[:, 1], target[0] - poses[:, 0])
+    return wrap_2pi(beta - poses[:, 2] + sigma * rng.standard_normal(len(poses)))
+
+
+RIGHT_ANGLE_POSES = np.array([[60.0, 100.0, 0.0], [100.0, 60.0, np.pi / 2]])
+CENTRE = np.array([100.0, 100.0])
+
+
+def localise(make_filter, seeds: range, steps: int = 10) -> np.ndarray:
+    errors = []
+    for seed in seeds:
+        rng = np.random.default_rng(1000 + seed)
+        f = make_filter(seed)
+        for _ in range(steps):
+            f.predict(1.0)
+            f.update(bearings(rng, CENTRE, RIGHT_ANGLE_POSES), RIGHT_ANGLE_POSES)
+        errors.append(np.linalg.norm(f.estimate[:2] - CENTRE))
+    return np.array(errors)
+
+
+def is_spd(p: np.ndarray) -> bool:
+    if not np.all(np.isfinite(p)) or not np.allclose(p, p.T, rtol=0, atol=1e-9 * np.abs(p).max()):
+        return False
+    return bool(np.all(np.linalg.eigvalsh(p) > 0))
+
+
+def test_ekf_localises_stationary_target_from_two_seekers_at_right_angles() -> None:
+    errors = localise(lambda seed: BearingEKF(), range(30))
+    assert np.median(errors) < 5.0, errors
+
+
+def test_particle_filter_standalone_localises_stationary_target() -> None:
+    errors = localise(lambda seed: ParticleFilter(seed=seed), range(20))
+    assert np.median(errors) < 5.0, errors
+
+
+def test_due_north_readings_near_zero_and_two_pi_do_not_blow_up() -> None:
+    pose = np.array([[100.0, 100.0, 0.0]])
+    for z_first in (1e-4, 2 * np.pi - 1e-4):
+        f = BearingEKF()
+        f.update([z_first], pose)
+        start = f.estimate
+        # the target is due north: alternate readings just above 0 and just below 2 pi
+        for k in range(20):
+            f.predict(1.0)
+            z = 0.01 if k % 2 == 0 else 2 * np.pi - 0.01
+            f.update([z], pose)
+            assert abs(float(f.kf.y[0, 0])) < 0.1, "residual must be wrapped"
+        est = f.estimate
+        assert abs(est[1] - 100.0) < 5.0, (start, est)
+        assert est[0] > 100.0
+        assert is_spd(f.cov)
+
+
+def test_prior_comes_from_the_first_bearing_not_the_target() -> None:
+    f = BearingEKF()
+    before = f.estimate
+    assert np.allclose(before[:2], [100.0, 100.0])
+    pose = np.array([[100.0, 100.0, 0.0]])
+    f.update([np.pi / 2], pose)  # due east of a seeker at the centre facing north
+    est = f.estimate
+    # range prior along the bearing: mean 2/3 of the 100 m to the east wall
+    assert est[0] == pytest.approx(100.0, abs=1e-6)
+    assert est[1] == pytest.approx(100.0 + 200.0 / 3.0, abs=1e-6)
+    assert f.cov[1, 1] == pytest.approx(100.0**2 / 18.0)
+    assert f.cov[1, 1] > 10 * f.cov[0, 0]  # long along the bearing, thin across
+    assert f.cov[2, 2] == pytest.approx(4.0 / 3.0)  # the PF's uniform [-2, 2] velocity prior
+
+
+def test_ekf_jacobian_matches_bearing_sensor_and_finite_differences() -> None:
+    from multiseek.belief.ekf import bearing_jacobian, relative_bearing
+
+    x = np.array([120.0, 80.0, 1.0, -0.5])
+    poses = np.array([[60.0, 100.0, 0.3], [150.0, 20.0, 2.0]])
+    jac = bearing_jacobian(x, poses)
+    sensor = BearingSensor(SIGMA)
+    assert np.allclose(jac[:, :2], sensor.jacobian(poses, x[None, :2]))
+    eps = 1e-6
+    for i in range(4):
+        dx = np.zeros(4)
+        dx[i] = eps
+        fd = (relative_bearing(x + dx, poses) - relative_bearing(x - dx, poses)) / (2 * eps)
+        assert np.allclose(jac[:, i], fd, atol=1e-7)
+
+
+def test_bad_inputs_raise_value_error_naming_the_argument() -> None:
+    f = BearingEKF()
+    pose = np.array([[50.0, 50.0, 0.0]])
+    with pytest.raises(ValueError, match="z must be finite"):
+        f.update([np.nan], pose)
+    with pytest.raises(ValueError, match="seeker_poses must have shape"):
+        f.update([0.1, 0.2], pose)
+    with pytest.raises(ValueError, match="seeker_poses must be finite"):
+        f.update([0.1], [[np.inf, 0.0, 0.0]])
+    with pytest.raises(ValueError, match="z must be an array"):
+        f.update("north", pose)
+    with pytest.raises(ValueError, match="dt"):
+        f.predict(-1.0)
+    pf = ParticleFilter(n_particles=100, seed=0)
+    with pytest.raises(ValueError, match="z must be finite"):
+        pf.update([np.nan], pose)
+    with pytest.raises(ValueError, match="n_particles"):
+        ParticleFilter(n_particles=0)
+
+
+def test_divergence_reinitialises_from_the_next_reading_without_nan() -> None:
+    f = BearingEKF()
+    pose = np.array([[50.0, 50.0, 0.0]])
+    f.update([0.5], pose)
+    f.kf.P = np.full((4, 4), np.nan)  # as if the arithmetic had broken down
+    f.predict(1.0)
+    assert np.all(np.isfinite(f.estimate)) and is_spd(f.cov)
+    assert f.update([0.5], pose) is True
+    assert f.resets == 1
+    assert np.all(np.isfinite(f.estimate)) and is_spd(f.cov)
+    assert f.update([0.52], pose) is False
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    n_seekers=st.integers(1, 3),
+    steps=st.integers(1, 40),
+    dt=st.floats(0.0, 3.0),
+)
+def test_ekf_never_nan_and_covariance_stays_symmetric_positive_definite(
+    seed: int, n_seekers: int, steps: int, dt: float
+) -> None:
+    rng = np.random.default_rng(seed)
+    f = BearingEKF()
+    target = rng.uniform(0, 200, 2)
+    vel = rng.uniform(-2, 2, 2)
+    poses = np.column_stack(
+        [rng.uniform(0, 200, (n_seekers, 2)), rng.uniform(0, 2 * np.pi, n_seekers)]
+    )
+    for _ in range(steps):
+        target = np.clip(target + vel * dt, 0, 200)
+        # seekers wander anywhere, even on top of the target
+        poses[:, :2] = np.clip(poses[:, :2] + rng.normal(0, 8, (n_seekers, 2)), 0, 200)
+        poses[:, 2] = rng.uniform(0, 2 * np.pi, n_seekers)
+        if rng.random() < 0.1:
+            poses[0, :2] = target
+        f.predict(dt)
+        f.update(bearings(rng, target, poses, sigma=rng.choice([SIGMA, 0.5])), poses)
+        x, p = f.estimate, f.cov
+        assert np.all(np.isfinite(x))
+        assert np.all((x[:2] >= 0) & (x[:2] <= 200))
+        assert np.array_equal(p, p.T)
+        assert is_spd(p), p
+        assert np.isfinite(f.entropy())
+
+
+# ------------------------------------------------------------------ the batched belief
+def test_ekf_belief_has_the_particle_belief_shapes() -> None:
+    from multiseek.belief.particle import ParticleBelief
+
+    c = ScenarioConfig(n_seekers=2, n_targets=2, n_particles=300)
+    b = 3
+    rngs = [np.random.default_rng(i) for i in range(b)]
+    seekers = np.tile(np.array([[40.0, 50.0, 0.0], [150.0, 160.0, 1.0]]), (b, 1, 1))
+    targets = np.tile(np.array([[100.0, 120.0, 1.0, 0.0], [30.0, 170.0, 0.0, -1.0]]), (b, 1, 1))
+    sensor = BearingSensor(c.bearing_sigma)
+    ekf, pf = EKFBelief(c, b), ParticleBelief(c, b)
+    beliefs: list[EKFBelief | ParticleBelief] = [ekf, pf]
+    for belief in beliefs:
+        belief.initialize(rngs)
+        z = sensor.sample(rngs, seekers, targets)
+        belief.predict(rngs, 1.0)
+        flags = belief.update(rngs, z, seekers, sensor)
+        belief.resample(rngs)
+        assert flags.shape == (b, 2) and flags.dtype == bool
+    for name in ("estimate", "covariance", "spread", "entropy", "image"):
+        assert getattr(ekf, name)().shape == getattr(pf, name)().shape, name
+    assert ekf.mass_within(seekers, 15.0).shape == pf.mass_within(seekers, 15.0).shape
+    assert ekf.particles.shape == pf.particles.shape == (b, 2, 300, 4)
+    assert ekf.particles.dtype == pf.particles.dtype
+    assert ekf.weights.shape == (b, 2, 300)
+    img = ekf.image()
+    assert img.min() >= 0 and img.max() == pytest.approx(1.0)
+    # the samples carry the Gaussian's moments (before the walls fold them)
+    mean = ekf.particles[0, 0].astype(float).mean(axis=0)
+    assert np.allclose(mean[:2], ekf.estimate()[0, 0, :2], atol=1.0)
+    assert np.all(ekf.entropy() > 0) and np.all(ekf.entropy() <= np.log(2500) + 1e-9)
+
+
+def test_ekf_belief_collision_mass_is_the_gaussian_mass_within_the_radius() -> None:
+    c = ScenarioConfig(n_particles=4000)
+    belief = EKFBelief(c, 1)
+    f = belief.filters[0][0]
+    f.initialized = True
+    f.kf.x = np.array([[100.0], [100.0], [0.0], [0.0]])
+    f.kf.P = np.diag([100.0, 100.0, 1.0, 1.0])  # 10 m std: P(r < 15) = 1 - exp(-15^2 / 200)
+    belief._cached.clear()
+    mass = belief.mass_within(np.array([[[100.0, 100.0, 0.0], [10.0, 10.0, 0.0]]]), 15.0)
+    assert mass[0, 0, 0] == pytest.approx(1 - np.exp(-225 / 200), abs=0.02)
+    assert mass[0, 1, 0] == 0.0
+
+
+def test_ekf_belief_rejects_the_fov_sensor() -> None:
+    with pytest.raises(ValueError, match="bearing"):
+        EKFBelief(ScenarioConfig(sensor="fov"), 1)
+
+
+def test_ekf_env_is_deterministic_for_a_seed() -> None:
+    import multiseek
+
+    def run() -> list[np.ndarray]:
+        env = multiseek.parallel_env(belief="ekf")
+        env.reset(seed=7)
+        out = []
+        for k in range(15):
+            _, rew, _, _, infos = env.step({"seeker_0": k % 13})
+            out.append(np.concatenate([infos["seeker_0"]["estimate"].ravel(), [rew["seeker_0"]]]))
+        return out
+
+    a, b = run(), run()
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+
+
+def test_ekf_belief_passes_pettingzoo_parallel_api_test() -> None:
+    from pettingzoo.test import parallel_api_test
+
+    import multiseek
+
+    parallel_api_test(multiseek.parallel_env(belief="ekf"), num_cycles=60)
+    parallel_api_test(multiseek.parallel_env(belief="ekf", n_seekers=2, n_targets=2), num_cycles=30)
+
+
+def test_ekf_env_infos_match_the_particle_env_keys() -> None:
+    import multiseek
+
+    keys = []
+    for belief in ("particle", "ekf"):
+        env = multiseek.parallel_env(belief=belief)
+        env.reset(seed=1)
+        _, _, _, _, infos = env.step({"seeker_0": 3})
+        keys.append(set(infos["seeker_0"]))
+        assert np.isfinite(infos["seeker_0"]["entropy"]).all()
+    assert keys[0] == keys[1]
