@@ -140,7 +140,7 @@ class Greedy(Controller):
             offset += sizes[-1]
         index = (compact.reshape(1, -1) + offset * np.arange(rows)[:, None]).ravel()
         mass = np.bincount(index, weights=post.reshape(-1), minlength=rows * offset)
-        mass = mass.reshape(rows, offset)
+        mass = np.asarray(mass, dtype=np.float64).reshape(rows, offset)
         if n_targets == 1:
             return grid.entropy_of_mass(mass)[:, None]
         bounds = np.cumsum([0, *sizes])
