@@ -139,8 +139,8 @@ class Greedy(Controller):
             sizes.append(int(inverse.max()) + 1)
             offset += sizes[-1]
         index = (compact.reshape(1, -1) + offset * np.arange(rows)[:, None]).ravel()
-        mass = np.bincount(index, weights=post.reshape(-1), minlength=rows * offset)
-        mass = np.asarray(mass, dtype=np.float64).reshape(rows, offset)
+        counted = np.bincount(index, weights=post.reshape(-1), minlength=rows * offset)
+        mass: NDArray[np.float64] = np.asarray(counted, dtype=np.float64).reshape(rows, offset)
         if n_targets == 1:
             return grid.entropy_of_mass(mass)[:, None]
         bounds = np.cumsum([0, *sizes])
