@@ -36,9 +36,13 @@ def render_episode(
     out: Path,
     n_seekers: int = 1,
     frames: int = 6,
+    log: Path | None = None,
 ) -> dict[str, Any]:
-    """Play one episode and write it; returns the frame count and the episode metrics."""
+    """Play one episode and write it; with ``log``, also the bearing log of the episode (with
+    the true target in extra columns, readable by ``multiseek track``). Returns the frame
+    count and the episode metrics."""
     from baselines.rollout import rollout
+    from multiseek.tracklog import LogRecorder
 
     config = scenario(target, n_seekers)
     env = MultiSeekEnv(render_mode="rgb_array", config=config)
@@ -46,7 +50,16 @@ def render_episode(
     policies: dict[str, Any] = dict.fromkeys(env.seekers, ctl)
     policies.update(target_policies(env, target))
     shots: list[np.ndarray] = []
-    episode = rollout(env, policies, seed=seed, on_step=lambda e: shots.append(e.render()))
+    recorder = LogRecorder()
+
+    def on_step(e: MultiSeekEnv) -> None:
+        shots.append(e.render())
+        if log is not None:
+            recorder.record_simulator(e.simulator)
+
+    episode = rollout(env, policies, seed=seed, on_step=on_step)
+    if log is not None:
+        recorder.write(log)
     if out.suffix.lower() == ".gif":
         images = [Image.fromarray(f) for f in shots]
         images[0].save(out, save_all=True, append_images=images[1:], duration=150, loop=0)

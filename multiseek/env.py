@@ -12,7 +12,7 @@ from __future__ import annotations
 import collections
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
@@ -37,7 +37,9 @@ class BeliefView:
     """What a controller may see of one environment: the seekers (fully observable) and the
     belief (read-only arrays), never the true targets. Shapes: ``seekers (S, 3)``,
     ``particles (T, N, 4)``, ``weights (T, N)``, ``estimate (T, 4)``, ``covariance (T, 4, 4)``,
-    ``entropy (T,)``; ``seeker_index`` is the index of the asking seeker (or -1)."""
+    ``spread (T, 2)`` (position standard deviation, metres), ``entropy (T,)`` (nats),
+    ``collision (S, T)`` (belief mass within ``safe_distance`` of each seeker);
+    ``seeker_index`` is the index of the asking seeker (or -1)."""
 
     config: ScenarioConfig
     sensor: Sensor
@@ -47,7 +49,9 @@ class BeliefView:
     weights: NDArray[np.float64]
     estimate: NDArray[np.float64]
     covariance: NDArray[np.float64]
+    spread: NDArray[np.float64]
     entropy: NDArray[np.float64]
+    collision: NDArray[np.float64]
     step: int
 
 
@@ -96,7 +100,7 @@ def parse_action(agent: str, action: Any, mode: str) -> NDArray[np.float64]:
 class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
     """Seekers with bearing-only antennas tracking radio targets (PettingZoo ParallelEnv)."""
 
-    metadata = {
+    metadata: ClassVar[dict[str, Any]] = {
         "name": "multiseek_v0",
         "render_modes": ["human", "rgb_array"],
         "is_parallelizable": True,
@@ -267,7 +271,9 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
             weights=_read_only(np.broadcast_to(belief.weights[0], belief.particles.shape[1:3])),
             estimate=_read_only(belief.estimate()[0]),
             covariance=_read_only(belief.covariance()[0]),
+            spread=_read_only(belief.spread()[0]),
             entropy=_read_only(sim.entropy[0]),
+            collision=_read_only(sim.collision[0]),
             step=int(sim.state.step[0]),
         )
 

@@ -56,57 +56,82 @@ def _others(x: NDArray, s: int) -> NDArray:
 def seeker_observations(sim: Simulator) -> NDArray[np.float32]:
     """Every seeker's observation: ``(B, S, dim)`` or ``(B, S, T + 1, bins, bins)``."""
     c = sim.config
-    mode = c.obs_mode
-    seekers = sim.state.seekers
+    if c.obs_mode == "grid":
+        return seeker_grid_observations(c, sim.state.seekers, sim.belief.image())
+    return build_seeker_observations(
+        c,
+        sim.state.seekers,
+        sim.belief.estimate(),
+        sim.belief.spread() if c.obs_mode == "rich" else None,
+        sim.entropy,
+        sim.collision,
+    )
+
+
+def build_seeker_observations(
+    config: ScenarioConfig,
+    seekers: NDArray[np.floating],
+    estimate: NDArray[np.floating],
+    spread: NDArray[np.floating] | None,
+    entropy: NDArray[np.floating],
+    collision: NDArray[np.floating],
+) -> NDArray[np.float32]:
+    """``paper`` or ``rich`` observations ``(B, S, dim)`` from seekers ``(B, S, 3)``, the
+    estimate ``(B, T, 4)``, the position spread ``(B, T, 2)`` (metres, ``rich`` only), the
+    entropy ``(B, T)`` (nats) and the collision penalty ``(B, S, T)``."""
+    c = config
     b, s = seekers.shape[:2]
-    est = sim.belief.estimate()  # (B, T, 4)
+    est = estimate
     t = est.shape[1]
-    if mode == "paper":
+    if c.obs_mode == "paper":
         per_target = np.broadcast_to(est.reshape(b, 1, 4 * t), (b, s, 4 * t))
         others = _others(seekers[..., :2], s).reshape(b, s, -1)
         out = np.concatenate([seekers, per_target, others], axis=-1)
         space = seeker_observation_space(c)
         return np.clip(out, space.low, space.high).astype(np.float32)
-    if mode == "rich":
-        a = c.area_size
-        pos = seekers[..., :2]
-        h = seekers[..., 2]
-        own = np.stack(
-            [
-                np.sin(h),
-                np.cos(h),
-                pos[..., 0] / a,
-                1 - pos[..., 0] / a,
-                pos[..., 1] / a,
-                1 - pos[..., 1] / a,
-            ],
-            axis=-1,
-        )
-        rel = (est[:, None, :, :2] - pos[:, :, None, :]) / a  # (B, S, T, 2)
-        dist = np.linalg.norm(rel, axis=-1, keepdims=True) / math.sqrt(2)
-        vel = np.broadcast_to(est[:, None, :, 2:] / c.prior_velocity, rel.shape)
-        spread = np.broadcast_to(sim.belief.spread()[:, None] / (a / 2), rel.shape)
-        entropy = np.broadcast_to(
-            (sim.entropy / math.log(c.entropy_bins**2))[:, None, :, None], dist.shape
-        )
-        collision = sim.collision[..., None]
-        target_block = np.concatenate([rel, dist, vel, spread, entropy, collision], axis=-1)
-        others = (_others(pos, s) - pos[:, :, None, :]) / a
-        out = np.concatenate(
-            [own, target_block.reshape(b, s, -1), others.reshape(b, s, -1)], axis=-1
-        )
-        return np.clip(out, -1.0, 1.0).astype(np.float32)
-    bins = c.entropy_bins
-    image = sim.belief.image()  # (B, T, bins, bins)
+    if c.obs_mode != "rich" or spread is None:
+        raise ValueError(f"build_seeker_observations builds paper or rich, got {c.obs_mode!r}")
+    a = c.area_size
+    pos = seekers[..., :2]
+    h = seekers[..., 2]
+    own = np.stack(
+        [
+            np.sin(h),
+            np.cos(h),
+            pos[..., 0] / a,
+            1 - pos[..., 0] / a,
+            pos[..., 1] / a,
+            1 - pos[..., 1] / a,
+        ],
+        axis=-1,
+    )
+    rel = (est[:, None, :, :2] - pos[:, :, None, :]) / a  # (B, S, T, 2)
+    dist = np.linalg.norm(rel, axis=-1, keepdims=True) / math.sqrt(2)
+    vel = np.broadcast_to(est[:, None, :, 2:] / c.prior_velocity, rel.shape)
+    spread_n = np.broadcast_to(spread[:, None] / (a / 2), rel.shape)
+    ent = np.broadcast_to((entropy / math.log(c.entropy_bins**2))[:, None, :, None], dist.shape)
+    target_block = np.concatenate([rel, dist, vel, spread_n, ent, collision[..., None]], axis=-1)
+    others = (_others(pos, s) - pos[:, :, None, :]) / a
+    out = np.concatenate([own, target_block.reshape(b, s, -1), others.reshape(b, s, -1)], axis=-1)
+    return np.clip(out, -1.0, 1.0).astype(np.float32)
+
+
+def seeker_grid_observations(
+    config: ScenarioConfig, seekers: NDArray[np.floating], image: NDArray[np.float32]
+) -> NDArray[np.float32]:
+    """``grid`` observations ``(B, S, T + 1, bins, bins)``: the belief images ``(B, T, bins,
+    bins)`` and a channel marking the asking seeker (1.0) and the others (0.5)."""
+    b, s = seekers.shape[:2]
+    t, bins = image.shape[1], image.shape[-1]
     out = np.zeros((b, s, t + 1, bins, bins), dtype=np.float32)
     out[:, :, :t] = image[:, None]
-    cells = np.clip((seekers[..., :2] * (bins / c.area_size)).astype(np.int64), 0, bins - 1)
+    cells = np.clip((seekers[..., :2] * (bins / config.area_size)).astype(np.int64), 0, bins - 1)
+    rows = np.arange(b)
     for i in range(s):
         for k in range(s):
             value = 1.0 if i == k else 0.5
-            out[np.arange(b), i, t, cells[:, k, 0], cells[:, k, 1]] = np.maximum(
-                out[np.arange(b), i, t, cells[:, k, 0], cells[:, k, 1]], value
-            )
+            cell = out[rows, i, t, cells[:, k, 0], cells[:, k, 1]]
+            out[rows, i, t, cells[:, k, 0], cells[:, k, 1]] = np.maximum(cell, value)
     return out
 
 

@@ -17,6 +17,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--n-seekers", type=int, default=1)
     p.add_argument("--frames", type=int, default=6, help="frames in a PNG strip")
     p.add_argument("--out", required=True, help="FILE.gif or FILE.png")
+    p.add_argument("--log", metavar="LOG.csv", help="also write the episode's bearing log")
     p.set_defaults(func=run)
 
 
@@ -24,6 +25,7 @@ def run(args: argparse.Namespace) -> int:
     from baselines.render_episode import render_episode
 
     out = writable_path(args.out, "--out")
+    log = writable_path(args.log, "--log")
     assert out is not None
     if out.suffix.lower() not in (".gif", ".png"):
         raise ValueError(f"--out must end in .gif or .png, got {args.out!r}")
@@ -34,6 +36,9 @@ def run(args: argparse.Namespace) -> int:
         n_seekers=args.n_seekers,
         out=out,
         frames=args.frames,
+        log=log,
     )
     print(f"wrote {out} ({info['frames']} frames); episode: {info['metrics']}")
+    if log is not None:
+        print(f"wrote the bearing log {log}")
     return 0
