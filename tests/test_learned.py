@@ -1,0 +1,161 @@
+"""Learned seekers: presets, training, saving/loading, the shipped models, ``multiseek train``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from baselines import learned
+from baselines.base import make
+from multiseek.cli import main
+from multiseek.config import ScenarioConfig
+from multiseek.env import MultiSeekEnv
+from multiseek.wrappers import SeekerEnv
+
+SMALL: dict[str, Any] = {"n_particles": 200}
+
+
+@pytest.mark.parametrize("algo", learned.ALGOS)
+def test_train_save_load_predict(algo: str, tmp_path: Path) -> None:
+    p = learned.preset(algo, "tuned")
+    cfg = learned.training_config(p, **SMALL)
+    env = SeekerEnv(config=cfg)
+    model = learned.build_model(
+        p, env, 300, seed=1, learning_starts=100, policy_kwargs={"net_arch": [32, 32]}
+    )
+    model.learn(300)
+    path = tmp_path / f"{algo}.zip"
+    learned.save_model(model, path)
+    loaded = learned.load_model(path, algo)
+    obs = np.stack([env.observation_space.sample() for _ in range(8)])
+    a1, _ = model.predict(obs, deterministic=True)
+    a2, _ = loaded.predict(obs, deterministic=True)
+    np.testing.assert_array_equal(a1, a2)
+    ctrl = learned.LearnedController(cfg, path=path, algo=algo, train_config=cfg)
+    o, _ = env.reset(seed=3)
+    assert env.action_space.contains(ctrl(o, env.belief_view()))
+
+
+def test_paper_preset_is_table_1() -> None:
+    dqn, ddpg, td3 = (learned.preset(a, "paper") for a in learned.ALGOS)
+    assert [p.kwargs["learning_rate"] for p in (dqn, ddpg, td3)] == [5e-4, 1e-3, 1e-3]
+    assert [p.kwargs["tau"] for p in (dqn, ddpg, td3)] == [5e-4, 1e-3, 1e-3]
+    assert [p.kwargs["learning_starts"] for p in (dqn, ddpg, td3)] == [1000, 10_000, 10_000]
+    for p in (dqn, ddpg, td3):
+        assert p.kwargs["batch_size"] == 128 and p.kwargs["buffer_size"] == 100_000
+        assert p.kwargs["gamma"] == 0.995
+        assert p.kwargs["policy_kwargs"]["net_arch"] == [512, 384]
+        assert p.config["obs_mode"] == "paper" and p.config["collision_weight"] == 1.0
+    assert dqn.kwargs["exploration_initial_eps"] == 0.9
+    assert dqn.kwargs["exploration_final_eps"] == 0.1
+    assert td3.noise == (0.9, 0.1) and td3.noise_steps == 3 * 1666
+    env = SeekerEnv(config=learned.training_config(dqn, **SMALL))
+    model = learned.build_model(dqn, env, 50_000)
+    assert model.exploration_fraction == pytest.approx(3 * 1666 / 50_000)
+    assert model.exploration_schedule(1.0) == pytest.approx(0.9)
+
+
+def test_linear_decay_noise() -> None:
+    noise = learned.LinearDecayNoise(2, 0.9, 0.1, decay_steps=100, seed=0)
+    assert noise.sigma == pytest.approx(0.9)
+    for _ in range(50):
+        assert noise().shape == (2,)
+    assert noise.sigma == pytest.approx(0.5)
+    for _ in range(100):
+        noise()
+    assert noise.sigma == pytest.approx(0.1)
+    big = learned.LinearDecayNoise(2, 0.9, 0.1, 0, seed=0)
+    samples = np.stack([big() for _ in range(4000)])
+    assert samples.std() == pytest.approx(0.1, rel=0.1)
+
+
+@pytest.mark.parametrize("mode", ["paper", "rich"])
+def test_observation_from_view_matches_env(mode: str) -> None:
+    env = MultiSeekEnv(config=ScenarioConfig(obs_mode=mode, n_seekers=2, **SMALL))
+    obs, _ = env.reset(seed=5)
+    for _ in range(6):
+        for agent in env.seekers:
+            got = learned.observation_from_view(env.belief_view(agent), env.config)
+            np.testing.assert_allclose(got, obs[agent], atol=1e-5)
+        obs, *_ = env.step({a: 3 for a in env.agents})
+
+
+@pytest.mark.parametrize("algo", learned.ALGOS)
+def test_shipped_model_loads_and_adapts(algo: str) -> None:
+    path = learned.MODELS_DIR / f"{algo}.zip"
+    if not path.is_file():
+        pytest.skip(f"{path} not shipped yet")
+    meta = learned.read_sidecar(path)
+    assert meta["algo"] == algo and "eval" in meta
+    model = learned.load_model(path)  # without replay buffer, schedules or noise class
+    assert (
+        model.observation_space.shape
+        == learned.seeker_observation_space(ScenarioConfig(**meta["config"])).shape
+    )
+    # run in envs of both observation and action modes
+    for obs_mode, action_mode in (("paper", "discrete"), ("rich", "continuous")):
+        cfg = ScenarioConfig(obs_mode=obs_mode, action_mode=action_mode, **SMALL)
+        ctrl = make(algo, cfg)
+        env = SeekerEnv(config=cfg)
+        obs, _ = env.reset(seed=0)
+        for _ in range(5):
+            action = ctrl(obs, env.belief_view())
+            assert env.action_space.contains(action)
+            obs, *_ = env.step(action)
+
+
+def test_missing_and_corrupt_model_files(tmp_path: Path) -> None:
+    missing = tmp_path / "nope.zip"
+    with pytest.raises(ValueError, match=r"nope\.zip"):
+        learned.load_model(missing, "td3")
+    with pytest.raises(ValueError, match="nope"):
+        make("td3", ScenarioConfig(), path=missing)
+    corrupt = tmp_path / "bad.zip"
+    corrupt.write_bytes(b"not a zip at all")
+    with pytest.raises(ValueError, match=r"bad\.zip"):
+        learned.load_model(corrupt, "td3")
+    truncated = tmp_path / "cut.zip"
+    shipped = learned.MODELS_DIR / "td3.zip"
+    if shipped.is_file():
+        truncated.write_bytes(shipped.read_bytes()[:5000])
+        with pytest.raises(ValueError, match=r"cut\.zip"):
+            learned.load_model(truncated, "td3")
+    with pytest.raises(ValueError, match="sidecar"):
+        learned.LearnedController(ScenarioConfig(), path=corrupt)
+
+
+def test_cli_train_tiny_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "m.zip"
+    args = ["train", "--algo", "dqn", "--timesteps", "300", "--eval-every", "150"]
+    args += ["--eval-episodes", "1", "--out", str(out), "--no-progress"]
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    assert "tracking_error_settled" in text
+    meta = json.loads(out.with_suffix(".json").read_text())
+    assert meta["algo"] == "dqn" and meta["timesteps"] == 300
+    assert ScenarioConfig(**meta["config"]).obs_mode == "rich"
+    history = json.loads((tmp_path / "m.history.json").read_text())["history"]
+    assert [h["timesteps"] for h in history] == [150, 300]
+    last = tmp_path / "m.last.zip"
+    assert last.is_file() and (tmp_path / "m.last_replay.pkl").is_file()
+    # resume for 100 more steps
+    assert main([*args[:4], "100", *args[5:], "--resume", str(last)]) == 0
+    meta = json.loads(out.with_suffix(".json").read_text())
+    assert meta["timesteps"] == 400
+    assert make("dqn", ScenarioConfig(), path=out)
+
+
+def test_cli_train_errors(tmp_path: Path) -> None:
+    base = ["train", "--algo", "td3", "--timesteps", "10", "--no-progress"]
+    assert main([*base, "--out", str(tmp_path / "missing" / "m.zip")]) == 2
+    assert main([*base, "--out", str(tmp_path / "m.zip"), "--resume", "no.zip"]) == 2
+    try:
+        import tensorboard  # noqa: F401
+    except ModuleNotFoundError:
+        assert main([*base, "--out", str(tmp_path / "m.zip"), "--tensorboard", "tb"]) == 2
