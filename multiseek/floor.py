@@ -43,6 +43,7 @@ from multiseek.bounds import (
     position_bound,
     prior_information,
     process_noise,
+    resolve_motion,
     transition_matrix,
 )
 from multiseek.config import ScenarioConfig
@@ -130,11 +131,11 @@ def orbit_guess(
 
 
 def _settled_objective(
-    config: ScenarioConfig, positions: list[ca.MX], targets: FloatArray
+    config: ScenarioConfig, positions: list[ca.MX], targets: FloatArray, motion: str
 ) -> ca.MX:
     """The settled bound as a CasADi expression of the seekers' positions (covariance form)."""
     f = ca.DM(transition_matrix(config))
-    q = ca.DM(process_noise(config))
+    q = ca.DM(process_noise(config) if motion == "filter" else np.zeros((4, 4)))
     cov: ca.MX | ca.DM = ca.DM(np.linalg.inv(prior_information(config)))
     r = config.bearing_sigma**2
     k_steps = targets.shape[0]
@@ -161,6 +162,7 @@ def _solve(
     guess: FloatArray,
     max_iter: int,
     hessian: str,
+    motion: str,
 ) -> tuple[FloatArray, str]:
     """One Ipopt solve from ``guess (K, S, 2)``; the path ``(K, S, 2)`` and Ipopt's status."""
     k_steps, n_seekers = guess.shape[:2]
@@ -177,7 +179,7 @@ def _solve(
         opti.subject_to(rel_n**2 + rel_e**2 >= stand_off)
         opti.subject_to(opti.bounded(0.0, ca.vec(p), config.area_size))
         opti.set_initial(p, guess[:, i])
-    opti.minimize(_settled_objective(config, positions, targets))
+    opti.minimize(_settled_objective(config, positions, targets, motion))
     options: dict[str, Any] = {
         "print_level": 0,
         "max_iter": max_iter,
@@ -216,18 +218,21 @@ def optimal_floor(
     max_iter: int = 1000,
     hessian: str = "limited-memory",
     tolerance: float = 1e-6,
+    motion: str | None = None,
 ) -> FloorResult:
     """The settled bound (metres) of the best seeker path found for a known target trajectory.
 
     ``target_trajectory (K, 4)`` holds the true target states ``[n, e, vn, ve]`` of steps
-    ``1..K`` (see ``patrol_trajectory``); ``config.n_seekers`` seekers start at ``seeker_start
-    (S, 2)`` (the centre by default). Each entry of ``starts`` (orbit radius as a multiple of
-    ``safe_distance``, sense +-1) seeds one Ipopt solve (``hessian`` ``"limited-memory"`` or
-    ``"exact"``); a solution whose speed or stand-off is violated by more than ``tolerance``
+    ``1..K`` (see ``target_trajectory``); ``config.n_seekers`` seekers start at ``seeker_start
+    (S, 2)`` (the centre by default); ``motion`` is the bound's motion model (``"filter"`` or
+    ``"deterministic"``; None: the truth's, ``multiseek.bounds.resolve_motion``). Each entry of
+    ``starts`` (orbit radius as a multiple of ``safe_distance``, sense +-1) seeds one Ipopt
+    solve (``hessian`` ``"limited-memory"`` or ``"exact"``); a solution whose speed or stand-off is violated by more than ``tolerance``
     (relative) is discarded. The best feasible path is returned with its numpy-recomputed
     value; the initial guesses count as candidates too, so the result is never worse than the
     best orbit.
     """
+    motion = resolve_motion(config, motion)
     t0 = time.perf_counter()
     targets = np.asarray(target_trajectory, dtype=np.float64)
     if targets.ndim != 2 or targets.shape[1] != 4 or targets.shape[0] < 1:
@@ -239,7 +244,7 @@ def optimal_floor(
         start = np.asarray(seeker_start, dtype=np.float64).reshape(n_seekers, 2)
 
     def settled(path: FloatArray) -> float:
-        return float(bound_settled(poses_from_path(path, start), targets, config))
+        return float(bound_settled(poses_from_path(path, start), targets, config, motion=motion))
 
     def feasible(path: FloatArray) -> bool:
         speed, distance = _feasibility(config, path, start, targets)
@@ -272,7 +277,7 @@ def optimal_floor(
         initial.append(guess_value)
         if feasible(guess) and (best is None or guess_value < best[0]):
             best = (guess_value, guess, "initial guess")
-        path, status = _solve(config, targets, start, guess, max_iter, hessian)
+        path, status = _solve(config, targets, start, guess, max_iter, hessian, motion)
         if not (np.all(np.isfinite(path)) and feasible(path)):
             values.append(math.nan)
             continue
@@ -289,7 +294,7 @@ def optimal_floor(
         value=value,
         seekers=poses,
         start=start,
-        position_bound=position_bound(poses, targets, config),
+        position_bound=position_bound(poses, targets, config, motion=motion),
         start_values=tuple(values),
         seconds=time.perf_counter() - t0,
         max_speed=speed,
@@ -355,16 +360,24 @@ class PatrolFloor:
     solved: FloorResult  # the optimisation of the first initial condition
 
 
-def patrol_floor(config: ScenarioConfig | None = None, **kwargs: object) -> PatrolFloor:
-    """Optimise the first patrol initial condition and evaluate the optimal path, mapped by the
-    square's symmetry, on all eight (the seekers start at the centre). Keywords go to
-    ``optimal_floor``. Raises if the eight values differ (the symmetry would not hold)."""
+def patrol_floor(
+    config: ScenarioConfig | None = None,
+    *,
+    motion: str | None = None,
+    starts: tuple[tuple[float, int], ...] = DEFAULT_STARTS,
+    max_iter: int = 1000,
+) -> PatrolFloor:
+    """The floor of the patrol scenario (metres) under the bound's ``motion`` model (None: the
+    truth's, ``"deterministic"`` for the patrol): optimise the first initial condition and
+    evaluate the optimal path, mapped by the square's symmetry, on all eight (the seekers start
+    at the centre). Raises if the eight values differ."""
     config = config or ScenarioConfig()
     if config.target_motion != "patrol":
         config = config.replace(target_motion="patrol")
+    motion = resolve_motion(config, motion)
     conditions = patrol_initial_conditions(config)
     first = target_trajectory(config, conditions[0])
-    solved = optimal_floor(config, first, **kwargs)  # type: ignore[arg-type]
+    solved = optimal_floor(config, first, motion=motion, starts=starts, max_iter=max_iter)
     start = solved.start
     path = solved.seekers[..., :2]
     values = []
@@ -374,7 +387,7 @@ def patrol_floor(config: ScenarioConfig | None = None, **kwargs: object) -> Patr
         mapped_start = start @ m[:2, :2].T + m[:2, 2]
         traj = target_trajectory(config, cond)
         poses = poses_from_path(mapped, mapped_start)
-        values.append(float(bound_settled(poses, traj, config)))
+        values.append(float(bound_settled(poses, traj, config, motion=motion)))
     per = np.asarray(values)
     if not np.allclose(per, per[0], rtol=1e-9, atol=1e-9):
         raise RuntimeError(f"the patrol floor is not symmetric: {per}")
