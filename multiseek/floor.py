@@ -227,10 +227,10 @@ def optimal_floor(
     (S, 2)`` (the centre by default); ``motion`` is the bound's motion model (``"filter"`` or
     ``"deterministic"``; None: the truth's, ``multiseek.bounds.resolve_motion``). Each entry of
     ``starts`` (orbit radius as a multiple of ``safe_distance``, sense +-1) seeds one Ipopt
-    solve (``hessian`` ``"limited-memory"`` or ``"exact"``); a solution whose speed or stand-off is violated by more than ``tolerance``
-    (relative) is discarded. The best feasible path is returned with its numpy-recomputed
-    value; the initial guesses count as candidates too, so the result is never worse than the
-    best orbit.
+    solve (``hessian`` ``"limited-memory"`` or ``"exact"``); a solution whose speed or
+    stand-off is violated by more than ``tolerance`` (relative) is discarded. The best feasible
+    path is returned with its numpy-recomputed value; the initial guesses count as candidates
+    too, so the result is never worse than the best feasible orbit.
     """
     motion = resolve_motion(config, motion)
     t0 = time.perf_counter()
