@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-TARGET_MOTIONS = ("patrol", "constant_velocity", "stationary", "waypoints", "flee")
+TARGET_MOTIONS = ("patrol", "constant_velocity", "stationary", "waypoints", "flee", "zigzag")
 SENSORS = ("bearing", "fov")
 RESAMPLERS = ("stratified", "systematic", "multinomial", "residual")
 ACTION_MODES = ("discrete", "continuous")

@@ -21,6 +21,10 @@ DISCRETE_VELOCITIES = np.concatenate(
 )
 # wall steering of the `flee` heuristic starts this far from a wall, metres
 FLEE_WALL_RANGE = 30.0
+# the `zigzag` target turns by ZIGZAG_TURN_DEG, alternately left and right, every ZIGZAG_PERIOD
+# steps; its two waypoint slots hold [steps since the last turn, sign of the next turn]
+ZIGZAG_PERIOD = 10
+ZIGZAG_TURN_DEG = 60.0
 
 
 def discrete_velocity(actions: NDArray[np.integer]) -> NDArray[np.float64]:
@@ -82,7 +86,8 @@ def initial_targets(
     ``patrol``: a random corner of the inner box (``patrol_margin`` from the walls), flying at
     ``target_speed`` along one of its two edges toward the adjacent corner. The other motions
     start uniformly in the inner box: ``constant_velocity`` and ``flee`` on a random heading,
-    ``stationary`` at rest, ``waypoints`` toward a first random waypoint.
+    ``stationary`` at rest, ``waypoints`` toward a first random waypoint; ``zigzag`` on a
+    random heading with waypoint slots ``[0, +-1]`` (step counter, sign of the first turn).
     """
     t = config.n_targets
     low, high = config.patrol_margin, config.area_size - config.patrol_margin
@@ -102,11 +107,13 @@ def initial_targets(
         targets[:, 3] = np.where(along_north, 0.0, sign_e * speed)
     else:
         targets[:, :2] = rng.uniform(low, high, size=(t, 2))
-        if motion in ("constant_velocity", "flee"):
+        if motion in ("constant_velocity", "flee", "zigzag"):
             heading = rng.uniform(0.0, 2 * np.pi, size=t)
             targets[:, 2], targets[:, 3] = speed * np.cos(heading), speed * np.sin(heading)
         elif motion == "waypoints":
             targets[:, 2:] = _toward(targets[:, :2], waypoints, speed)
+        if motion == "zigzag":
+            waypoints = np.stack([np.zeros(t), rng.choice([-1.0, 1.0], size=t)], axis=1)
     return targets, waypoints
 
 
@@ -130,7 +137,8 @@ def scripted_target_velocity(
     ``patrol``, ``constant_velocity``: keep the current velocity; ``stationary``: zero;
     ``waypoints``: toward the waypoint at full speed, a new random waypoint (drawn from
     ``rngs[b]``) once within one step of it; ``flee``: away from the nearest seeker at full
-    speed, steered off the walls.
+    speed, steered off the walls; ``zigzag``: keep the velocity, turned by +-60 deg (left and
+    right alternately) every 10 steps.
     """
     motion = config.target_motion
     speed = config.target_speed
@@ -160,4 +168,13 @@ def scripted_target_velocity(
         fallback = np.broadcast_to(np.array([1.0, 0.0]), direction.shape)
         direction = np.where(norm > 1e-9, direction / np.maximum(norm, 1e-9), fallback)
         return speed * direction, waypoints
+    if motion == "zigzag":
+        count = waypoints[..., 0] + 1.0
+        sign = waypoints[..., 1]
+        turn = count > ZIGZAG_PERIOD
+        angle = np.where(turn, sign * np.radians(ZIGZAG_TURN_DEG), 0.0)  # + turns east of north
+        c, s = np.cos(angle), np.sin(angle)
+        vel = np.stack([c * vel[..., 0] - s * vel[..., 1], s * vel[..., 0] + c * vel[..., 1]], -1)
+        waypoints = np.stack([np.where(turn, 1.0, count), np.where(turn, -sign, sign)], axis=-1)
+        return vel, waypoints
     return vel, waypoints
