@@ -3,6 +3,10 @@
 Every random draw of a batch of ``B`` environments comes from one ``numpy.random.Generator``
 per environment (``rngs[b]``), so that environment ``b`` of a batch draws exactly what a single
 environment seeded the same way draws. Nothing here touches the global ``numpy.random`` state.
+
+``standard_normal_f32`` is the fast path of the particle filter's process noise (8,000 normals
+per environment step, the largest single cost of a step): Box-Muller over the raw 64-bit words
+of each environment's bit generator, in float32 SIMD (about 4x numpy's float64 ziggurat here).
 """
 
 from __future__ import annotations
@@ -33,8 +37,45 @@ def standard_normal(
     """Draws of shape ``(B, *shape)``: row ``b`` from ``rngs[b]``."""
     out = np.empty((len(rngs), *shape), dtype=dtype)
     for b, rng in enumerate(rngs):
-        rng.standard_normal(out=out[b], dtype=dtype)
+        rng.standard_normal(out=out[b], dtype=out.dtype)  # type: ignore[call-overload]
     return out
+
+
+_U32_SCALE = np.float32(2.0**-32)
+_U32_ANGLE = np.float32(2 * np.pi * 2.0**-32)
+
+
+def standard_normal_f32(rngs: Generators, shape: tuple[int, ...]) -> NDArray[np.float32]:
+    """Standard normal float32 draws of shape ``(B, *shape)``, row ``b`` from ``rngs[b]``.
+
+    Box-Muller on 32-bit uniforms: each of ``ceil(m / 2)`` raw 64-bit words of ``rngs[b]``'s
+    bit generator gives two 32-bit integers ``k``; ``u = (k + 1/2) 2^-32`` lies in ``(0, 1]``
+    (never 0, so no infinite radius; the largest draw is about 6.8). The first half of a row
+    is ``sqrt(-2 log u1) cos(2 pi u2)``, the second half the matching ``sin``. Exactly normal
+    up to float32 rounding; deterministic for the same generator states.
+    """
+    b = len(rngs)
+    m = int(np.prod(shape)) if shape else 1
+    half = (m + 1) // 2
+    raw = np.empty((b, half), dtype=np.uint64)
+    for i, rng in enumerate(rngs):
+        raw[i] = rng.bit_generator.random_raw(half)
+    u = raw.view(np.uint32).astype(np.float32)  # (B, 2 * half)
+    radius, angle = u[:, :half], u[:, half:]
+    radius += np.float32(0.5)
+    radius *= _U32_SCALE
+    np.log(radius, out=radius)
+    radius *= np.float32(-2.0)
+    np.sqrt(radius, out=radius)
+    angle *= _U32_ANGLE
+    out = np.empty((b, 2 * half), dtype=np.float32)
+    np.cos(angle, out=out[:, :half])
+    np.sin(angle, out=out[:, half:])
+    out[:, :half] *= radius
+    out[:, half:] *= radius
+    if 2 * half != m:
+        out = out[:, :m]
+    return out.reshape(b, *shape)
 
 
 def uniform(rngs: Generators, shape: tuple[int, ...]) -> NDArray[np.float64]:

@@ -166,22 +166,32 @@ class Simulator:
         self.measurements = z
         belief = self.belief
         belief_rngs = self.belief_rngs
-        belief.predict(belief_rngs, c.dt)
-        belief.update(belief_rngs, z, st.seekers, self.sensor)
-        belief.resample(belief_rngs)
-        self._refresh(None)
+        advance = getattr(belief, "advance", None)
+        if advance is not None:  # the particle filter's fused step (the same draws)
+            collision = advance(belief_rngs, c.dt, z, st.seekers, self.sensor, c.safe_distance)
+        else:
+            belief.predict(belief_rngs, c.dt)
+            belief.update(belief_rngs, z, st.seekers, self.sensor)
+            belief.resample(belief_rngs)
+            collision = None
+        self._refresh(None, collision)
         collided = np.any(self.true_distance < c.safe_distance, axis=(1, 2))
         self.metrics.record(
             st.step, self.tracking_error.mean(axis=1), collided, self.seeker_reward.mean(axis=1)
         )
         return StepResult(self.seeker_reward, self.target_reward, st.step >= c.max_steps)
 
-    def _refresh(self, env_ids: NDArray[np.integer] | None) -> None:
-        """Recompute the scores of the current state and belief."""
+    def _refresh(
+        self, env_ids: NDArray[np.integer] | None, collision: NDArray[np.float64] | None = None
+    ) -> None:
+        """Recompute the scores of the current state and belief (``collision``: the belief
+        mass within ``safe_distance`` of each seeker, when already known)."""
         c = self.config
         st = self.state
         self.entropy = self.belief.entropy()
-        self.collision = self.belief.mass_within(st.seekers, c.safe_distance)
+        if collision is None:
+            collision = self.belief.mass_within(st.seekers, c.safe_distance)
+        self.collision = collision
         est = self.belief.estimate()
         self.tracking_error = np.linalg.norm(st.targets[..., :2] - est[..., :2], axis=-1)
         delta = st.targets[:, None, :, :2] - st.seekers[:, :, None, :2]

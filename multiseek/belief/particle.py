@@ -1,28 +1,74 @@
 """The batched particle filter (SPEC 3): one filter per target, shared by all seekers.
 
 Particles ``(B, T, N, 4)`` are ``[n, e, vn, ve]`` (metres, m/s), float32, stored component-major
-(``(4, B, T, N)``, so that every arithmetic pass runs over contiguous memory) and shown as a
-``(B, T, N, 4)`` view; weights ``(B, T, N)`` float64, normalised. Each step: ``predict`` (constant velocity plus noise, velocities clipped,
-positions reflected at the walls), ``update`` (sensor log-likelihood, normalised in log space,
-re-initialised from the prior when every particle finds the reading impossible), ``resample``
-(every step, or when the effective sample size falls under ``resample_ess * N``). Randomness
-comes only from the per-environment generators passed in.
+(``state``: ``(4, B, T, N)``, so that every arithmetic pass runs over contiguous memory) and shown
+as a ``(B, T, N, 4)`` view; weights ``(B, T, N)`` float64, normalised. Each step: ``predict``
+(constant velocity plus noise, velocities clipped, positions reflected at the walls),
+``update`` (sensor log-likelihood, normalised in log space, re-initialised from the prior when
+every particle finds the reading impossible), ``resample`` (every step, or when the effective
+sample size falls under ``resample_ess * N``). Randomness comes only from the per-environment
+generators passed in.
+
+Speed: every pass runs over chunks of environments (about ``CHUNK_PARTICLES`` particles each,
+so that a chunk's working set stays in the core's cache), and at large ``B`` the chunks run on
+a small thread pool (numpy releases the GIL inside its loops and its generators). A chunk is a
+set of whole environments and every operation is row-wise, so the result of environment ``b``
+does not depend on ``B``, on the chunking or on the threads. ``advance`` fuses predict, update,
+resample and the summaries (entropy, estimate, collision mass) in one pass per chunk; it gives
+exactly what the separate calls give.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from numpy.typing import NDArray
 
 from multiseek.belief import grid
-from multiseek.belief.resampling import RESAMPLERS, effective_sample_size
+from multiseek.belief.resampling import (
+    CUMULATIVE_COUNTS,
+    RESAMPLERS,
+    cumulative,
+    effective_sample_size,
+    indices_from_below,
+)
 from multiseek.config import ScenarioConfig
-from multiseek.rng import Generators, as_generators, standard_normal
+from multiseek.rng import Generators, as_generators, standard_normal_f32, uniform
 from multiseek.world.sensors import Sensor
 
 DTYPE = np.float32
+#: particles per chunk of environments (a chunk is at least one environment)
+CHUNK_PARTICLES = int(os.environ.get("MULTISEEK_CHUNK_PARTICLES", 32768))
+_threads = int(os.environ.get("MULTISEEK_THREADS", min(os.cpu_count() or 1, 8)))
+_pool: ThreadPoolExecutor | None = None
+
+
+def set_num_threads(count: int) -> None:
+    """Threads for the chunks of a large batch (1: everything on the calling thread). The
+    results do not depend on it."""
+    global _threads, _pool
+    if count < 1:
+        raise ValueError(f"thread count must be positive, got {count}")
+    _threads = int(count)
+    if _pool is not None:
+        _pool.shutdown(wait=True)
+        _pool = None
+
+
+def _run(fn: Callable[[int, int], None], spans: list[tuple[int, int]]) -> None:
+    """``fn(lo, hi)`` for every chunk of environments, on the pool when there are several."""
+    global _pool
+    if len(spans) == 1 or _threads == 1:
+        for lo, hi in spans:
+            fn(lo, hi)
+        return
+    if _pool is None:
+        _pool = ThreadPoolExecutor(max_workers=_threads, thread_name_prefix="multiseek")
+    for future in [_pool.submit(fn, lo, hi) for lo, hi in spans]:
+        future.result()
 
 
 class ParticleBelief:
@@ -33,10 +79,13 @@ class ParticleBelief:
         self.batch_size = batch_size
         b, t, n = batch_size, config.n_targets, config.n_particles
         self.state = np.zeros((4, b, t, n), dtype=DTYPE)  # component-major storage
-        self.weights = np.full((b, t, n), 1.0 / n)
+        self._spare = np.zeros_like(self.state)  # the resampler writes here, then they swap
+        self._weights = np.full((b, t, n), 1.0 / n)
+        self._weights_stale = False  # True: uniform_weights holds but _weights is not 1/N yet
         self.uniform_weights = True
         self.reset_flags = np.zeros((b, t), dtype=bool)
         self._resample = RESAMPLERS[config.resampler]
+        self._counts = CUMULATIVE_COUNTS.get(config.resampler)
         # slots whose velocity follows manoeuvres (motion_model="manoeuvre"), evenly spread
         k = np.arange(n)
         f = config.manoeuvre_fraction if config.motion_model == "manoeuvre" else 0.0
@@ -44,7 +93,32 @@ class ParticleBelief:
         self._velocity_sigma = np.where(
             manoeuvring, config.manoeuvre_velocity_noise, config.velocity_noise
         )
+        sigma32 = self._velocity_sigma.astype(DTYPE)
+        self._velocity_sigma32: NDArray[np.float32] | np.float32 = (
+            DTYPE(sigma32[0]) if np.all(sigma32 == sigma32[0]) else sigma32
+        )
         self._cached: dict[str, NDArray] = {}
+        per_env = max(t * n, 1)
+        step = max(1, CHUNK_PARTICLES // per_env)
+        self._spans = [(lo, min(lo + step, b)) for lo in range(0, b, step)]
+
+    # ---------------------------------------------------------------- weights
+    @property
+    def weights(self) -> NDArray[np.float64]:
+        """Normalised weights ``(B, T, N)`` float64 (``1 / N`` each after a resample)."""
+        if self._weights_stale:
+            self._weights.fill(1.0 / self.config.n_particles)
+            self._weights_stale = False
+        return self._weights
+
+    @weights.setter
+    def weights(self, value: NDArray[np.floating]) -> None:
+        self._weights = np.array(value, dtype=np.float64)
+        self._weights_stale = False
+
+    def _set_uniform(self) -> None:
+        self.uniform_weights = True
+        self._weights_stale = True
 
     @property
     def particles(self) -> NDArray[np.float32]:
@@ -66,40 +140,117 @@ class ParticleBelief:
         ``env_ids[i]``."""
         ids = range(self.batch_size) if env_ids is None else env_ids
         n, t = self.config.n_particles, self.config.n_targets
+        weights = self.weights
         for rng, b in zip(rngs, ids, strict=True):
             for j in range(t):
                 self.state[:, b, j] = self.prior(rng, n).T
-            self.weights[b] = 1.0 / n
+            weights[b] = 1.0 / n
             self.reset_flags[b] = False
         self._cached.clear()
 
-    # ---------------------------------------------------------------- predict
-    def predict(self, rngs: Generators, dt: float) -> None:
-        """Propagate: ``pos += vel dt + N(0, position_noise^2)``, ``vel += N(0, sigma_v^2)``,
-        velocities clipped, positions reflected at the walls (velocity flipped there)."""
+    # ------------------------------------------------------------ chunk kernels
+    def _predict_chunk(self, lo: int, hi: int, rngs: Generators, dt: float) -> None:
         c = self.config
-        p = self.state
-        rngs = as_generators(rngs, self.batch_size)
-        noise = standard_normal(rngs, (4, *p.shape[2:]), np.float64)  # (B, 4, T, N)
-        noise = noise.transpose(1, 0, 2, 3)
+        p = self.state[:, lo:hi]
+        noise = standard_normal_f32(rngs, (4, *p.shape[2:])).transpose(1, 0, 2, 3)
         pos, vel = p[:2], p[2:]
-        pos += vel * DTYPE(dt)
-        np.multiply(noise[:2], c.position_noise, out=noise[:2])
-        pos += noise[:2]
-        np.multiply(noise[2:], self._velocity_sigma, out=noise[2:])
-        vel += noise[2:]
+        if dt == 1.0:
+            pos += vel  # vel * 1 is vel exactly
+        else:
+            pos += vel * DTYPE(dt)
+        step = noise[:2]
+        if c.position_noise != 1.0:
+            step *= DTYPE(c.position_noise)
+        pos += step
+        step = noise[2:]
+        step *= self._velocity_sigma32
+        vel += step
         vmax = DTYPE(c.prior_velocity)
         np.minimum(vel, vmax, out=vel)
         np.maximum(vel, -vmax, out=vel)
         area = DTYPE(c.area_size)
         if pos.min() < 0 or pos.max() > area:
-            out = (pos < 0) | (pos > area)
-            np.abs(pos, out=pos)  # reflect at 0 ...
-            np.subtract(area, pos, out=pos)
-            np.abs(pos, out=pos)
-            np.subtract(area, pos, out=pos)  # ... and at the far wall
-            np.negative(vel, out=vel, where=out)
-            np.clip(pos, 0, area, out=pos)
+            # reflect at the walls (exact where a particle stayed inside), flip the velocity
+            low = pos < 0
+            high = pos > area
+            np.negative(pos, out=pos, where=low)
+            np.subtract(DTYPE(2) * area, pos, out=pos, where=high)
+            low |= high
+            np.negative(vel, out=vel, where=low)
+            np.minimum(pos, area, out=pos)
+            np.maximum(pos, 0, out=pos)
+
+    def _update_chunk(
+        self,
+        lo: int,
+        hi: int,
+        rngs: Generators,
+        z: NDArray[np.floating],
+        seekers: NDArray[np.floating],
+        sensor: Sensor,
+    ) -> None:
+        z, seekers = z[lo:hi], seekers[lo:hi]
+        particles = self.particles[lo:hi]
+        ll = sensor.log_likelihood(z, seekers, particles)
+        gate = sensor.gate_log_likelihood * seekers.shape[1]
+        peak = ll.max(axis=-1)
+        bad = ~np.isfinite(peak) | (peak < gate)  # the reading is impossible under every particle
+        if self._w() is not None:
+            with np.errstate(divide="ignore"):
+                ll = ll + np.log(self.weights[lo:hi])
+            peak = ll.max(axis=-1)
+            bad |= ~np.isfinite(peak)  # or under every particle that has weight
+        self.reset_flags[lo:hi] = bad
+        if bad.any():
+            for b, j in zip(*np.nonzero(bad), strict=True):
+                self.state[:, lo + b, j] = self.prior(rngs[b], self.config.n_particles).T
+                row = sensor.log_likelihood(
+                    z[b : b + 1, :, j : j + 1],
+                    seekers[b : b + 1],
+                    particles[b : b + 1, j : j + 1],
+                )[0, 0]
+                ll[b, j] = row if np.isfinite(row).any() else 0.0
+            peak = ll.max(axis=-1)
+        ll -= peak[..., None]
+        w = np.exp(ll, out=ll)
+        total = np.add.reduce(w, axis=-1, dtype=np.float64, keepdims=True)
+        np.divide(w, total, out=self._weights[lo:hi])
+
+    def _resample_chunk(self, lo: int, hi: int, rngs: Generators) -> None:
+        """Resample environments ``lo:hi`` from ``state`` into ``_spare``."""
+        w = self._weights[lo:hi]
+        if self._counts is not None:
+            below_fn, per_row = self._counts
+            u = uniform(rngs, (*w.shape[1:-1], per_row or w.shape[-1]))
+            idx = indices_from_below(below_fn(cumulative(w), u))
+        else:
+            idx = self._resample(w, rngs)
+        c, t, n = idx.shape
+        rows = idx.reshape(c * t, n)
+        rows += np.arange(0, c * t * n, n, dtype=np.int64)[:, None]
+        flat = rows.ravel()
+        src = self.state[:, lo:hi].reshape(4, -1)
+        if hi - lo == self.batch_size:
+            np.take(src, flat, axis=1, out=self._spare.reshape(4, -1), mode="clip")
+        else:
+            for k in range(4):
+                np.take(src[k], flat, out=self._spare[k, lo:hi].reshape(-1), mode="clip")
+
+    def _spans_for(self, rngs: Generators) -> list[tuple[int, int]]:
+        if len(rngs) != self.batch_size:
+            raise ValueError(f"expected {self.batch_size} generators, got {len(rngs)}")
+        return self._spans
+
+    def _ensure_spare(self) -> None:
+        if self._spare.shape != self.state.shape or self._spare is self.state:
+            self._spare = np.empty_like(self.state)
+
+    # ---------------------------------------------------------------- predict
+    def predict(self, rngs: Generators, dt: float) -> None:
+        """Propagate: ``pos += vel dt + N(0, position_noise^2)``, ``vel += N(0, sigma_v^2)``,
+        velocities clipped, positions reflected at the walls (velocity flipped there)."""
+        rngs = as_generators(rngs, self.batch_size)
+        _run(lambda lo, hi: self._predict_chunk(lo, hi, rngs[lo:hi], dt), self._spans_for(rngs))
         self._cached.clear()
 
     # ----------------------------------------------------------------- update
@@ -114,31 +265,20 @@ class ParticleBelief:
         ``(B, S, 3)``. Returns the ``(B, T)`` flags of filters re-initialised because the
         reading was impossible under every particle (or not finite)."""
         rngs = as_generators(rngs, self.batch_size)
-        ll = sensor.log_likelihood(z, seekers, self.particles)
-        if not self.uniform_weights:
-            with np.errstate(divide="ignore"):
-                ll = ll + np.log(self.weights)
-        peak = ll.max(axis=-1)
-        gate = sensor.gate_log_likelihood * seekers.shape[1]
-        bad = ~np.isfinite(peak) | (peak < gate)
-        self.reset_flags = bad
-        if bad.any():
-            for b, j in zip(*np.nonzero(bad), strict=True):
-                self.state[:, b, j] = self.prior(rngs[b], self.config.n_particles).T
-                row = sensor.log_likelihood(
-                    z[b : b + 1, :, j : j + 1],
-                    seekers[b : b + 1],
-                    self.particles[b : b + 1, j : j + 1],
-                )[0, 0]
-                ll[b, j] = row if np.isfinite(row).any() else 0.0
-            peak = ll.max(axis=-1)
-        ll -= peak[..., None]
-        w = np.exp(ll, out=ll).astype(np.float64)
-        w /= w.sum(axis=-1, keepdims=True)
-        self.weights = w
+        self._prepare_update()
+        _run(
+            lambda lo, hi: self._update_chunk(lo, hi, rngs[lo:hi], z, seekers, sensor),
+            self._spans_for(rngs),
+        )
         self.uniform_weights = False
         self._cached.clear()
-        return bad
+        return self.reset_flags
+
+    def _prepare_update(self) -> None:
+        self.reset_flags = np.zeros((self.batch_size, self.config.n_targets), dtype=bool)
+        if not self.uniform_weights:
+            self.weights  # noqa: B018  (fills stale weights before they are read)
+        self._weights_stale = False
 
     def resample(self, rngs: Generators) -> None:
         """Resample every filter (``resample_ess >= 1``) or those whose effective sample size
@@ -147,34 +287,87 @@ class ParticleBelief:
         n = self.config.n_particles
         threshold = self.config.resample_ess
         if threshold >= 1.0:
-            self.state = self._gather(self._resample(self.weights, rngs))
-            self.weights = np.full_like(self.weights, 1.0 / n)
-            self.uniform_weights = True
+            self.weights  # noqa: B018
+            self._ensure_spare()
+            _run(lambda lo, hi: self._resample_chunk(lo, hi, rngs[lo:hi]), self._spans_for(rngs))
+            self.state, self._spare = self._spare, self.state
+            self._set_uniform()
         else:
-            low = effective_sample_size(self.weights) < threshold * n
-            if low.any():
-                moved = self._gather(self._resample(self.weights, rngs))
-                self.state = np.where(low[None, ..., None], moved, self.state)
-                self.weights = np.where(low[..., None], 1.0 / n, self.weights)
+            # environments with a filter under the threshold draw (for all their filters)
+            low = effective_sample_size(self.weights) < threshold * n  # (B, T)
+            envs = np.nonzero(low.any(axis=1))[0]
+            if len(envs):
+                w = self.weights[envs]
+                idx = self._resample(w, [rngs[b] for b in envs])
+                sub = self.state[:, envs]
+                c, t = idx.shape[:2]
+                flat = (idx + np.arange(0, c * t * n, n).reshape(c, t, 1)).ravel()
+                moved = np.take(sub.reshape(4, -1), flat, axis=1).reshape(sub.shape)
+                mask = low[envs]
+                self.state[:, envs] = np.where(mask[None, ..., None], moved, sub)
+                self.weights[envs] = np.where(mask[..., None], 1.0 / n, w)
             self.uniform_weights = bool(np.all(low))
         self._cached.clear()
 
-    def _gather(self, idx: NDArray[np.int64]) -> NDArray[np.float32]:
-        """Particles ``idx (B, T, N)`` of each filter, component-major."""
-        b, t, n = idx.shape
-        flat = (idx + (np.arange(b * t, dtype=np.int64) * n).reshape(b, t, 1)).ravel()
-        return np.take(self.state.reshape(4, -1), flat, axis=1).reshape(self.state.shape)
+    # ---------------------------------------------------------------- advance
+    def advance(
+        self,
+        rngs: Generators,
+        dt: float,
+        z: NDArray[np.floating],
+        seekers: NDArray[np.floating],
+        sensor: Sensor,
+        radius: float,
+    ) -> NDArray[np.float64]:
+        """``predict``, ``update`` and ``resample`` in one pass per chunk, then the summaries;
+        returns the mass of each target within ``radius`` of each seeker ``(B, S, T)``.
+        Exactly the separate calls (the same draws in the same order per environment)."""
+        rngs = as_generators(rngs, self.batch_size)
+        if self.config.resample_ess < 1.0:
+            self.predict(rngs, dt)
+            self.update(rngs, z, seekers, sensor)
+            self.resample(rngs)
+            return self.mass_within(seekers, radius)
+        spans = self._spans_for(rngs)
+        self._prepare_update()
+        self._ensure_spare()
+        b, t = self.batch_size, self.config.n_targets
+        out = {
+            "entropy": np.empty((b, t)),
+            "mean": np.empty((b, t, 4)),
+            "mass": np.empty((b, seekers.shape[1], t)),
+        }
+
+        def chunk(lo: int, hi: int) -> None:
+            r = rngs[lo:hi]
+            self._predict_chunk(lo, hi, r, dt)
+            self._update_chunk(lo, hi, r, z, seekers, sensor)
+            self._resample_chunk(lo, hi, r)  # into _spare
+            _summaries_of(self._spare, lo, hi, self.config, seekers, radius, out)
+
+        _run(chunk, spans)
+        self.state, self._spare = self._spare, self.state
+        self._set_uniform()
+        self._cached.clear()
+        self._cached["entropy"] = out["entropy"]
+        self._cached["mean"] = out["mean"]
+        return out["mass"]
 
     # -------------------------------------------------------------- summaries
     def _w(self) -> NDArray[np.float64] | None:
-        return None if self.uniform_weights else self.weights
+        """The weights, or None where every filter has equal weights and the equal-weight
+        shortcuts apply (with an ESS threshold the weights are always used, so that a filter's
+        result does not depend on whether the others of the batch resampled)."""
+        if self.uniform_weights and self.config.resample_ess >= 1.0:
+            return None
+        return self.weights
 
     def estimate(self) -> NDArray[np.float64]:
         """Weighted mean ``(B, T, 4)`` of ``[n, e, vn, ve]``: the controller's ``theta_hat``."""
         if "mean" not in self._cached:
             w = self._w()
             if w is None:
-                mean = self.state.mean(axis=-1, dtype=np.float64).transpose(1, 2, 0)
+                mean = _uniform_mean(self.state).transpose(1, 2, 0)
             else:
                 mean = np.einsum("btn,kbtn->btk", w, self.state.astype(np.float64))
             self._cached["mean"] = mean
@@ -217,16 +410,54 @@ class ParticleBelief:
     def mass_within(self, points: NDArray[np.floating], radius: float) -> NDArray[np.float64]:
         """Belief mass of each target within ``radius`` of each point ``(B, S, 2+)``:
         ``(B, S, T)`` (the collision penalty ``C_ij`` when the points are the seekers)."""
-        p = self.state
-        dn = p[0][:, None] - points[:, :, None, None, 0].astype(DTYPE)
-        de = p[1][:, None] - points[:, :, None, None, 1].astype(DTYPE)
-        inside = dn * dn + de * de < DTYPE(radius * radius)
-        w = self._w()
-        if w is None:
-            return inside.mean(axis=-1, dtype=np.float64)
-        return np.einsum("btn,bstn->bst", w, inside.astype(np.float64))
+        return _mass_within(self.state, self._w(), points, radius)
 
     def image(self) -> NDArray[np.float32]:
         """The belief image ``(B, T, bins, bins)`` in ``[0, 1]``."""
         c = self.config
         return grid.belief_image(self.particles, self._w(), c.area_size, c.entropy_bins)
+
+
+def _summaries_of(
+    state: NDArray[np.float32],
+    lo: int,
+    hi: int,
+    c: ScenarioConfig,
+    points: NDArray[np.floating],
+    radius: float,
+    out: dict[str, NDArray],
+) -> None:
+    """Entropy, mean and mass within ``radius`` of ``points`` of environments ``lo:hi`` of the
+    component-major ``state`` (equal weights), written into ``out``."""
+    p = state[:, lo:hi]
+    positions = p.transpose(1, 2, 3, 0)[..., :2]
+    out["entropy"][lo:hi] = grid.entropy(positions, None, c.area_size, c.entropy_bins)
+    out["mean"][lo:hi] = _uniform_mean(p).transpose(1, 2, 0)
+    out["mass"][lo:hi] = _mass_within(p, None, points[lo:hi], radius)
+
+
+def _uniform_mean(state: NDArray[np.float32]) -> NDArray[np.float64]:
+    """Mean over the particles of component-major ``state (4, B, T, N)``: ``(4, B, T)``."""
+    total = np.add.reduce(state, axis=-1, dtype=np.float64)
+    return np.true_divide(total, state.shape[-1], out=total)
+
+
+def _mass_within(
+    state: NDArray[np.float32],
+    weights: NDArray[np.float64] | None,
+    points: NDArray[np.floating],
+    radius: float,
+) -> NDArray[np.float64]:
+    """Mass of component-major particles ``state (4, B, T, N)`` within ``radius`` of each
+    point ``(B, S, 2+)``: ``(B, S, T)``."""
+    pts = points[..., :2].astype(DTYPE)[:, :, None, None, :]  # (B, S, 1, 1, 2)
+    dn = state[0][:, None] - pts[..., 0]
+    np.square(dn, out=dn)
+    de = state[1][:, None] - pts[..., 1]
+    np.square(de, out=de)
+    dn += de
+    inside = np.less(dn, DTYPE(radius * radius))
+    if weights is None:
+        count = np.count_nonzero(inside, axis=-1)
+        return np.true_divide(count, state.shape[-1])
+    return np.einsum("btn,bstn->bst", weights, inside.astype(np.float64))

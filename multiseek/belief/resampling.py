@@ -29,6 +29,11 @@ def _draw(rng: RNG, lead: tuple[int, ...], count: int) -> NDArray[np.float64]:
     return uniform(rng, (*lead[1:], count))
 
 
+def cumulative(weights: NDArray[np.floating]) -> NDArray[np.float64]:
+    """Normalised cumulative weights ``(..., N)`` (float64, last entry exactly 1)."""
+    return _cumulative(weights)
+
+
 def _cumulative(weights: NDArray[np.floating]) -> NDArray[np.float64]:
     cum = np.cumsum(np.asarray(weights, dtype=np.float64), axis=-1)
     cum /= cum[..., -1:]
@@ -36,45 +41,58 @@ def _cumulative(weights: NDArray[np.floating]) -> NDArray[np.float64]:
     return cum
 
 
-def _differences(below: NDArray[np.int64]) -> NDArray[np.int64]:
-    """Counts per particle from the cumulative counts ``below (..., N)``."""
-    counts = below.copy()
-    counts[..., 1:] -= below[..., :-1]
-    return counts
-
-
-def _repeat_counts(counts: NDArray[np.int64]) -> Indices:
-    """Indices that repeat particle ``i`` ``counts[..., i]`` times, row by row."""
-    shape = counts.shape
+def indices_from_below(below: NDArray[np.int64]) -> Indices:
+    """Indices ``(..., N)`` from the cumulative counts ``below (..., N)`` (``below[..., i]``
+    positions fall under particle ``i``'s cumulative weight, ``below[..., -1] == N``): position
+    ``k`` takes the first ``i`` with ``below_i > k``, i.e. ``#{i: below_i <= k}``. The same
+    indices as repeating each particle by its count, in O(N) by one ``bincount`` and a cumsum."""
+    shape = below.shape
     n = shape[-1]
-    flat = counts.reshape(-1, n)
-    source = np.repeat(np.arange(flat.size, dtype=np.int64), flat.ravel())
-    rows = np.arange(flat.shape[0], dtype=np.int64)[:, None] * n
-    return (source.reshape(flat.shape) - rows).reshape(shape)
+    rows = below.size // n
+    flat = below.reshape(rows, n)
+    offsets = np.arange(0, rows * (n + 1), n + 1, dtype=np.int64)[:, None]
+    marks = np.bincount((flat + offsets).ravel(), minlength=rows * (n + 1))
+    idx = np.cumsum(marks.reshape(rows, n + 1)[:, :n], axis=1)
+    return idx.reshape(shape)
+
+
+def stratified_below(cum: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.int64]:
+    """Cumulative counts ``(..., N)`` of stratified positions ``(k + u_k) / N`` strictly below
+    the cumulative weights ``cum (..., N)`` (normalised, last entry 1); ``u (..., N)``."""
+    n = cum.shape[-1]
+    scaled = cum * n
+    k = scaled.astype(np.int64)  # floor: cum >= 0
+    np.minimum(k, n - 1, out=k)
+    frac = np.subtract(scaled, k, out=scaled)
+    # positions strictly below c: all strata under floor(N c), plus stratum k if its point is
+    rows = np.arange(0, k.size, n, dtype=np.int64).reshape(*k.shape[:-1], 1)
+    below = np.add(k, rows)
+    hit = np.take(u, below) < frac  # u contiguous: flat index k + row * N
+    np.add(k, hit, out=below)
+    below[..., -1] = n
+    return below
+
+
+def systematic_below(cum: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.int64]:
+    """Cumulative counts ``(..., N)`` of systematic positions ``(k + u) / N`` strictly below
+    ``cum (..., N)``; one offset ``u (..., 1)`` per row."""
+    n = cum.shape[-1]
+    below = np.ceil(cum * n - u).astype(np.int64)
+    np.minimum(below, n, out=below)
+    np.maximum(below, 0, out=below)
+    below[..., -1] = n
+    return below
 
 
 def stratified_from_uniforms(weights: NDArray, u: NDArray) -> Indices:
     """Stratified: one position ``(k + u_k) / N`` in each of ``N`` strata; ``u (..., N)``."""
-    n = weights.shape[-1]
-    cum = _cumulative(weights)
-    scaled = cum * n
-    k = np.minimum(np.floor(scaled).astype(np.int64), n - 1)
-    frac = scaled - k
-    # positions strictly below c: all strata under floor(N c), plus stratum k if its point is
-    rows = np.arange(k.size // n, dtype=np.int64).reshape(*k.shape[:-1], 1) * n
-    below = k + (u.ravel()[k + rows] < frac)
-    below[..., -1] = n
-    return _repeat_counts(_differences(below))
+    u = np.ascontiguousarray(u, dtype=np.float64)
+    return indices_from_below(stratified_below(_cumulative(weights), u))
 
 
 def systematic_from_uniforms(weights: NDArray, u: NDArray) -> Indices:
     """Systematic: positions ``(k + u) / N`` with one offset ``u (..., 1)`` per row."""
-    n = weights.shape[-1]
-    cum = _cumulative(weights)
-    below = np.ceil(cum * n - u).astype(np.int64)
-    below = np.clip(below, 0, n)
-    below[..., -1] = n
-    return _repeat_counts(_differences(below))
+    return indices_from_below(systematic_below(_cumulative(weights), u))
 
 
 def _search_rows(cum: NDArray[np.float64], positions: NDArray[np.float64], side: str) -> Indices:
@@ -146,6 +164,12 @@ def residual(weights: NDArray, rng: RNG) -> Indices:
     """Residual resampling: deterministic copies, then multinomial on the remainder."""
     return residual_from_uniforms(weights, _draw(rng, weights.shape[:-1], weights.shape[-1]))
 
+
+#: the O(N) resamplers as cumulative counts: ``(below(cum, u), uniforms per row or None for N)``
+CUMULATIVE_COUNTS: dict[str, tuple[Callable[[NDArray, NDArray], NDArray[np.int64]], int | None]] = {
+    "stratified": (stratified_below, None),
+    "systematic": (systematic_below, 1),
+}
 
 RESAMPLERS: dict[str, Callable[[NDArray, RNG], Indices]] = {
     "stratified": stratified,
