@@ -7,7 +7,9 @@ centre by default). Constraints at every step: the speed limit ``|p_k - p_{k-1}|
 seeker_speed * dt``, the stand-off ``|p_k - target_k| >= safe_distance`` (the collision metric's
 distance, checked on the states of each step as the metric checks them) and the area bounds.
 Objective: the settled bound itself, the mean over steps ``settle_steps + 1 .. K`` of
-``sqrt(trace)`` of the position block of the PCRB (``multiseek.bounds``).
+``sqrt(trace)`` of the position block of the PCRB (``multiseek.bounds``), under its motion
+model (``motion``; by default the truth's, ``"deterministic"`` for the patrol: the filter's
+noisy model is no lower bound on a noise-free target, see ``multiseek.bounds``).
 
 The recursion inside the optimiser is the covariance (Riccati) form of the same information
 recursion: predict ``P = F P F^T + Q``, then one scalar update per seeker ``P -= P h^T h P /
@@ -15,8 +17,11 @@ recursion: predict ``P = F P F^T + Q``, then one scalar update per seeker ``P -=
 symbolic 4 x 4 inverse. Nothing is simplified: full horizon, full 4-state model. The value
 reported is recomputed from the optimised path with the numpy recursion of ``multiseek.bounds``.
 
-The problem is non-convex; each start is a pursuit of an orbit around the target trajectory
-(radius ``1.5 d`` and ``2 d``, both senses), and the best local optimum is kept. The floor is
+Ipopt runs with a limited-memory (L-BFGS) Hessian: the exact Hessian of the 100-step
+recursion is dense in every position, about 30 s per solve against 1-2 s, and it found worse
+optima. The problem is non-convex; each start is a pursuit of an orbit around the target
+trajectory (radius ``1.2 d`` to ``3 d``, both senses; ``DEFAULT_STARTS``), and the best local
+optimum is kept. The floor is
 therefore the best path found, a local optimum: an upper estimate of the true minimum, and a
 figure no seeker that keeps the stand-off at every step and knows nothing in advance can beat
 by more than the optimiser's sub-optimality. A seeker that breaks the stand-off can go lower.
