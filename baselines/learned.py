@@ -45,12 +45,7 @@ from numpy.typing import NDArray
 from baselines.base import Controller, register_factory, velocity_to_action
 from multiseek.config import ScenarioConfig
 from multiseek.env import BeliefView
-from multiseek.observations import (
-    RICH_OWN,
-    RICH_PER_OTHER,
-    RICH_PER_TARGET,
-    seeker_observation_space,
-)
+from multiseek.observations import build_seeker_observations
 from multiseek.world.dynamics import DISCRETE_VELOCITIES
 
 ALGOS = ("dqn", "ddpg", "td3")
@@ -318,54 +313,31 @@ def make_noise(
 
 def observation_from_view(view: BeliefView, config: ScenarioConfig) -> NDArray[np.float32]:
     """The observation of seeker ``view.seeker_index`` in ``config.obs_mode`` (``paper`` or
-    ``rich``), computed from the view's seekers and belief as ``multiseek.observations`` does."""
+    ``rich``) from the view's seekers and belief, built by ``multiseek.observations``."""
     i = max(view.seeker_index, 0)
-    seekers = np.asarray(view.seekers, dtype=np.float64)
-    est = np.asarray(view.estimate, dtype=np.float64)
-    s, t = seekers.shape[0], est.shape[0]
+    s, t = view.seekers.shape[0], view.estimate.shape[0]
     if s != config.n_seekers or t != config.n_targets:
         raise ValueError(
             f"the model was trained with {config.n_seekers} seeker(s) and {config.n_targets} "
             f"target(s); this env has {s} and {t}"
         )
-    others = [k for k in range(s) if k != i]
-    space = seeker_observation_space(config)
-    if config.obs_mode == "paper":
-        out = np.concatenate([seekers[i], est.reshape(-1), seekers[others, :2].reshape(-1)])
-        return np.clip(out, space.low, space.high).astype(np.float32)
-    if config.obs_mode != "rich":
+    if config.obs_mode not in ("paper", "rich"):
         raise ValueError(f"cannot rebuild a {config.obs_mode!r} observation from a BeliefView")
-    a = config.area_size
-    pos, h = seekers[i, :2], seekers[i, 2]
-    own = [math.sin(h), math.cos(h), pos[0] / a, 1 - pos[0] / a, pos[1] / a, 1 - pos[1] / a]
-    cov = np.asarray(view.covariance, dtype=np.float64)
-    spread = np.sqrt(np.maximum(np.stack([cov[:, 0, 0], cov[:, 1, 1]], axis=-1), 0.0))
-    particles = np.asarray(view.particles)
-    weights = np.asarray(view.weights, dtype=np.float64)
-    blocks = []
-    for j in range(t):
-        rel = (est[j, :2] - pos) / a
-        dist = float(np.linalg.norm(rel)) / math.sqrt(2)
-        d2 = (particles[j, :, 0] - pos[0]) ** 2 + (particles[j, :, 1] - pos[1]) ** 2
-        inside = d2 < config.safe_distance**2
-        mass = float(weights[j] @ inside) if weights.size else float(inside.mean())
-        ent = float(view.entropy[j]) / math.log(config.entropy_bins**2)
-        blocks.append(
-            np.concatenate(
-                [
-                    rel,
-                    [dist],
-                    est[j, 2:] / config.prior_velocity,
-                    spread[j] / (a / 2),
-                    [ent],
-                    [mass],
-                ]
-            )
-        )
-    rel_others = ((seekers[others, :2] - pos) / a).reshape(-1)
-    out = np.concatenate([own, *blocks, rel_others])
-    assert out.shape[0] == RICH_OWN + RICH_PER_TARGET * t + RICH_PER_OTHER * (s - 1)
-    return np.clip(out, -1.0, 1.0).astype(np.float32)
+    collision = np.asarray(view.collision, dtype=np.float64)
+    if config.safe_distance != view.config.safe_distance:
+        d2 = (view.particles[None, :, :, 0] - view.seekers[:, None, None, 0]) ** 2 + (
+            view.particles[None, :, :, 1] - view.seekers[:, None, None, 1]
+        ) ** 2
+        collision = np.einsum("tn,stn->st", view.weights, d2 < config.safe_distance**2)
+    out = build_seeker_observations(
+        config,
+        np.asarray(view.seekers)[None],
+        np.asarray(view.estimate)[None],
+        np.asarray(view.spread)[None],
+        np.asarray(view.entropy)[None],
+        collision[None],
+    )
+    return out[0, i]
 
 
 # --------------------------------------------------------------------------------------------
@@ -548,6 +520,8 @@ def _make_callback(
     history: list[dict[str, Any]],
     t0: float,
     log: Callable[[str], None],
+    history_path: Path | None = None,
+    max_seconds: float | None = None,
 ) -> Any:
     from stable_baselines3.common.callbacks import BaseCallback
 
@@ -569,12 +543,21 @@ def _make_callback(
             if eval_every > 0 and self.num_timesteps >= self.next_eval:
                 self.next_eval += eval_every
                 self.evaluate()
+            if max_seconds is not None and time.time() - t0 > max_seconds:
+                log(f"time budget of {max_seconds:.0f} s spent at {self.num_timesteps} steps")
+                if eval_every > 0 and (
+                    not history or history[-1]["timesteps"] < self.num_timesteps
+                ):
+                    self.evaluate()
+                return False
             return True
 
         def evaluate(self) -> None:
             result = evaluate_policy(model_policy(self.model), eval_config, eval_episodes)
             result.update(timesteps=int(self.num_timesteps), wall_s=time.time() - t0)
             history.append(result)
+            if history_path is not None:
+                _write_history(history_path, eval_config, history)
             self.logger.record("eval/tracking_error_settled", result["tracking_error_settled"])
             self.logger.record("eval/collision_rate", result["collision_rate"])
             self.logger.record("eval/average_cost", result["average_cost"])
@@ -632,6 +615,7 @@ def train(
     sb3_overrides: dict[str, Any] | None = None,
     final_episodes: int | None = None,
     command: str | None = None,
+    max_minutes: float | None = None,
     log: Callable[[str], None] = print,
 ) -> TrainResult:
     """Train ``algo`` with a preset for ``timesteps`` env steps (more, on ``resume``).
@@ -639,7 +623,8 @@ def train(
     Writes ``out`` (the best checkpoint by evaluation ``average_cost``, or the last when no
     evaluation ran) with its sidecar JSON, ``<out stem>.last.zip`` plus its replay buffer
     ``<out stem>.last_replay.pkl`` (to resume from), and ``<out stem>.history.json`` (the
-    evaluation history, for learning curves). Evaluation uses seeds 10000 + k.
+    evaluation history, for learning curves). Evaluation uses seeds 10000 + k. With
+    ``max_minutes`` training stops (after one last evaluation) once that wall time is spent.
     """
     import torch
 
@@ -686,7 +671,10 @@ def train(
         log(f"resumed {algo} from {resume} at {done_before} steps")
     else:
         model = build_model(p, env, timesteps, seed, n_envs, tensorboard, **(sb3_overrides or {}))
-    callback = _make_callback(cfg, eval_every, eval_episodes, out, history, t0, log)
+    max_seconds = None if max_minutes is None else 60.0 * max_minutes
+    callback = _make_callback(
+        cfg, eval_every, eval_episodes, out, history, t0, log, history_path, max_seconds
+    )
     model.learn(
         timesteps,
         callback=callback,
@@ -710,6 +698,7 @@ def train(
         "n_envs": n_envs,
         "wall_time_s": round(wall, 1),
         "steps_per_s": round(steps_run / wall, 1),
+        "max_minutes": max_minutes,
         "best_at": max(history, key=lambda h: h["average_cost"])["timesteps"] if history else None,
         "command": command,
         "sb3": {k: v for k, v in {**p.kwargs, **(sb3_overrides or {})}.items()},
@@ -727,6 +716,14 @@ def train(
         + "\n"
     )
     return TrainResult(out, last_path, history_path, history, final, meta)
+
+
+def _write_history(
+    path: Path, cfg: ScenarioConfig, history: list[dict[str, Any]], **extra: Any
+) -> None:
+    """The evaluation history as JSON (rewritten after every evaluation)."""
+    data = {**extra, "config": cfg.to_dict(), "history": history}
+    path.write_text(json.dumps(data, indent=2) + "\n")
 
 
 def _make_env(cfg: ScenarioConfig, n_envs: int, seed: int) -> Any:

@@ -54,6 +54,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--obs-mode", choices=("paper", "rich"), help="override the preset's")
     p.add_argument("--collision-weight", type=float, help="override the preset's")
     p.add_argument("--target", default=None, help="target_motion (default: patrol)")
+    p.add_argument(
+        "--max-minutes",
+        type=float,
+        default=None,
+        help="wall-time budget: stop (after one last evaluation) once spent",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -84,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
         tensorboard=args.tensorboard,
         progress_bar=not args.no_progress,
         config_overrides=overrides,
+        max_minutes=args.max_minutes,
         command="multiseek " + shlex.join(sys.argv[1:]) if sys.argv[1:2] == ["train"] else None,
     )
     f = result.final
