@@ -16,6 +16,7 @@ COMMANDS = (
     "track",
     "train",
     "train_target",
+    "train_rllib",
 )
 
 

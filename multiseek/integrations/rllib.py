@@ -1,0 +1,299 @@
+"""Ray RLlib adapter: ``MultiSeekRLlibEnv`` (an RLlib ``MultiAgentEnv`` over ``MultiSeekEnv``),
+the seeker/target policy mapping, an episode-metrics callback and a PPO config builder.
+
+RLlib's stock ``ParallelPettingZooEnv`` does not fit a current PettingZoo env: it calls
+``render(mode)`` (PettingZoo's ``render()`` takes no argument), orders the agents by a ``set``
+(so the order of ``agents`` and of the space dicts changes between processes), and sets
+``agents`` once in ``__init__`` so it still lists every agent after the episode ended. This
+adapter keeps ``possible_agents`` in the env's order, mirrors the env's ``agents`` after every
+``reset`` and ``step`` (empty once the episode is over) and renders without an argument. The
+env itself is used as it is.
+
+Needs the ``rllib`` extra (``pip install 'multiseek[rllib]'``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from ray.rllib.algorithms.algorithm_config import AlgorithmConfig
+from ray.rllib.callbacks.callbacks import RLlibCallback
+from ray.rllib.core.rl_module.multi_rl_module import MultiRLModuleSpec
+from ray.rllib.core.rl_module.rl_module import RLModuleSpec
+from ray.rllib.env.multi_agent_env import MultiAgentEnv
+from ray.rllib.utils.metrics.metrics_logger import MetricsLogger
+from ray.tune.registry import register_env as _tune_register_env
+
+from multiseek.env import MultiSeekEnv
+
+ENV_NAME = "multiseek"
+SEEKER_POLICY = "seeker"
+TARGET_POLICY = "target"
+#: keys the callback logs on the env runners (sums over episodes ended this iteration)
+METRIC_PREFIX = "multiseek"
+_SUMMED = ("episodes", "seeker_return", "target_return", "tracking_error_settled", "collision_rate")
+
+
+class MultiSeekRLlibEnv(MultiAgentEnv):
+    """``MultiSeekEnv`` as an RLlib ``MultiAgentEnv``. ``config`` holds ``ScenarioConfig``
+    fields (RLlib passes its ``env_config`` here) and optionally ``render_mode``."""
+
+    def __init__(self, config: Mapping[str, Any] | None = None) -> None:
+        kwargs = dict(config or {})
+        render_mode = kwargs.pop("render_mode", None)
+        self.par_env = MultiSeekEnv(render_mode=render_mode, **kwargs)
+        super().__init__()
+        self.render_mode = render_mode
+        self.possible_agents = list(self.par_env.possible_agents)
+        self.agents = []
+        self.observation_spaces = {
+            a: self.par_env.observation_space(a) for a in self.possible_agents
+        }
+        self.action_spaces = {a: self.par_env.action_space(a) for a in self.possible_agents}
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, Any], dict[str, Any]]:
+        obs, infos = self.par_env.reset(seed=seed, options=options)
+        self.agents = list(self.par_env.agents)
+        return obs, infos
+
+    def step(
+        self, action_dict: dict[str, Any]
+    ) -> tuple[dict[str, Any], dict[str, float], dict[str, bool], dict[str, bool], dict[str, Any]]:
+        obs, rewards, terms, truncs, infos = self.par_env.step(action_dict)
+        self.agents = list(self.par_env.agents)
+        ended = not self.agents
+        terminated_all = all(terms.values())
+        terms["__all__"] = terminated_all
+        truncs["__all__"] = all(truncs.values()) or (ended and not terminated_all)
+        return obs, rewards, terms, truncs, infos
+
+    def render(self) -> Any:
+        return self.par_env.render()
+
+    def close(self) -> None:
+        self.par_env.close()
+
+    @property
+    def unwrapped_env(self) -> MultiSeekEnv:
+        """The PettingZoo env under the adapter."""
+        return self.par_env
+
+
+def make_env(config: Mapping[str, Any] | None = None) -> MultiSeekRLlibEnv:
+    """The env creator RLlib calls with its ``env_config``."""
+    return MultiSeekRLlibEnv(config)
+
+
+def register_env(name: str = ENV_NAME) -> str:
+    """Register the env with Ray's registry as ``name`` (use ``config.environment(name)``)."""
+    _tune_register_env(name, make_env)
+    return name
+
+
+def policy_for(agent_id: str, *args: Any, **kwargs: Any) -> str:
+    """The policy mapping: every seeker shares ``seeker``, every target shares ``target``."""
+    return SEEKER_POLICY if agent_id.startswith("seeker_") else TARGET_POLICY
+
+
+class EpisodeMetricsCallback(RLlibCallback):
+    """Logs, per ended episode, each side's return (mean over its agents) and the env's own
+    ``infos[...]["episode"]`` metrics (SPEC 4) as sums, so that per-iteration means are exact
+    across env runners: ``multiseek/<name>`` summed and ``multiseek/episodes`` counted."""
+
+    def on_episode_end(  # type: ignore[override]
+        self,
+        *,
+        episode: Any,
+        metrics_logger: MetricsLogger | None = None,
+        **kwargs: Any,
+    ) -> None:
+        if metrics_logger is None:
+            return
+        infos = episode.get_infos(-1)
+        summary = next(
+            (
+                info["episode"]
+                for info in infos.values()
+                if isinstance(info, dict) and "episode" in info
+            ),
+            None,
+        )
+        if summary is None:  # the episode was cut (not run to max_steps): no env metrics
+            return
+        returns = {aid: float(ep.get_return()) for aid, ep in episode.agent_episodes.items()}
+        seekers = [r for a, r in returns.items() if policy_for(a) == SEEKER_POLICY]
+        targets = [r for a, r in returns.items() if policy_for(a) == TARGET_POLICY]
+        values = {
+            "episodes": 1.0,
+            "seeker_return": float(np.mean(seekers)) if seekers else math.nan,
+            "target_return": float(np.mean(targets)) if targets else math.nan,
+            "tracking_error_settled": float(summary["tracking_error_settled"]),
+            "collision_rate": float(summary["collision_rate"]),
+        }
+        for key, value in values.items():
+            metrics_logger.log_value(f"{METRIC_PREFIX}/{key}", value, reduce="sum")
+
+
+def build_config(
+    env_config: Mapping[str, Any],
+    *,
+    algo: str = "ppo",
+    num_env_runners: int = 1,
+    num_envs_per_env_runner: int = 1,
+    train_batch_size: int = 2000,
+    minibatch_size: int = 250,
+    num_epochs: int = 6,
+    lr: float = 3e-4,
+    gamma: float = 0.98,
+    hiddens: tuple[int, ...] = (64, 64),
+    seed: int | None = 0,
+) -> AlgorithmConfig:
+    """An RLlib config (new API stack) training a ``seeker`` and a ``target`` policy at once
+    on ``MultiSeekRLlibEnv(env_config)``; ``train_batch_size`` counts env steps."""
+    if algo != "ppo":
+        raise ValueError(f"algo must be 'ppo', got {algo!r}")
+    from ray.rllib.algorithms.ppo import PPOConfig
+
+    probe = MultiSeekRLlibEnv(env_config)
+    policies = {policy_for(a) for a in probe.possible_agents}
+    probe.close()
+    model_config = {"fcnet_hiddens": list(hiddens), "fcnet_activation": "tanh"}
+    module_specs = {p: RLModuleSpec(model_config=model_config) for p in sorted(policies)}
+    return (
+        PPOConfig()
+        .environment(MultiSeekRLlibEnv, env_config=dict(env_config))
+        .multi_agent(policies=policies, policy_mapping_fn=policy_for)
+        .rl_module(rl_module_spec=MultiRLModuleSpec(rl_module_specs=module_specs))  # type: ignore[arg-type]
+        .env_runners(
+            num_env_runners=num_env_runners,
+            num_envs_per_env_runner=num_envs_per_env_runner,
+            rollout_fragment_length="auto",
+        )
+        .learners(num_learners=0)
+        .training(
+            train_batch_size_per_learner=train_batch_size,
+            minibatch_size=minibatch_size,
+            num_epochs=num_epochs,
+            lr=lr,
+            gamma=gamma,
+        )
+        .callbacks(EpisodeMetricsCallback)
+        .debugging(seed=seed)
+    )
+
+
+def iteration_figures(result: Mapping[str, Any]) -> dict[str, Any]:
+    """One iteration's figures from an ``algo.train()`` result: each side's mean episode return,
+    the seekers' settled tracking error and collision rate (means over the episodes that ended
+    in this iteration; None where none did), env steps sampled and the sampling throughput."""
+    runners = result.get("env_runners", {})
+    nested = runners.get(METRIC_PREFIX)
+    sums: Mapping[str, Any] = (
+        nested
+        if isinstance(nested, Mapping)
+        else {  # RLlib keeps the logged key "multiseek/<name>" flat
+            k.split("/", 1)[1]: v for k, v in runners.items() if k.startswith(METRIC_PREFIX + "/")
+        }
+    )
+    episodes = float(sums.get("episodes", 0.0) or 0.0)
+
+    def mean(key: str) -> float | None:
+        if episodes <= 0 or key not in sums:
+            return None
+        return float(sums[key]) / episodes
+
+    steps = float(runners.get("num_env_steps_sampled", 0.0) or 0.0)
+    sample_s = _sample_seconds(result)
+    return {
+        "iteration": int(result.get("training_iteration", 0)),
+        "episodes": int(episodes),
+        "seeker_return": mean("seeker_return"),
+        "target_return": mean("target_return"),
+        "tracking_error_settled": mean("tracking_error_settled"),
+        "collision_rate": mean("collision_rate"),
+        "env_steps": int(steps),
+        "env_steps_per_s": steps / sample_s if sample_s else None,
+        "iteration_s": float(result.get("time_this_iter_s", math.nan)),
+    }
+
+
+def _sample_seconds(result: Mapping[str, Any]) -> float | None:
+    """Wall seconds spent sampling in this iteration (RLlib's ``env_runner_sampling_timer``)."""
+    timers = result.get("timers", {})
+    for key in ("env_runner_sampling_timer", "sample", "env_runner_sampling"):
+        if isinstance(timers, Mapping) and key in timers:
+            return float(timers[key])
+    return None
+
+
+def save_json(path: Path, data: Any) -> None:
+    """Write ``data`` as indented JSON."""
+    path.write_text(json.dumps(data, indent=2) + "\n")
+
+
+def export_policy(
+    algo: Any, path: Path, env_config: Mapping[str, Any], module_id: str = SEEKER_POLICY
+) -> Path:
+    """Write the deterministic actor of ``module_id`` (RLlib's default PPO MLP: actor encoder
+    then ``pi`` head) as plain torch tensors, loadable without Ray by
+    ``multiseek.integrations.rllib_policy``-style code: ``{"layers": [(W, b), ...],
+    "activation", "action", "env_config"}``. The copy is checked against the module's own
+    ``forward_inference`` on random observations; a mismatch is a ValueError."""
+    import torch
+
+    module = algo.get_module(module_id)
+    linears = [
+        m
+        for part in (module.encoder.actor_encoder, module.pi)
+        for m in part.modules()
+        if isinstance(m, torch.nn.Linear)
+    ]
+    activation = str(module.model_config.get("fcnet_activation", "tanh"))
+    env = MultiSeekRLlibEnv(env_config)
+    agent = next(a for a in env.possible_agents if policy_for(a) == module_id)
+    obs_space, act_space = env.observation_spaces[agent], env.action_spaces[agent]
+    env.close()
+    action = (
+        {"type": "discrete", "n": int(act_space.n)}
+        if hasattr(act_space, "n")
+        else {"type": "box", "dim": int(np.prod(act_space.shape))}
+    )
+    payload = {
+        "format": "multiseek-rllib-mlp-v1",
+        "module_id": module_id,
+        "layers": [
+            (m.weight.detach().cpu().clone(), m.bias.detach().cpu().clone()) for m in linears
+        ],
+        "activation": activation,
+        "action": action,
+        "env_config": dict(env_config),
+    }
+    obs = torch.as_tensor(np.stack([obs_space.sample() for _ in range(64)]), dtype=torch.float32)
+    with torch.no_grad():
+        expected = module.forward_inference({"obs": obs})["action_dist_inputs"]
+        got = mlp_forward(payload, obs)
+    if not torch.allclose(expected, got, atol=1e-5):
+        raise ValueError(f"exported {module_id!r} policy does not reproduce the RLlib module")
+    torch.save(payload, path)
+    return path
+
+
+def mlp_forward(payload: Mapping[str, Any], obs: Any) -> Any:
+    """The exported actor's outputs (logits, or Box mean then log-std) for ``obs (N, dim)``."""
+    import torch
+
+    act = {"tanh": torch.tanh, "relu": torch.relu}[payload["activation"]]
+    x = obs
+    layers = payload["layers"]
+    for i, (w, b) in enumerate(layers):
+        x = torch.nn.functional.linear(x, w, b)
+        if i < len(layers) - 1:
+            x = act(x)
+    return x
