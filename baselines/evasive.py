@@ -216,8 +216,10 @@ def evaluate(
     policies: dict[str, Any] = dict.fromkeys(env.seekers, seeker(cfg))
     if target is not None:
         policies.update(dict.fromkeys(env.targets, target))
-    rows = [rollout(env, policies, seed=seed + k).metrics
-            for k in _progress(range(episodes), progress, desc)]
+    rows = [
+        rollout(env, policies, seed=seed + k).metrics
+        for k in _progress(range(episodes), progress, desc)
+    ]
     env.close()
     return learned.summarize(rows)
 
@@ -375,12 +377,21 @@ def alternate(
     def measure(rnd: Round, who: Seeker, label: str, target: Policy | None) -> None:
         t0 = time.time()
         cfg = who.config if target is None else target_scenario(who.config, algo)
-        rnd.vs[label] = evaluate(who.factory, cfg, target, episodes, eval_seed, progress_bar,
-                                 desc=f"{who.name} vs {label}")
+        rnd.vs[label] = evaluate(
+            who.factory,
+            cfg,
+            target,
+            episodes,
+            eval_seed,
+            progress_bar,
+            desc=f"{who.name} vs {label}",
+        )
         rnd.wall_s[f"eval {label}"] = round(time.time() - t0, 1)
         m = rnd.vs[label]
-        log(f"round {rnd.index}: {who.name} vs {label}: settled error "
-            f"{m['tracking_error_settled']:.2f} m, collisions {100 * m['collision_rate']:.1f} %")
+        log(
+            f"round {rnd.index}: {who.name} vs {label}: settled error "
+            f"{m['tracking_error_settled']:.2f} m, collisions {100 * m['collision_rate']:.1f} %"
+        )
 
     def save(model: Any, path: Path, rnd: Round, who: Seeker, wall: float, steps: int) -> None:
         meta = {
@@ -392,8 +403,10 @@ def alternate(
             "trained_against": who.name,
             "round": rnd.index,
             "reward": reward,
-            "sb3": {**learned.preset(algo, "tuned").kwargs,
-                    **_sb3_overrides(learned.preset(algo, "tuned"), steps, sb3_overrides)},
+            "sb3": {
+                **learned.preset(algo, "tuned").kwargs,
+                **_sb3_overrides(learned.preset(algo, "tuned"), steps, sb3_overrides),
+            },
             "config": target_scenario(who.config, algo).to_dict(),
             "eval_seeds": f"{eval_seed}..{eval_seed + episodes - 1}",
             "eval": rnd.vs,
@@ -429,25 +442,29 @@ def alternate(
         t0 = time.time()
         if respond == "belief":
             cfg = seeker.config.replace(motion_model="manoeuvre")
-            seeker = Seeker(f"{seeker_name}+manoeuvre", cfg, named_seeker(seeker_name, cfg,
-                                                                           seed).factory)
+            seeker = Seeker(
+                f"{seeker_name}+manoeuvre", cfg, named_seeker(seeker_name, cfg, seed).factory
+            )
         else:
             cfg = base_cfg.replace(motion_model="manoeuvre" if respond == "both" else "cv")
             steps = seeker_timesteps or timesteps
-            log(f"round {k}: training a {seeker_algo} seeker against target {k - 1} "
-                f"for {steps} steps")
-            trained = train_seeker(prev, target_scenario(cfg, algo), steps, seed + k,
-                                   seeker_algo, progress_bar)
-            seeker = Seeker(trained.name, cfg.replace(action_mode=trained.config.action_mode),
-                            trained.factory)
+            log(
+                f"round {k}: training a {seeker_algo} seeker against target {k - 1} "
+                f"for {steps} steps"
+            )
+            trained = train_seeker(
+                prev, target_scenario(cfg, algo), steps, seed + k, seeker_algo, progress_bar
+            )
+            seeker = Seeker(
+                trained.name, cfg.replace(action_mode=trained.config.action_mode), trained.factory
+            )
         rnd = Round(k, seeker.name, respond)
         rnd.wall_s["seeker response"] = round(time.time() - t0, 1)
         measure(rnd, seeker, "patrol", None)
         measure(rnd, seeker, f"target {k - 1}", prev)
         log(f"round {k}: retraining the target against {seeker.name} for {timesteps} steps")
         t0 = time.time()
-        model = train_target(seeker, timesteps, seed + k, algo, model, progress_bar,
-                             sb3_overrides)
+        model = train_target(seeker, timesteps, seed + k, algo, model, progress_bar, sb3_overrides)
         rnd.wall_s["train target"] = round(time.time() - t0, 1)
         total_steps += timesteps
         target = TargetPolicy(model, target_scenario(seeker.config, algo))
@@ -456,8 +473,14 @@ def alternate(
         save(model, path, rnd, seeker, rnd.wall_s["train target"], total_steps)
         if k == rounds:
             # keep a round-numbered copy too, so that every round's target is on disk
-            save(model, Path(f"{stem}.round{k}.zip"), rnd, seeker,
-                 rnd.wall_s["train target"], total_steps)
+            save(
+                model,
+                Path(f"{stem}.round{k}.zip"),
+                rnd,
+                seeker,
+                rnd.wall_s["train target"],
+                total_steps,
+            )
         rnd.target_path = str(path)
         table.append(rnd)
 

@@ -18,33 +18,76 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "against a seeker; with --rounds K the seeker side responds (--respond) and the target "
         "is retrained, K times, with a table of the seeker's metrics per round.",
     )
-    p.add_argument("--seeker", required=True,
-                   help="seeker controller name (circle, greedy, mpc, td3, ...) or a model zip")
-    p.add_argument("--algo", choices=("td3", "ddpg", "dqn"), default="td3",
-                   help="target algorithm (dqn: discrete target actions)")
-    p.add_argument("--rounds", type=int, default=0,
-                   help="alternations after the first target (0: train one target)")
-    p.add_argument("--timesteps", type=positive_int, default=50_000,
-                   help="target env steps per round")
-    p.add_argument("--respond", choices=("policy", "belief", "both"), default="belief",
-                   help="the seeker's response each round: a learned seeker retrained against "
-                   "the target (policy), the manoeuvre-aware filter (belief), or both")
-    p.add_argument("--seeker-algo", choices=("dqn", "ddpg", "td3"), default="td3",
-                   help="learned seeker algorithm for --respond policy/both")
-    p.add_argument("--seeker-timesteps", type=positive_int, default=None,
-                   help="seeker env steps per response (default: --timesteps)")
-    p.add_argument("--reward", choices=("tracking_error", "entropy"), default="tracking_error",
-                   help="the target's reward (see baselines/evasive.py for why tracking_error)")
-    p.add_argument("--init", metavar="PATH", default=None,
-                   help="start from this target model instead of training round 0")
-    p.add_argument("--episodes", type=positive_int, default=100,
-                   help="evaluation episodes per (seeker, target) pair, seeds --eval-seed + k")
+    p.add_argument(
+        "--seeker",
+        required=True,
+        help="seeker controller name (circle, greedy, mpc, td3, ...) or a model zip",
+    )
+    p.add_argument(
+        "--algo",
+        choices=("td3", "ddpg", "dqn"),
+        default="td3",
+        help="target algorithm (dqn: discrete target actions)",
+    )
+    p.add_argument(
+        "--rounds",
+        type=int,
+        default=0,
+        help="alternations after the first target (0: train one target)",
+    )
+    p.add_argument(
+        "--timesteps", type=positive_int, default=50_000, help="target env steps per round"
+    )
+    p.add_argument(
+        "--respond",
+        choices=("policy", "belief", "both"),
+        default="belief",
+        help="the seeker's response each round: a learned seeker retrained against "
+        "the target (policy), the manoeuvre-aware filter (belief), or both",
+    )
+    p.add_argument(
+        "--seeker-algo",
+        choices=("dqn", "ddpg", "td3"),
+        default="td3",
+        help="learned seeker algorithm for --respond policy/both",
+    )
+    p.add_argument(
+        "--seeker-timesteps",
+        type=positive_int,
+        default=None,
+        help="seeker env steps per response (default: --timesteps)",
+    )
+    p.add_argument(
+        "--reward",
+        choices=("tracking_error", "entropy"),
+        default="tracking_error",
+        help="the target's reward (see baselines/evasive.py for why tracking_error)",
+    )
+    p.add_argument(
+        "--init",
+        metavar="PATH",
+        default=None,
+        help="start from this target model instead of training round 0",
+    )
+    p.add_argument(
+        "--episodes",
+        type=positive_int,
+        default=100,
+        help="evaluation episodes per (seeker, target) pair, seeds --eval-seed + k",
+    )
     p.add_argument("--eval-seed", type=int, default=0)
     p.add_argument("--seed", type=int, default=0, help="training seed")
-    p.add_argument("--n-particles", type=positive_int, default=None,
-                   help="particles of the belief (default: the paper's 2000)")
-    p.add_argument("--out", default="runs/evasive_target.zip",
-                   help="the last round's target; NAME.round<k>.zip and NAME.rounds.json beside")
+    p.add_argument(
+        "--n-particles",
+        type=positive_int,
+        default=None,
+        help="particles of the belief (default: the paper's 2000)",
+    )
+    p.add_argument(
+        "--out",
+        default="runs/evasive_target.zip",
+        help="the last round's target; NAME.round<k>.zip and NAME.rounds.json beside",
+    )
     p.add_argument("--json", metavar="PATH", help="write the round table as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.set_defaults(func=run)
@@ -60,8 +103,10 @@ def run(args: argparse.Namespace) -> int:
     from baselines import evasive
     from multiseek.config import ScenarioConfig
 
-    base = ScenarioConfig() if args.n_particles is None else ScenarioConfig(
-        n_particles=args.n_particles
+    base = (
+        ScenarioConfig()
+        if args.n_particles is None
+        else ScenarioConfig(n_particles=args.n_particles)
     )
     command = "multiseek " + shlex.join(sys.argv[1:]) if sys.argv[1:2] == ["train-target"] else None
     table = evasive.alternate(
@@ -92,6 +137,7 @@ def run(args: argparse.Namespace) -> int:
     )
     for rnd in table:
         print(f"round {rnd.index}: target {rnd.target_path}; wall s {rnd.wall_s}")
-    write_json(json_path, {"rounds": [dict(zip(evasive.ROUND_COLUMNS, r, strict=True))
-                                      for r in rows]})
+    write_json(
+        json_path, {"rounds": [dict(zip(evasive.ROUND_COLUMNS, r, strict=True)) for r in rows]}
+    )
     return 0
