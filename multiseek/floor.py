@@ -168,13 +168,14 @@ def _solve(
     max_iter: int,
     hessian: str,
     motion: str,
+    margin: float,
 ) -> tuple[FloatArray, str]:
     """One Ipopt solve from ``guess (K, S, 2)``; the path ``(K, S, 2)`` and Ipopt's status."""
     k_steps, n_seekers = guess.shape[:2]
     opti = ca.Opti()
     positions = [opti.variable(k_steps, 2) for _ in range(n_seekers)]
     step_limit = (config.seeker_speed * config.dt) ** 2
-    stand_off = config.safe_distance**2
+    stand_off = (config.safe_distance + margin) ** 2
     for i, p in enumerate(positions):
         previous = ca.vertcat(ca.DM(start[i]).T, p[:-1, :])
         delta = p - previous
@@ -224,6 +225,7 @@ def optimal_floor(
     hessian: str = "limited-memory",
     tolerance: float = 1e-6,
     motion: str | None = None,
+    margin: float = 1e-3,
 ) -> FloorResult:
     """The settled bound (metres) of the best seeker path found for a known target trajectory.
 
@@ -232,10 +234,12 @@ def optimal_floor(
     (S, 2)`` (the centre by default); ``motion`` is the bound's motion model (``"filter"`` or
     ``"deterministic"``; None: the truth's, ``multiseek.bounds.resolve_motion``). Each entry of
     ``starts`` (orbit radius as a multiple of ``safe_distance``, sense +-1) seeds one Ipopt
-    solve (``hessian`` ``"limited-memory"`` or ``"exact"``); a solution whose speed or
-    stand-off is violated by more than ``tolerance`` (relative) is discarded. The best feasible
-    path is returned with its numpy-recomputed value; the initial guesses count as candidates
-    too, so the result is never worse than the best feasible orbit.
+    solve (``hessian`` ``"limited-memory"`` or ``"exact"``) with the stand-off raised by
+    ``margin`` metres, so that the flown path, which sits on it, never reads as a collision in
+    the simulator's strict ``< safe_distance`` test. A solution whose speed or stand-off is
+    violated by more than ``tolerance`` (relative) is discarded. The best feasible path is
+    returned with its numpy-recomputed value; the initial guesses count as candidates too, so
+    the result is never worse than the best feasible orbit.
     """
     motion = resolve_motion(config, motion)
     t0 = time.perf_counter()
@@ -282,7 +286,7 @@ def optimal_floor(
         initial.append(guess_value)
         if feasible(guess) and (best is None or guess_value < best[0]):
             best = (guess_value, guess, "initial guess")
-        path, status = _solve(config, targets, start, guess, max_iter, hessian, motion)
+        path, status = _solve(config, targets, start, guess, max_iter, hessian, motion, margin)
         if not (np.all(np.isfinite(path)) and feasible(path)):
             values.append(math.nan)
             continue

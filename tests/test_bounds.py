@@ -196,7 +196,7 @@ def test_floor_solves_a_short_horizon_within_the_constraints() -> None:
     steps = np.linalg.norm(np.diff(path, axis=0), axis=-1)
     assert steps.max() <= config.seeker_speed * config.dt * (1 + 1e-6)
     distance = np.linalg.norm(result.seekers[:, 0, :2] - traj[:, :2], axis=-1)
-    assert distance.min() >= config.safe_distance * (1 - 1e-6)
+    assert distance.min() > config.safe_distance  # held with the margin: never a collision
     assert path.min() >= -1e-6 and path.max() <= config.area_size + 1e-6
     np.testing.assert_allclose(result.start, [[100.0, 100.0]])
     # the value is the numpy bound of the returned path, and optimising helped
