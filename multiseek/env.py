@@ -26,7 +26,7 @@ from multiseek import observations as obs_lib
 from multiseek.config import ScenarioConfig
 from multiseek.render import FrameRenderer, HumanViewer
 from multiseek.sim import Simulator
-from multiseek.world.dynamics import N_DISCRETE_ACTIONS, discrete_velocity
+from multiseek.world.dynamics import DISCRETE_VELOCITIES, N_DISCRETE_ACTIONS
 from multiseek.world.sensors import Sensor
 
 AgentID = str
@@ -68,10 +68,11 @@ def action_space(mode: str) -> spaces.Space[Any]:
     return spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
 
 
-def parse_action(agent: str, action: Any, mode: str) -> NDArray[np.float64]:
-    """The velocity fraction ``(2,)`` [north, east] of one agent's action, or a ValueError
-    naming the agent and the value."""
-    if mode == "discrete":
+def _discrete_action(agent: str, action: Any) -> int:
+    """The index ``k`` of a discrete action, or a ValueError naming the agent and the value."""
+    if type(action) is int:  # the common case, without numpy
+        k = action
+    else:
         arr = np.asarray(action)
         if arr.size != 1 or arr.dtype.kind not in "iu" or isinstance(action, bool):
             raise ValueError(
@@ -79,11 +80,18 @@ def parse_action(agent: str, action: Any, mode: str) -> NDArray[np.float64]:
                 f"got {action!r}"
             )
         k = int(arr.reshape(()))
-        if not 0 <= k < N_DISCRETE_ACTIONS:
-            raise ValueError(
-                f"action of {agent!r} must be in [0, {N_DISCRETE_ACTIONS}), got {action!r}"
-            )
-        return discrete_velocity(k)
+    if not 0 <= k < N_DISCRETE_ACTIONS:
+        raise ValueError(
+            f"action of {agent!r} must be in [0, {N_DISCRETE_ACTIONS}), got {action!r}"
+        )
+    return k
+
+
+def parse_action(agent: str, action: Any, mode: str) -> NDArray[np.float64]:
+    """The velocity fraction ``(2,)`` [north, east] of one agent's action, or a ValueError
+    naming the agent and the value."""
+    if mode == "discrete":
+        return DISCRETE_VELOCITIES[_discrete_action(agent, action)].copy()
     try:
         arr = np.asarray(action, dtype=np.float64)
     except (TypeError, ValueError) as err:
@@ -174,7 +182,12 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
         if missing or unknown:
             raise ValueError(f"actions must name every agent: missing {missing}, unknown {unknown}")
         c = self.config
-        seeker_u = np.stack([parse_action(a, actions[a], c.action_mode) for a in self.seekers])
+        if c.action_mode == "discrete":
+            # one table lookup for every seeker (parse_action checks each action first)
+            index = [_discrete_action(a, actions[a]) for a in self.seekers]
+            seeker_u = DISCRETE_VELOCITIES[index]
+        else:
+            seeker_u = np.stack([parse_action(a, actions[a], c.action_mode) for a in self.seekers])
         target_u = None
         if self.targets:
             target_u = np.stack(
@@ -230,26 +243,33 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
         dist = sim.true_distance[0]
         reset = sim.belief.reset_flags[0]
         infos: dict[AgentID, dict[str, Any]] = {}
+        # the per-env summaries once, as Python floats (the same values as per-agent numpy calls)
+        mean_entropy = float(entropy.mean())
+        mean_error = float(error.mean())
+        collision = sim.collision[0].sum(axis=-1).tolist()
+        any_reset = bool(reset.any()) and not first
         for i, a in enumerate(self.seekers):
             info: dict[str, Any] = {
-                "entropy": float(entropy.mean()),
-                "collision_penalty": float(sim.collision[0, i].sum()),
-                "tracking_error": float(error.mean()),
+                "entropy": mean_entropy,
+                "collision_penalty": collision[i],
+                "tracking_error": mean_error,
                 "estimate": est.copy(),
                 "true_distance": dist[i].copy(),
-                "filter_reset": bool(reset.any()) and not first,
+                "filter_reset": any_reset,
             }
             if not first:
                 info["measurement"] = sim.measurements[0, i].copy()
             infos[a] = info
-        for j, a in enumerate(self.targets):
-            infos[a] = {
-                "entropy": float(entropy[j]),
-                "tracking_error": float(error[j]),
-                "estimate": est[j].copy(),
-                "true_distance": dist[:, j].copy(),
-                "filter_reset": bool(reset[j]) and not first,
-            }
+        if self.targets:
+            entropies, errors, resets = entropy.tolist(), error.tolist(), reset.tolist()
+            for j, a in enumerate(self.targets):
+                infos[a] = {
+                    "entropy": entropies[j],
+                    "tracking_error": errors[j],
+                    "estimate": est[j].copy(),
+                    "true_distance": dist[:, j].copy(),
+                    "filter_reset": resets[j] and not first,
+                }
         return infos
 
     # ---------------------------------------------------------------- controllers

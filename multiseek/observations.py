@@ -7,6 +7,7 @@ observations ``(B, T, dim)``. Positions in metres (``paper``) or normalised by t
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -37,6 +38,13 @@ def seeker_observation_space(config: ScenarioConfig) -> spaces.Box:
         return spaces.Box(-1.0, 1.0, (dim,), dtype=np.float32)
     bins = config.entropy_bins
     return spaces.Box(0.0, 1.0, (t + 1, bins, bins), dtype=np.float32)
+
+
+@functools.lru_cache(maxsize=32)
+def _paper_bounds(config: ScenarioConfig) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """The ``paper`` observation's bounds (float32), cached per config."""
+    space = seeker_observation_space(config)
+    return space.low, space.high
 
 
 def target_observation_space(config: ScenarioConfig) -> spaces.Box:
@@ -84,11 +92,16 @@ def build_seeker_observations(
     est = estimate
     t = est.shape[1]
     if c.obs_mode == "paper":
-        per_target = np.broadcast_to(est.reshape(b, 1, 4 * t), (b, s, 4 * t))
-        others = _others(seekers[..., :2], s).reshape(b, s, -1)
-        out = np.concatenate([seekers, per_target, others], axis=-1)
-        space = seeker_observation_space(c)
-        return np.clip(out, space.low, space.high).astype(np.float32)
+        # clipping after the float32 cast equals clipping before it: the bounds are float32
+        low, high = _paper_bounds(c)
+        out = np.empty((b, s, low.shape[0]), dtype=np.float32)
+        out[..., :3] = seekers
+        out[..., 3 : 3 + 4 * t] = est.reshape(b, 1, 4 * t)
+        if s > 1:
+            out[..., 3 + 4 * t :] = _others(seekers[..., :2], s).reshape(b, s, -1)
+        np.minimum(out, high, out=out)
+        np.maximum(out, low, out=out)
+        return out
     if c.obs_mode != "rich" or spread is None:
         raise ValueError(f"build_seeker_observations builds paper or rich, got {c.obs_mode!r}")
     a = c.area_size

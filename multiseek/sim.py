@@ -193,9 +193,14 @@ class Simulator:
             collision = self.belief.mass_within(st.seekers, c.safe_distance)
         self.collision = collision
         est = self.belief.estimate()
-        self.tracking_error = np.linalg.norm(st.targets[..., :2] - est[..., :2], axis=-1)
-        delta = st.targets[:, None, :, :2] - st.seekers[:, :, None, :2]
-        self.true_distance = np.linalg.norm(delta, axis=-1)  # (B, S, T)
+        targets, seekers = st.targets, st.seekers
+        self.tracking_error = np.hypot(
+            targets[..., 0] - est[..., 0], targets[..., 1] - est[..., 1]
+        )  # (B, T)
+        self.true_distance = np.hypot(
+            targets[:, None, :, 0] - seekers[:, :, None, 0],
+            targets[:, None, :, 1] - seekers[:, :, None, 1],
+        )  # (B, S, T)
         if env_ids is None:
             self.seeker_reward = seeker_rewards(self.entropy, self.collision, c)
             self.target_reward = target_rewards(self.entropy, self.tracking_error, c)

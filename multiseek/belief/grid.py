@@ -7,6 +7,7 @@ Positions ``(..., N, 2)`` are ``[n, e]`` metres in ``[0, area]``; bin ``(i, k)``
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 from numpy.typing import NDArray
@@ -15,13 +16,25 @@ from numpy.typing import NDArray
 def bin_index(positions: NDArray[np.floating], area: float, bins: int) -> NDArray[np.int64]:
     """Flat bin ``i * bins + k`` of each position: ``(..., N)``."""
     scale = positions.dtype.type(bins / area) if positions.dtype.kind == "f" else bins / area
-    cell_n = (positions[..., 0] * scale).astype(np.int64)
-    cell_e = (positions[..., 1] * scale).astype(np.int64)
-    np.clip(cell_n, 0, bins - 1, out=cell_n)
-    np.clip(cell_e, 0, bins - 1, out=cell_e)
-    cell_n *= bins
-    cell_n += cell_e
-    return cell_n
+    cells = np.multiply(positions[..., :2], scale).astype(np.int64)  # (..., N, 2), truncated
+    np.minimum(cells, bins - 1, out=cells)
+    np.maximum(cells, 0, out=cells)
+    flat = cells[..., 0] * bins
+    flat += cells[..., 1]
+    return flat
+
+
+def _row_bins(
+    positions: NDArray[np.floating], area: float, bins: int
+) -> tuple[NDArray[np.int64], int]:
+    """Flat bins offset by ``row * bins^2`` (one histogram per leading row), and the row count."""
+    flat = bin_index(positions, area, bins)
+    n = flat.shape[-1]
+    rows = flat.size // n if n else 0
+    flat = flat.reshape(rows, n)
+    if rows > 1:
+        flat += np.arange(0, rows * bins * bins, bins * bins, dtype=np.int64)[:, None]
+    return flat.ravel(), rows
 
 
 def bin_mass(
@@ -31,12 +44,9 @@ def bin_mass(
     bins: int,
 ) -> NDArray[np.float64]:
     """Probability mass per bin ``(..., bins * bins)``; ``weights (..., N)`` or uniform if None."""
-    flat = bin_index(positions, area, bins)
-    lead = flat.shape[:-1]
-    n = flat.shape[-1]
-    rows = int(np.prod(lead)) if lead else 1
-    offsets = (np.arange(rows, dtype=np.int64) * bins * bins)[:, None]
-    idx = (flat.reshape(rows, n) + offsets).ravel()
+    lead = positions.shape[:-2]
+    n = positions.shape[-2]
+    idx, rows = _row_bins(positions, area, bins)
     if weights is None:
         mass = np.bincount(idx, minlength=rows * bins * bins) / n
     else:
@@ -67,15 +77,13 @@ def entropy(
     """
     n = positions.shape[-2]
     if weights is None:
-        flat = bin_index(positions, area, bins)
-        lead = flat.shape[:-1]
-        rows = int(np.prod(lead)) if lead else 1
-        offsets = (np.arange(rows, dtype=np.int64) * bins * bins)[:, None]
-        counts = np.bincount(
-            (flat.reshape(rows, n) + offsets).ravel(), minlength=rows * bins * bins
-        ).reshape(rows, -1)
-        clogc = _count_log_count(n)[counts].sum(axis=1)
-        return (np.log(n) - clogc / n).reshape(lead)
+        lead = positions.shape[:-2]
+        idx, rows = _row_bins(positions, area, bins)
+        counts = np.bincount(idx, minlength=rows * bins * bins)
+        clogc = np.add.reduce(np.take(_count_log_count(n), counts).reshape(rows, -1), axis=1)
+        clogc *= -1.0 / n
+        clogc += math.log(n)
+        return clogc.reshape(lead)
     return entropy_of_mass(bin_mass(positions, weights, area, bins))
 
 

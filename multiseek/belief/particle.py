@@ -226,9 +226,10 @@ class ParticleBelief:
         else:
             idx = self._resample(w, rngs)
         c, t, n = idx.shape
-        rows = idx.reshape(c * t, n)
-        rows += np.arange(0, c * t * n, n, dtype=np.int64)[:, None]
-        flat = rows.ravel()
+        flat = idx.reshape(c * t, n)
+        if c * t > 1:
+            flat += np.arange(0, c * t * n, n, dtype=np.int64)[:, None]
+        flat = flat.reshape(-1)
         src = self.state[:, lo:hi].reshape(4, -1)
         if hi - lo == self.batch_size:
             np.take(src, flat, axis=1, out=self._spare.reshape(4, -1), mode="clip")

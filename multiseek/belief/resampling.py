@@ -49,9 +49,11 @@ def indices_from_below(below: NDArray[np.int64]) -> Indices:
     shape = below.shape
     n = shape[-1]
     rows = below.size // n
-    flat = below.reshape(rows, n)
+    if rows == 1:
+        marks = np.bincount(below.ravel(), minlength=n + 1)
+        return np.cumsum(marks[:n]).reshape(shape)
     offsets = np.arange(0, rows * (n + 1), n + 1, dtype=np.int64)[:, None]
-    marks = np.bincount((flat + offsets).ravel(), minlength=rows * (n + 1))
+    marks = np.bincount((below.reshape(rows, n) + offsets).ravel(), minlength=rows * (n + 1))
     idx = np.cumsum(marks.reshape(rows, n + 1)[:, :n], axis=1)
     return idx.reshape(shape)
 
@@ -65,9 +67,13 @@ def stratified_below(cum: NDArray[np.float64], u: NDArray[np.float64]) -> NDArra
     np.minimum(k, n - 1, out=k)
     frac = np.subtract(scaled, k, out=scaled)
     # positions strictly below c: all strata under floor(N c), plus stratum k if its point is
-    rows = np.arange(0, k.size, n, dtype=np.int64).reshape(*k.shape[:-1], 1)
-    below = np.add(k, rows)
-    hit = np.take(u, below) < frac  # u contiguous: flat index k + row * N
+    if k.size == n:
+        hit = np.take(u, k) < frac
+        below = k
+    else:
+        rows = np.arange(0, k.size, n, dtype=np.int64).reshape(*k.shape[:-1], 1)
+        below = np.add(k, rows)
+        hit = np.take(u, below) < frac  # u contiguous: flat index k + row * N
     np.add(k, hit, out=below)
     below[..., -1] = n
     return below

@@ -36,9 +36,9 @@ def discrete_velocity(actions: NDArray[np.integer]) -> NDArray[np.float64]:
 def clip_norm(u: NDArray[np.floating], limit: float = 1.0) -> NDArray[np.float64]:
     """Scale each last-axis vector down to norm ``limit`` where it is longer."""
     u = np.asarray(u, dtype=np.float64)
-    norm = np.linalg.norm(u, axis=-1, keepdims=True)
-    scale = np.where(norm > limit, limit / np.maximum(norm, 1e-300), 1.0)
-    return u * scale
+    norm = np.sqrt(np.add.reduce(u * u, axis=-1, keepdims=True))
+    # limit / max(norm, limit) is exactly 1 where the vector is short enough
+    return u * (limit / np.maximum(norm, limit))
 
 
 def move_seekers(
@@ -49,11 +49,17 @@ def move_seekers(
     The norm of ``u_fraction`` is clipped to 1; the heading turns to the direction of travel and
     is kept while holding; positions are clipped to the area.
     """
-    u = clip_norm(u_fraction) * config.seeker_speed
-    out = seekers.copy()
-    out[..., :2] = np.clip(seekers[..., :2] + u * config.dt, 0.0, config.area_size)
-    moving = np.linalg.norm(u, axis=-1) > 1e-9
-    heading = np.mod(np.arctan2(u[..., 1], u[..., 0]), 2 * np.pi)
+    u = clip_norm(u_fraction)
+    u *= config.seeker_speed
+    out = np.empty_like(seekers)
+    pos = out[..., :2]
+    np.add(seekers[..., :2], u if config.dt == 1.0 else u * config.dt, out=pos)
+    np.maximum(pos, 0.0, out=pos)
+    np.minimum(pos, config.area_size, out=pos)
+    un, ue = u[..., 0], u[..., 1]
+    moving = np.hypot(un, ue) > 1e-9
+    heading = np.arctan2(ue, un)
+    heading[heading < 0] += 2 * np.pi  # [0, 2 pi) as np.mod gives it
     out[..., 2] = np.where(moving, heading, seekers[..., 2])
     return out
 
@@ -68,12 +74,14 @@ def move_targets(
     """
     area = config.area_size
     vel = np.array(velocity, dtype=np.float64)
-    pos = targets[..., :2] + vel * config.dt
-    low, high = pos < 0.0, pos > area
-    pos = np.where(low, -pos, np.where(high, 2 * area - pos, pos))
-    vel = np.where(low | high, -vel, vel)
+    pos = targets[..., :2] + (vel if config.dt == 1.0 else vel * config.dt)
     out = np.empty_like(targets)
-    out[..., :2] = np.clip(pos, 0.0, area)
+    if pos.min() < 0.0 or pos.max() > area:
+        low, high = pos < 0.0, pos > area
+        pos = np.where(low, -pos, np.where(high, 2 * area - pos, pos))
+        vel = np.where(low | high, -vel, vel)
+        np.clip(pos, 0.0, area, out=pos)
+    out[..., :2] = pos
     out[..., 2:] = vel
     return out
 

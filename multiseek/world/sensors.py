@@ -113,13 +113,21 @@ class BearingSensor:
     def log_likelihood(
         self, z: NDArray[np.floating], seekers: NDArray[np.floating], particles: NDArray
     ) -> NDArray[np.floating]:
-        predicted = relative_bearing_to_particles(seekers, particles)  # (B, S, T, N)
+        # residual in turns: t = (z + h - atan2(de, dn)) / 2 pi, wrapped by t - rint(t)
         dtype = particles.dtype.type
-        np.subtract(z[..., None].astype(dtype), predicted, out=predicted)
-        residual = wrap_residual(predicted)
-        residual *= dtype(np.sqrt(0.5) / self.sigma)
-        np.square(residual, out=residual)
-        ll = residual.sum(axis=1) if residual.shape[1] > 1 else residual[:, 0]
+        inv_turn = 1.0 / TWO_PI
+        s = seekers.astype(dtype)[:, :, None, None, :]  # (B, S, 1, 1, 3)
+        dn = particles[:, None, :, :, 0] - s[..., 0]  # (B, S, T, N)
+        de = particles[:, None, :, :, 1] - s[..., 1]
+        turns = np.arctan2(de, dn, out=de)
+        turns *= dtype(-inv_turn)
+        absolute = (z + seekers[:, :, None, 2]) * inv_turn  # measured bearing east of north
+        turns += absolute.astype(dtype)[..., None]
+        whole = np.rint(turns, out=dn)
+        turns -= whole
+        turns *= dtype(TWO_PI * math.sqrt(0.5) / self.sigma)
+        np.square(turns, out=turns)
+        ll = turns.sum(axis=1) if turns.shape[1] > 1 else turns[:, 0]
         np.subtract(dtype(self._log_norm * z.shape[1]), ll, out=ll)
         return ll
 
