@@ -34,6 +34,7 @@ isotropic prior and the diagonal process noise: the floor is the same for all ei
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -401,3 +402,10 @@ def patrol_floor(
     if not np.allclose(per, per[0], rtol=1e-9, atol=1e-9):
         raise RuntimeError(f"the patrol floor is not symmetric: {per}")
     return PatrolFloor(value=float(per.mean()), per_condition=per, solved=solved)
+
+
+@functools.lru_cache(maxsize=8)
+def cached_patrol_floor(config: ScenarioConfig, motion: str | None = None) -> PatrolFloor:
+    """``patrol_floor(config, motion=motion)`` computed once per process for each (frozen,
+    hashable) config: about 10-30 s on two cores for the default scenario."""
+    return patrol_floor(config, motion=motion)
