@@ -264,7 +264,7 @@ def train_target(
     if algo not in TARGET_ALGOS:
         raise ValueError(f"unknown target algorithm {algo!r}; choose from {TARGET_ALGOS}")
     cfg = target_scenario(seeker.config, algo)
-    env = Monitor(TargetEnv(seeker_policy=seeker.policy(cfg), config=cfg))
+    env: Any = Monitor(TargetEnv(seeker_policy=seeker.policy(cfg), config=cfg))
     env.reset(seed=seed)
     p = learned.preset(algo, "tuned")
     if model is None:
@@ -304,7 +304,7 @@ def train_seeker(
     torch.set_num_threads(1)
     p = learned.preset(algo, "tuned")
     cfg = learned.training_config(p, base=config)
-    env = Monitor(SeekerEnv(target_policy=target, config=cfg))
+    env: Any = Monitor(SeekerEnv(target_policy=target, config=cfg))
     env.reset(seed=seed)
     starts = max(1, min(int(p.kwargs.get("learning_starts", 0)), timesteps // 5))
     overrides = {"learning_starts": starts, **(sb3_overrides or {})}
@@ -534,3 +534,39 @@ ROUND_COLUMNS = (
     "average cost",
     "localised (%)",
 )
+
+
+# --------------------------------------------------------------------------------------------
+# pictures
+
+
+def render_strip(
+    seeker: Callable[[ScenarioConfig], Policy],
+    config: ScenarioConfig,
+    target: Policy | None,
+    seed: int,
+    out: str | Path,
+    frames: int = 6,
+) -> dict[str, Any]:
+    """Play episode ``seed`` of a seeker against ``target`` (None: the scripted motion) and
+    write ``frames`` evenly spaced rendered frames side by side as a PNG; returns the episode
+    metrics."""
+    from PIL import Image
+
+    cfg = config.replace(learned_target=False) if target is None else config
+    env = MultiSeekEnv(render_mode="rgb_array", config=cfg)
+    policies: dict[str, Any] = dict.fromkeys(env.seekers, seeker(cfg))
+    if target is not None:
+        policies.update(dict.fromkeys(env.targets, target))
+    shots: list[NDArray[np.uint8]] = []
+
+    def shoot(e: MultiSeekEnv) -> None:
+        frame = e.render()
+        assert frame is not None
+        shots.append(frame)
+
+    episode = rollout(env, policies, seed=seed, on_step=shoot)
+    pick = np.linspace(0, len(shots) - 1, max(frames, 1)).round().astype(int)
+    Image.fromarray(np.concatenate([shots[i] for i in pick], axis=1)).save(out)
+    env.close()
+    return episode.metrics
