@@ -151,6 +151,19 @@ def load_target(path: str | Path, config: ScenarioConfig | None = None) -> Targe
     return TargetPolicy(model, train_config, config=config, path=p, meta=meta)
 
 
+def load_trainable(path: str | Path, algo: str = "td3") -> Any:
+    """A saved target model ready to train on (its learning rate and schedules restored; the
+    replay buffer starts empty); a missing or unreadable file is a ValueError naming it."""
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"target model {str(p)!r} does not exist")
+    try:
+        cls = learned._algo_class(algo)
+        return cls.load(p, device="cpu", custom_objects={"action_noise": None})
+    except Exception as err:
+        raise ValueError(f"cannot load {algo} target model {str(p)!r}: {err}") from err
+
+
 def load_evasive_target(
     config: ScenarioConfig | None = None, path: str | Path | None = None
 ) -> TargetPolicy:
@@ -274,6 +287,9 @@ def train_target(
         reset = True
     else:
         model.set_env(env)
+        if model.replay_buffer is None or model.replay_buffer.size() == 0:
+            # a model loaded from disk has no replay buffer: collect a fresh warm-up first
+            model.learning_starts = model.num_timesteps + max(1, min(1000, timesteps // 5))
         if algo != "dqn":
             model.action_noise = learned.make_noise(p, timesteps, 0, 1, seed)
         reset = False
@@ -418,7 +434,7 @@ def alternate(
     measure(rnd, seeker, "patrol", None)
     if init is not None:
         target = load_target(init)
-        model = target.model
+        model = load_trainable(init, algo)
         total_steps = int(target.meta.get("timesteps", 0))
         log(f"round 0: target from {init} ({total_steps} steps)")
         rnd.target_path = str(init)
