@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import signal
 import time
 from pathlib import Path
 from typing import Any
@@ -18,7 +19,7 @@ COLUMNS = (
     "settled error (m)",
     "collisions",
     "env steps",
-    "env steps/s",
+    "sampling steps/s",
     "iter s",
 )
 
@@ -97,6 +98,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         help="stop after the iteration that passes this wall-clock budget",
     )
     p.add_argument("--json", metavar="PATH", help="per-iteration figures as JSON (each iteration)")
+    p.add_argument("--plot", metavar="PNG", help="curves of the run (returns, error, throughput)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -152,8 +154,55 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
+def plot_curves(history: list[dict[str, Any]], path: Path, title: str = "") -> None:
+    """Per-iteration curves against env steps: both sides' returns, the seekers' settled
+    tracking error and collision rate, and the throughput of whole iterations (sampling and
+    learning)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    def series(key: str) -> Any:
+        return np.array([np.nan if f[key] is None else f[key] for f in history], dtype=float)
+
+    steps = np.cumsum([f["env_steps"] for f in history]) / 1e3
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    axes[0].plot(steps, series("seeker_return"), label="seeker")
+    axes[0].plot(steps, series("target_return"), label="target")
+    axes[0].set_ylabel("mean episode return")
+    axes[0].legend()
+    err = series("tracking_error_settled")
+    axes[1].plot(steps, err, color="tab:red", alpha=0.35, label="per iteration")
+    k = min(5, len(err))
+    if k > 1:
+        smooth = np.convolve(err, np.ones(k) / k, mode="valid")
+        axes[1].plot(steps[k - 1 :], smooth, color="tab:red", label=f"mean of {k}")
+    axes[1].set_ylabel("settled tracking error (m)")
+    ax2 = axes[1].twinx()
+    ax2.plot(steps, 100 * series("collision_rate"), color="tab:gray", lw=0.8)
+    ax2.set_ylabel("collision steps (%)", color="tab:gray")
+    axes[1].legend(loc="upper right")
+    wall = [f["env_steps"] / f["iteration_s"] for f in history]
+    axes[2].plot(steps, wall, color="tab:green")
+    axes[2].set_ylabel("env steps/s, whole iteration")
+    for ax in axes:
+        ax.set_xlabel("env steps (thousands)")
+        ax.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
 def run(args: argparse.Namespace) -> int:
     json_path = writable_path(args.json, "--json")
+    plot_path = writable_path(args.plot, "--plot")
     ckpt_arg = writable_path(args.checkpoint, "--checkpoint")
     ckpt = ckpt_arg.resolve() if ckpt_arg is not None else None
     if args.restore is not None and not Path(args.restore).is_dir():
@@ -170,6 +219,7 @@ def run(args: argparse.Namespace) -> int:
         raise
     from tqdm import tqdm
 
+    signal.signal(signal.SIGTERM, _interrupt)  # `kill` stops Ray cleanly, as Ctrl-C does
     if args.address:
         ray.init(address=args.address, log_to_driver=False)
     else:
@@ -199,11 +249,21 @@ def run(args: argparse.Namespace) -> int:
             "envs_per_runner": args.envs_per_runner,
             "batch": args.batch,
             "address": args.address,
-            "nodes": [n["NodeManagerAddress"] for n in ray.nodes() if n.get("Alive")],
+            "nodes": [
+                {"node_id": n["NodeID"], "node_ip": n["NodeManagerAddress"]}
+                for n in ray.nodes()
+                if n.get("Alive")
+            ],
+            "driver_node_id": ray.get_runtime_context().get_node_id(),
+            "env_runner_nodes": adapter.env_runner_nodes(algo),
             "cluster_cpus": ray.cluster_resources().get("CPU"),
         }
         start = time.perf_counter()
         bar = tqdm(total=args.iterations, desc="train-rllib", disable=args.no_progress)
+        for runner in meta["env_runner_nodes"]:
+            bar.write(
+                f"env runner pid {runner['pid']} on node {runner['node_id']} ({runner['node_ip']})"
+            )
         bar.write("  ".join(COLUMNS))
         for k in range(args.iterations):
             fig = adapter.iteration_figures(algo.train())
@@ -220,11 +280,14 @@ def run(args: argparse.Namespace) -> int:
         bar.close()
         if ckpt is not None:
             algo.save_to_path(str(ckpt))
-            adapter.export_policy(algo, ckpt / "seeker_policy.pt", config)
+            for module_id in (adapter.SEEKER_POLICY, adapter.TARGET_POLICY):
+                adapter.export_policy(algo, ckpt / f"{module_id}_policy.pt", config, module_id)
         algo.stop()
     finally:
         ray.shutdown()
     write_json(json_path, {"meta": meta, "iterations": history})
+    if plot_path is not None:
+        plot_curves(history, plot_path, title=f"train-rllib {args.algo}: seeker vs learned target")
     print_table(
         f"multiseek train-rllib --algo {args.algo}: {len(history)} iterations, "
         f"{sum(f['env_steps'] for f in history)} env steps, {history[-1]['wall_s']:.0f} s",
@@ -232,5 +295,5 @@ def run(args: argparse.Namespace) -> int:
         [_row(f) for f in history],
     )
     if ckpt is not None:
-        print(f"checkpoint {ckpt} (seeker policy {ckpt / 'seeker_policy.pt'})")
+        print(f"checkpoint {ckpt}; policies for evaluation without Ray: {ckpt}/*_policy.pt")
     return 0

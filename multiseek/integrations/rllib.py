@@ -21,12 +21,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from gymnasium import spaces
 from ray.rllib.algorithms.algorithm_config import AlgorithmConfig
 from ray.rllib.callbacks.callbacks import RLlibCallback
 from ray.rllib.core.rl_module.multi_rl_module import MultiRLModuleSpec
 from ray.rllib.core.rl_module.rl_module import RLModuleSpec
 from ray.rllib.env.multi_agent_env import MultiAgentEnv
 from ray.rllib.utils.metrics.metrics_logger import MetricsLogger
+from ray.rllib.utils.typing import AgentID, MultiAgentDict
 from ray.tune.registry import register_env as _tune_register_env
 
 from multiseek.env import MultiSeekEnv
@@ -49,30 +51,31 @@ class MultiSeekRLlibEnv(MultiAgentEnv):
         self.par_env = MultiSeekEnv(render_mode=render_mode, **kwargs)
         super().__init__()
         self.render_mode = render_mode
-        self.possible_agents = list(self.par_env.possible_agents)
+        names: list[str] = list(self.par_env.possible_agents)
+        self.possible_agents = list(names)
         self.agents = []
-        self.observation_spaces = {
-            a: self.par_env.observation_space(a) for a in self.possible_agents
-        }
-        self.action_spaces = {a: self.par_env.action_space(a) for a in self.possible_agents}
+        self.observation_spaces = {a: self.par_env.observation_space(a) for a in names}
+        self.action_spaces = {a: self.par_env.action_space(a) for a in names}
 
-    def reset(
+    def reset(  # type: ignore[override]
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[dict[str, Any], dict[str, Any]]:
+    ) -> tuple[MultiAgentDict, MultiAgentDict]:
         obs, infos = self.par_env.reset(seed=seed, options=options)
         self.agents = list(self.par_env.agents)
-        return obs, infos
+        return _md(obs), _md(infos)
 
-    def step(
-        self, action_dict: dict[str, Any]
-    ) -> tuple[dict[str, Any], dict[str, float], dict[str, bool], dict[str, bool], dict[str, Any]]:
-        obs, rewards, terms, truncs, infos = self.par_env.step(action_dict)
+    def step(  # type: ignore[override]
+        self, action_dict: MultiAgentDict
+    ) -> tuple[MultiAgentDict, MultiAgentDict, MultiAgentDict, MultiAgentDict, MultiAgentDict]:
+        obs, rewards, terms, truncs, infos = self.par_env.step(
+            {str(a): v for a, v in action_dict.items()}
+        )
         self.agents = list(self.par_env.agents)
         ended = not self.agents
-        terminated_all = all(terms.values())
-        terms["__all__"] = terminated_all
-        truncs["__all__"] = all(truncs.values()) or (ended and not terminated_all)
-        return obs, rewards, terms, truncs, infos
+        terminateds, truncateds = _md(terms), _md(truncs)
+        terminateds["__all__"] = all(terms.values())
+        truncateds["__all__"] = all(truncs.values()) or (ended and not terminateds["__all__"])
+        return _md(obs), _md(rewards), terminateds, truncateds, _md(infos)
 
     def render(self) -> Any:
         return self.par_env.render()
@@ -86,6 +89,14 @@ class MultiSeekRLlibEnv(MultiAgentEnv):
         return self.par_env
 
 
+def _md(values: Mapping[str, Any]) -> MultiAgentDict:
+    """A per-agent dict as RLlib types it."""
+    out: MultiAgentDict = {}
+    for key, value in values.items():
+        out[key] = value
+    return out
+
+
 def make_env(config: Mapping[str, Any] | None = None) -> MultiSeekRLlibEnv:
     """The env creator RLlib calls with its ``env_config``."""
     return MultiSeekRLlibEnv(config)
@@ -97,20 +108,24 @@ def register_env(name: str = ENV_NAME) -> str:
     return name
 
 
-def policy_for(agent_id: str, *args: Any, **kwargs: Any) -> str:
+def policy_for(agent_id: AgentID, episode: Any = None, **kwargs: Any) -> str:
     """The policy mapping: every seeker shares ``seeker``, every target shares ``target``."""
-    return SEEKER_POLICY if agent_id.startswith("seeker_") else TARGET_POLICY
+    return SEEKER_POLICY if str(agent_id).startswith("seeker_") else TARGET_POLICY
 
 
 class EpisodeMetricsCallback(RLlibCallback):
-    """Logs, per ended episode, each side's return (mean over its agents) and the env's own
-    ``infos[...]["episode"]`` metrics (SPEC 4) as sums, so that per-iteration means are exact
-    across env runners: ``multiseek/<name>`` summed and ``multiseek/episodes`` counted."""
+    """Logs, per ended episode, each side's return (mean over its agents), the env's own
+    ``infos[...]["episode"]`` metrics (SPEC 4), its env steps and its sampling seconds (summed
+    over the episode's chunks, as RLlib does for its own returns), as sums, so that
+    per-iteration means are exact across env runners: ``multiseek/<name>`` summed and
+    ``multiseek/episodes`` counted. (RLlib's own sampling timer is an exponential average
+    over iterations, not a per-iteration figure.)"""
 
     def on_episode_end(  # type: ignore[override]
         self,
         *,
         episode: Any,
+        prev_episode_chunks: list[Any] | None = None,
         metrics_logger: MetricsLogger | None = None,
         **kwargs: Any,
     ) -> None:
@@ -127,7 +142,11 @@ class EpisodeMetricsCallback(RLlibCallback):
         )
         if summary is None:  # the episode was cut (not run to max_steps): no env metrics
             return
-        returns = {aid: float(ep.get_return()) for aid, ep in episode.agent_episodes.items()}
+        chunks = [episode, *(prev_episode_chunks or [])]
+        returns: dict[str, float] = {}
+        for chunk in chunks:
+            for aid, agent_episode in chunk.agent_episodes.items():
+                returns[str(aid)] = returns.get(str(aid), 0.0) + float(agent_episode.get_return())
         seekers = [r for a, r in returns.items() if policy_for(a) == SEEKER_POLICY]
         targets = [r for a, r in returns.items() if policy_for(a) == TARGET_POLICY]
         values = {
@@ -136,6 +155,8 @@ class EpisodeMetricsCallback(RLlibCallback):
             "target_return": float(np.mean(targets)) if targets else math.nan,
             "tracking_error_settled": float(summary["tracking_error_settled"]),
             "collision_rate": float(summary["collision_rate"]),
+            "episode_env_steps": float(sum(c.env_steps() for c in chunks)),
+            "episode_s": float(sum(c.get_duration_s() for c in chunks)),
         }
         for key, value in values.items():
             metrics_logger.log_value(f"{METRIC_PREFIX}/{key}", value, reduce="sum")
@@ -192,7 +213,10 @@ def build_config(
 def iteration_figures(result: Mapping[str, Any]) -> dict[str, Any]:
     """One iteration's figures from an ``algo.train()`` result: each side's mean episode return,
     the seekers' settled tracking error and collision rate (means over the episodes that ended
-    in this iteration; None where none did), env steps sampled and the sampling throughput."""
+    in this iteration; None where none did), env steps sampled, and two throughputs:
+    ``env_steps_per_s`` = env steps of those episodes over their summed wall time (sampling
+    speed of one env runner: env, policy inference and RLlib's connectors) and
+    ``wall_env_steps_per_s`` = env steps sampled over the whole iteration (learning too)."""
     runners = result.get("env_runners", {})
     nested = runners.get(METRIC_PREFIX)
     sums: Mapping[str, Any] = (
@@ -210,7 +234,9 @@ def iteration_figures(result: Mapping[str, Any]) -> dict[str, Any]:
         return float(sums[key]) / episodes
 
     steps = float(runners.get("num_env_steps_sampled", 0.0) or 0.0)
-    sample_s = _sample_seconds(result)
+    episode_s = float(sums.get("episode_s", 0.0) or 0.0)
+    episode_steps = float(sums.get("episode_env_steps", 0.0) or 0.0)
+    iteration_s = float(result.get("time_this_iter_s", math.nan))
     return {
         "iteration": int(result.get("training_iteration", 0)),
         "episodes": int(episodes),
@@ -219,18 +245,27 @@ def iteration_figures(result: Mapping[str, Any]) -> dict[str, Any]:
         "tracking_error_settled": mean("tracking_error_settled"),
         "collision_rate": mean("collision_rate"),
         "env_steps": int(steps),
-        "env_steps_per_s": steps / sample_s if sample_s else None,
-        "iteration_s": float(result.get("time_this_iter_s", math.nan)),
+        "env_steps_per_s": episode_steps / episode_s if episode_s > 0 else None,
+        "wall_env_steps_per_s": steps / iteration_s if iteration_s > 0 else None,
+        "iteration_s": iteration_s,
     }
 
 
-def _sample_seconds(result: Mapping[str, Any]) -> float | None:
-    """Wall seconds spent sampling in this iteration (RLlib's ``env_runner_sampling_timer``)."""
-    timers = result.get("timers", {})
-    for key in ("env_runner_sampling_timer", "sample", "env_runner_sampling"):
-        if isinstance(timers, Mapping) and key in timers:
-            return float(timers[key])
-    return None
+def env_runner_nodes(algo: Any) -> list[dict[str, str]]:
+    """Where each remote env runner lives: its ``pid``, ``node_id`` and ``node_ip``."""
+
+    def where(runner: Any) -> dict[str, str]:
+        import os
+
+        import ray
+
+        return {
+            "pid": str(os.getpid()),
+            "node_id": ray.get_runtime_context().get_node_id(),
+            "node_ip": ray.util.get_node_ip_address(),
+        }
+
+    return list(algo.env_runner_group.foreach_env_runner(where, local_env_runner=False))
 
 
 def save_json(path: Path, data: Any) -> None:
@@ -242,11 +277,13 @@ def export_policy(
     algo: Any, path: Path, env_config: Mapping[str, Any], module_id: str = SEEKER_POLICY
 ) -> Path:
     """Write the deterministic actor of ``module_id`` (RLlib's default PPO MLP: actor encoder
-    then ``pi`` head) as plain torch tensors, loadable without Ray by
-    ``multiseek.integrations.rllib_policy``-style code: ``{"layers": [(W, b), ...],
-    "activation", "action", "env_config"}``. The copy is checked against the module's own
-    ``forward_inference`` on random observations; a mismatch is a ValueError."""
+    then ``pi`` head) as plain torch tensors, ``{"layers": [(W, b), ...], "activation",
+    "action", "env_config"}``, loadable without Ray by ``baselines.rllib_seeker``. The copy is
+    checked against the module's own ``forward_inference`` on random observations; a mismatch
+    is a ValueError."""
     import torch
+
+    from baselines.rllib_seeker import FORMAT, mlp_forward
 
     module = algo.get_module(module_id)
     linears = [
@@ -257,16 +294,17 @@ def export_policy(
     ]
     activation = str(module.model_config.get("fcnet_activation", "tanh"))
     env = MultiSeekRLlibEnv(env_config)
-    agent = next(a for a in env.possible_agents if policy_for(a) == module_id)
-    obs_space, act_space = env.observation_spaces[agent], env.action_spaces[agent]
+    agent = next(a for a in env.par_env.possible_agents if policy_for(a) == module_id)
+    obs_space = env.par_env.observation_space(agent)
+    act_space = env.par_env.action_space(agent)
     env.close()
     action = (
         {"type": "discrete", "n": int(act_space.n)}
-        if hasattr(act_space, "n")
-        else {"type": "box", "dim": int(np.prod(act_space.shape))}
+        if isinstance(act_space, spaces.Discrete)
+        else {"type": "box", "dim": int(np.prod(act_space.shape or (1,)))}
     )
     payload = {
-        "format": "multiseek-rllib-mlp-v1",
+        "format": FORMAT,
         "module_id": module_id,
         "layers": [
             (m.weight.detach().cpu().clone(), m.bias.detach().cpu().clone()) for m in linears
@@ -283,17 +321,3 @@ def export_policy(
         raise ValueError(f"exported {module_id!r} policy does not reproduce the RLlib module")
     torch.save(payload, path)
     return path
-
-
-def mlp_forward(payload: Mapping[str, Any], obs: Any) -> Any:
-    """The exported actor's outputs (logits, or Box mean then log-std) for ``obs (N, dim)``."""
-    import torch
-
-    act = {"tanh": torch.tanh, "relu": torch.relu}[payload["activation"]]
-    x = obs
-    layers = payload["layers"]
-    for i, (w, b) in enumerate(layers):
-        x = torch.nn.functional.linear(x, w, b)
-        if i < len(layers) - 1:
-            x = act(x)
-    return x

@@ -1,0 +1,133 @@
+"""Policies trained by ``multiseek train-rllib``, acting without Ray: ``RLlibSeeker`` (a
+controller, registry name ``rllib``) and ``RLlibTarget`` (a learned-target policy).
+
+``train-rllib --checkpoint DIR`` writes ``DIR/seeker_policy.pt`` and ``DIR/target_policy.pt``
+next to the RLlib checkpoint: the deterministic actor of each policy (RLlib's default PPO MLP,
+actor encoder then ``pi`` head) as plain torch tensors with the scenario it was trained on, so
+that evaluation needs only torch (the ``rl`` extra), not Ray. Discrete policies act by the
+arg-max logit; Box policies by the mean of their Gaussian.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from baselines.base import Controller, register_factory, velocity_to_action
+from multiseek.config import ScenarioConfig
+from multiseek.env import BeliefView
+from multiseek.world.dynamics import DISCRETE_VELOCITIES
+
+FORMAT = "multiseek-rllib-mlp-v1"
+#: config fields that shape a seeker's observation
+OBS_FIELDS = ("obs_mode", "n_seekers", "n_targets", "area_size", "prior_velocity", "entropy_bins")
+DEFAULT_PATH = Path("runs/rllib/long_ckpt/seeker_policy.pt")
+
+
+def mlp_forward(payload: Mapping[str, Any], obs: Any) -> Any:
+    """The exported actor's outputs for a float tensor ``obs (N, dim)``: logits, or for a Box
+    action the Gaussian's mean then log-std."""
+    import torch
+
+    act = {"tanh": torch.tanh, "relu": torch.relu}[payload["activation"]]
+    x = obs
+    layers = payload["layers"]
+    for i, (w, b) in enumerate(layers):
+        x = torch.nn.functional.linear(x, w, b)
+        if i < len(layers) - 1:
+            x = act(x)
+    return x
+
+
+def load_policy(path: str | Path) -> dict[str, Any]:
+    """An exported policy (``torch.load(weights_only=True)``), format-checked."""
+    try:
+        import torch
+    except ModuleNotFoundError as err:  # pragma: no cover - depends on the install
+        raise ValueError("RLlib policies need torch: pip install 'multiseek[rl]'") from err
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"no exported RLlib policy at {str(p)!r} (train-rllib --checkpoint DIR)")
+    payload = torch.load(p, weights_only=True)
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        raise ValueError(f"{str(p)!r} is not an exported RLlib policy ({FORMAT})")
+    return payload
+
+
+class _MLPPolicy:
+    """Deterministic actions of an exported policy in its training action mode."""
+
+    def __init__(self, payload: Mapping[str, Any]) -> None:
+        self.payload = payload
+        self.train_config = ScenarioConfig(**payload["env_config"])
+
+    def raw_action(self, obs: NDArray[np.float32]) -> tuple[str, Any]:
+        """``("discrete", k)`` or ``("box", velocity fraction)`` for one observation."""
+        import torch
+
+        with torch.no_grad():
+            out = mlp_forward(self.payload, torch.as_tensor(obs, dtype=torch.float32)[None])[0]
+        spec = self.payload["action"]
+        if spec["type"] == "discrete":
+            return "discrete", int(torch.argmax(out))
+        return "box", np.clip(out[: spec["dim"]].numpy().astype(np.float64), -1.0, 1.0)
+
+
+def _to_mode(kind: str, value: Any, mode: str) -> Any:
+    if kind == "discrete":
+        return value if mode == "discrete" else DISCRETE_VELOCITIES[value].astype(np.float32)
+    return velocity_to_action(value, mode)
+
+
+class RLlibSeeker(Controller):
+    """The seeker policy of a ``train-rllib`` run. The running env may use another
+    ``obs_mode`` (the observation is rebuilt from the ``BeliefView``) or ``action_mode``."""
+
+    def __init__(
+        self, config: ScenarioConfig, seed: int | None = None, path: str | Path = DEFAULT_PATH
+    ) -> None:
+        super().__init__(config, seed)
+        payload = load_policy(path)
+        if payload.get("module_id") != "seeker":
+            raise ValueError(f"{str(path)!r} holds the {payload.get('module_id')!r} policy")
+        self.policy = _MLPPolicy(payload)
+        train = self.policy.train_config
+        if (config.n_seekers, config.n_targets) != (train.n_seekers, train.n_targets):
+            raise ValueError(
+                f"policy {str(path)!r} was trained with {train.n_seekers} seeker(s) and "
+                f"{train.n_targets} target(s); the env has {config.n_seekers} and "
+                f"{config.n_targets}"
+            )
+        self.rebuild = any(getattr(config, f) != getattr(train, f) for f in OBS_FIELDS)
+
+    def act(self, observation: NDArray[np.float32], view: BeliefView) -> Any:
+        obs = observation
+        if self.rebuild:
+            from baselines.learned import observation_from_view
+
+            obs = observation_from_view(view, self.policy.train_config)
+        kind, value = self.policy.raw_action(obs)
+        return _to_mode(kind, value, self.config.action_mode)
+
+
+class RLlibTarget:
+    """The target policy of a ``train-rllib`` run as an embedded policy ``(obs, view) ->
+    action`` for ``target_j`` of an env with ``learned_target=True`` and the same scenario."""
+
+    def __init__(self, config: ScenarioConfig, path: str | Path) -> None:
+        payload = load_policy(path)
+        if payload.get("module_id") != "target":
+            raise ValueError(f"{str(path)!r} holds the {payload.get('module_id')!r} policy")
+        self.policy = _MLPPolicy(payload)
+        self.mode = config.target_actions
+
+    def __call__(self, observation: NDArray[np.float32], view: BeliefView) -> Any:
+        kind, value = self.policy.raw_action(observation)
+        return _to_mode(kind, value, self.mode)
+
+
+register_factory("rllib", RLlibSeeker)

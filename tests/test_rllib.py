@@ -1,0 +1,141 @@
+"""Ray RLlib: the adapter's agent bookkeeping and render, two iterations of seeker + learned
+target training on two CPUs with a checkpoint that restores, and the train-rllib command."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+pytest.importorskip("ray")
+pytest.importorskip("ray.rllib")
+import torch
+
+from baselines.rllib_seeker import RLlibSeeker
+from multiseek.config import ScenarioConfig
+from multiseek.integrations import rllib as adapter
+
+pytestmark = pytest.mark.rllib
+
+#: small and quick: 200 particles, 20-step episodes
+SMALL: dict[str, Any] = {
+    "learned_target": True,
+    "n_particles": 200,
+    "max_steps": 20,
+    "obs_mode": "rich",
+}
+
+
+def _random_actions(env: adapter.MultiSeekRLlibEnv, rng: np.random.Generator) -> dict[Any, Any]:
+    return {str(a): int(rng.integers(0, 13)) for a in env.agents}
+
+
+def test_adapter_keeps_agent_order_and_empties_agents_at_the_end() -> None:
+    env = adapter.MultiSeekRLlibEnv({**SMALL, "n_seekers": 3, "n_targets": 2})
+    order = ["seeker_0", "seeker_1", "seeker_2", "target_0", "target_1"]
+    assert env.possible_agents == order
+    assert list(env.observation_spaces or {}) == order and list(env.action_spaces or {}) == order
+    assert env.agents == []
+    obs, infos = env.reset(seed=3)
+    assert env.agents == order and list(obs) == order
+    rng = np.random.default_rng(0)
+    for step in range(1, SMALL["max_steps"] + 1):
+        obs, _, terms, truncs, infos = env.step(_random_actions(env, rng))
+        last = step == SMALL["max_steps"]
+        assert truncs["__all__"] is last and terms["__all__"] is False
+        assert all(env.get_observation_space(a).contains(o) for a, o in obs.items())
+    assert env.agents == [], "agents must be empty once the episode ended"
+    assert "episode" in infos["seeker_0"]
+    with pytest.raises(ValueError, match="after the episode ended"):
+        env.step(dict.fromkeys(order, 0))
+    env.reset(seed=4)
+    assert env.agents == order
+
+
+def test_adapter_renders_without_an_argument_and_passes_rllibs_checker() -> None:
+    from ray.rllib.utils.pre_checks.env import check_multiagent_environments
+
+    env = adapter.MultiSeekRLlibEnv({**SMALL, "render_mode": "rgb_array"})
+    env.reset(seed=0)
+    frame = env.render()
+    assert isinstance(frame, np.ndarray) and frame.ndim == 3 and frame.dtype == np.uint8
+    check_multiagent_environments(adapter.MultiSeekRLlibEnv(SMALL))
+    assert adapter.policy_for("seeker_7") == "seeker"
+    assert adapter.policy_for("target_0") == "target"
+
+
+def _state(algo: Any, module_id: str) -> dict[str, torch.Tensor]:
+    return {k: torch.as_tensor(v) for k, v in algo.get_module(module_id).state_dict().items()}
+
+
+def test_two_iterations_on_two_cpus_and_the_checkpoint_restores(tmp_path: Path) -> None:
+    import ray
+    from ray.rllib.algorithms.algorithm import Algorithm
+
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        config = adapter.build_config(
+            SMALL, num_env_runners=1, train_batch_size=200, minibatch_size=100, num_epochs=2
+        )
+        algo = config.build_algo()
+        figures = [adapter.iteration_figures(algo.train()) for _ in range(2)]
+        for fig in figures:
+            assert fig["episodes"] >= 1 and fig["env_steps"] >= 200
+            for key in ("seeker_return", "target_return", "tracking_error_settled"):
+                assert fig[key] is not None and math.isfinite(fig[key]), (key, fig)
+            assert 0.0 <= fig["collision_rate"] <= 1.0
+            assert fig["env_steps_per_s"] > 0
+        # a zero-sum-ish pair: the seeker pays the entropy the target earns
+        assert figures[-1]["seeker_return"] < 0 < figures[-1]["target_return"]
+        ckpt = tmp_path / "ckpt"
+        algo.save_to_path(str(ckpt))
+        exported = adapter.export_policy(algo, tmp_path / "seeker_policy.pt", SMALL)
+        before = {m: _state(algo, m) for m in ("seeker", "target")}
+        algo.stop()
+
+        restored = Algorithm.from_checkpoint(str(ckpt))
+        try:
+            for module_id, state in before.items():
+                after = _state(restored, module_id)
+                assert after.keys() == state.keys()
+                for name, tensor in state.items():
+                    assert torch.equal(after[name], tensor), (module_id, name)
+            assert restored.iteration == 2
+            fig = adapter.iteration_figures(restored.train())
+            assert fig["iteration"] == 3 and math.isfinite(fig["seeker_return"])
+        finally:
+            restored.stop()
+    finally:
+        ray.shutdown()
+    controller = RLlibSeeker(ScenarioConfig(**SMALL), path=exported)
+    env = adapter.MultiSeekRLlibEnv(SMALL).unwrapped_env
+    obs, _ = env.reset(seed=0)
+    action = controller(obs["seeker_0"], env.belief_view("seeker_0"))
+    assert env.action_space("seeker_0").contains(action)
+
+
+def test_train_rllib_command_writes_the_json(tmp_path: Path) -> None:
+    from multiseek.cli import main
+
+    out = tmp_path / "run.json"
+    argv = ["train-rllib", "--iterations", "1", "--n-particles", "200", "--max-steps", "20"]
+    argv += ["--batch", "200", "--minibatch", "100", "--epochs", "1", "--num-cpus", "2"]
+    argv += ["--json", str(out), "--plot", str(tmp_path / "curves.png"), "--no-progress"]
+    assert main(argv) == 0
+    data = json.loads(out.read_text())
+    (row,) = data["iterations"]
+    for key in (
+        "seeker_return",
+        "target_return",
+        "tracking_error_settled",
+        "collision_rate",
+        "env_steps_per_s",
+    ):
+        assert isinstance(row[key], float) and math.isfinite(row[key]), key
+    assert data["meta"]["env_config"]["learned_target"] is True
+    assert len(data["meta"]["env_runner_nodes"]) == 1
+    assert (tmp_path / "curves.png").stat().st_size > 0
