@@ -21,6 +21,8 @@ first lets the seeker side respond to the target of round ``k - 1``, by
 * ``belief``: the same seeker with the manoeuvre-aware particle filter
   (``motion_model="manoeuvre"``),
 * ``both``: a learned seeker trained with the manoeuvre-aware filter,
+* ``tune``: the same controller with its orbit radius re-tuned against that target (a grid
+  search on tuning seeds under a collision cap; ``circle``),
 
 then trains the target of round ``k`` (warm-started from round ``k - 1``) against the new
 seeker. Every seeker is measured against the patrol target and against the targets of its
@@ -52,7 +54,10 @@ from multiseek.wrappers import Policy, SeekerEnv, TargetEnv
 MODELS_DIR = learned.MODELS_DIR
 EVASIVE_MODEL = MODELS_DIR / "evasive_target.zip"
 TARGET_ALGOS = ("td3", "ddpg", "dqn")
-RESPONSES = ("policy", "belief", "both")
+RESPONSES = ("policy", "belief", "both", "tune")
+#: orbit radii (m) that ``tune`` tries, and its tuning episodes (seeds 10000 + k)
+TUNE_RADII = (12.0, 14.0, 15.0, 16.0, 18.0, 20.0, 25.0, 30.0)
+TUNE_EPISODES = 20
 TARGET_REWARDS = ("tracking_error", "entropy")
 #: the scenario fields a learned evasive target needs (continuous velocity actions)
 EVASIVE_FIELDS: dict[str, Any] = {"learned_target": True, "target_action_mode": "continuous"}
@@ -338,6 +343,48 @@ def train_seeker(
     return seeker
 
 
+def tune_seeker(
+    name: str,
+    config: ScenarioConfig,
+    target: Policy,
+    algo: str = "td3",
+    seed: int = 0,
+    max_collisions: float = 0.01,
+    radii: Sequence[float] = TUNE_RADII,
+    episodes: int = TUNE_EPISODES,
+) -> tuple[Seeker, list[dict[str, Any]]]:
+    """The seeker ``name`` (a controller with a ``radius`` keyword, e.g. ``circle``) re-tuned
+    against ``target``: the orbit radius (m) of ``radii`` with the lowest settled error over
+    ``episodes`` tuning episodes (seeds 10000 + k, never the evaluation seeds) among those whose
+    collision rate is at most ``max_collisions`` (the lowest collision rate if none is)."""
+    cfg = target_scenario(config, algo)
+    try:
+        make(name, cfg, seed=seed, radius=float(radii[0]))
+    except TypeError as err:
+        raise ValueError(
+            f"--respond tune needs a seeker with an orbit radius, got {name!r}"
+        ) from err
+    search = []
+    for r in radii:
+
+        def factory(c: ScenarioConfig, r: float = float(r)) -> Policy:
+            return make(name, c, seed=seed, radius=r)
+
+        m = evaluate(factory, cfg, target, episodes, learned.EVAL_SEED_BASE)
+        search.append({"radius": float(r), **m})
+    ok = [m for m in search if m["collision_rate"] <= max_collisions]
+    if ok:
+        best = min(ok, key=lambda m: m["tracking_error_settled"])
+    else:
+        best = min(search, key=lambda m: m["collision_rate"])
+    radius = best["radius"]
+
+    def chosen(c: ScenarioConfig) -> Policy:
+        return make(name, c, seed=seed, radius=radius)
+
+    return Seeker(f"{name}(r={radius:g})", config, chosen), search
+
+
 # --------------------------------------------------------------------------------------------
 # alternating best responses
 
@@ -373,6 +420,7 @@ def alternate(
     progress_bar: bool = False,
     command: str | None = None,
     sb3_overrides: dict[str, Any] | None = None,
+    max_collisions: float = 0.01,
     log: Log = print,
 ) -> list[Round]:
     """Train a target against ``seeker_name`` (or start from ``init``), then ``rounds``
@@ -388,6 +436,7 @@ def alternate(
     base_cfg = ScenarioConfig.from_kwargs(base, target_reward=reward)
     seeker = named_seeker(seeker_name, base_cfg, seed)
     table: list[Round] = []
+    tuning: list[dict[str, Any]] = []
     t_start = time.time()
 
     def measure(rnd: Round, who: Seeker, label: str, target: Policy | None) -> None:
@@ -461,6 +510,10 @@ def alternate(
             seeker = Seeker(
                 f"{seeker_name}+manoeuvre", cfg, named_seeker(seeker_name, cfg, seed).factory
             )
+        elif respond == "tune":
+            log(f"round {k}: tuning the {seeker_name} radius against target {k - 1}")
+            seeker, search = tune_seeker(seeker_name, base_cfg, prev, algo, seed, max_collisions)
+            tuning.append({"round": k, "search": search, "chosen": seeker.name})
         else:
             cfg = base_cfg.replace(motion_model="manoeuvre" if respond == "both" else "cv")
             steps = seeker_timesteps or timesteps
@@ -510,6 +563,7 @@ def alternate(
                 "eval_seeds": f"{eval_seed}..{eval_seed + episodes - 1}",
                 "wall_time_s": round(time.time() - t_start, 1),
                 "rounds": [r.__dict__ for r in table],
+                "tuning": tuning,
             },
             indent=2,
             default=str,

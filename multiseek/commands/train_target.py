@@ -7,7 +7,7 @@ import argparse
 import shlex
 import sys
 
-from multiseek.commands.common import positive_int, print_table, write_json, writable_path
+from multiseek.commands.common import positive_int, print_table, writable_path, write_json
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -40,10 +40,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     )
     p.add_argument(
         "--respond",
-        choices=("policy", "belief", "both"),
+        choices=("policy", "belief", "both", "tune"),
         default="belief",
         help="the seeker's response each round: a learned seeker retrained against "
-        "the target (policy), the manoeuvre-aware filter (belief), or both",
+        "the target (policy), the manoeuvre-aware filter (belief), both, or the orbit radius "
+        "re-tuned against the target (tune: circle)",
     )
     p.add_argument(
         "--seeker-algo",
@@ -74,6 +75,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         type=positive_int,
         default=100,
         help="evaluation episodes per (seeker, target) pair, seeds --eval-seed + k",
+    )
+    p.add_argument(
+        "--max-collisions",
+        type=float,
+        default=0.01,
+        help="--respond tune: the highest collision rate (fraction of steps) a radius may have",
     )
     p.add_argument("--eval-seed", type=int, default=0)
     p.add_argument("--seed", type=int, default=0, help="training seed")
@@ -126,6 +133,7 @@ def run(args: argparse.Namespace) -> int:
         reward=args.reward,
         progress_bar=not args.no_progress,
         command=command,
+        max_collisions=args.max_collisions,
     )
     rows = evasive.round_rows(table)
     print_table(
