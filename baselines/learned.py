@@ -33,6 +33,7 @@ import copy
 import json
 import math
 import time
+import warnings
 import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -372,7 +373,9 @@ def load_model(path: str | Path, algo: str | None = None) -> Any:
     try:
         if not zipfile.is_zipfile(p):
             raise ValueError("not a zip archive")
-        return cls.load(p, device="cpu", custom_objects=INFERENCE_OBJECTS)
+        with warnings.catch_warnings():  # e.g. "n_steps is ignored": training-only settings
+            warnings.simplefilter("ignore", UserWarning)
+            return cls.load(p, device="cpu", custom_objects=INFERENCE_OBJECTS)
     except Exception as err:
         raise ValueError(f"cannot load {algo} model {str(p)!r}: {err}") from err
 
