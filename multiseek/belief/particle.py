@@ -44,6 +44,8 @@ DTYPE = np.float32
 CHUNK_PARTICLES = int(os.environ.get("MULTISEEK_CHUNK_PARTICLES", 32768))
 _threads = int(os.environ.get("MULTISEEK_THREADS", min(os.cpu_count() or 1, 8)))
 _pool: ThreadPoolExecutor | None = None
+#: lowest relative log-weight before exp (the smallest normal float32 is e^-87.3, float64 e^-708)
+_LOG_FLOOR = {np.float32: np.float32(-87.0), np.float64: np.float64(-700.0)}
 
 
 def set_num_threads(count: int) -> None:
@@ -212,6 +214,9 @@ class ParticleBelief:
                 ll[b, j] = row if np.isfinite(row).any() else 0.0
             peak = ll.max(axis=-1)
         ll -= peak[..., None]
+        # floor the relative log-weights where exp would give denormals (about 15x slower to
+        # compute): a particle e^87 less likely than the best keeps e^-87 (total < 1e-34)
+        np.maximum(ll, _LOG_FLOOR[ll.dtype.type], out=ll)
         w = np.exp(ll, out=ll)
         total = np.add.reduce(w, axis=-1, dtype=np.float64, keepdims=True)
         np.divide(w, total, out=self._weights[lo:hi])
