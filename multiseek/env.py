@@ -105,6 +105,47 @@ def parse_action(agent: str, action: Any, mode: str) -> NDArray[np.float64]:
     return arr
 
 
+def agent_infos(
+    sim: Simulator, env: int, seekers: list[AgentID], targets: list[AgentID], first: bool
+) -> dict[AgentID, dict[str, Any]]:
+    """``infos`` of environment ``env`` of ``sim`` for the named agents (SPEC 5): the state
+    after the step's motion; ``first`` at reset (no measurement, no filter reset yet)."""
+    est = sim.belief.estimate()[env]
+    entropy = sim.entropy[env]
+    error = sim.tracking_error[env]
+    dist = sim.true_distance[env]
+    reset = sim.belief.reset_flags[env]
+    infos: dict[AgentID, dict[str, Any]] = {}
+    # the per-env summaries once, as Python floats (the same values as per-agent numpy calls)
+    mean_entropy = float(entropy.mean())
+    mean_error = float(error.mean())
+    collision = sim.collision[env].sum(axis=-1).tolist()
+    any_reset = bool(reset.any()) and not first
+    for i, a in enumerate(seekers):
+        info: dict[str, Any] = {
+            "entropy": mean_entropy,
+            "collision_penalty": collision[i],
+            "tracking_error": mean_error,
+            "estimate": est.copy(),
+            "true_distance": dist[i].copy(),
+            "filter_reset": any_reset,
+        }
+        if not first:
+            info["measurement"] = sim.measurements[env, i].copy()
+        infos[a] = info
+    if targets:
+        entropies, errors, resets = entropy.tolist(), error.tolist(), reset.tolist()
+        for j, a in enumerate(targets):
+            infos[a] = {
+                "entropy": entropies[j],
+                "tracking_error": errors[j],
+                "estimate": est[j].copy(),
+                "true_distance": dist[:, j].copy(),
+                "filter_reset": resets[j] and not first,
+            }
+    return infos
+
+
 class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
     """Seekers with bearing-only antennas tracking radio targets (PettingZoo ParallelEnv)."""
 
@@ -236,41 +277,7 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
         return out
 
     def _infos(self, first: bool) -> dict[AgentID, dict[str, Any]]:
-        sim = self._sim
-        est = sim.belief.estimate()[0]
-        entropy = sim.entropy[0]
-        error = sim.tracking_error[0]
-        dist = sim.true_distance[0]
-        reset = sim.belief.reset_flags[0]
-        infos: dict[AgentID, dict[str, Any]] = {}
-        # the per-env summaries once, as Python floats (the same values as per-agent numpy calls)
-        mean_entropy = float(entropy.mean())
-        mean_error = float(error.mean())
-        collision = sim.collision[0].sum(axis=-1).tolist()
-        any_reset = bool(reset.any()) and not first
-        for i, a in enumerate(self.seekers):
-            info: dict[str, Any] = {
-                "entropy": mean_entropy,
-                "collision_penalty": collision[i],
-                "tracking_error": mean_error,
-                "estimate": est.copy(),
-                "true_distance": dist[i].copy(),
-                "filter_reset": any_reset,
-            }
-            if not first:
-                info["measurement"] = sim.measurements[0, i].copy()
-            infos[a] = info
-        if self.targets:
-            entropies, errors, resets = entropy.tolist(), error.tolist(), reset.tolist()
-            for j, a in enumerate(self.targets):
-                infos[a] = {
-                    "entropy": entropies[j],
-                    "tracking_error": errors[j],
-                    "estimate": est[j].copy(),
-                    "true_distance": dist[:, j].copy(),
-                    "filter_reset": resets[j] and not first,
-                }
-        return infos
+        return agent_infos(self._sim, 0, self.seekers, self.targets, first)
 
     # ---------------------------------------------------------------- controllers
     def belief_view(self, agent: AgentID | None = None) -> BeliefView:
