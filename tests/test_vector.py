@@ -59,8 +59,9 @@ def test_sb3_checks_and_a_short_training_run() -> None:
     venv = VecMonitor(VecCheckNan(SeekerVecEnv(4, seed=0, max_steps=20), raise_exception=True))
     obs = venv.reset()
     assert obs.shape == (4, *venv.observation_space.shape)
+    rng = np.random.default_rng(0)
     for _ in range(45):
-        obs, rewards, dones, infos = venv.step(np.random.randint(0, 13, size=4))
+        obs, rewards, _, _ = venv.step(rng.integers(0, 13, size=4))
         assert venv.observation_space.contains(obs[0]) and np.all(np.isfinite(rewards))
     assert venv.get_attr("config")[0].max_steps == 20
     assert venv.env_is_wrapped(VecMonitor) == [False] * 4
@@ -125,7 +126,7 @@ def test_gymnasium_vector_env_resets_each_sub_env_on_its_own_end() -> None:
     np.testing.assert_array_equal(obs[1], o)
     ends = []
     for _ in range(9):
-        obs, _, _, truncs, infos = venv.step(np.array([3, 3]))
+        obs, _, _, truncs, _ = venv.step(np.array([3, 3]))
         o, _, _, trunc, _ = single.step(3)
         assert truncs[1] == trunc
         if trunc:
