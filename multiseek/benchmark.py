@@ -1,11 +1,16 @@
 """What ``multiseek bench`` measures (SPEC 7): the PettingZoo env at B = 1 (one seeker, patrol
 target, random discrete actions), the batched core at B = 256, and one particle-filter update
-(predict, weight, resample) at 2000 particles. Wall-clock figures on this machine."""
+(predict, weight, resample) at 2000 particles. Wall-clock figures on this machine; with
+``repeats`` the median of that many runs. ``peer_steps_per_s`` runs the source paper's own
+simulator (the PyPI package ``pyfebol``, if installed) on the same scenario in a subprocess."""
 
 from __future__ import annotations
 
 import os
 import platform
+import statistics
+import subprocess
+import sys
 import time
 from typing import Any
 
@@ -80,16 +85,87 @@ def machine() -> str:
     )
 
 
+# the peer loop of /work/shared/benchmarks/pyfebol_loop.py (benchmarks/pyfebol_loop.py): the
+# paper's scenario in pyfebol 0.5.4, random discrete actions; prints steps per second last
+PEER_LOOP = """
+import random, sys, time
+import numpy as np
+from PyFEBOL import cost, drone, filter, policy, searchdomain, sensor
+np.random.seed(0); random.seed(0)
+PARTICLES, EPISODES = int(sys.argv[1]), int(sys.argv[2])
+def make():
+    choices = {(0.1, 0.1): [(1.7, 0), (0, 1.7)], (0.9, 0.1): [(-1.7, 0), (0, 1.7)],
+               (0.1, 0.9): [(1.7, 0), (0, -1.7)], (0.9, 0.9): [(-1.7, 0), (0, -1.7)]}
+    init = random.choice(list(choices))
+    dx, dy = random.choice(choices[init])
+    m = searchdomain.SearchDomain(200, policy=policy.ConstantVelocityPolicy(dx, dy, maxStep=1.7),
+                                  init=init)
+    s = sensor.BearingOnlySensor(5.0)
+    f = filter.ParticleFilter(m, 50, s, 2.0, PARTICLES)
+    d = drone.Drone(100, 100, 60, 5.0, 15.0, s, m)
+    p = policy.RLPolicy(d.maxStep, 12, headings=None)
+    c = cost.WeightedThresholdCostModel(15, 0, 0, 1, 1, 0)
+    return m, s, f, d, p, c
+n = 0
+t0 = time.perf_counter()
+for _ in range(EPISODES):
+    m, s, f, d, p, c = make()
+    for _ in range(100):
+        a = random.choice(p.actions)
+        d.act(a); m.moveTarget()
+        o = s.observe(m.getTheta(), d.getPose())
+        f.update(d.getPose(), o); c.getCost(m, d, f, a)
+        n += 1
+print(f"{n / (time.perf_counter() - t0):.1f}")
+"""
+
+
+def peer_steps_per_s(particles: int = 2000, episodes: int = 5) -> float | None:
+    """Steps per second of the pyfebol loop (the source paper's simulator), or None when the
+    package is not installed."""
+    proc = subprocess.run(
+        [sys.executable, "-c", PEER_LOOP, str(particles), str(episodes)],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    lines = proc.stdout.strip().splitlines()
+    if proc.returncode != 0 or not lines:
+        return None
+    return float(lines[-1])
+
+
 def run(
-    batch_size: int = 256, episodes: int = 20, config: ScenarioConfig | None = None
+    batch_size: int = 256,
+    episodes: int = 20,
+    config: ScenarioConfig | None = None,
+    repeats: int = 1,
+    peer: bool = False,
 ) -> dict[str, Any]:
-    """Every figure of ``multiseek bench`` as the SPEC's JSON."""
+    """Every figure of ``multiseek bench`` as the SPEC's JSON (medians over ``repeats`` runs);
+    with ``peer`` also the pyfebol loop and the ratio of the single env to it."""
     config = config or ScenarioConfig()
-    return {
-        "single_env_steps_per_s": single_env_steps_per_s(config, episodes),
-        "batched_env_steps_per_s": batched_env_steps_per_s(config, batch_size),
+    single, batched, peer_runs = [], [], []
+    for _ in range(repeats):
+        single.append(single_env_steps_per_s(config, episodes))
+        batched.append(batched_env_steps_per_s(config, batch_size))
+        if peer:
+            figure = peer_steps_per_s(config.n_particles)
+            if figure is not None:
+                peer_runs.append(figure)
+    result: dict[str, Any] = {
+        "single_env_steps_per_s": statistics.median(single),
+        "batched_env_steps_per_s": statistics.median(batched),
         "batch_size": batch_size,
         "particles": config.n_particles,
         "pf_update_us": pf_update_us(config),
+        "repeats": repeats,
+        "load_average": round(os.getloadavg()[0], 2),
         "machine": machine(),
     }
+    if peer:
+        result["peer_steps_per_s"] = statistics.median(peer_runs) if peer_runs else None
+        result["single_env_vs_peer"] = (
+            result["single_env_steps_per_s"] / result["peer_steps_per_s"] if peer_runs else None
+        )
+    return result

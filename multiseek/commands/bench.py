@@ -12,13 +12,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p = sub.add_parser("bench", help="measure steps per second of the env and the batched core")
     p.add_argument("--batch-size", type=positive_int, default=256)
     p.add_argument("--episodes", type=positive_int, default=20, help="episodes of the single env")
+    p.add_argument("--repeats", type=positive_int, default=1, help="report medians of N runs")
+    p.add_argument("--peer", action="store_true", help="also time the pyfebol loop (if installed)")
     p.add_argument("--json", metavar="PATH")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     out = writable_path(args.json, "--json")
-    result = benchmark.run(batch_size=args.batch_size, episodes=args.episodes)
+    result = benchmark.run(
+        batch_size=args.batch_size, episodes=args.episodes, repeats=args.repeats, peer=args.peer
+    )
     print_table(
         "multiseek bench",
         ["figure", "value"],
