@@ -23,7 +23,7 @@ def scenario(target: str, n_seekers: int = 1, **kwargs: Any) -> ScenarioConfig:
 def target_policies(env: MultiSeekEnv, target: str) -> dict[str, Any]:
     if target != "evasive":
         return {}
-    from baselines.learned import load_evasive_target
+    from baselines.evasive import load_evasive_target
 
     policy = load_evasive_target(env.config)
     return dict.fromkeys(env.targets, policy)
@@ -53,7 +53,9 @@ def render_episode(
     recorder = LogRecorder()
 
     def on_step(e: MultiSeekEnv) -> None:
-        shots.append(e.render())
+        frame = e.render()
+        assert frame is not None  # rgb_array mode
+        shots.append(frame)
         if log is not None:
             recorder.record_simulator(e.simulator)
 

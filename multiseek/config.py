@@ -94,8 +94,15 @@ class ScenarioConfig:
             "localize_threshold",
             "render_history",
         )
-        integers = ("max_steps", "n_seekers", "n_targets", "n_particles", "entropy_bins")
-        integers += ("settle_steps", "render_history")
+        integers = (
+            "max_steps",
+            "n_seekers",
+            "n_targets",
+            "n_particles",
+            "entropy_bins",
+            "settle_steps",
+            "render_history",
+        )
         for name in integers:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int):
