@@ -117,8 +117,8 @@ def agent_infos(
     reset = sim.belief.reset_flags[env]
     infos: dict[AgentID, dict[str, Any]] = {}
     # the per-env summaries once, as Python floats (the same values as per-agent numpy calls)
-    mean_entropy = float(entropy.mean())
-    mean_error = float(error.mean())
+    mean_entropy = float(np.add.reduce(entropy) / entropy.shape[0])  # == entropy.mean()
+    mean_error = float(np.add.reduce(error) / error.shape[0])
     collision = sim.collision[env].sum(axis=-1).tolist()
     any_reset = bool(reset.any()) and not first
     for i, a in enumerate(seekers):
@@ -200,7 +200,9 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
     ) -> tuple[dict[AgentID, NDArray[np.float32]], dict[AgentID, dict[str, Any]]]:
         if seed is not None:
             self.np_random, self._np_random_seed = seeding.np_random(seed)
-        fixed = {k: options[k] for k in ("seekers", "targets") if options and k in options}
+        fixed: dict[str, Any] = {
+            k: options[k] for k in ("seekers", "targets") if options and k in options
+        }
         self._sim.reset([self.np_random], fixed)
         self._has_reset = True
         self.agents = self.possible_agents[:]

@@ -7,7 +7,6 @@ observations ``(B, T, dim)``. Positions in metres (``paper``) or normalised by t
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
@@ -40,11 +39,19 @@ def seeker_observation_space(config: ScenarioConfig) -> spaces.Box:
     return spaces.Box(0.0, 1.0, (t + 1, bins, bins), dtype=np.float32)
 
 
-@functools.lru_cache(maxsize=32)
+_BOUNDS: dict[int, tuple[ScenarioConfig, NDArray[np.float32], NDArray[np.float32]]] = {}
+
+
 def _paper_bounds(config: ScenarioConfig) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
-    """The ``paper`` observation's bounds (float32), cached per config."""
-    space = seeker_observation_space(config)
-    return space.low, space.high
+    """The ``paper`` observation's bounds (float32), cached per config object (hashing the
+    frozen config on every step costs more than building the observation)."""
+    entry = _BOUNDS.get(id(config))
+    if entry is None or entry[0] is not config:
+        space = seeker_observation_space(config)
+        if len(_BOUNDS) > 64:
+            _BOUNDS.clear()
+        entry = _BOUNDS[id(config)] = (config, space.low, space.high)
+    return entry[1], entry[2]
 
 
 def target_observation_space(config: ScenarioConfig) -> spaces.Box:

@@ -157,8 +157,8 @@ def test_fast_normals_are_standard_normal_and_deterministic() -> None:
 
 def test_indices_from_below_repeat_each_particle_by_its_count() -> None:
     rng = np.random.default_rng(4)
-    for n in (1, 2, 7, 100):
-        w = rng.random((5, n)) ** 4
+    for rows, n in [(r, n) for r in (1, 5) for n in (1, 2, 7, 100)]:
+        w = rng.random((rows, n)) ** 4
         w /= w.sum(axis=-1, keepdims=True)
         counts = np.stack([rng.multinomial(n, row) for row in w])
         below = np.cumsum(counts, axis=-1)

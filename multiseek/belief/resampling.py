@@ -10,6 +10,7 @@ loops in Python; these are vectorised and O(N) for stratified and systematic).
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 
 import numpy as np
@@ -41,6 +42,13 @@ def _cumulative(weights: NDArray[np.floating]) -> NDArray[np.float64]:
     return cum
 
 
+@functools.lru_cache(maxsize=8)
+def _arange(n: int) -> NDArray[np.int64]:
+    out = np.arange(n, dtype=np.int64)
+    out.flags.writeable = False
+    return out
+
+
 def indices_from_below(below: NDArray[np.int64]) -> Indices:
     """Indices ``(..., N)`` from the cumulative counts ``below (..., N)`` (``below[..., i]``
     positions fall under particle ``i``'s cumulative weight, ``below[..., -1] == N``): position
@@ -49,9 +57,11 @@ def indices_from_below(below: NDArray[np.int64]) -> Indices:
     shape = below.shape
     n = shape[-1]
     rows = below.size // n
-    if rows == 1:
-        marks = np.bincount(below.ravel(), minlength=n + 1)
-        return np.cumsum(marks[:n]).reshape(shape)
+    if rows == 1:  # one row: repeating each particle by its count is cheaper
+        flat = below.reshape(n)
+        counts = flat.copy()
+        counts[1:] -= flat[:-1]
+        return np.repeat(_arange(n), counts).reshape(shape)
     offsets = np.arange(0, rows * (n + 1), n + 1, dtype=np.int64)[:, None]
     marks = np.bincount((below.reshape(rows, n) + offsets).ravel(), minlength=rows * (n + 1))
     idx = np.cumsum(marks.reshape(rows, n + 1)[:, :n], axis=1)
