@@ -156,9 +156,7 @@ def test_train_target_cli_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixtu
         "--rounds",
         "1",
         "--respond",
-        "both",
-        "--seeker-timesteps",
-        "100",
+        "belief",
         "--n-particles",
         "100",
         "--out",
@@ -190,6 +188,15 @@ def test_train_target_cli_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert meta["config"]["motion_model"] == "manoeuvre" and meta["round"] == 1
     policy = evasive.load_target(out)
     assert policy.train_config.target_actions == "continuous"
+
+
+def test_seeker_retrained_against_a_target_acts(trained: Path) -> None:
+    target = evasive.load_target(trained)
+    cfg = evasive.target_scenario(SMALL.replace(motion_model="manoeuvre", max_steps=20))
+    seeker = evasive.train_seeker(target, cfg, 100, seed=0, sb3_overrides=TINY_NET)
+    assert seeker.config.action_mode == "continuous"
+    m = evasive.evaluate(seeker.factory, seeker.config, target, episodes=1)
+    assert math.isfinite(m["tracking_error_settled"])
 
 
 def test_train_target_cli_rejects_bad_input(tmp_path: Path) -> None:
