@@ -56,6 +56,20 @@ def test_adapter_keeps_agent_order_and_empties_agents_at_the_end() -> None:
     assert env.agents == order
 
 
+def test_reward_scale_scales_only_what_rllib_learns_from() -> None:
+    plain = adapter.MultiSeekRLlibEnv(SMALL)
+    scaled = adapter.MultiSeekRLlibEnv({**SMALL, "reward_scale": 0.25})
+    plain.reset(seed=5)
+    scaled.reset(seed=5)
+    actions = {"seeker_0": 3, "target_0": 7}
+    _, r1, _, _, i1 = plain.step(actions)
+    _, r2, _, _, i2 = scaled.step(actions)
+    assert r2 == pytest.approx({a: 0.25 * r for a, r in r1.items()})
+    assert i1["seeker_0"]["entropy"] == i2["seeker_0"]["entropy"]
+    with pytest.raises(ValueError, match="reward_scale"):
+        adapter.MultiSeekRLlibEnv({**SMALL, "reward_scale": 0.0})
+
+
 def test_adapter_renders_without_an_argument_and_passes_rllibs_checker() -> None:
     from ray.rllib.utils.pre_checks.env import check_multiagent_environments
 

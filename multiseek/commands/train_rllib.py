@@ -66,6 +66,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--epochs", type=positive_int, default=6, help="PPO epochs per batch")
     p.add_argument("--lr", type=float, default=3e-4)
     p.add_argument("--gamma", type=float, default=0.98)
+    p.add_argument("--gae-lambda", type=float, default=0.95)
+    p.add_argument(
+        "--reward-scale",
+        type=float,
+        default=0.05,
+        help="factor on the rewards RLlib learns from (returns are shown in env units)",
+    )
     p.add_argument("--hiddens", default="64,64", help="MLP sizes of both policies")
     p.add_argument(
         "--n-particles",
@@ -120,7 +127,9 @@ def env_config(args: argparse.Namespace) -> dict[str, Any]:
     from multiseek.config import ScenarioConfig
 
     ScenarioConfig(**config)  # a bad field fails here, before Ray starts
-    return config
+    if not (math.isfinite(args.reward_scale) and args.reward_scale > 0):
+        raise ValueError(f"--reward-scale must be positive, got {args.reward_scale}")
+    return {**config, "reward_scale": args.reward_scale}
 
 
 def _hiddens(text: str) -> tuple[int, ...]:
@@ -235,6 +244,7 @@ def run(args: argparse.Namespace) -> int:
             num_epochs=args.epochs,
             lr=args.lr,
             gamma=args.gamma,
+            gae_lambda=args.gae_lambda,
             hiddens=hiddens,
             seed=args.seed,
         )

@@ -38,16 +38,22 @@ SEEKER_POLICY = "seeker"
 TARGET_POLICY = "target"
 #: keys the callback logs on the env runners (sums over episodes ended this iteration)
 METRIC_PREFIX = "multiseek"
-_SUMMED = ("episodes", "seeker_return", "target_return", "tracking_error_settled", "collision_rate")
+#: env_config keys the adapter takes (the others are ScenarioConfig fields)
+ADAPTER_KEYS = ("render_mode", "reward_scale")
 
 
 class MultiSeekRLlibEnv(MultiAgentEnv):
     """``MultiSeekEnv`` as an RLlib ``MultiAgentEnv``. ``config`` holds ``ScenarioConfig``
-    fields (RLlib passes its ``env_config`` here) and optionally ``render_mode``."""
+    fields (RLlib passes its ``env_config`` here), optionally ``render_mode`` and
+    ``reward_scale`` (a factor on the rewards handed to RLlib, for the learners' value
+    targets; the env's own rewards, infos and metrics are untouched; default 1)."""
 
     def __init__(self, config: Mapping[str, Any] | None = None) -> None:
         kwargs = dict(config or {})
         render_mode = kwargs.pop("render_mode", None)
+        self.reward_scale = float(kwargs.pop("reward_scale", 1.0))
+        if not (math.isfinite(self.reward_scale) and self.reward_scale > 0):
+            raise ValueError(f"reward_scale must be positive, got {self.reward_scale!r}")
         self.par_env = MultiSeekEnv(render_mode=render_mode, **kwargs)
         super().__init__()
         self.render_mode = render_mode
@@ -75,7 +81,8 @@ class MultiSeekRLlibEnv(MultiAgentEnv):
         terminateds, truncateds = _md(terms), _md(truncs)
         terminateds["__all__"] = all(terms.values())
         truncateds["__all__"] = all(truncs.values()) or (ended and not terminateds["__all__"])
-        return _md(obs), _md(rewards), terminateds, truncateds, _md(infos)
+        scaled = {a: self.reward_scale * r for a, r in rewards.items()}
+        return _md(obs), _md(scaled), terminateds, truncateds, _md(infos)
 
     def render(self) -> Any:
         return self.par_env.render()
@@ -131,6 +138,9 @@ class EpisodeMetricsCallback(RLlibCallback):
     ) -> None:
         if metrics_logger is None:
             return
+        runner = kwargs.get("env_runner")
+        env_config = getattr(getattr(runner, "config", None), "env_config", None) or {}
+        scale = float(env_config.get("reward_scale", 1.0))
         infos = episode.get_infos(-1)
         summary = next(
             (
@@ -146,7 +156,8 @@ class EpisodeMetricsCallback(RLlibCallback):
         returns: dict[str, float] = {}
         for chunk in chunks:
             for aid, agent_episode in chunk.agent_episodes.items():
-                returns[str(aid)] = returns.get(str(aid), 0.0) + float(agent_episode.get_return())
+                ret = float(agent_episode.get_return()) / scale  # in the env's units
+                returns[str(aid)] = returns.get(str(aid), 0.0) + ret
         seekers = [r for a, r in returns.items() if policy_for(a) == SEEKER_POLICY]
         targets = [r for a, r in returns.items() if policy_for(a) == TARGET_POLICY]
         values = {
@@ -173,11 +184,14 @@ def build_config(
     num_epochs: int = 6,
     lr: float = 3e-4,
     gamma: float = 0.98,
+    gae_lambda: float = 0.95,
     hiddens: tuple[int, ...] = (64, 64),
     seed: int | None = 0,
 ) -> AlgorithmConfig:
     """An RLlib config (new API stack) training a ``seeker`` and a ``target`` policy at once
-    on ``MultiSeekRLlibEnv(env_config)``; ``train_batch_size`` counts env steps."""
+    on ``MultiSeekRLlibEnv(env_config)``; ``train_batch_size`` counts env steps. The value
+    loss is not clipped: RLlib's default ``vf_clip_param=10`` caps the squared error of
+    returns of order 100 (an entropy of ~3.5 nats a step) so that the critic never learns."""
     if algo != "ppo":
         raise ValueError(f"algo must be 'ppo', got {algo!r}")
     from ray.rllib.algorithms.ppo import PPOConfig
@@ -204,6 +218,8 @@ def build_config(
             num_epochs=num_epochs,
             lr=lr,
             gamma=gamma,
+            lambda_=gae_lambda,
+            vf_clip_param=math.inf,
         )
         .callbacks(EpisodeMetricsCallback)
         .debugging(seed=seed)
@@ -311,7 +327,7 @@ def export_policy(
         ],
         "activation": activation,
         "action": action,
-        "env_config": dict(env_config),
+        "env_config": {k: v for k, v in env_config.items() if k not in ADAPTER_KEYS},
     }
     obs = torch.as_tensor(np.stack([obs_space.sample() for _ in range(64)]), dtype=torch.float32)
     with torch.no_grad():
