@@ -57,9 +57,12 @@ def standard_normal_f32(rngs: Generators, shape: tuple[int, ...]) -> NDArray[np.
     b = len(rngs)
     m = int(np.prod(shape)) if shape else 1
     half = (m + 1) // 2
-    raw = np.empty((b, half), dtype=np.uint64)
-    for i, rng in enumerate(rngs):
-        raw[i] = rng.bit_generator.random_raw(half)
+    if b == 1:
+        raw = rngs[0].bit_generator.random_raw(half).reshape(1, half)
+    else:
+        raw = np.empty((b, half), dtype=np.uint64)
+        for i, rng in enumerate(rngs):
+            raw[i] = rng.bit_generator.random_raw(half)
     u = raw.view(np.uint32).astype(np.float32)  # (B, 2 * half)
     radius, angle = u[:, :half], u[:, half:]
     radius += np.float32(0.5)
@@ -71,8 +74,7 @@ def standard_normal_f32(rngs: Generators, shape: tuple[int, ...]) -> NDArray[np.
     out = np.empty((b, 2 * half), dtype=np.float32)
     np.cos(angle, out=out[:, :half])
     np.sin(angle, out=out[:, half:])
-    out[:, :half] *= radius
-    out[:, half:] *= radius
+    out.reshape(b, 2, half)[...] *= radius[:, None, :]
     if 2 * half != m:
         out = out[:, :m]
     return out.reshape(b, *shape)
