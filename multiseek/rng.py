@@ -11,6 +11,7 @@ of each environment's bit generator, in float32 SIMD (about 4x numpy's float64 z
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -55,7 +56,7 @@ def standard_normal_f32(rngs: Generators, shape: tuple[int, ...]) -> NDArray[np.
     up to float32 rounding; deterministic for the same generator states.
     """
     b = len(rngs)
-    m = int(np.prod(shape)) if shape else 1
+    m = math.prod(shape)
     half = (m + 1) // 2
     if b == 1:
         raw = rngs[0].bit_generator.random_raw(half).reshape(1, half)
