@@ -175,7 +175,8 @@ class Simulator:
             belief.resample(belief_rngs)
             collision = None
         self._refresh(None, collision)
-        collided = np.any(self.true_distance < c.safe_distance, axis=(1, 2))
+        near = self.true_distance < c.safe_distance  # (B, S, T)
+        collided = np.logical_or.reduce(near.reshape(near.shape[0], -1), axis=1)
         self.metrics.record(
             st.step, self.tracking_error.mean(axis=1), collided, self.seeker_reward.mean(axis=1)
         )

@@ -171,7 +171,7 @@ class ParticleBelief:
         np.minimum(vel, vmax, out=vel)
         np.maximum(vel, -vmax, out=vel)
         area = DTYPE(c.area_size)
-        if pos.min() < 0 or pos.max() > area:
+        if np.minimum.reduce(pos, axis=None) < 0 or np.maximum.reduce(pos, axis=None) > area:
             # reflect at the walls (exact where a particle stayed inside), flip the velocity
             low = pos < 0
             high = pos > area
