@@ -16,7 +16,9 @@ from multiseek.env import MultiSeekEnv
 def scenario(target: str, n_seekers: int = 1, **kwargs: Any) -> ScenarioConfig:
     """The config of a named target (a scripted motion, or ``evasive``: the shipped model)."""
     if target == "evasive":
-        return ScenarioConfig(n_seekers=n_seekers, learned_target=True, **kwargs)
+        from baselines.evasive import evasive_config
+
+        return evasive_config(n_seekers=n_seekers, **kwargs)
     return ScenarioConfig(n_seekers=n_seekers, target_motion=target, **kwargs)
 
 

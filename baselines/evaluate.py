@@ -1,0 +1,304 @@
+"""Controllers on common episodes: metrics, a table, JSON and a plot (``multiseek compare``).
+
+Episode ``k`` uses seed ``seed + k`` for every controller (common random numbers), so the
+controllers meet the same targets, the same sensor noise and the same filter noise. Episodes are
+spread over worker processes. Beside the SPEC 4 metrics each controller gets the posterior
+Cramér-Rao bound of its flown trajectories (``multiseek.bounds``) and its efficiency (settled
+error over settled bound); for the patrol target the optimised floor of the scenario
+(``multiseek.floor``) is the first row.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from baselines.base import Controller, make
+from baselines.render_episode import scenario, target_policies
+from baselines.rollout import rollout
+from multiseek.config import ScenarioConfig
+from multiseek.env import MultiSeekEnv
+
+MEAN_METRICS = ("tracking_error", "tracking_error_settled", "collision_rate", "average_cost")
+CHUNK = 10  # episodes per task: a controller (an MPC's solver) is built once per chunk
+
+
+@dataclass
+class EpisodeRecord:
+    """One episode of one controller: its metrics, decision times and bound."""
+
+    seed: int
+    metrics: dict[str, Any]
+    decision_ms: list[float]
+    bound_settled: float | None
+    bound_validity: float | None
+    trajectory: dict[str, np.ndarray] | None = None  # the first episode only, for the plot
+
+
+@dataclass
+class ComparisonResult:
+    """All episodes of every controller, and the scenario they ran on."""
+
+    config: ScenarioConfig
+    target: str
+    episodes: int
+    seed: int
+    records: dict[str, list[EpisodeRecord]] = field(default_factory=dict)
+    extras: dict[str, dict[str, Any]] = field(default_factory=dict)
+    floor: float | None = None
+
+    def summary(self) -> dict[str, dict[str, Any]]:
+        """Per controller: the mean of each metric over episodes (and its standard error),
+        ``time_to_localize`` over the episodes that localised (null if none),
+        ``localized_fraction``, median ``decision_ms``, ``bound_settled`` and ``efficiency``."""
+        out: dict[str, dict[str, Any]] = {}
+        for name, recs in self.records.items():
+            row: dict[str, Any] = {}
+            for m in MEAN_METRICS:
+                values = np.array([r.metrics[m] for r in recs], dtype=np.float64)
+                row[m] = float(values.mean())
+                row[f"{m}_se"] = float(values.std(ddof=1) / math.sqrt(len(values))) if len(
+                    values
+                ) > 1 else 0.0
+            ttl = [r.metrics["time_to_localize"] for r in recs]
+            hits = [t for t in ttl if t is not None]
+            row["time_to_localize"] = float(np.mean(hits)) if hits else None
+            row["localized_fraction"] = len(hits) / len(recs)
+            times = [t for r in recs for t in r.decision_ms]
+            row["decision_ms"] = float(np.median(times)) if times else None
+            bounds = [r.bound_settled for r in recs if r.bound_settled is not None]
+            if bounds:
+                row["bound_settled"] = float(np.mean(bounds))
+                row["efficiency"] = row["tracking_error_settled"] / row["bound_settled"]
+                validity = [r.bound_validity for r in recs if r.bound_validity is not None]
+                row["bound_validity"] = float(np.mean(validity)) if validity else None
+            row.update(self.extras.get(name, {}))
+            out[name] = row
+        return out
+
+    def to_json(self) -> dict[str, Any]:
+        """SPEC 7's JSON: ``{"episodes", "target", "config", "results", "floor"}``."""
+        return {
+            "episodes": self.episodes,
+            "target": self.target,
+            "seed": self.seed,
+            "config": self.config.to_dict(),
+            "floor": None if self.floor is None else {"bound_settled": self.floor},
+            "results": self.summary(),
+        }
+
+
+def build_controller(name: str, config: ScenarioConfig, seed: int | None = None) -> Controller:
+    """The controller ``name`` for ``config`` (a ValueError with the reason if it can't be)."""
+    try:
+        return make(name, config, seed=seed)
+    except (OSError, ImportError, KeyError) as err:
+        raise ValueError(f"controller {name!r} is unavailable: {err}") from err
+
+
+def check_setup(controllers: Sequence[str], config: ScenarioConfig, target: str) -> None:
+    """Fail at once, before any episode: every controller and the target must be buildable."""
+    if not controllers:
+        raise ValueError("no controllers given")
+    for name in controllers:
+        build_controller(name, config)
+    if target == "evasive":
+        target_policies(MultiSeekEnv(config=config), target)
+
+
+def _episode_bound(ep: Any, config: ScenarioConfig) -> tuple[float | None, float | None]:
+    try:
+        from multiseek.bounds import episode_bound_settled, episode_bound_validity
+    except ImportError:  # pragma: no cover - the bound module ships with the package
+        return None, None
+    seekers = np.stack(ep.seekers[1:])  # skip the state at reset
+    targets = np.stack(ep.targets[1:])
+    return (
+        float(episode_bound_settled(seekers, targets, config)),
+        float(episode_bound_validity(seekers, targets, config)),
+    )
+
+
+def run_chunk(
+    name: str, target: str, config: ScenarioConfig, seeds: Sequence[int], first_seed: int
+) -> tuple[str, list[EpisodeRecord], dict[str, Any]]:
+    """Episodes ``seeds`` of controller ``name`` (a worker's task)."""
+    import torch
+
+    torch.set_num_threads(1)
+    env = MultiSeekEnv(config=config)
+    controller = build_controller(name, config)
+    policies: dict[str, Any] = dict.fromkeys(env.seekers, controller)
+    policies.update(target_policies(env, target))
+    records = []
+    for seed in seeds:
+        ep = rollout(env, policies, seed=seed, record=True)
+        bound, validity = _episode_bound(ep, config)
+        trajectory = None
+        if seed == first_seed:
+            trajectory = {
+                "seekers": np.stack(ep.seekers),
+                "targets": np.stack(ep.targets),
+                "estimates": np.stack(ep.estimates),
+                "particles": np.array(env.simulator.belief.particles[0, :, ::4, :2]),
+            }
+        records.append(EpisodeRecord(seed, ep.metrics, ep.decision_ms, bound, validity, trajectory))
+    extras = {}
+    fallbacks = getattr(controller, "fallbacks", None)
+    if fallbacks is not None:
+        extras["fallbacks"] = int(fallbacks)
+    return name, records, extras
+
+
+def compare(
+    controllers: Sequence[str],
+    episodes: int = 100,
+    seed: int = 0,
+    target: str = "patrol",
+    n_seekers: int = 1,
+    workers: int | None = None,
+    floor: bool = True,
+    progress: bool = True,
+    config: ScenarioConfig | None = None,
+) -> ComparisonResult:
+    """Run every controller on episodes ``seed .. seed + episodes - 1``."""
+    if episodes <= 0:
+        raise ValueError(f"episodes must be positive, got {episodes}")
+    config = config or scenario(target, n_seekers)
+    check_setup(controllers, config, target)
+    result = ComparisonResult(config, target, episodes, seed)
+    seeds = list(range(seed, seed + episodes))
+    tasks = [
+        (name, seeds[k : k + CHUNK]) for name in controllers for k in range(0, episodes, CHUNK)
+    ]
+    workers = workers or min(2, os.cpu_count() or 1)
+    bar = tqdm(total=episodes * len(controllers), desc="compare", disable=not progress)
+    collected: dict[str, list[EpisodeRecord]] = {name: [] for name in controllers}
+    if workers <= 1:
+        outputs = (run_chunk(n, target, config, s, seed) for n, s in tasks)
+        for name, recs, extras in outputs:
+            collected[name].extend(recs)
+            _merge(result.extras.setdefault(name, {}), extras)
+            bar.update(len(recs))
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+            futures = [pool.submit(run_chunk, n, target, config, s, seed) for n, s in tasks]
+            for fut in as_completed(futures):
+                name, recs, extras = fut.result()
+                collected[name].extend(recs)
+                _merge(result.extras.setdefault(name, {}), extras)
+                bar.update(len(recs))
+    bar.close()
+    for name in controllers:
+        result.records[name] = sorted(collected[name], key=lambda r: r.seed)
+    if floor and target == "patrol":
+        from multiseek.floor import cached_patrol_floor
+
+        result.floor = float(cached_patrol_floor(config).value)
+    return result
+
+
+def _merge(into: dict[str, Any], extras: dict[str, Any]) -> None:
+    for k, v in extras.items():
+        into[k] = into.get(k, 0) + v
+
+
+# ------------------------------------------------------------------------------ output
+TABLE_COLUMNS = (
+    ("tracking_error", "error (m)"),
+    ("tracking_error_settled", "settled (m)"),
+    ("collision_rate", "collisions"),
+    ("average_cost", "avg cost"),
+    ("time_to_localize", "localise (steps)"),
+    ("decision_ms", "decision (ms)"),
+    ("bound_settled", "bound (m)"),
+    ("efficiency", "efficiency"),
+)
+
+
+def table_rows(result: ComparisonResult) -> tuple[list[str], list[list[Any]]]:
+    """The columns and rows of the comparison table (the floor first, when there is one)."""
+    columns = ["controller", *(label for _, label in TABLE_COLUMNS)]
+    rows: list[list[Any]] = []
+    if result.floor is not None:
+        rows.append(["floor (optimised)", *[None] * 6, result.floor, None])
+    for name, row in result.summary().items():
+        cells: list[Any] = []
+        for key, _ in TABLE_COLUMNS:
+            value = row.get(key)
+            if key == "collision_rate" and value is not None:
+                value = f"{100 * value:.1f} %"
+            cells.append(value)
+        rows.append([name, *cells])
+    return columns, rows
+
+
+def plot(result: ComparisonResult, path: Path) -> None:
+    """Bars of each metric (with standard errors) and one trajectory panel per controller."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+
+    from multiseek.render import draw_scene
+
+    summary = result.summary()
+    names = list(summary)
+    panels = len(names)
+    fig = Figure(figsize=(max(12, 3.2 * panels), 7.5))
+    grid = fig.add_gridspec(2, max(4, panels), height_ratios=[1, 1.3])
+    bars = [
+        ("tracking_error_settled", "settled error (m)"),
+        ("tracking_error", "tracking error (m)"),
+        ("collision_rate", "collision rate"),
+        ("average_cost", "average cost"),
+    ]
+    span = max(4, panels) // 4
+    colours = [f"C{i}" for i in range(len(names))]
+    for k, (key, label) in enumerate(bars):
+        ax = fig.add_subplot(grid[0, k * span : (k + 1) * span])
+        values = [summary[n][key] for n in names]
+        errors = [summary[n][f"{key}_se"] for n in names]
+        ax.bar(range(len(names)), values, yerr=errors, color=colours, capsize=3)
+        if key == "tracking_error_settled" and result.floor is not None:
+            ax.axhline(result.floor, color="k", ls="--", lw=1, label="floor")
+            ax.legend(fontsize=7)
+        ax.set_xticks(range(len(names)), names, rotation=45, fontsize=8)
+        ax.set_title(label, fontsize=9)
+    for k, name in enumerate(names):
+        ax = fig.add_subplot(grid[1, k])
+        traj = next((r.trajectory for r in result.records[name] if r.trajectory), None)
+        if traj is None:
+            continue
+        seekers = traj["seekers"]
+        ax.plot(seekers[:, 0, 1], seekers[:, 0, 0], "-", color="tab:blue", lw=0.6, alpha=0.5)
+        ax.plot(traj["targets"][:, 0, 1], traj["targets"][:, 0, 0], ":", color="red", lw=1)
+        draw_scene(
+            ax,
+            area=result.config.area_size,
+            particles=traj["particles"],
+            seeker_history=list(seekers[-12:]),
+            targets=traj["targets"][-1],
+            estimates=traj["estimates"][-1],
+            title=f"{name} (seed {result.seed})",
+        )
+        ax.tick_params(labelsize=6)
+        ax.xaxis.label.set_size(7)
+        ax.yaxis.label.set_size(7)
+    fig.suptitle(
+        f"{result.episodes} episodes, {result.target} target, seeds {result.seed}.."
+        f"{result.seed + result.episodes - 1}",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
