@@ -36,7 +36,7 @@ def cumulative(weights: NDArray[np.floating]) -> NDArray[np.float64]:
 
 
 def _cumulative(weights: NDArray[np.floating]) -> NDArray[np.float64]:
-    cum = np.cumsum(np.asarray(weights, dtype=np.float64), axis=-1)
+    cum = np.add.accumulate(np.asarray(weights, dtype=np.float64), axis=-1)  # == np.cumsum
     cum /= cum[..., -1:]
     cum[..., -1] = 1.0
     return cum
@@ -64,7 +64,7 @@ def indices_from_below(below: NDArray[np.int64]) -> Indices:
         return np.repeat(_arange(n), counts).reshape(shape)
     offsets = np.arange(0, rows * (n + 1), n + 1, dtype=np.int64)[:, None]
     marks = np.bincount((below.reshape(rows, n) + offsets).ravel(), minlength=rows * (n + 1))
-    idx = np.cumsum(marks.reshape(rows, n + 1)[:, :n], axis=1)
+    idx = np.add.accumulate(marks.reshape(rows, n + 1)[:, :n], axis=1)
     return idx.reshape(shape)
 
 
