@@ -736,7 +736,7 @@ def _make_env(cfg: ScenarioConfig, n_envs: int, seed: int) -> Any:
     from multiseek.wrappers import SeekerEnv
 
     if n_envs <= 1:
-        env = Monitor(SeekerEnv(config=cfg))
+        env: Any = Monitor(SeekerEnv(config=cfg))
         env.reset(seed=seed)
         return env
 

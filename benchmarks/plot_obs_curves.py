@@ -38,8 +38,8 @@ def main() -> None:
             ax.plot(x, [scale * h[key] for h in hist], marker="o", ms=3, label=label or path)
     for ref, name in ((args.hover, "hover"), (args.circle, "circle")):
         if ref is not None:
-            axes[0].axhline(ref, ls="--", lw=1, color="grey")
-            axes[0].text(0, ref, f" {name}", va="bottom", fontsize=8, color="grey")
+            style = ":" if name == "circle" else "--"
+            axes[0].axhline(ref, ls=style, lw=1, color="grey", label=f"{name} (same seeds)")
     for ax, (_, ylabel, _) in zip(axes, keys, strict=True):
         ax.set_xlabel("env steps")
         ax.set_ylabel(ylabel)

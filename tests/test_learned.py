@@ -16,6 +16,7 @@ from baselines.base import make
 from multiseek.cli import main
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
+from multiseek.observations import seeker_observation_space
 from multiseek.wrappers import SeekerEnv
 
 SMALL: dict[str, Any] = {"n_particles": 200}
@@ -27,9 +28,9 @@ def test_train_save_load_predict(algo: str, tmp_path: Path) -> None:
     cfg = learned.training_config(p, **SMALL)
     env = SeekerEnv(config=cfg)
     model = learned.build_model(
-        p, env, 300, seed=1, learning_starts=100, policy_kwargs={"net_arch": [32, 32]}
+        p, env, 250, seed=1, learning_starts=150, policy_kwargs={"net_arch": [32, 32]}
     )
-    model.learn(300)
+    model.learn(250)
     path = tmp_path / f"{algo}.zip"
     learned.save_model(model, path)
     loaded = learned.load_model(path, algo)
@@ -96,7 +97,7 @@ def test_shipped_model_loads_and_adapts(algo: str) -> None:
     model = learned.load_model(path)  # without replay buffer, schedules or noise class
     assert (
         model.observation_space.shape
-        == learned.seeker_observation_space(ScenarioConfig(**meta["config"])).shape
+        == seeker_observation_space(ScenarioConfig(**meta["config"])).shape
     )
     # run in envs of both observation and action modes
     for obs_mode, action_mode in (("paper", "discrete"), ("rich", "continuous")):
