@@ -22,7 +22,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from copy import deepcopy
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -79,7 +79,9 @@ class SeekerBatch:
                 rng, _ = gym.utils.seeding.np_random(seed)
                 self._rngs[i] = rng
             rngs.append(rng)
-        fixed = {k: options[k] for k in ("seekers", "targets") if options and k in options}
+        fixed: dict[str, Any] = {
+            k: options[k] for k in ("seekers", "targets") if options and k in options
+        }
         self.sim.reset(rngs, fixed, env_ids=ids)
         self._returns[ids] = 0.0
         self._started[ids] = time.perf_counter()
@@ -129,7 +131,7 @@ class SeekerBatch:
 
     def generator_states(self, ids: Sequence[int]) -> list[dict[str, Any]]:
         """The world generators' states of ``ids`` (to undo a step's draws before a reset)."""
-        return [self.sim.rngs[i].bit_generator.state for i in ids]
+        return [dict(self.sim.rngs[i].bit_generator.state) for i in ids]
 
     def restore_generators(self, ids: Sequence[int], states: list[dict[str, Any]]) -> None:
         for i, state in zip(ids, states, strict=True):
@@ -153,7 +155,7 @@ class SeekerVectorEnv(VectorEnv[NDArray[np.float32], Any, NDArray[Any]]):
     """``num_envs`` seeker envs as a Gymnasium ``VectorEnv`` (``autoreset_mode`` ``next_step``
     or ``same_step``). Keywords are ``ScenarioConfig`` fields, or ``config=``."""
 
-    metadata: ClassVar[dict[str, Any]] = {
+    metadata: dict[str, Any] = {  # noqa: RUF012  (Gymnasium's convention)
         "autoreset_mode": AutoresetMode.NEXT_STEP,
         "render_modes": [],
     }

@@ -45,7 +45,10 @@ CHUNK_PARTICLES = int(os.environ.get("MULTISEEK_CHUNK_PARTICLES", 32768))
 _threads = int(os.environ.get("MULTISEEK_THREADS", min(os.cpu_count() or 1, 8)))
 _pool: ThreadPoolExecutor | None = None
 #: lowest relative log-weight before exp (the smallest normal float32 is e^-87.3, float64 e^-708)
-_LOG_FLOOR = {np.float32: np.float32(-87.0), np.float64: np.float64(-700.0)}
+_LOG_FLOOR: dict[type, np.floating] = {
+    np.float32: np.float32(-87.0),
+    np.float64: np.float64(-700.0),
+}
 
 
 def set_num_threads(count: int) -> None:
@@ -216,7 +219,7 @@ class ParticleBelief:
         ll -= peak[..., None]
         # floor the relative log-weights where exp would give denormals (about 15x slower to
         # compute): a particle e^87 less likely than the best keeps e^-87 (total < 1e-34)
-        np.maximum(ll, _LOG_FLOOR[ll.dtype.type], out=ll)
+        np.maximum(ll, _LOG_FLOOR[ll.dtype.type], out=ll)  # type: ignore[call-overload]
         w = np.exp(ll, out=ll)
         total = np.add.reduce(w, axis=-1, dtype=np.float64, keepdims=True)
         np.divide(w, total, out=self._weights[lo:hi])
@@ -231,10 +234,10 @@ class ParticleBelief:
         else:
             idx = self._resample(w, rngs)
         c, t, n = idx.shape
-        flat = idx.reshape(c * t, n)
+        rows = idx.reshape(c * t, n)
         if c * t > 1:
-            flat += np.arange(0, c * t * n, n, dtype=np.int64)[:, None]
-        flat = flat.reshape(-1)
+            rows += np.arange(0, c * t * n, n, dtype=np.int64)[:, None]
+        flat = rows.reshape(-1)
         src = self.state[:, lo:hi].reshape(4, -1)
         if hi - lo == self.batch_size:
             np.take(src, flat, axis=1, out=self._spare.reshape(4, -1), mode="clip")

@@ -108,7 +108,7 @@ class BearingSensor:
         rngs = as_generators(rng, seekers.shape[0])
         noise = standard_normal(rngs, (seekers.shape[1], targets.shape[1]))
         beta = true_bearing(seekers, targets)
-        return wrap_2pi(beta - seekers[:, :, None, 2] + self.sigma * noise)
+        return np.asarray(wrap_2pi(beta - seekers[:, :, None, 2] + self.sigma * noise), np.float64)
 
     def log_likelihood(
         self, z: NDArray[np.floating], seekers: NDArray[np.floating], particles: NDArray
