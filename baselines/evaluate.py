@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import multiprocessing
 import os
+import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -22,7 +23,7 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from baselines.base import Controller, make
+from baselines.base import Controller, available, make
 from baselines.render_episode import scenario, target_policies
 from baselines.rollout import rollout
 from multiseek.config import ScenarioConfig
@@ -42,6 +43,11 @@ class EpisodeRecord:
     bound_settled: float | None
     bound_validity: float | None
     trajectory: dict[str, np.ndarray] | None = None  # the first episode only, for the plot
+    #: CPU time of the deciding thread per decision (ms): what the controller itself costs,
+    #: without the waits a loaded machine adds to the wall-clock ``decision_ms``
+    decision_cpu_ms: list[float] = field(default_factory=list)
+    #: solver fallbacks in the episode (controllers with a ``fallbacks`` counter, e.g. mpc)
+    fallbacks: int | None = None
 
 
 @dataclass
@@ -66,15 +72,21 @@ class ComparisonResult:
             for m in MEAN_METRICS:
                 values = np.array([r.metrics[m] for r in recs], dtype=np.float64)
                 row[m] = float(values.mean())
-                row[f"{m}_se"] = float(values.std(ddof=1) / math.sqrt(len(values))) if len(
-                    values
-                ) > 1 else 0.0
+                row[f"{m}_se"] = (
+                    float(values.std(ddof=1) / math.sqrt(len(values))) if len(values) > 1 else 0.0
+                )
             ttl = [r.metrics["time_to_localize"] for r in recs]
             hits = [t for t in ttl if t is not None]
             row["time_to_localize"] = float(np.mean(hits)) if hits else None
             row["localized_fraction"] = len(hits) / len(recs)
             times = [t for r in recs for t in r.decision_ms]
             row["decision_ms"] = float(np.median(times)) if times else None
+            row["decision_ms_p90"] = float(np.percentile(times, 90)) if times else None
+            cpu = [t for r in recs for t in r.decision_cpu_ms]
+            row["decision_cpu_ms"] = float(np.median(cpu)) if cpu else None
+            fallbacks = [r.fallbacks for r in recs if r.fallbacks is not None]
+            if fallbacks:
+                row["fallbacks"] = int(sum(fallbacks))
             bounds = [r.bound_settled for r in recs if r.bound_settled is not None]
             if bounds:
                 row["bound_settled"] = float(np.mean(bounds))
@@ -97,22 +109,73 @@ class ComparisonResult:
         }
 
 
+#: the order of the table when every available controller runs
+PREFERRED_ORDER = ("hover", "random", "circle", "greedy", "mpc", "dqn", "ddpg", "td3")
+
+
+def _one_line(err: BaseException) -> str:
+    text = str(err).strip().splitlines()
+    return text[0] if text else type(err).__name__
+
+
 def build_controller(name: str, config: ScenarioConfig, seed: int | None = None) -> Controller:
-    """The controller ``name`` for ``config`` (a ValueError with the reason if it can't be)."""
+    """The controller ``name`` for ``config``; a one-line ValueError with the reason (unknown
+    name, a missing model or package, an unsupported action mode) if it can't be built."""
+    if name not in available():
+        raise ValueError(f"unknown controller {name!r}; available: {', '.join(available())}")
     try:
         return make(name, config, seed=seed)
-    except (OSError, ImportError, KeyError) as err:
-        raise ValueError(f"controller {name!r} is unavailable: {err}") from err
+    except Exception as err:
+        raise ValueError(f"controller {name!r} is unavailable: {_one_line(err)}") from err
+
+
+def buildable_controllers(config: ScenarioConfig) -> tuple[list[str], dict[str, str]]:
+    """Every registered controller that can be built for ``config`` (the preferred order
+    first, then the others by name), and the reason of each one that cannot."""
+    names = [n for n in PREFERRED_ORDER if n in available()]
+    names += [n for n in available() if n not in PREFERRED_ORDER]
+    ok, skipped = [], {}
+    for name in names:
+        try:
+            build_controller(name, config)
+        except ValueError as err:
+            skipped[name] = str(err)
+            continue
+        ok.append(name)
+    return ok, skipped
 
 
 def check_setup(controllers: Sequence[str], config: ScenarioConfig, target: str) -> None:
     """Fail at once, before any episode: every controller and the target must be buildable."""
     if not controllers:
         raise ValueError("no controllers given")
+    duplicates = sorted({n for n in controllers if list(controllers).count(n) > 1})
+    if duplicates:
+        raise ValueError(f"controllers named twice: {', '.join(duplicates)}")
     for name in controllers:
         build_controller(name, config)
     if target == "evasive":
-        target_policies(MultiSeekEnv(config=config), target)
+        try:
+            target_policies(MultiSeekEnv(config=config), target)
+        except Exception as err:
+            raise ValueError(f"the evasive target is unavailable: {_one_line(err)}") from err
+
+
+class _TimedPolicy:
+    """A controller whose decisions are also timed in thread CPU time (ms)."""
+
+    def __init__(self, controller: Controller) -> None:
+        self.controller = controller
+        self.cpu_ms: list[float] = []
+
+    def reset(self, seed: int | None = None) -> None:
+        self.controller.reset(seed)
+
+    def __call__(self, observation: Any, view: Any) -> Any:
+        t0 = time.thread_time()
+        action = self.controller(observation, view)
+        self.cpu_ms.append(1e3 * (time.thread_time() - t0))
+        return action
 
 
 def _episode_bound(ep: Any, config: ScenarioConfig) -> tuple[float | None, float | None]:
@@ -132,16 +195,23 @@ def run_chunk(
     name: str, target: str, config: ScenarioConfig, seeds: Sequence[int], first_seed: int
 ) -> tuple[str, list[EpisodeRecord], dict[str, Any]]:
     """Episodes ``seeds`` of controller ``name`` (a worker's task)."""
-    import torch
+    try:  # one thread per worker: the workers already fill the cores
+        import torch
 
-    torch.set_num_threads(1)
+        torch.set_num_threads(1)
+    except ImportError:  # the learned controllers' extra is optional
+        pass
     env = MultiSeekEnv(config=config)
     controller = build_controller(name, config)
-    policies: dict[str, Any] = dict.fromkeys(env.seekers, controller)
+    timed = _TimedPolicy(controller)
+    policies: dict[str, Any] = dict.fromkeys(env.seekers, timed)
     policies.update(target_policies(env, target))
     records = []
     for seed in seeds:
+        timed.cpu_ms = []
         ep = rollout(env, policies, seed=seed, record=True)
+        counter = getattr(controller, "fallbacks", None)
+        fallbacks = int(counter) if counter is not None else None  # reset by each episode
         bound, validity = _episode_bound(ep, config)
         trajectory = None
         if seed == first_seed:
@@ -151,12 +221,19 @@ def run_chunk(
                 "estimates": np.stack(ep.estimates),
                 "particles": np.array(env.simulator.belief.particles[0, :, ::4, :2]),
             }
-        records.append(EpisodeRecord(seed, ep.metrics, ep.decision_ms, bound, validity, trajectory))
-    extras = {}
-    fallbacks = getattr(controller, "fallbacks", None)
-    if fallbacks is not None:
-        extras["fallbacks"] = int(fallbacks)
-    return name, records, extras
+        records.append(
+            EpisodeRecord(
+                seed,
+                ep.metrics,
+                ep.decision_ms,
+                bound,
+                validity,
+                trajectory,
+                decision_cpu_ms=timed.cpu_ms,
+                fallbacks=fallbacks,
+            )
+        )
+    return name, records, {}
 
 
 def compare(
@@ -171,8 +248,10 @@ def compare(
     config: ScenarioConfig | None = None,
 ) -> ComparisonResult:
     """Run every controller on episodes ``seed .. seed + episodes - 1``."""
-    if episodes <= 0:
-        raise ValueError(f"episodes must be positive, got {episodes}")
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes <= 0:
+        raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
+    if workers is not None and (isinstance(workers, bool) or workers <= 0):
+        raise ValueError(f"workers must be a positive integer, got {workers!r}")
     config = config or scenario(target, n_seekers)
     check_setup(controllers, config, target)
     result = ComparisonResult(config, target, episodes, seed)
@@ -221,8 +300,10 @@ TABLE_COLUMNS = (
     ("average_cost", "avg cost"),
     ("time_to_localize", "localise (steps)"),
     ("decision_ms", "decision (ms)"),
+    ("decision_cpu_ms", "CPU (ms)"),
     ("bound_settled", "bound (m)"),
     ("efficiency", "efficiency"),
+    ("fallbacks", "fallbacks"),
 )
 
 
@@ -231,7 +312,8 @@ def table_rows(result: ComparisonResult) -> tuple[list[str], list[list[Any]]]:
     columns = ["controller", *(label for _, label in TABLE_COLUMNS)]
     rows: list[list[Any]] = []
     if result.floor is not None:
-        rows.append(["floor (optimised)", *[None] * 6, result.floor, None])
+        floor_cells = [result.floor if key == "bound_settled" else None for key, _ in TABLE_COLUMNS]
+        rows.append(["floor (optimised)", *floor_cells])
     for name, row in result.summary().items():
         cells: list[Any] = []
         for key, _ in TABLE_COLUMNS:
@@ -293,8 +375,8 @@ def plot(result: ComparisonResult, path: Path) -> None:
             title=f"{name} (seed {result.seed})",
         )
         ax.tick_params(labelsize=6)
-        ax.xaxis.label.set_size(7)
-        ax.yaxis.label.set_size(7)
+        ax.xaxis.label.set_fontsize(7)
+        ax.yaxis.label.set_fontsize(7)
     fig.suptitle(
         f"{result.episodes} episodes, {result.target} target, seeds {result.seed}.."
         f"{result.seed + result.episodes - 1}",

@@ -1,57 +1,72 @@
-"""``multiseek compare``: every controller on the same episodes (SPEC 7)."""
+"""``multiseek compare``: every controller on the same episodes (SPEC 7).
+
+Every argument is checked before the first episode (unknown or unavailable controllers, counts
+that are not positive, an unknown target, output paths that cannot be written), each failure a
+one-line message and exit status 2.
+"""
 
 from __future__ import annotations
 
 import argparse
 
-from multiseek.commands.common import positive_int, print_table, writable_path, write_json
+from multiseek.commands.common import print_table, writable_path, write_json
 
-DEFAULT_CONTROLLERS = ("hover", "random", "circle", "greedy", "mpc", "dqn", "ddpg", "td3")
+TARGETS_HELP = "patrol|constant_velocity|stationary|waypoints|flee|evasive"
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    from multiseek.config import TARGET_MOTIONS
-
     p = sub.add_parser("compare", help="compare seekers on common episodes")
     p.add_argument(
         "--controllers",
         default=None,
-        help="comma-separated names (default: every one of "
-        f"{','.join(DEFAULT_CONTROLLERS)} that is available)",
+        help="comma-separated names, e.g. hover,random,circle,greedy,mpc,dqn,ddpg,td3 "
+        "(default: every registered controller that can be built)",
     )
-    p.add_argument("--episodes", type=positive_int, default=100)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--target", default="patrol", choices=[*TARGET_MOTIONS, "evasive"])
-    p.add_argument("--n-seekers", type=positive_int, default=1)
-    p.add_argument("--workers", type=positive_int, default=None)
+    p.add_argument("--episodes", type=int, default=100, help="episodes per controller")
+    p.add_argument("--seed", type=int, default=0, help="episode k uses seed + k")
+    p.add_argument("--target", default="patrol", help=TARGETS_HELP)
+    p.add_argument("--n-seekers", type=int, default=1)
+    p.add_argument("--workers", type=int, default=None, help="processes (default min(2, cores))")
     p.add_argument("--no-floor", action="store_true", help="skip the optimised floor row")
     p.add_argument("--json", metavar="PATH")
-    p.add_argument("--plot", metavar="PATH")
+    p.add_argument("--plot", metavar="PATH", help="a figure file (.png, .pdf, .svg, ...)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 
-def run(args: argparse.Namespace) -> int:
-    from baselines.base import available
-    from baselines.evaluate import build_controller, compare, plot, table_rows
-    from baselines.render_episode import scenario
+def _positive(value: int | None, flag: str) -> None:
+    if value is not None and value <= 0:
+        raise ValueError(f"{flag} must be a positive integer, got {value}")
 
+
+def run(args: argparse.Namespace) -> int:
+    from baselines.evaluate import buildable_controllers, compare, plot, table_rows
+    from baselines.render_episode import scenario
+    from multiseek.config import TARGET_MOTIONS
+
+    _positive(args.episodes, "--episodes")
+    _positive(args.n_seekers, "--n-seekers")
+    _positive(args.workers, "--workers")
+    if args.target not in (*TARGET_MOTIONS, "evasive"):
+        raise ValueError(f"--target must be one of {TARGETS_HELP}, got {args.target!r}")
     json_path = writable_path(args.json, "--json")
     plot_path = writable_path(args.plot, "--plot")
+    if plot_path is not None:
+        from matplotlib.figure import Figure
+
+        formats = Figure().canvas.get_supported_filetypes()
+        if plot_path.suffix.lstrip(".").lower() not in formats:
+            raise ValueError(
+                f"--plot {args.plot!r}: unknown figure format; use one of {', '.join(formats)}"
+            )
     config = scenario(args.target, args.n_seekers)
     if args.controllers is None:
-        names = []
-        for name in DEFAULT_CONTROLLERS:
-            if name not in available():
-                continue
-            try:
-                build_controller(name, config)
-            except ValueError as err:
-                print(f"skipping {name}: {err}")
-                continue
-            names.append(name)
+        names, skipped = buildable_controllers(config)
+        for reason in skipped.values():
+            print(f"skipping: {reason}")
     else:
         names = [n.strip() for n in args.controllers.split(",") if n.strip()]
-    result = compare(
+    result = compare(  # checks every controller and the target before the first episode
         names,
         episodes=args.episodes,
         seed=args.seed,
@@ -59,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
         n_seekers=args.n_seekers,
         workers=args.workers,
         floor=not args.no_floor,
+        progress=not args.no_progress,
         config=config,
     )
     columns, rows = table_rows(result)
@@ -68,6 +84,8 @@ def run(args: argparse.Namespace) -> int:
         rows,
     )
     write_json(json_path, result.to_json())
+    if json_path is not None:
+        print(f"wrote {json_path}")
     if plot_path is not None:
         plot(result, plot_path)
         print(f"wrote {plot_path}")
