@@ -28,7 +28,7 @@ def main() -> None:
     keys = [
         ("tracking_error_settled", "settled tracking error (m)", 1.0),
         ("collision_rate", "collision rate (%)", 100.0),
-        ("average_cost", "mean reward per step", 1.0),
+        ("average_cost", "mean training reward per step", 1.0),
     ]
     for spec in args.runs:
         path, _, label = spec.partition(":")
