@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from copy import deepcopy
 from typing import Any
 
 import gymnasium as gym
@@ -330,7 +329,8 @@ if _SB3VecEnv is not None:
                 for i, info in zip(ended, reset_infos, strict=True):
                     self.reset_infos[i] = info
                 obs = batch.observations()
-            return obs, rewards.astype(np.float32), truncated.copy(), deepcopy(infos)
+            # the infos are built afresh each step (arrays copied): no deepcopy needed
+            return obs, rewards.astype(np.float32), truncated.copy(), infos
 
         def close(self) -> None:
             pass
