@@ -730,8 +730,11 @@ def _write_history(
 
 
 def _make_env(cfg: ScenarioConfig, n_envs: int, seed: int) -> Any:
+    """One monitored ``SeekerEnv``, or for ``n_envs > 1`` the batched ``SeekerVecEnv``
+    (``multiseek.vector``, all sub-envs in one Simulator) under a ``VecMonitor``; SB3's
+    ``DummyVecEnv`` over ``SeekerEnv`` where that is unavailable."""
     from stable_baselines3.common.monitor import Monitor
-    from stable_baselines3.common.vec_env import DummyVecEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
 
     from multiseek.wrappers import SeekerEnv
 
@@ -739,6 +742,12 @@ def _make_env(cfg: ScenarioConfig, n_envs: int, seed: int) -> Any:
         env: Any = Monitor(SeekerEnv(config=cfg))
         env.reset(seed=seed)
         return env
+    try:
+        from multiseek.vector import SeekerVecEnv
+
+        return VecMonitor(SeekerVecEnv(n_envs, config=cfg, seed=seed))
+    except ImportError:  # pragma: no cover - an install without multiseek.vector
+        pass
 
     def factory(k: int) -> Callable[[], Any]:
         return lambda: Monitor(SeekerEnv(config=cfg))

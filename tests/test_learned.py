@@ -152,6 +152,14 @@ def test_cli_train_tiny_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture
     assert make("dqn", ScenarioConfig(), path=out)
 
 
+def test_cli_train_n_envs(tmp_path: Path) -> None:
+    out = tmp_path / "v.zip"
+    args = ["train", "--algo", "td3", "--timesteps", "200", "--n-envs", "2", "--eval-every", "100"]
+    assert main([*args, "--eval-episodes", "1", "--out", str(out), "--no-progress"]) == 0
+    meta = json.loads(out.with_suffix(".json").read_text())
+    assert meta["n_envs"] == 2 and meta["timesteps"] >= 200
+
+
 def test_cli_train_errors(tmp_path: Path) -> None:
     base = ["train", "--algo", "td3", "--timesteps", "10", "--no-progress"]
     assert main([*base, "--out", str(tmp_path / "missing" / "m.zip")]) == 2
