@@ -24,7 +24,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "--n-envs",
         type=positive_int,
         default=1,
-        help="environments stepped together (SB3 DummyVecEnv over SeekerEnv)",
+        help="environments stepped together (multiseek.vector.SeekerVecEnv)",
     )
     p.add_argument(
         "--out",
