@@ -25,7 +25,8 @@ from multiseek.world.dynamics import DISCRETE_VELOCITIES
 FORMAT = "multiseek-rllib-mlp-v1"
 #: config fields that shape a seeker's observation
 OBS_FIELDS = ("obs_mode", "n_seekers", "n_targets", "area_size", "prior_velocity", "entropy_bins")
-DEFAULT_PATH = Path("runs/rllib/long_ckpt/seeker_policy.pt")
+#: where a shipped seeker policy would live (none is shipped yet; pass ``path=``)
+DEFAULT_PATH = Path(__file__).resolve().parent.parent / "multiseek" / "models" / "rllib_seeker.pt"
 
 
 def mlp_forward(payload: Mapping[str, Any], obs: Any) -> Any:

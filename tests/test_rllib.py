@@ -61,7 +61,7 @@ def test_reward_scale_scales_only_what_rllib_learns_from() -> None:
     scaled = adapter.MultiSeekRLlibEnv({**SMALL, "reward_scale": 0.25})
     plain.reset(seed=5)
     scaled.reset(seed=5)
-    actions = {"seeker_0": 3, "target_0": 7}
+    actions: dict[Any, Any] = {"seeker_0": 3, "target_0": 7}
     _, r1, _, _, i1 = plain.step(actions)
     _, r2, _, _, i2 = scaled.step(actions)
     assert r2 == pytest.approx({a: 0.25 * r for a, r in r1.items()})

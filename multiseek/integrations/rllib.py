@@ -59,7 +59,8 @@ class MultiSeekRLlibEnv(MultiAgentEnv):
         self.render_mode = render_mode
         names: list[str] = list(self.par_env.possible_agents)
         self.possible_agents = list(names)
-        self.agents = []
+        no_agents: list[Any] = []  # until reset()
+        self.agents = no_agents
         self.observation_spaces = {a: self.par_env.observation_space(a) for a in names}
         self.action_spaces = {a: self.par_env.action_space(a) for a in names}
 
