@@ -88,6 +88,15 @@ def test_resampler_expected_counts(name: str) -> None:
         assert np.all(counts >= np.floor(n * w))
 
 
+def _fake_random(u: np.ndarray, scalar: bool):
+    """A stand-in for ``numpy.random.random`` returning the given uniforms."""
+
+    def fake(size=None):
+        return u[0] if scalar else u[:size]
+
+    return fake
+
+
 @pytest.mark.parametrize(
     ("name", "ref", "draws"),
     [
@@ -103,7 +112,7 @@ def test_resampler_matches_filterpy_for_same_uniforms(name: str, ref, draws: str
         w = rng.random(n) ** 3
         w /= w.sum()
         u = rng.random(n) if draws == "n" else rng.random(1)
-        fake = (lambda size=None: u[0]) if draws == "one" else (lambda size=None: u[:size])
+        fake = _fake_random(u, draws == "one")
         with mock.patch.object(fp, "random", fake):
             expected = ref(w)
         got = getattr(resampling, f"{name}_from_uniforms")(w[None], u[None])[0]
@@ -122,12 +131,13 @@ def test_residual_resampler_is_liu_chen() -> None:
 
 def test_resamplers_use_only_the_given_generator() -> None:
     w = np.full((2, 100), 0.01)
+    legacy = np.random.mtrand._rand  # the global legacy state must stay untouched
     for name, fn in resampling.RESAMPLERS.items():
-        state = np.random.get_state()
+        before = legacy.get_state()[1].copy()
         a = fn(w, spawn(7, 2))
         b = fn(w, spawn(7, 2))
         np.testing.assert_array_equal(a, b, err_msg=name)
-        assert np.random.get_state()[1][0] == state[1][0]
+        np.testing.assert_array_equal(legacy.get_state()[1], before)
 
 
 def test_impossible_measurement_reinitialises_without_nan() -> None:

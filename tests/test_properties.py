@@ -58,7 +58,7 @@ def test_no_nan_and_observations_inside_spaces(config: dict, seed: int, data) ->
             else:
                 x = data.draw(st.tuples(st.floats(-1, 1), st.floats(-1, 1)))
                 actions[a] = np.array(x, dtype=np.float32)
-        obs, rewards, terms, truncs, infos = env.step(actions)
+        obs, rewards, _, _, infos = env.step(actions)
         for a, o in obs.items():
             assert env.observation_space(a).contains(o), (a, o)
         assert _finite(rewards) and _finite(infos) and _finite(obs)
