@@ -78,6 +78,9 @@ class ComparisonResult:
             ttl = [r.metrics["time_to_localize"] for r in recs]
             hits = [t for t in ttl if t is not None]
             row["time_to_localize"] = float(np.mean(hits)) if hits else None
+            row["time_to_localize_se"] = (
+                float(np.std(hits, ddof=1) / math.sqrt(len(hits))) if len(hits) > 1 else None
+            )
             row["localized_fraction"] = len(hits) / len(recs)
             times = [t for r in recs for t in r.decision_ms]
             row["decision_ms"] = float(np.median(times)) if times else None
@@ -325,54 +328,69 @@ def table_rows(result: ComparisonResult) -> tuple[list[str], list[list[Any]]]:
     return columns, rows
 
 
+BAR_PANELS = (
+    ("tracking_error_settled", "settled error (m)"),
+    ("tracking_error", "tracking error (m)"),
+    ("collision_rate", "collision rate"),
+    ("average_cost", "average cost"),
+    ("time_to_localize", "time to localise (steps)"),
+)
+
+
 def plot(result: ComparisonResult, path: Path) -> None:
-    """Bars of each metric (with standard errors) and one trajectory panel per controller."""
+    """Bars of each SPEC 4 metric (mean over episodes, standard-error bars; the settled error
+    with the optimised floor when there is one) above one trajectory panel per controller in
+    the style of the paper's Figure 1: the first episode (seed ``seed``), the seekers' paths,
+    their last poses as chevrons, the true target's path (red dots) and last position (red x),
+    the final estimate (blue +) and particles."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     from matplotlib.figure import Figure
 
-    from multiseek.render import draw_scene
+    from multiseek.render import SEEKER_COLOURS, draw_scene
 
     summary = result.summary()
     names = list(summary)
-    panels = len(names)
-    fig = Figure(figsize=(max(12, 3.2 * panels), 7.5))
-    grid = fig.add_gridspec(2, max(4, panels), height_ratios=[1, 1.3])
-    bars = [
-        ("tracking_error_settled", "settled error (m)"),
-        ("tracking_error", "tracking error (m)"),
-        ("collision_rate", "collision rate"),
-        ("average_cost", "average cost"),
-    ]
-    span = max(4, panels) // 4
+    per_row = min(max(len(names), 1), 4)
+    rows = math.ceil(len(names) / per_row)
+    fig = Figure(figsize=(max(13.0, 3.3 * per_row), 3.6 + 3.4 * rows), layout="constrained")
+    subfigures = np.asarray(fig.subfigures(2, 1, height_ratios=[3.6, 3.4 * rows])).ravel()
+    top, bottom = subfigures[0], subfigures[1]
     colours = [f"C{i}" for i in range(len(names))]
-    for k, (key, label) in enumerate(bars):
-        ax = fig.add_subplot(grid[0, k * span : (k + 1) * span])
-        values = [summary[n][key] for n in names]
-        errors = [summary[n][f"{key}_se"] for n in names]
+    for ax, (key, label) in zip(top.subplots(1, len(BAR_PANELS)), BAR_PANELS, strict=True):
+        values = [summary[n][key] if summary[n][key] is not None else np.nan for n in names]
+        errors = [summary[n].get(f"{key}_se") or 0.0 for n in names]
         ax.bar(range(len(names)), values, yerr=errors, color=colours, capsize=3)
         if key == "tracking_error_settled" and result.floor is not None:
             ax.axhline(result.floor, color="k", ls="--", lw=1, label="floor")
             ax.legend(fontsize=7)
         ax.set_xticks(range(len(names)), names, rotation=45, fontsize=8)
         ax.set_title(label, fontsize=9)
-    for k, name in enumerate(names):
-        ax = fig.add_subplot(grid[1, k])
+        ax.tick_params(axis="y", labelsize=7)
+    axes = np.atleast_1d(bottom.subplots(rows, per_row, squeeze=False)).ravel()
+    for ax in axes[len(names) :]:
+        ax.set_axis_off()
+    for ax, name in zip(axes, names, strict=False):
         traj = next((r.trajectory for r in result.records[name] if r.trajectory), None)
         if traj is None:
+            ax.set_axis_off()
             continue
-        seekers = traj["seekers"]
-        ax.plot(seekers[:, 0, 1], seekers[:, 0, 0], "-", color="tab:blue", lw=0.6, alpha=0.5)
-        ax.plot(traj["targets"][:, 0, 1], traj["targets"][:, 0, 0], ":", color="red", lw=1)
+        seekers, targets = traj["seekers"], traj["targets"]
+        for i in range(seekers.shape[1]):
+            colour = SEEKER_COLOURS[i % len(SEEKER_COLOURS)]
+            ax.plot(seekers[:, i, 1], seekers[:, i, 0], "-", color=colour, lw=0.6, alpha=0.5)
+        for j in range(targets.shape[1]):
+            ax.plot(targets[:, j, 1], targets[:, j, 0], ":", color="red", lw=1)
+        settled = summary[name]["tracking_error_settled"]
         draw_scene(
             ax,
             area=result.config.area_size,
             particles=traj["particles"],
             seeker_history=list(seekers[-12:]),
-            targets=traj["targets"][-1],
+            targets=targets[-1],
             estimates=traj["estimates"][-1],
-            title=f"{name} (seed {result.seed})",
+            title=f"{name}: seed {result.seed}, mean settled {settled:.1f} m",
         )
         ax.tick_params(labelsize=6)
         ax.xaxis.label.set_fontsize(7)
@@ -382,5 +400,4 @@ def plot(result: ComparisonResult, path: Path) -> None:
         f"{result.seed + result.episodes - 1}",
         fontsize=10,
     )
-    fig.tight_layout()
     fig.savefig(path, dpi=110)
