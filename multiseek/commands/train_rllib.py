@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import signal
 import time
 from pathlib import Path
 from typing import Any
@@ -205,10 +204,6 @@ def plot_curves(history: list[dict[str, Any]], path: Path, title: str = "") -> N
     plt.close(fig)
 
 
-def _interrupt(signum: int, frame: Any) -> None:
-    raise KeyboardInterrupt(f"signal {signum}")
-
-
 def run(args: argparse.Namespace) -> int:
     json_path = writable_path(args.json, "--json")
     plot_path = writable_path(args.plot, "--plot")
@@ -228,7 +223,6 @@ def run(args: argparse.Namespace) -> int:
         raise
     from tqdm import tqdm
 
-    signal.signal(signal.SIGTERM, _interrupt)  # `kill` stops Ray cleanly, as Ctrl-C does
     if args.address:
         ray.init(address=args.address, log_to_driver=False)
     else:
