@@ -8,6 +8,7 @@ outside the stand-off circle; greedy prefers to cross a line of sight over flyin
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import numpy as np
 import pytest
@@ -24,7 +25,7 @@ CONTROLLERS = ("hover", "random", "circle", "greedy", "mpc")
 
 
 # full episodes on a lighter scene (fewer particles, shorter episodes) to keep the suite fast
-FAST = {"n_particles": 500, "max_steps": 40}
+FAST: dict[str, Any] = {"n_particles": 500, "max_steps": 40}
 
 
 @pytest.mark.parametrize("n_seekers", [1, 2])
