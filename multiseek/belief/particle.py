@@ -104,7 +104,11 @@ class ParticleBelief:
         )
         self._cached: dict[str, NDArray] = {}
         per_env = max(t * n, 1)
-        step = max(1, CHUNK_PARTICLES // per_env)
+        # chunks of at least CHUNK_PARTICLES particles, and no more chunks than threads: each
+        # chunk's many numpy calls hold the GIL between loops, so more, smaller chunks than
+        # threads only add Python overhead (measured: 16-env chunks 7.5k, 2 chunks 10.2k
+        # env-steps/s at B = 256 on 2 cores)
+        step = max(1, CHUNK_PARTICLES // per_env, -(-b // max(_threads, 1)))
         self._spans = [(lo, min(lo + step, b)) for lo in range(0, b, step)]
 
     # ---------------------------------------------------------------- weights
