@@ -50,7 +50,10 @@ def _paper_bounds(config: ScenarioConfig) -> tuple[NDArray[np.float32], NDArray[
         space = seeker_observation_space(config)
         if len(_BOUNDS) > 64:
             _BOUNDS.clear()
-        entry = _BOUNDS[id(config)] = (config, space.low, space.high)
+        low = np.asarray(space.low, dtype=np.float32)
+        high = np.asarray(space.high, dtype=np.float32)
+        entry = (config, low, high)
+        _BOUNDS[id(config)] = entry
     return entry[1], entry[2]
 
 
