@@ -1,0 +1,44 @@
+"""Evaluate the RLlib seeker against the scripted and SB3 seekers, versus the scripted patrol
+target and versus the RLlib-trained target (the pair's own opponent). Same seeds for all."""
+
+import json
+import sys
+import time
+
+import numpy as np
+
+from baselines import base
+from baselines.rllib_seeker import RLlibSeeker, RLlibTarget
+from baselines.rollout import rollout
+from multiseek.config import ScenarioConfig
+from multiseek.env import MultiSeekEnv
+
+CKPT = sys.argv[1] if len(sys.argv) > 1 else "runs/rllib/long_ckpt"
+EPISODES = int(sys.argv[2]) if len(sys.argv) > 2 else 30
+SEEKERS = ("rllib", "circle", "greedy", "dqn", "td3")
+rows = []
+for target in ("patrol", "rllib-target"):
+    config = ScenarioConfig(learned_target=(target == "rllib-target"))
+    env = MultiSeekEnv(config=config)
+    for name in SEEKERS:
+        if name == "rllib":
+            seeker = RLlibSeeker(config, seed=0, path=f"{CKPT}/seeker_policy.pt")
+        else:
+            seeker = base.make(name, config, seed=0)
+        policies = {"seeker_0": seeker}
+        if config.learned_target:
+            policies["target_0"] = RLlibTarget(config, f"{CKPT}/target_policy.pt")
+        t0 = time.perf_counter()
+        ms = [rollout(env, policies, seed=k).metrics for k in range(EPISODES)]
+        row = {
+            "target": target,
+            "seeker": name,
+            "episodes": EPISODES,
+            "tracking_error_settled": float(np.mean([m["tracking_error_settled"] for m in ms])),
+            "collision_rate": float(np.mean([m["collision_rate"] for m in ms])),
+            "tracking_error": float(np.mean([m["tracking_error"] for m in ms])),
+            "wall_s": time.perf_counter() - t0,
+        }
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+json.dump(rows, open(f"{CKPT}/../eval_pair.json", "w"), indent=2)
