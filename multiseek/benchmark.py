@@ -85,7 +85,7 @@ def machine() -> str:
     )
 
 
-# the peer loop of /work/shared/benchmarks/pyfebol_loop.py (benchmarks/pyfebol_loop.py): the
+# the peer loop of shared/benchmarks/pyfebol_loop.py (the only copy in this repo): the
 # paper's scenario in pyfebol 0.5.4, random discrete actions; prints steps per second last
 PEER_LOOP = """
 import random, sys, time
