@@ -19,7 +19,7 @@ OBS_MODES = ("paper", "rich", "grid")
 BELIEFS = ("particle", "ekf")
 MOTION_MODELS = ("cv", "manoeuvre")
 TARGET_REWARDS = ("entropy", "tracking_error")
-BACKENDS = ("numpy", "torch")
+BACKENDS = ("numpy",)  # the only backend so far; a torch one is planned
 
 
 @dataclass(frozen=True)
@@ -161,8 +161,11 @@ class ScenarioConfig:
             raise ValueError(
                 f"ScenarioConfig.learned_target must be a bool, got {self.learned_target!r}"
             )
-        if not isinstance(self.device, str):
-            raise ValueError(f"ScenarioConfig.device must be a string, got {self.device!r}")
+        if self.device != "cpu":
+            raise ValueError(
+                f"ScenarioConfig.device must be 'cpu' (the numpy backend runs on the CPU), "
+                f"got {self.device!r}"
+            )
 
     # derived quantities -------------------------------------------------------------------
     @property

@@ -200,6 +200,8 @@ def test_step_before_reset_and_after_end() -> None:
         ("belief", "kalman"),
         ("max_steps", 2.5),
         ("fov_alpha", 1.5),
+        ("backend", "torch"),
+        ("device", "cuda"),
     ],
 )
 def test_invalid_config_field_named(field: str, value) -> None:
