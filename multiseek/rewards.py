@@ -14,7 +14,8 @@ def seeker_rewards(
 ) -> NDArray[np.float64]:
     """Per-seeker rewards ``(B, S)`` from entropies ``(B, T)`` (nats) and collision penalties
     ``(B, S, T)`` (belief mass within ``safe_distance``)."""
-    info = entropy.mean(axis=-1, keepdims=True)
+    # sum / count is what np.mean computes, without its Python-level wrapper (hot at B = 1)
+    info = entropy.sum(axis=-1, keepdims=True) / entropy.shape[-1]
     return -(info + config.collision_weight * collision.sum(axis=-1))
 
 

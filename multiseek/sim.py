@@ -182,8 +182,12 @@ class Simulator:
         self._refresh(None, collision)
         near = self.true_distance < c.safe_distance  # (B, S, T)
         collided = np.logical_or.reduce(near.reshape(near.shape[0], -1), axis=1)
+        error, reward = self.tracking_error, self.seeker_reward  # means as sum / count
         self.metrics.record(
-            st.step, self.tracking_error.mean(axis=1), collided, self.seeker_reward.mean(axis=1)
+            st.step,
+            error.sum(axis=1) / error.shape[1],
+            collided,
+            reward.sum(axis=1) / reward.shape[1],
         )
         return StepResult(self.seeker_reward, self.target_reward, st.step >= c.max_steps)
 
