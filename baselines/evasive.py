@@ -163,7 +163,7 @@ def load_trainable(path: str | Path, algo: str = "td3") -> Any:
     if not p.is_file():
         raise ValueError(f"target model {str(p)!r} does not exist")
     try:
-        cls = learned._algo_class(algo)
+        cls = learned.algo_class(algo)
         return cls.load(p, device="cpu", custom_objects={"action_noise": None})
     except Exception as err:
         raise ValueError(f"cannot load {algo} target model {str(p)!r}: {err}") from err

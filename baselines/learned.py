@@ -79,7 +79,8 @@ def _sb3() -> Any:
     return stable_baselines3
 
 
-def _algo_class(algo: str) -> Any:
+def algo_class(algo: str) -> Any:
+    """The Stable-Baselines3 class of ``algo`` (``dqn``, ``ddpg`` or ``td3``)."""
     if algo not in ALGOS:
         raise ValueError(f"unknown algorithm {algo!r}; choose from {', '.join(ALGOS)}")
     return getattr(_sb3(), algo.upper())
@@ -240,7 +241,7 @@ def _tuned(algo: str) -> Preset:
 
 def preset(algo: str, name: str = "tuned") -> Preset:
     """The preset ``name`` (``paper`` or ``tuned``) of ``algo``."""
-    _algo_class(algo)
+    algo_class(algo)
     if name == "paper":
         return _paper(algo)
     if name == "tuned":
@@ -268,7 +269,7 @@ def build_model(
 ) -> Any:
     """A fresh SB3 model of preset ``p`` on ``env`` (a gymnasium env or VecEnv), with the
     exploration schedule sized for ``timesteps`` env steps; ``overrides`` replace SB3 keywords."""
-    cls = _algo_class(p.algo)
+    cls = algo_class(p.algo)
     kwargs = copy.deepcopy({**p.kwargs, **overrides})
     if p.algo == "dqn" and p.eps_steps is not None:
         kwargs["exploration_fraction"] = min(1.0, p.eps_steps / max(timesteps, 1))
@@ -369,7 +370,7 @@ def load_model(path: str | Path, algo: str | None = None) -> Any:
         algo = meta.get("algo") if meta else None
     if algo is None:
         raise ValueError(f"model file {str(p)!r}: algorithm unknown (no sidecar {sidecar_path(p)})")
-    cls = _algo_class(algo)
+    cls = algo_class(algo)
     try:
         if not zipfile.is_zipfile(p):
             raise ValueError("not a zip archive")
@@ -655,7 +656,7 @@ def train(
         resume = Path(resume)
         if not resume.is_file():
             raise ValueError(f"checkpoint {str(resume)!r} does not exist")
-        cls = _algo_class(algo)
+        cls = algo_class(algo)
         try:
             model = cls.load(resume, env=env, device="cpu", custom_objects={"action_noise": None})
         except Exception as err:

@@ -42,6 +42,18 @@ class Belief(Protocol):
         self, rngs: Generators, z: NDArray, seekers: NDArray, sensor: Sensor
     ) -> NDArray[np.bool_]: ...
     def resample(self, rngs: Generators) -> None: ...
+    def advance(
+        self,
+        rngs: Generators,
+        dt: float,
+        z: NDArray,
+        seekers: NDArray,
+        sensor: Sensor,
+        radius: float,
+    ) -> NDArray[np.float64]:
+        """``predict``, ``update``, ``resample``; the mass within ``radius`` of each seeker."""
+        ...
+
     def estimate(self) -> NDArray[np.float64]: ...
     def covariance(self) -> NDArray[np.float64]: ...
     def spread(self) -> NDArray[np.float64]: ...
@@ -171,14 +183,7 @@ class Simulator:
         self.measurements = z
         belief = self.belief
         belief_rngs = self.belief_rngs
-        advance = getattr(belief, "advance", None)
-        if advance is not None:  # the particle filter's fused step (the same draws)
-            collision = advance(belief_rngs, c.dt, z, st.seekers, self.sensor, c.safe_distance)
-        else:
-            belief.predict(belief_rngs, c.dt)
-            belief.update(belief_rngs, z, st.seekers, self.sensor)
-            belief.resample(belief_rngs)
-            collision = None
+        collision = belief.advance(belief_rngs, c.dt, z, st.seekers, self.sensor, c.safe_distance)
         self._refresh(None, collision)
         near = self.true_distance < c.safe_distance  # (B, S, T)
         collided = np.logical_or.reduce(near.reshape(near.shape[0], -1), axis=1)

@@ -413,6 +413,22 @@ class EKFBelief:
         """Nothing to resample (Belief protocol)."""
 
     # ------------------------------------------------------------ summaries
+    def advance(
+        self,
+        rngs: Generators,
+        dt: float,
+        z: NDArray[np.floating],
+        seekers: NDArray[np.floating],
+        sensor: Sensor,
+        radius: float,
+    ) -> NDArray[np.float64]:
+        """One step of the Belief protocol: ``predict``, ``update``, ``resample``; returns the
+        mass of each target within ``radius`` of each seeker ``(B, S, T)``."""
+        self.predict(rngs, dt)
+        self.update(rngs, z, seekers, sensor)
+        self.resample(rngs)
+        return self.mass_within(seekers, radius)
+
     def estimate(self) -> NDArray[np.float64]:
         """Means ``(B, T, 4)`` of ``[n, e, vn, ve]``."""
         if "mean" not in self._cached:
