@@ -537,6 +537,7 @@ def _make_callback(
             super().__init__()
             self.next_eval = eval_every
             self.best = -math.inf
+            self.eval_s = 0.0  # wall seconds spent evaluating so far
 
         def _on_training_start(self) -> None:
             self.next_eval = (self.num_timesteps // eval_every + 1) * eval_every
@@ -557,8 +558,14 @@ def _make_callback(
             return True
 
         def evaluate(self) -> None:
+            start = time.time()
             result = evaluate_policy(model_policy(self.model), eval_config, eval_episodes)
-            result.update(timesteps=int(self.num_timesteps), wall_s=time.time() - t0)
+            self.eval_s += time.time() - start
+            result.update(
+                timesteps=int(self.num_timesteps),
+                wall_s=time.time() - t0,
+                eval_s=self.eval_s,
+            )
             history.append(result)
             if history_path is not None:
                 _write_history(history_path, eval_config, history)

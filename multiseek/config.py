@@ -19,7 +19,9 @@ OBS_MODES = ("paper", "rich", "grid")
 BELIEFS = ("particle", "ekf")
 MOTION_MODELS = ("cv", "manoeuvre")
 TARGET_REWARDS = ("entropy", "tracking_error")
-BACKENDS = ("numpy",)  # the only backend so far; a torch one is planned
+BACKENDS = ("numpy", "torch")
+#: resamplers of the torch backend (residual runs only on numpy)
+TORCH_RESAMPLERS = ("stratified", "systematic", "multinomial")
 
 
 @dataclass(frozen=True)
@@ -161,10 +163,50 @@ class ScenarioConfig:
             raise ValueError(
                 f"ScenarioConfig.learned_target must be a bool, got {self.learned_target!r}"
             )
-        if self.device != "cpu":
+        self._check_backend()
+
+    def _check_backend(self) -> None:
+        """``backend``/``device``: numpy runs on the CPU; torch on the CPU or a CUDA device,
+        for the particle filter with the resamplers it implements."""
+        if not isinstance(self.device, str):
+            raise ValueError(f"ScenarioConfig.device must be a string, got {self.device!r}")
+        if self.backend == "numpy":
+            if self.device != "cpu":
+                raise ValueError(
+                    f"ScenarioConfig.device must be 'cpu' for backend='numpy' (backend='torch' "
+                    f"runs on CUDA), got {self.device!r}"
+                )
+            return
+        if self.belief != "particle":
             raise ValueError(
-                f"ScenarioConfig.device must be 'cpu' (the numpy backend runs on the CPU), "
+                f"ScenarioConfig.backend='torch' runs the particle filter; belief="
+                f"{self.belief!r} has only backend='numpy'"
+            )
+        if self.resampler not in TORCH_RESAMPLERS:
+            raise ValueError(
+                f"ScenarioConfig.resampler must be one of {TORCH_RESAMPLERS} for "
+                f"backend='torch', got {self.resampler!r}"
+            )
+        try:
+            import torch
+        except ModuleNotFoundError as err:
+            raise ValueError(
+                "ScenarioConfig.backend='torch' needs torch (pip install torch)"
+            ) from err
+        try:
+            device = torch.device(self.device)
+        except (RuntimeError, ValueError) as err:
+            raise ValueError(
+                f"ScenarioConfig.device {self.device!r} is not a torch device"
+            ) from err
+        if device.type not in ("cpu", "cuda"):
+            raise ValueError(
+                f"ScenarioConfig.device must be 'cpu' or a CUDA device for backend='torch', "
                 f"got {self.device!r}"
+            )
+        if device.type == "cuda" and not torch.cuda.is_available():
+            raise ValueError(
+                f"ScenarioConfig.device={self.device!r}: torch sees no CUDA device here"
             )
 
     # derived quantities -------------------------------------------------------------------

@@ -63,11 +63,15 @@ class Belief(Protocol):
 
 
 def make_belief(config: ScenarioConfig, batch_size: int) -> Belief:
-    """The belief the config names (``particle`` or ``ekf``)."""
+    """The belief the config names (``particle`` or ``ekf``) on its ``backend``."""
     if config.belief == "ekf":
         from multiseek.belief.ekf import EKFBelief
 
         return EKFBelief(config, batch_size)
+    if config.backend == "torch":
+        from multiseek.belief.torch_particle import TorchParticleBelief
+
+        return TorchParticleBelief(config, batch_size)
     return ParticleBelief(config, batch_size)
 
 

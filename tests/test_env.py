@@ -200,7 +200,7 @@ def test_step_before_reset_and_after_end() -> None:
         ("belief", "kalman"),
         ("max_steps", 2.5),
         ("fov_alpha", 1.5),
-        ("backend", "torch"),
+        ("backend", "jax"),
         ("device", "cuda"),
     ],
 )

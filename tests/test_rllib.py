@@ -153,3 +153,13 @@ def test_train_rllib_command_writes_the_json(tmp_path: Path) -> None:
     assert data["meta"]["env_config"]["learned_target"] is True
     assert len(data["meta"]["env_runner_nodes"]) == 1
     assert (tmp_path / "curves.png").stat().st_size > 0
+
+
+def test_iteration_figures_of_an_iteration_that_sampled_nothing() -> None:
+    # RLlib reports NaN counts when its sample timeout passes with no episode done
+    fig = adapter.iteration_figures(
+        {"env_runners": {"num_env_steps_sampled": float("nan")}, "time_this_iter_s": 61.0}
+    )
+    assert fig["episodes"] == 0 and fig["env_steps"] == 0
+    assert fig["seeker_return"] is None and fig["tracking_error_settled"] is None
+    assert fig["env_steps_per_s"] is None and fig["wall_env_steps_per_s"] == 0.0

@@ -211,6 +211,9 @@ def build_config(
             num_env_runners=num_env_runners,
             num_envs_per_env_runner=num_envs_per_env_runner,
             rollout_fragment_length="auto",
+            # on a busy machine a batch can take minutes; RLlib's default (60 s) then returns
+            # an empty iteration instead of waiting
+            sample_timeout_s=900.0,
         )
         .learners(num_learners=0)
         .training(
@@ -243,16 +246,23 @@ def iteration_figures(result: Mapping[str, Any]) -> dict[str, Any]:
             k.split("/", 1)[1]: v for k, v in runners.items() if k.startswith(METRIC_PREFIX + "/")
         }
     )
-    episodes = float(sums.get("episodes", 0.0) or 0.0)
+
+    def number(value: Any) -> float:
+        """A reported figure as a float, 0 where RLlib left it missing or NaN (an iteration
+        that sampled nothing)."""
+        x = float(value or 0.0)
+        return x if math.isfinite(x) else 0.0
+
+    episodes = number(sums.get("episodes"))
 
     def mean(key: str) -> float | None:
         if episodes <= 0 or key not in sums:
             return None
         return float(sums[key]) / episodes
 
-    steps = float(runners.get("num_env_steps_sampled", 0.0) or 0.0)
-    episode_s = float(sums.get("episode_s", 0.0) or 0.0)
-    episode_steps = float(sums.get("episode_env_steps", 0.0) or 0.0)
+    steps = number(runners.get("num_env_steps_sampled"))
+    episode_s = number(sums.get("episode_s"))
+    episode_steps = number(sums.get("episode_env_steps"))
     iteration_s = float(result.get("time_this_iter_s", math.nan))
     return {
         "iteration": int(result.get("training_iteration", 0)),

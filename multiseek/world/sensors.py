@@ -10,13 +10,16 @@ radians; for ``fov`` 0.0 or 1.0.
 from __future__ import annotations
 
 import math
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from multiseek.config import ScenarioConfig
 from multiseek.rng import Generators, as_generators, standard_normal, uniform
+
+if TYPE_CHECKING:
+    import torch
 
 TWO_PI = 2 * np.pi
 
@@ -85,6 +88,14 @@ class Sensor(Protocol):
         seekers ``(B, S, 3)`` and particles ``(B, T, N, 4)``."""
         ...
 
+    def log_likelihood_torch(
+        self, z: torch.Tensor, seekers: torch.Tensor, north: torch.Tensor, east: torch.Tensor
+    ) -> torch.Tensor:
+        """``log_likelihood`` on torch tensors (the torch backend): ``z (B, S, T)`` and
+        seekers ``(B, S, 3)`` float64, particle positions ``north``, ``east`` ``(B, T, N)``
+        float32; returns ``(B, T, N)`` float32."""
+        ...
+
 
 class BearingSensor:
     """The paper's antenna: ``z = wrap(beta - h + N(0, sigma^2))`` in ``[0, 2 pi)``."""
@@ -130,6 +141,22 @@ class BearingSensor:
         ll = turns.sum(axis=1) if turns.shape[1] > 1 else turns[:, 0]
         np.subtract(dtype(self._log_norm * z.shape[1]), ll, out=ll)
         return ll
+
+    def log_likelihood_torch(
+        self, z: torch.Tensor, seekers: torch.Tensor, north: torch.Tensor, east: torch.Tensor
+    ) -> torch.Tensor:
+        """``log_likelihood`` in torch, the same float32 steps (see ``Sensor``)."""
+        s = seekers.to(north.dtype)[:, :, None, None, :]  # (B, S, 1, 1, 3)
+        dn = north[:, None] - s[..., 0]  # (B, S, T, N)
+        de = east[:, None] - s[..., 1]
+        turns = de.atan2(dn).mul_(-1.0 / TWO_PI)
+        absolute = (z + seekers[:, :, None, 2]) * (1.0 / TWO_PI)  # measured bearing, turns
+        turns.add_(absolute.to(north.dtype)[..., None])
+        turns.sub_(turns.round())
+        turns.mul_(TWO_PI * math.sqrt(0.5) / self.sigma)
+        turns.square_()
+        ll = turns.sum(dim=1) if turns.shape[1] > 1 else turns[:, 0]
+        return ll.neg_().add_(self._log_norm * z.shape[1])
 
     def jacobian(self, seeker: NDArray[np.floating], point: NDArray[np.floating]) -> NDArray:
         """``d beta / d [n, e]`` at ``point (..., 2+)`` seen from ``seeker (..., 3)``: ``(..., 2)``
@@ -184,6 +211,23 @@ class FovSensor:
         with np.errstate(divide="ignore"):
             ll = np.log(np.where(one, p_one, 1 - p_one))
         return ll.sum(axis=1)
+
+    def log_likelihood_torch(
+        self, z: torch.Tensor, seekers: torch.Tensor, north: torch.Tensor, east: torch.Tensor
+    ) -> torch.Tensor:
+        """``log_likelihood`` in torch (see ``Sensor``)."""
+        import torch
+
+        s = seekers.to(north.dtype)[:, :, None, None, :]
+        relative = torch.atan2(east[:, None] - s[..., 1], north[:, None] - s[..., 0]) - s[..., 2]
+        off = torch.abs(torch.remainder(relative + math.pi, TWO_PI) - math.pi)
+        p_one = torch.where(
+            off < self.half_cone,
+            1 - self.alpha,
+            torch.where(off > math.pi - self.half_cone, self.alpha, 0.5),
+        ).to(north.dtype)
+        one = z[..., None] > 0.5
+        return torch.log(torch.where(one, p_one, 1 - p_one)).sum(dim=1)
 
 
 def make_sensor(config: ScenarioConfig) -> BearingSensor | FovSensor:
