@@ -69,6 +69,13 @@ def pf_update_us(config: ScenarioConfig, repeats: int = 500, seed: int = 0) -> f
     return float(np.median(times) * 1e6)
 
 
+def threads() -> int:
+    """Threads the batched core may use (``MULTISEEK_THREADS``, default min(cores, 8))."""
+    from multiseek.belief import particle
+
+    return particle._threads
+
+
 def machine() -> str:
     """A one-line description of this machine."""
     cpu = platform.processor() or platform.machine()
@@ -159,10 +166,20 @@ def run(
         "batch_size": batch_size,
         "particles": config.n_particles,
         "pf_update_us": pf_update_us(config),
+        "backend": config.backend,
+        "device": config.device,
+        "threads": threads(),
         "repeats": repeats,
         "load_average": round(os.getloadavg()[0], 2),
         "machine": machine(),
     }
+    if config.backend == "torch":
+        import torch
+
+        result["torch"] = torch.__version__
+        result["torch_threads"] = torch.get_num_threads()
+        if config.device.startswith("cuda"):
+            result["device_name"] = torch.cuda.get_device_name(torch.device(config.device))
     if peer:
         result["peer_steps_per_s"] = statistics.median(peer_runs) if peer_runs else None
         result["single_env_vs_peer"] = (

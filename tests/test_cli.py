@@ -30,10 +30,24 @@ def test_bench_writes_the_spec_json(tmp_path: Path, capsys: pytest.CaptureFixtur
     assert "single_env_steps_per_s" in capsys.readouterr().out
 
 
+def test_bench_on_the_torch_backend(tmp_path: Path) -> None:
+    pytest.importorskip("torch")
+    out = tmp_path / "bench.json"
+    argv = ["bench", "--backend", "torch", "--episodes", "1", "--batch-size", "8"]
+    assert main([*argv, "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["backend"] == "torch" and data["device"] == "cpu" and "torch" in data
+    assert data["batched_env_steps_per_s"] > 0
+
+
 def test_render_png_strip_and_gif(tmp_path: Path) -> None:
     png = tmp_path / "strip.png"
-    assert main(["render", "--controller", "circle", "--seed", "1", "--frames", "3",
-                 "--out", str(png)]) == 0
+    assert (
+        main(
+            ["render", "--controller", "circle", "--seed", "1", "--frames", "3", "--out", str(png)]
+        )
+        == 0
+    )
     image = Image.open(png)
     assert image.size[0] == 3 * image.size[1]
     gif = tmp_path / "ep.gif"
@@ -48,6 +62,7 @@ def test_render_png_strip_and_gif(tmp_path: Path) -> None:
         ["render", "--out", "/no/such/folder/x.png"],
         ["render", "--out", "x.jpg"],
         ["bench", "--json", "/no/such/folder/b.json"],
+        ["bench", "--backend", "torch", "--device", "tpu"],
     ],
 )
 def test_bad_arguments_fail_with_one_line(argv: list[str], capsys, tmp_path, monkeypatch) -> None:

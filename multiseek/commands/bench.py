@@ -6,6 +6,7 @@ import argparse
 
 from multiseek import benchmark
 from multiseek.commands.common import positive_int, print_table, writable_path, write_json
+from multiseek.config import ScenarioConfig
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -14,14 +15,28 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--episodes", type=positive_int, default=20, help="episodes of the single env")
     p.add_argument("--repeats", type=positive_int, default=1, help="report medians of N runs")
     p.add_argument("--peer", action="store_true", help="also time the pyfebol loop (if installed)")
+    p.add_argument(
+        "--backend",
+        choices=("numpy", "torch"),
+        default="numpy",
+        help="array backend of the particle filter (ScenarioConfig.backend)",
+    )
+    p.add_argument(
+        "--device", default="cpu", help="torch device for --backend torch (cpu, cuda, cuda:1)"
+    )
     p.add_argument("--json", metavar="PATH")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     out = writable_path(args.json, "--json")
+    config = ScenarioConfig(backend=args.backend, device=args.device)  # ValueError if unusable
     result = benchmark.run(
-        batch_size=args.batch_size, episodes=args.episodes, repeats=args.repeats, peer=args.peer
+        batch_size=args.batch_size,
+        episodes=args.episodes,
+        config=config,
+        repeats=args.repeats,
+        peer=args.peer,
     )
     print_table(
         "multiseek bench",
