@@ -5,14 +5,18 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
-pytest.importorskip("ray")
-pytest.importorskip("ray.rllib")
+if os.environ.get("CI") == "true":  # CI installs the rllib extra: a missing ray is a failure
+    import ray.rllib  # noqa: F401
+else:
+    pytest.importorskip("ray")
+    pytest.importorskip("ray.rllib")
 import torch
 
 from baselines.rllib_seeker import RLlibSeeker
