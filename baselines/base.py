@@ -104,7 +104,8 @@ def make(name: str, config: ScenarioConfig, seed: int | None = None, **kwargs: A
 def _load_builtin() -> None:
     import importlib
 
-    for module in ("baselines.simple", "baselines.greedy", "baselines.mpc", "baselines.learned"):
+    builtin = ("simple", "greedy", "mpc", "learned", "rllib_seeker")
+    for module in (f"baselines.{name}" for name in builtin):
         try:
             importlib.import_module(module)
         except ModuleNotFoundError as err:

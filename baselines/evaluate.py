@@ -113,7 +113,7 @@ class ComparisonResult:
 
 
 #: the order of the table when every available controller runs
-PREFERRED_ORDER = ("hover", "random", "circle", "greedy", "mpc", "dqn", "ddpg", "td3")
+PREFERRED_ORDER = ("hover", "random", "circle", "greedy", "mpc", "dqn", "ddpg", "td3", "rllib")
 
 
 def _one_line(err: BaseException) -> str:

@@ -25,7 +25,7 @@ from multiseek.world.dynamics import DISCRETE_VELOCITIES
 FORMAT = "multiseek-rllib-mlp-v1"
 #: config fields that shape a seeker's observation
 OBS_FIELDS = ("obs_mode", "n_seekers", "n_targets", "area_size", "prior_velocity", "entropy_bins")
-#: where a shipped seeker policy would live (none is shipped yet; pass ``path=``)
+#: the shipped seeker policy (multiseek/models/RLLIB.md); ``path=`` loads another
 DEFAULT_PATH = Path(__file__).resolve().parent.parent / "multiseek" / "models" / "rllib_seeker.pt"
 
 

@@ -93,9 +93,11 @@ def grid_entropy(
     ``grid._count_log_count(N)``; ``row_offsets (c, T, 1)`` are ``row * bins^2``."""
     n = north.shape[-1]
     scale = float(np.float32(bins / area))
-    cells_n = (north * scale).long().clamp_(0, bins - 1)
-    cells_e = (east * scale).long().clamp_(0, bins - 1)
-    flat = cells_n.mul_(bins).add_(cells_e).add_(row_offsets)
+    # whole bins in float32 (exact below 2^24), one conversion: floor(clamp(x)) is the numpy
+    # backend's clamp(trunc(x)) for x >= 0
+    cells = (north * scale).clamp_(0, bins - 1).floor_().mul_(bins)
+    cells.add_((east * scale).clamp_(0, bins - 1).floor_())
+    flat = cells.long().add_(row_offsets)
     rows = flat.shape[0] * flat.shape[1]
     counts = torch.bincount(flat.view(-1), minlength=rows * bins * bins)
     clogc = count_log_count[counts].view(*flat.shape[:2], -1).sum(dim=-1)
@@ -401,12 +403,9 @@ class TorchParticleBelief(ParticleBelief):
     ) -> NDArray[np.float64]:
         """``predict``, ``update`` and ``resample`` in one pass per chunk, then the summaries;
         returns the mass of each target within ``radius`` of each seeker ``(B, S, T)``."""
+        if self.config.resample_ess < 1.0:  # the separate (torch) calls, as numpy does
+            return super().advance(rngs, dt, z, seekers, sensor, radius)
         rngs = as_generators(rngs, self.batch_size)
-        if self.config.resample_ess < 1.0:
-            self.predict(rngs, dt)
-            self.update(rngs, z, seekers, sensor)
-            self.resample(rngs)
-            return self.mass_within(seekers, radius)
         spans = self._spans_for(rngs)
         self.reset_flags = np.zeros((self.batch_size, self.config.n_targets), dtype=bool)
         zt, st = self._tensors(z, seekers)
