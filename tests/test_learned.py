@@ -168,3 +168,21 @@ def test_cli_train_errors(tmp_path: Path) -> None:
         import tensorboard  # noqa: F401
     except ModuleNotFoundError:
         assert main([*base, "--out", str(tmp_path / "m.zip"), "--tensorboard", "tb"]) == 2
+
+
+def test_shipped_rllib_seeker_acts_without_ray() -> None:
+    from baselines import rllib_seeker
+
+    payload = rllib_seeker.load_policy(rllib_seeker.DEFAULT_PATH)  # shipped: must be there
+    assert payload["module_id"] == "seeker"
+    target = rllib_seeker.DEFAULT_PATH.with_name("rllib_target.pt")
+    assert rllib_seeker.load_policy(target)["module_id"] == "target"
+    for obs_mode, action_mode in (("paper", "discrete"), ("rich", "continuous")):
+        cfg = ScenarioConfig(obs_mode=obs_mode, action_mode=action_mode, **SMALL)
+        ctrl = make("rllib", cfg)
+        env = SeekerEnv(config=cfg)
+        obs, _ = env.reset(seed=0)
+        for _ in range(5):
+            action = ctrl(obs, env.belief_view())
+            assert env.action_space.contains(action)
+            obs, *_ = env.step(action)
