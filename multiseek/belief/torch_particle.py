@@ -113,7 +113,7 @@ def mass_within(
     dn = north[:, None] - pts[..., 0]
     de = east[:, None] - pts[..., 1]
     inside = (dn * dn + de * de) < float(np.float32(radius * radius))
-    return inside.sum(dim=-1, dtype=torch.float64) / north.shape[-1]
+    return inside.sum(dim=-1).double() / north.shape[-1]  # integer counts, exact
 
 
 class TorchParticleBelief(ParticleBelief):
@@ -147,7 +147,9 @@ class TorchParticleBelief(ParticleBelief):
             .view(hi - lo, t, 1)
             for lo, hi in self._spans
         }
-        self._arange_n = torch.arange(n, device=self.device)
+        # per-chunk draw buffers, reused every step (a fresh 8 MB CPU tensor costs its page
+        # faults each time: torch.randn into a new tensor was 2x slower than into this)
+        self._buffers: dict[tuple[str, int], torch.Tensor] = {}
 
     # ------------------------------------------------------------- host views
     @property  # type: ignore[override]
@@ -180,6 +182,16 @@ class TorchParticleBelief(ParticleBelief):
     def _set_uniform(self) -> None:
         self.uniform_weights = True
         self._tweights = None
+
+    def _buffer(
+        self, name: str, lo: int, shape: Sequence[int], dtype: torch.dtype = torch.float32
+    ) -> torch.Tensor:
+        """A reusable tensor of ``shape`` for chunk ``lo`` (contents undefined)."""
+        key = (name, lo)
+        buf = self._buffers.get(key)
+        if buf is None or buf.shape != tuple(shape) or buf.dtype != dtype:
+            buf = self._buffers[key] = torch.empty(tuple(shape), dtype=dtype, device=self.device)
+        return buf
 
     def _changed(self) -> None:
         self._host = None
@@ -217,7 +229,7 @@ class TorchParticleBelief(ParticleBelief):
         c = self.config
         p = self._t[:, lo:hi]
         g = self._generators[self._spans.index((lo, hi))]
-        noise = torch.randn(p.shape, generator=g, device=self.device)
+        noise = torch.randn(p.shape, generator=g, out=self._buffer("noise", lo, p.shape))
         pos, vel = p[:2], p[2:]
         if dt == 1.0:
             pos.add_(vel)  # vel * 1 is vel exactly
@@ -294,7 +306,11 @@ class TorchParticleBelief(ParticleBelief):
         g = self._generators[self._spans.index((lo, hi))]
         shape = cum.shape
         per_row = 1 if self.config.resampler == "systematic" else shape[-1]
-        u = torch.rand((*shape[:-1], per_row), generator=g, device=self.device, dtype=cum.dtype)
+        u = torch.rand(
+            (*shape[:-1], per_row),
+            generator=g,
+            out=self._buffer("uniform", lo, (*shape[:-1], per_row), cum.dtype),
+        )
         return resample_indices(self.config.resampler, cum, u)
 
     def _take_span(self, lo: int, hi: int, idx: torch.Tensor) -> None:
@@ -313,7 +329,8 @@ class TorchParticleBelief(ParticleBelief):
         out["entropy"][lo:hi] = grid_entropy(
             p[0], p[1], c.area_size, c.entropy_bins, self._clogc, self._bin_offsets[(lo, hi)]
         )
-        out["mean"][lo:hi] = (p.sum(dim=-1, dtype=torch.float64) / n).permute(1, 2, 0)
+        # float32 (cascade) sums: within ~1e-7 of numpy's float64 ones, half the memory traffic
+        out["mean"][lo:hi] = (p.sum(dim=-1).double() / n).permute(1, 2, 0)
         out["mass"][lo:hi] = mass_within(p[0], p[1], points[lo:hi], radius)
 
     def _tensors(
