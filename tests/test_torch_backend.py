@@ -270,3 +270,20 @@ def test_backends_agree_in_distribution_on_the_same_worlds() -> None:
         assert stats.ks_2samp(a, b).pvalue > 1e-3
         diff = a - b
         assert abs(diff.mean()) < 4 * diff.std(ddof=1) / math.sqrt(batch) + 1e-9
+
+
+@pytest.mark.parametrize("obs_mode", ["paper", "rich", "grid"])
+def test_gymnasium_checker_and_render_on_torch(obs_mode: str) -> None:
+    from gymnasium.utils.env_checker import check_env
+
+    from multiseek.wrappers import SeekerEnv
+
+    config = ScenarioConfig(backend="torch", obs_mode=obs_mode, n_particles=300, max_steps=10)
+    env = SeekerEnv(config=config, render_mode="rgb_array")
+    check_env(env, skip_render_check=False)
+    obs, _ = env.reset(seed=1)
+    for _ in range(3):
+        obs, *_ = env.step(env.action_space.sample())
+    assert env.observation_space.contains(obs)
+    frame = env.render()
+    assert frame is not None and frame.ndim == 3 and frame.shape[2] == 3
