@@ -12,7 +12,7 @@ from __future__ import annotations
 import collections
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
@@ -24,10 +24,12 @@ from pettingzoo.utils.env import AECEnv
 
 from multiseek import observations as obs_lib
 from multiseek.config import ScenarioConfig
-from multiseek.render import FrameRenderer, HumanViewer
 from multiseek.sim import Simulator
 from multiseek.world.dynamics import DISCRETE_VELOCITIES, N_DISCRETE_ACTIONS
 from multiseek.world.sensors import Sensor
+
+if TYPE_CHECKING:
+    from multiseek.render import FrameRenderer, HumanViewer
 
 AgentID = str
 
@@ -325,6 +327,8 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
             gymnasium.logger.warn("render() called without a render_mode; pass render_mode=...")
             return None
         if self._renderer is None:
+            from multiseek.render import FrameRenderer  # matplotlib, only when rendering
+
             self._renderer = FrameRenderer()
         sim = self._sim
         c = self.config
@@ -340,6 +344,8 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
         if self.render_mode == "rgb_array":
             return frame
         if self._viewer is None:
+            from multiseek.render import HumanViewer
+
             self._viewer = HumanViewer()
         self._viewer.show(frame)
         return None

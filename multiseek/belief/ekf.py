@@ -36,7 +36,6 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from filterpy.kalman import ExtendedKalmanFilter
 from numpy.typing import NDArray
 
 from multiseek.belief import grid
@@ -198,6 +197,9 @@ class BearingEKF:
         self.sigma = float(c.bearing_sigma)
         self.vmax = float(c.prior_velocity)
         self.q_diag = np.array([c.position_noise**2] * 2 + [c.velocity_noise**2] * 2, dtype=float)
+        # imported here: filterpy pulls in scipy.stats (~0.7 s), which `import multiseek` skips
+        from filterpy.kalman import ExtendedKalmanFilter
+
         self.kf = ExtendedKalmanFilter(dim_x=4, dim_z=1)
         self.initialized = False
         self.resets = 0
