@@ -87,6 +87,19 @@ def test_observation_from_view_matches_env(mode: str) -> None:
         obs, *_ = env.step({a: 3 for a in env.agents})
 
 
+def _acts_in_both_modes(name: str) -> None:
+    """Controller ``name`` acts validly in envs of both observation and action modes."""
+    for obs_mode, action_mode in (("paper", "discrete"), ("rich", "continuous")):
+        cfg = ScenarioConfig(obs_mode=obs_mode, action_mode=action_mode, **SMALL)
+        ctrl = make(name, cfg)
+        env = SeekerEnv(config=cfg)
+        obs, _ = env.reset(seed=0)
+        for _ in range(5):
+            action = ctrl(obs, env.belief_view())
+            assert env.action_space.contains(action)
+            obs, *_ = env.step(action)
+
+
 @pytest.mark.parametrize("algo", learned.ALGOS)
 def test_shipped_model_loads_and_adapts(algo: str) -> None:
     path = learned.MODELS_DIR / f"{algo}.zip"
@@ -99,16 +112,7 @@ def test_shipped_model_loads_and_adapts(algo: str) -> None:
         model.observation_space.shape
         == seeker_observation_space(ScenarioConfig(**meta["config"])).shape
     )
-    # run in envs of both observation and action modes
-    for obs_mode, action_mode in (("paper", "discrete"), ("rich", "continuous")):
-        cfg = ScenarioConfig(obs_mode=obs_mode, action_mode=action_mode, **SMALL)
-        ctrl = make(algo, cfg)
-        env = SeekerEnv(config=cfg)
-        obs, _ = env.reset(seed=0)
-        for _ in range(5):
-            action = ctrl(obs, env.belief_view())
-            assert env.action_space.contains(action)
-            obs, *_ = env.step(action)
+    _acts_in_both_modes(algo)
 
 
 def test_missing_and_corrupt_model_files(tmp_path: Path) -> None:
@@ -177,12 +181,4 @@ def test_shipped_rllib_seeker_acts_without_ray() -> None:
     assert payload["module_id"] == "seeker"
     target = rllib_seeker.DEFAULT_PATH.with_name("rllib_target.pt")
     assert rllib_seeker.load_policy(target)["module_id"] == "target"
-    for obs_mode, action_mode in (("paper", "discrete"), ("rich", "continuous")):
-        cfg = ScenarioConfig(obs_mode=obs_mode, action_mode=action_mode, **SMALL)
-        ctrl = make("rllib", cfg)
-        env = SeekerEnv(config=cfg)
-        obs, _ = env.reset(seed=0)
-        for _ in range(5):
-            action = ctrl(obs, env.belief_view())
-            assert env.action_space.contains(action)
-            obs, *_ = env.step(action)
+    _acts_in_both_modes("rllib")

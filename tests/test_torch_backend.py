@@ -37,6 +37,16 @@ def _seekers(rng: np.random.Generator, b: int, s: int) -> np.ndarray:
     return out
 
 
+def _torch_log_likelihood(sensor, z: np.ndarray, seekers: np.ndarray, particles: np.ndarray):
+    """The sensor's torch likelihood on the numpy inputs of its numpy twin."""
+    return sensor.log_likelihood_torch(
+        torch.as_tensor(z),
+        torch.as_tensor(seekers),
+        torch.as_tensor(particles[..., 0]),
+        torch.as_tensor(particles[..., 1]),
+    )
+
+
 # ------------------------------------------------------------------ config
 @pytest.mark.parametrize(
     ("changes", "field"),
@@ -69,12 +79,7 @@ def test_bearing_likelihood_matches_numpy(n_seekers: int) -> None:
     z = rng.uniform(0, 2 * np.pi, size=(b, n_seekers, t))
     sensor = BearingSensor(math.radians(5.0))
     expected = sensor.log_likelihood(z, seekers, particles)
-    got = sensor.log_likelihood_torch(
-        torch.as_tensor(z),
-        torch.as_tensor(seekers),
-        torch.as_tensor(particles[..., 0]),
-        torch.as_tensor(particles[..., 1]),
-    )
+    got = _torch_log_likelihood(sensor, z, seekers, particles)
     assert got.dtype == torch.float32 and got.shape == (b, t, n)
     np.testing.assert_allclose(got.numpy(), expected, rtol=1e-4, atol=1e-2)
 
@@ -87,12 +92,7 @@ def test_fov_likelihood_matches_numpy() -> None:
     z = rng.integers(0, 2, size=(b, s, t)).astype(np.float64)
     sensor = FovSensor(math.radians(120.0), 0.1)
     expected = sensor.log_likelihood(z, seekers, particles)
-    got = sensor.log_likelihood_torch(
-        torch.as_tensor(z),
-        torch.as_tensor(seekers),
-        torch.as_tensor(particles[..., 0]),
-        torch.as_tensor(particles[..., 1]),
-    )
+    got = _torch_log_likelihood(sensor, z, seekers, particles)
     # a particle within float32 rounding of a cone edge may fall on the other side
     agree = np.isclose(got.numpy(), expected, atol=1e-6)
     assert agree.mean() > 0.999

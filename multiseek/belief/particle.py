@@ -367,13 +367,15 @@ class ParticleBelief:
         return out["mass"]
 
     # -------------------------------------------------------------- summaries
+    def _equal_weight_shortcuts(self) -> bool:
+        """True where every filter has equal weights and the equal-weight shortcuts apply
+        (with an ESS threshold the weights are always used, so that a filter's result does not
+        depend on whether the others of the batch resampled)."""
+        return self.uniform_weights and self.config.resample_ess >= 1.0
+
     def _w(self) -> NDArray[np.float64] | None:
-        """The weights, or None where every filter has equal weights and the equal-weight
-        shortcuts apply (with an ESS threshold the weights are always used, so that a filter's
-        result does not depend on whether the others of the batch resampled)."""
-        if self.uniform_weights and self.config.resample_ess >= 1.0:
-            return None
-        return self.weights
+        """The weights, or None where the equal-weight shortcuts apply."""
+        return None if self._equal_weight_shortcuts() else self.weights
 
     def estimate(self) -> NDArray[np.float64]:
         """Weighted mean ``(B, T, 4)`` of ``[n, e, vn, ve]``: the controller's ``theta_hat``."""

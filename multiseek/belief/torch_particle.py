@@ -69,6 +69,15 @@ def indices_from_below(below: torch.Tensor) -> torch.Tensor:
     return torch.cumsum(marks[..., :n], dim=-1)
 
 
+def cumulative(weights: torch.Tensor) -> torch.Tensor:
+    """``resampling.cumulative`` in torch: normalised cumulative weights ``(..., N)`` float64
+    (last entry exactly 1) of weights that need not sum to 1."""
+    cum = torch.cumsum(weights, dim=-1, dtype=torch.float64)
+    cum /= cum[..., -1:].clone()
+    cum[..., -1] = 1.0
+    return cum
+
+
 def resample_indices(resampler: str, cum: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
     """Indices ``(..., N)`` of ``resampler`` (stratified, systematic, multinomial) for the
     normalised cumulative weights ``cum (..., N)`` and uniforms ``u`` (``(..., 1)`` for
@@ -270,9 +279,7 @@ class TorchParticleBelief(ParticleBelief):
         gate = sensor.gate_log_likelihood * sc.shape[1]
         peak = ll.amax(dim=-1)
         bad = ~torch.isfinite(peak) | (peak < gate)
-        if self._tweights is not None and not (
-            self.uniform_weights and self.config.resample_ess >= 1.0
-        ):
+        if self._tweights is not None and not self._equal_weight_shortcuts():
             ll = ll + torch.log(self._tweights[lo:hi]).to(ll.dtype)
             peak = ll.amax(dim=-1)
             bad |= ~torch.isfinite(peak)
@@ -293,13 +300,6 @@ class TorchParticleBelief(ParticleBelief):
             peak = ll.amax(dim=-1)
         ll = ll - peak[..., None]
         return ll.clamp_(min=float(_LOG_FLOOR[np.float32]))
-
-    def _cumulative_span(self, rel: torch.Tensor) -> torch.Tensor:
-        """Normalised cumulative weights ``(c, T, N)`` float64 from relative log-weights."""
-        cum = torch.cumsum(torch.exp(rel), dim=-1, dtype=torch.float64)
-        cum /= cum[..., -1:].clone()
-        cum[..., -1] = 1.0
-        return cum
 
     def _indices_span(self, lo: int, hi: int, cum: torch.Tensor) -> torch.Tensor:
         """Resampling indices ``(c, T, N)`` for the normalised cumulative weights."""
@@ -389,10 +389,7 @@ class TorchParticleBelief(ParticleBelief):
         threshold = self.config.resample_ess
 
         def span(lo: int, hi: int) -> None:
-            cum = torch.cumsum(w[lo:hi], dim=-1)
-            cum /= cum[..., -1:].clone()
-            cum[..., -1] = 1.0
-            self._take_span(lo, hi, self._indices_span(lo, hi, cum))
+            self._take_span(lo, hi, self._indices_span(lo, hi, cumulative(w[lo:hi])))
 
         _run(span, self._spans_for(rngs))
         if threshold >= 1.0:
@@ -400,8 +397,7 @@ class TorchParticleBelief(ParticleBelief):
             self._set_uniform()
         else:
             low = 1.0 / (w * w).sum(dim=-1) < threshold * n  # (B, T)
-            self._t = torch.where(low[None, ..., None], self._tspare, self._t)
-            self._tspare = torch.empty_like(self._t)
+            self._t = torch.where(low[None, ..., None], self._tspare, self._t)  # a new tensor
             self._tweights = torch.where(low[..., None], torch.full_like(w, 1.0 / n), w)
             self.uniform_weights = bool(low.all())
             if self.uniform_weights:
@@ -437,7 +433,8 @@ class TorchParticleBelief(ParticleBelief):
         def chunk(lo: int, hi: int) -> None:
             self._predict_span(lo, hi, dt)
             rel = self._log_weights_span(lo, hi, rngs[lo:hi], zt, st, sensor)
-            self._take_span(lo, hi, self._indices_span(lo, hi, self._cumulative_span(rel)))
+            # relative log-weights straight to the cumulative: no normalised weights needed
+            self._take_span(lo, hi, self._indices_span(lo, hi, cumulative(torch.exp(rel))))
             self._summaries_span(lo, hi, st, radius, out)
 
         _run(chunk, spans)
