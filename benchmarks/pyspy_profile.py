@@ -46,6 +46,15 @@ for _ in range(200):
 }
 
 
+def _frame_name(frame: str) -> str:
+    """``func (dir/file.py:line)`` or ``symbol (lib.so)`` as ``func (file.py)``."""
+    func, sep, where = frame.rpartition(" (")
+    if not sep:
+        return frame
+    where = where.removesuffix(")").split(":")[0].rsplit("/", 1)[-1]
+    return f"{func} ({where})"
+
+
 def summarise(raw: Path, top: int = 25) -> None:
     """Print the functions with the largest own and inclusive shares of the samples."""
     own: collections.Counter[str] = collections.Counter()
@@ -56,8 +65,7 @@ def summarise(raw: Path, top: int = 25) -> None:
         if not stack:
             continue
         n = int(count)
-        frames = [f.split(" (")[0] + " (" + f.split(" (")[-1].split(":")[0].rsplit("/", 1)[-1] + ")"
-                  if " (" in f else f for f in stack.split(";")]
+        frames = [_frame_name(f) for f in stack.split(";")]
         total += n
         own[frames[-1]] += n
         for name in set(frames):
