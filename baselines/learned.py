@@ -560,12 +560,9 @@ def _make_callback(
         def evaluate(self) -> None:
             start = time.time()
             result = evaluate_policy(model_policy(self.model), eval_config, eval_episodes)
-            self.eval_s += time.time() - start
-            result.update(
-                timesteps=int(self.num_timesteps),
-                wall_s=time.time() - t0,
-                eval_s=self.eval_s,
-            )
+            now = time.time()
+            self.eval_s += now - start
+            result.update(timesteps=int(self.num_timesteps), wall_s=now - t0, eval_s=self.eval_s)
             history.append(result)
             if history_path is not None:
                 _write_history(history_path, eval_config, history)

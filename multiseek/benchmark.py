@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from multiseek.belief import particle
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
 from multiseek.rng import spawn
@@ -67,13 +68,6 @@ def pf_update_us(config: ScenarioConfig, repeats: int = 500, seed: int = 0) -> f
         belief.resample(rngs)
         times.append(time.perf_counter() - t0)
     return float(np.median(times) * 1e6)
-
-
-def threads() -> int:
-    """Threads the batched core may use (``MULTISEEK_THREADS``, default min(cores, 8))."""
-    from multiseek.belief import particle
-
-    return particle._threads
 
 
 def machine() -> str:
@@ -168,7 +162,7 @@ def run(
         "pf_update_us": pf_update_us(config),
         "backend": config.backend,
         "device": config.device,
-        "threads": threads(),
+        "threads": particle.get_num_threads(),
         "repeats": repeats,
         "load_average": round(os.getloadavg()[0], 2),
         "machine": machine(),

@@ -51,6 +51,12 @@ _LOG_FLOOR: dict[type, np.floating] = {
 }
 
 
+def get_num_threads() -> int:
+    """Threads for the chunks of a large batch (``MULTISEEK_THREADS``, default
+    ``min(cores, 8)``; ``set_num_threads`` changes it)."""
+    return _threads
+
+
 def set_num_threads(count: int) -> None:
     """Threads for the chunks of a large batch (1: everything on the calling thread). The
     results do not depend on it."""

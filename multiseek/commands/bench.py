@@ -6,7 +6,7 @@ import argparse
 
 from multiseek import benchmark
 from multiseek.commands.common import positive_int, print_table, writable_path, write_json
-from multiseek.config import ScenarioConfig
+from multiseek.config import BACKENDS, ScenarioConfig
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -17,7 +17,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--peer", action="store_true", help="also time the pyfebol loop (if installed)")
     p.add_argument(
         "--backend",
-        choices=("numpy", "torch"),
+        choices=BACKENDS,
         default="numpy",
         help="array backend of the particle filter (ScenarioConfig.backend)",
     )
