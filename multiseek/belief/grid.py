@@ -80,11 +80,17 @@ def entropy(
         lead = positions.shape[:-2]
         idx, rows = _row_bins(positions, area, bins)
         counts = np.bincount(idx, minlength=rows * bins * bins)
-        clogc = np.add.reduce(np.take(_count_log_count(n), counts).reshape(rows, -1), axis=1)
-        clogc *= -1.0 / n
-        clogc += math.log(n)
-        return clogc.reshape(lead)
+        return entropy_of_counts(counts.reshape(rows, -1), n).reshape(lead)
     return entropy_of_mass(bin_mass(positions, weights, area, bins))
+
+
+def entropy_of_counts(counts: NDArray[np.int64], n: int) -> NDArray[np.float64]:
+    """Entropy (nats) of ``n`` equal-weight particles from their bin counts ``(rows, bins^2)``:
+    ``log n - sum c log c / n`` per row, ``c log c`` read from a table."""
+    clogc = np.add.reduce(np.take(_count_log_count(n), counts), axis=1)
+    clogc *= -1.0 / n
+    clogc += math.log(n)
+    return clogc
 
 
 def belief_image(

@@ -27,7 +27,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from numpy.typing import NDArray
 
-from multiseek.belief import grid
+from multiseek.belief import grid, kernels
 from multiseek.belief.resampling import (
     CUMULATIVE_COUNTS,
     RESAMPLERS,
@@ -69,6 +69,11 @@ def set_num_threads(count: int) -> None:
         _pool = None
 
 
+def _kernel(name: str) -> Callable[..., None] | None:
+    """The compiled kernel ``name`` (``belief.kernels``), or None to run the numpy passes."""
+    return kernels.get()[name] if kernels.enabled() else None
+
+
 def _run(fn: Callable[[int, int], None], spans: list[tuple[int, int]]) -> None:
     """``fn(lo, hi)`` for every chunk of environments, on the pool when there are several."""
     global _pool
@@ -108,6 +113,7 @@ class ParticleBelief:
         self._velocity_sigma32: NDArray[np.float32] | np.float32 = (
             DTYPE(sigma32[0]) if np.all(sigma32 == sigma32[0]) else sigma32
         )
+        self._velocity_sigma_row = np.ascontiguousarray(sigma32)  # (N,), for the kernels
         self._cached: dict[str, NDArray] = {}
         per_env = max(t * n, 1)
         # chunks of at least CHUNK_PARTICLES particles, and no more chunks than threads: each
@@ -167,7 +173,22 @@ class ParticleBelief:
     def _predict_chunk(self, lo: int, hi: int, rngs: Generators, dt: float) -> None:
         c = self.config
         p = self.state[:, lo:hi]
-        noise = standard_normal_f32(rngs, (4, *p.shape[2:])).transpose(1, 0, 2, 3)
+        noise = standard_normal_f32(rngs, (4, *p.shape[2:]))  # (hi - lo, 4, T, N)
+        predict = _kernel("predict")
+        if predict is not None:
+            predict(
+                self.state,
+                noise,
+                lo,
+                hi,
+                DTYPE(dt),
+                DTYPE(c.position_noise),
+                self._velocity_sigma_row,
+                DTYPE(c.prior_velocity),
+                DTYPE(c.area_size),
+            )
+            return
+        noise = noise.transpose(1, 0, 2, 3)
         pos, vel = p[:2], p[2:]
         if dt == 1.0:
             pos += vel  # vel * 1 is vel exactly
@@ -357,12 +378,18 @@ class ParticleBelief:
             "mass": np.empty((b, seekers.shape[1], t)),
         }
 
+        resample = _kernel("resample") if self._counts is not None else None
+        seekers32 = np.ascontiguousarray(seekers[..., :2], dtype=DTYPE)
+
         def chunk(lo: int, hi: int) -> None:
             r = rngs[lo:hi]
             self._predict_chunk(lo, hi, r, dt)
             self._update_chunk(lo, hi, r, z, seekers, sensor)
-            self._resample_chunk(lo, hi, r)  # into _spare
-            _summaries_of(self._spare, lo, hi, self.config, seekers, radius, out)
+            if resample is None:
+                self._resample_chunk(lo, hi, r)  # into _spare
+                _summaries_of(self._spare, lo, hi, self.config, seekers, radius, out)
+            else:
+                self._resample_summaries_compiled(resample, lo, hi, r, seekers32, radius, out)
 
         _run(chunk, spans)
         self.state, self._spare = self._spare, self.state
@@ -371,6 +398,44 @@ class ParticleBelief:
         self._cached["entropy"] = out["entropy"]
         self._cached["mean"] = out["mean"]
         return out["mass"]
+
+    def _resample_summaries_compiled(
+        self,
+        resample: Callable[..., None],
+        lo: int,
+        hi: int,
+        rngs: Generators,
+        seekers32: NDArray[np.float32],
+        radius: float,
+        out: dict[str, NDArray],
+    ) -> None:
+        """``_resample_chunk`` then ``_summaries_of`` by the compiled kernel (the same numbers):
+        the resampled particles, their bin counts and the counts near each seeker come from
+        the kernel, the entropy's table sum and the mean from numpy."""
+        assert self._counts is not None
+        c = self.config
+        t, n, bins = c.n_targets, c.n_particles, c.entropy_bins
+        u = uniform(rngs, (t, self._counts[1] or n))
+        counts = np.empty(((hi - lo) * t, bins * bins), dtype=np.int64)
+        near = np.empty((hi - lo, seekers32.shape[1], t), dtype=np.int64)
+        resample(
+            self.state,
+            self._spare,
+            self._weights,
+            u,
+            lo,
+            hi,
+            c.resampler == "stratified",
+            seekers32,
+            DTYPE(radius * radius),
+            bins,
+            DTYPE(bins / c.area_size),
+            counts,
+            near,
+        )
+        out["entropy"][lo:hi] = grid.entropy_of_counts(counts, n).reshape(hi - lo, t)
+        out["mean"][lo:hi] = _uniform_mean(self._spare[:, lo:hi]).transpose(1, 2, 0)
+        out["mass"][lo:hi] = np.true_divide(near, n)
 
     # -------------------------------------------------------------- summaries
     def _equal_weight_shortcuts(self) -> bool:

@@ -1,0 +1,113 @@
+"""The compiled (numba) kernels give the numpy passes' numbers bit for bit: whole episodes with
+the kernels on and off are equal in every state, weight, reading and score."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from multiseek.belief import kernels, particle
+from multiseek.config import ScenarioConfig
+from multiseek.sim import Simulator
+from multiseek.world.dynamics import discrete_velocity
+
+if os.environ.get("CI") == "true":  # CI installs the fast extra: a missing numba is a failure
+    import numba  # noqa: F401
+else:
+    pytest.importorskip("numba")
+
+CONFIGS = [
+    {},
+    {"n_seekers": 2, "n_targets": 2, "target_motion": "flee", "resampler": "systematic"},
+    {"n_particles": 333, "target_motion": "waypoints", "dt": 0.5, "position_noise": 0.7},
+    {"sensor": "fov", "motion_model": "manoeuvre", "prior_velocity": 9.0, "area_size": 120.0},
+    {"resampler": "multinomial", "n_seekers": 3},  # no kernel resampler: numpy resampling
+    {"resample_ess": 0.5},  # the unfused path: the predict kernel only
+]
+
+
+@pytest.fixture
+def kernels_flag():
+    before = kernels.enabled()
+    yield kernels.set_enabled
+    kernels.set_enabled(before)
+
+
+def _episode(config: ScenarioConfig, batch: int, steps: int) -> list[dict[str, np.ndarray]]:
+    sim = Simulator(config, batch)
+    sim.reset([np.random.default_rng(100 + b) for b in range(batch)])
+    actions = np.random.default_rng(7).integers(0, 13, size=(steps, batch, config.n_seekers))
+    out = []
+    for k in range(steps):
+        sim.step(discrete_velocity(actions[k]))
+        out.append(
+            {
+                "particles": sim.belief.particles.copy(),
+                "weights": sim.belief.weights.copy(),
+                "estimate": sim.belief.estimate().copy(),
+                "entropy": sim.entropy.copy(),
+                "collision": sim.collision.copy(),
+                "reward": sim.seeker_reward.copy(),
+                "target_reward": sim.target_reward.copy(),
+                "z": sim.measurements.copy(),
+                "flags": sim.belief.reset_flags.copy(),
+            }
+        )
+    return out
+
+
+@pytest.mark.parametrize("kwargs", CONFIGS)
+@pytest.mark.parametrize("batch", [1, 6])
+def test_kernels_equal_numpy_passes_bit_for_bit(kwargs: dict, batch: int, kernels_flag) -> None:
+    config = ScenarioConfig(max_steps=40, **kwargs)
+    kernels_flag(False)
+    reference = _episode(config, batch, 25)
+    kernels_flag(True)
+    assert kernels.enabled()
+    compiled = _episode(config, batch, 25)
+    for step, (a, b) in enumerate(zip(reference, compiled, strict=True)):
+        for key in a:
+            np.testing.assert_array_equal(a[key], b[key], err_msg=f"{key} at step {step}")
+
+
+def test_kernels_on_threads_equal_one_thread(kernels_flag, monkeypatch) -> None:
+    """Chunks of a few environments on the pool give what one thread gives."""
+    kernels_flag(True)
+    monkeypatch.setattr(particle, "CHUNK_PARTICLES", 2 * 2000)
+    config = ScenarioConfig(max_steps=40)
+    try:
+        particle.set_num_threads(1)
+        one = _episode(config, 9, 15)
+        particle.set_num_threads(3)
+        three = _episode(config, 9, 15)
+    finally:
+        particle.set_num_threads(2)
+    for a, b in zip(one, three, strict=True):
+        for key in a:
+            np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
+def test_walls_reflect_in_the_kernel_as_in_numpy(kernels_flag) -> None:
+    """Particles driven through the walls are reflected exactly as the numpy pass does."""
+    config = ScenarioConfig(area_size=50.0, prior_velocity=20.0, n_particles=500)
+    rngs = [np.random.default_rng(1), np.random.default_rng(2)]
+    beliefs = []
+    for flag in (False, True):
+        kernels_flag(flag)
+        belief = particle.ParticleBelief(config, 2)
+        belief.initialize([np.random.default_rng(5), np.random.default_rng(6)])
+        for _ in range(5):
+            belief.predict([np.random.Generator(r.bit_generator.jumped()) for r in rngs], 1.0)
+        beliefs.append(belief)
+    moved = beliefs[0].state
+    assert np.all((moved[:2] >= 0) & (moved[:2] <= 50.0))
+    np.testing.assert_array_equal(beliefs[0].state, beliefs[1].state)
+
+
+def test_describe_and_switch(kernels_flag) -> None:
+    kernels_flag(False)
+    assert not kernels.enabled() and kernels.describe().startswith("off")
+    kernels_flag(True)
+    assert kernels.enabled() and kernels.describe().startswith("numba ")
