@@ -42,8 +42,8 @@ def standard_normal(
     return out
 
 
-_U32_SCALE = np.float32(2.0**-32)
-_U32_ANGLE = np.float32(2 * np.pi * 2.0**-32)
+U32_SCALE = np.float32(2.0**-32)
+U32_ANGLE = np.float32(2 * np.pi * 2.0**-32)
 
 
 def standard_normal_f32(rngs: Generators, shape: tuple[int, ...]) -> NDArray[np.float32]:
@@ -58,20 +58,15 @@ def standard_normal_f32(rngs: Generators, shape: tuple[int, ...]) -> NDArray[np.
     b = len(rngs)
     m = math.prod(shape)
     half = (m + 1) // 2
-    if b == 1:
-        raw = rngs[0].bit_generator.random_raw(half).reshape(1, half)
-    else:
-        raw = np.empty((b, half), dtype=np.uint64)
-        for i, rng in enumerate(rngs):
-            raw[i] = rng.bit_generator.random_raw(half)
+    raw = raw_words(rngs, half)
     u = raw.view(np.uint32).astype(np.float32)  # (B, 2 * half)
     radius, angle = u[:, :half], u[:, half:]
     radius += np.float32(0.5)
-    radius *= _U32_SCALE
+    radius *= U32_SCALE
     np.log(radius, out=radius)
     radius *= np.float32(-2.0)
     np.sqrt(radius, out=radius)
-    angle *= _U32_ANGLE
+    angle *= U32_ANGLE
     out = np.empty((b, 2 * half), dtype=np.float32)
     np.cos(angle, out=out[:, :half])
     np.sin(angle, out=out[:, half:])
@@ -79,6 +74,17 @@ def standard_normal_f32(rngs: Generators, shape: tuple[int, ...]) -> NDArray[np.
     if 2 * half != m:
         out = out[:, :m]
     return out.reshape(b, *shape)
+
+
+def raw_words(rngs: Generators, count: int) -> NDArray[np.uint64]:
+    """``count`` raw 64-bit words of each generator's bit generator: ``(B, count)`` uint64
+    (the input of ``standard_normal_f32``, which uses ``ceil(m / 2)`` words for ``m`` draws)."""
+    if len(rngs) == 1:
+        return rngs[0].bit_generator.random_raw(count).reshape(1, count)
+    raw = np.empty((len(rngs), count), dtype=np.uint64)
+    for i, rng in enumerate(rngs):
+        raw[i] = rng.bit_generator.random_raw(count)
+    return raw
 
 
 def uniform(rngs: Generators, shape: tuple[int, ...]) -> NDArray[np.float64]:

@@ -111,3 +111,53 @@ def test_describe_and_switch(kernels_flag) -> None:
     assert not kernels.enabled() and kernels.describe().startswith("off")
     kernels_flag(True)
     assert kernels.enabled() and kernels.describe().startswith("numba ")
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_pairwise_sum_is_numpys_add_reduce(dtype) -> None:
+    """The kernels' sums follow numpy's pairwise order, so totals, means and entropies agree
+    to the bit (float32 input summed in float64, as ``dtype=np.float64`` reduces do)."""
+    compiled = kernels.get()["pairwise"]
+    rng = np.random.default_rng(0)
+    stack = np.empty(64)
+    for n in [*range(0, 300), 777, 2000, 2500, 4096, 8191, 8192, 8193, 20000]:
+        a = (rng.random(n) * rng.choice([1e-8, 1.0, 1e8])).astype(dtype)
+        expected = np.add.reduce(a, dtype=np.float64)
+        got = compiled(a, kernels.pairwise_program(n), stack)
+        assert got == expected, (n, got, expected)
+
+
+def test_kernel_draws_are_numpys_draws() -> None:
+    """Words and doubles drawn through the bit generators' C interface are ``random_raw``'s and
+    ``Generator.random``'s, and the generators move on as numpy's calls move them."""
+    draw = kernels.get()["draw"]
+    mine = [np.random.default_rng(s) for s in (1, 2, 3)]
+    ref = [np.random.default_rng(s) for s in (1, 2, 3)]
+    calls = kernels.bit_generator_calls(mine)
+    assert calls is not None
+    words = np.empty((3, 100), dtype=np.uint64)
+    draw(calls[0], calls[2], words)
+    np.testing.assert_array_equal(words, [r.bit_generator.random_raw(100) for r in ref])
+    doubles = np.empty((3, 50))
+    draw(calls[1], calls[2], doubles)
+    np.testing.assert_array_equal(doubles, [r.random(50) for r in ref])
+    np.testing.assert_array_equal([r.random() for r in mine], [r.random() for r in ref])
+
+
+def test_mixed_bit_generators_fall_back_to_numpys_draws(kernels_flag) -> None:
+    """Generators of different kinds have no common C call: numpy draws, results unchanged."""
+    mixed = [np.random.Generator(np.random.MT19937(1)), np.random.default_rng(2)]
+    assert kernels.bit_generator_calls(mixed) is None
+    config = ScenarioConfig(n_particles=300)
+    states = []
+    for flag in (False, True):
+        kernels_flag(flag)
+        belief = particle.ParticleBelief(config, 2)
+        rngs = [np.random.Generator(np.random.MT19937(1)), np.random.default_rng(2)]
+        belief.initialize(rngs)
+        seekers = np.array([[[100.0, 100.0, 0.0]], [[50.0, 60.0, 1.0]]])
+        z = np.array([[[0.5]], [[2.0]]])
+        for _ in range(3):
+            belief.advance(rngs, 1.0, z, seekers, Simulator(config).sensor, 20.0)
+        states.append(belief.state.copy())
+    np.testing.assert_array_equal(states[0], states[1])

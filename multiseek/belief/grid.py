@@ -57,10 +57,12 @@ def bin_mass(
 
 
 @functools.lru_cache(maxsize=8)
-def _count_log_count(n: int) -> NDArray[np.float64]:
+def count_log_count(n: int) -> NDArray[np.float64]:
+    """The table ``c log c`` for counts ``c = 0 .. n`` (0 for 0), read-only."""
     c = np.arange(n + 1, dtype=np.float64)
     out = np.zeros(n + 1)
     out[1:] = c[1:] * np.log(c[1:])
+    out.flags.writeable = False
     return out
 
 
@@ -87,7 +89,7 @@ def entropy(
 def entropy_of_counts(counts: NDArray[np.int64], n: int) -> NDArray[np.float64]:
     """Entropy (nats) of ``n`` equal-weight particles from their bin counts ``(rows, bins^2)``:
     ``log n - sum c log c / n`` per row, ``c log c`` read from a table."""
-    clogc = np.add.reduce(np.take(_count_log_count(n), counts), axis=1)
+    clogc = np.add.reduce(np.take(count_log_count(n), counts), axis=1)
     clogc *= -1.0 / n
     clogc += math.log(n)
     return clogc

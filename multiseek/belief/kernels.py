@@ -20,7 +20,9 @@ the chunks of a batch run on ``particle``'s thread pool. ``MULTISEEK_KERNELS=0``
 
 from __future__ import annotations
 
+import ctypes
 import os
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -59,11 +61,43 @@ def describe() -> str:
 
 
 def get() -> dict[str, Any]:
-    """The compiled kernels by name (``predict``, ``resample``); numba must be available."""
+    """The compiled kernels by name; numba must be available."""
     kernels = _load()
     if kernels is None:
         raise RuntimeError(f"numba kernels unavailable: {_import_error}")
     return kernels
+
+
+_WORD = ctypes.CFUNCTYPE(ctypes.c_uint64, ctypes.c_uint64)
+_DOUBLE = ctypes.CFUNCTYPE(ctypes.c_double, ctypes.c_uint64)
+_calls: dict[tuple[int, int], tuple[Any, Any]] = {}
+
+
+def bit_generator_calls(
+    rngs: Sequence[np.random.Generator],
+) -> tuple[Any, Any, NDArray[np.uint64]] | None:
+    """``(next_uint64, next_double, states)`` of the generators' bit generators (numpy's C
+    interface, ``BitGenerator.ctypes``) for ``_draw``: the words of ``random_raw`` and the
+    doubles of ``Generator.random``, drawn in the kernels. None when the generators are not all
+    of one kind (the caller then draws through numpy)."""
+    first = None
+    states = np.empty(len(rngs), dtype=np.uint64)
+    for i, rng in enumerate(rngs):
+        iface = rng.bit_generator.ctypes
+        key = (
+            ctypes.cast(iface.next_uint64, ctypes.c_void_p).value or 0,
+            ctypes.cast(iface.next_double, ctypes.c_void_p).value or 0,
+        )
+        if first is None:
+            first = key
+        elif key != first:
+            return None
+        states[i] = iface.state_address
+    if first is None:
+        return None
+    if first not in _calls:
+        _calls[first] = (_WORD(first[0]), _DOUBLE(first[1]))
+    return (*_calls[first], states)
 
 
 def _load() -> dict[str, Any] | None:
@@ -76,19 +110,158 @@ def _load() -> dict[str, Any] | None:
         _import_error = f"{type(exc).__name__}: {exc}"
         return None
     jit = numba.njit(nogil=True, cache=True, fastmath=False, error_model="numpy")
-    _compiled = {"predict": jit(_predict), "resample": jit(_resample)}
+    # the kernels call these by their global names: make those names the compiled functions
+    for name in ("_block_sum", "_pairwise"):
+        globals()[name] = jit(globals()[name])
+    pairwise = globals()["_pairwise"]
+    _compiled = {
+        "pairwise": pairwise,
+        "predict": jit(_predict),
+        "draw": jit(_draw),
+        "box_muller_inputs": jit(_box_muller_inputs),
+        "draw_box_muller_inputs": jit(_draw_box_muller_inputs),
+        "relative_log_weights": jit(_relative_log_weights),
+        "resample": jit(_resample),
+    }
     return _compiled
 
 
 # ----------------------------------------------------------------------------- kernels
-# Plain Python over arrays, compiled by numba in nopython mode (callable uncompiled too, which
-# the tests use on tiny inputs to check the compiled ones). Every float32 operation below is the
-# float32 operation of the numpy pass it replaces, in the same order.
+# Plain Python over arrays, compiled by numba in nopython mode. Every floating-point operation
+# below is the operation of the numpy pass it replaces, in the same order and precision.
+
+
+def pairwise_program(n: int) -> NDArray[np.int64]:
+    """The order of numpy's pairwise summation of ``n`` numbers as a postfix program for
+    ``_pairwise``: rows ``(lo, length)`` push the sum of a block of at most 128 numbers, rows
+    ``(-1, 0)`` replace the top two sums by their sum (runs over 128 split in halves rounded
+    down to a multiple of 8, as numpy's ``pairwise_sum`` recurses)."""
+    rows: list[tuple[int, int]] = []
+
+    def visit(lo: int, length: int) -> None:
+        if length <= 128:
+            rows.append((lo, length))
+            return
+        half = length // 2
+        half -= half % 8
+        visit(lo, half)
+        visit(lo + half, length - half)
+        rows.append((-1, 0))
+
+    visit(0, n)
+    return np.array(rows, dtype=np.int64).reshape(-1, 2)
+
+
+def _block_sum(a: NDArray[np.floating], lo: int, n: int) -> float:
+    """numpy's pairwise sum of ``a[lo:lo + n]`` in float64 (float32 input is cast first, as
+    ``np.add.reduce(..., dtype=np.float64)`` does) for ``n <= 128``: sequential under 8, else 8
+    accumulators combined as ``((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))``."""
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += np.float64(a[lo + i])
+        return res
+    r0, r1 = np.float64(a[lo]), np.float64(a[lo + 1])
+    r2, r3 = np.float64(a[lo + 2]), np.float64(a[lo + 3])
+    r4, r5 = np.float64(a[lo + 4]), np.float64(a[lo + 5])
+    r6, r7 = np.float64(a[lo + 6]), np.float64(a[lo + 7])
+    i = 8
+    whole = n - n % 8
+    while i < whole:
+        r0 += np.float64(a[lo + i])
+        r1 += np.float64(a[lo + i + 1])
+        r2 += np.float64(a[lo + i + 2])
+        r3 += np.float64(a[lo + i + 3])
+        r4 += np.float64(a[lo + i + 4])
+        r5 += np.float64(a[lo + i + 5])
+        r6 += np.float64(a[lo + i + 6])
+        r7 += np.float64(a[lo + i + 7])
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += np.float64(a[lo + i])
+        i += 1
+    return res
+
+
+def _pairwise(
+    a: NDArray[np.float64], program: NDArray[np.int64], stack: NDArray[np.float64]
+) -> float:
+    """``np.add.reduce(a[:n], dtype=np.float64)`` bit for bit, for ``program =
+    pairwise_program(n)``;
+    ``stack``: scratch of at least 64 entries."""
+    top = 0
+    for r in range(program.shape[0]):
+        lo = program[r, 0]
+        if lo >= 0:
+            stack[top] = _block_sum(a, lo, program[r, 1])
+            top += 1
+        else:
+            top -= 1
+            stack[top - 1] = stack[top - 1] + stack[top]
+    return stack[0]
+
+
+def _draw(next_value: Any, states: NDArray[np.uint64], out: NDArray[Any]) -> None:
+    """``out[b, :] = next_value(states[b])`` in order: row ``b`` from bit generator ``b``
+    (``bit_generator_calls``), as ``random_raw`` (words) or ``Generator.random`` (doubles)
+    fill it. The generators must not be used by another thread meanwhile."""
+    for b in range(out.shape[0]):
+        state = states[b]
+        for i in range(out.shape[1]):
+            out[b, i] = next_value(state)
+
+
+def _box_muller_inputs(
+    words: NDArray[np.uint32],
+    radius: NDArray[np.float32],
+    angle: NDArray[np.float32],
+    radius_scale: np.float32,
+    angle_scale: np.float32,
+) -> None:
+    """``rng.standard_normal_f32``'s uniforms: from the 32-bit words ``(c, 2 half)`` of the raw
+    draws, ``radius = (k + 1/2) 2^-32`` from the first half and ``angle = 2 pi k 2^-32`` from
+    the second, ``(c, half)`` each, float32."""
+    half = radius.shape[1]
+    offset = np.float32(0.5)
+    for b in range(words.shape[0]):
+        for i in range(half):
+            radius[b, i] = (np.float32(words[b, i]) + offset) * radius_scale
+            angle[b, i] = np.float32(words[b, half + i]) * angle_scale
+
+
+def _draw_box_muller_inputs(
+    next_uint64: Any,
+    states: NDArray[np.uint64],
+    radius: NDArray[np.float32],
+    angle: NDArray[np.float32],
+    radius_scale: np.float32,
+    angle_scale: np.float32,
+) -> None:
+    """``_draw`` of ``half`` words per bit generator, then ``_box_muller_inputs`` on their
+    32-bit halves (little-endian: word ``i`` is 32-bit words ``2i``, low, and ``2i + 1``), in
+    one pass: ``radius``/``angle (c, half)``."""
+    half = radius.shape[1]
+    offset = np.float32(0.5)
+    low_mask = np.uint64(0xFFFFFFFF)
+    shift = np.uint64(32)
+    for b in range(radius.shape[0]):
+        state = states[b]
+        for i in range(half):
+            word = next_uint64(state)
+            for k, part in ((2 * i, word & low_mask), (2 * i + 1, word >> shift)):
+                value = np.float32(np.uint32(part))
+                if k < half:
+                    radius[b, k] = (value + offset) * radius_scale
+                else:
+                    angle[b, k - half] = value * angle_scale
 
 
 def _predict(
     state: NDArray[np.float32],
-    noise: NDArray[np.float32],
+    log_radius: NDArray[np.float32],
+    cosine: NDArray[np.float32],
+    sine: NDArray[np.float32],
     lo: int,
     hi: int,
     dt: np.float32,
@@ -99,40 +272,60 @@ def _predict(
 ) -> None:
     """``ParticleBelief._predict_chunk`` for environments ``lo:hi``: ``pos += vel dt`` then
     ``+= noise position_noise``, ``vel += noise sigma`` clipped to ``[-vmax, vmax]``, positions
-    reflected at the walls ``[0, area]`` (velocity flipped). ``noise (hi - lo, 4, T, N)``."""
+    reflected at the walls ``[0, area]`` (velocity flipped). The noise is
+    ``standard_normal_f32``'s: of an environment's ``(4, T, N)`` draws, the position ones
+    (entry ``f < half = 2 T N``) are ``sqrt(-2 log_radius[f]) cos[f]`` and the velocity ones
+    (entry ``half + f``) ``sqrt(-2 log_radius[f]) sin[f]``, from ``log_radius``, ``cosine``,
+    ``sine`` ``(hi - lo, half)``."""
     twice = np.float32(2.0) * area
     zero = np.float32(0.0)
+    minus_two = np.float32(-2.0)
+    t_count = state.shape[2]
+    n = state.shape[3]
     for b in range(lo, hi):
-        for j in range(state.shape[2]):
+        row = b - lo
+        for j in range(t_count):
             for a in range(2):
-                for i in range(state.shape[3]):
+                base = (a * t_count + j) * n  # the 4 T N draws are even: half = 2 T N
+                for i in range(n):
+                    f = base + i
+                    r = np.sqrt(minus_two * log_radius[row, f])
                     p = state[a, b, j, i]
                     v = state[a + 2, b, j, i]
                     p = p + v * dt
-                    p = p + noise[b - lo, a, j, i] * position_noise
-                    v = v + noise[b - lo, a + 2, j, i] * velocity_sigma[i]
-                    if v > vmax:
-                        v = vmax
-                    if v < -vmax:
-                        v = -vmax
-                    if p < zero:
-                        p = -p
-                        v = -v
-                    elif p > area:
-                        p = twice - p
-                        v = -v
-                    if p > area:
-                        p = area
-                    if p < zero:
-                        p = zero
+                    p = p + (cosine[row, f] * r) * position_noise
+                    v = v + (sine[row, f] * r) * velocity_sigma[i]
+                    v = min(v, vmax)
+                    v = max(v, -vmax)
+                    low = p < zero
+                    high = p > area
+                    p = -p if low else p
+                    p = twice - p if high else p
+                    v = -v if low or high else v
+                    p = min(p, area)
+                    p = max(p, zero)
                     state[a, b, j, i] = p
                     state[a + 2, b, j, i] = v
+
+
+def _relative_log_weights(
+    log_likelihood: NDArray[np.float32], peak: NDArray[np.float32], floor: np.float32
+) -> None:
+    """In place: ``max(ll - peak, floor)`` per row of ``(c, T, N)`` (``peak (c, T)``)."""
+    for b in range(log_likelihood.shape[0]):
+        for j in range(log_likelihood.shape[1]):
+            top = peak[b, j]
+            for i in range(log_likelihood.shape[2]):
+                v = log_likelihood[b, j, i] - top
+                if v < floor:
+                    v = floor
+                log_likelihood[b, j, i] = v
 
 
 def _resample(
     state: NDArray[np.float32],
     spare: NDArray[np.float32],
-    weights: NDArray[np.float64],
+    likelihood: NDArray[np.float32],
     uniforms: NDArray[np.float64],
     lo: int,
     hi: int,
@@ -141,61 +334,89 @@ def _resample(
     radius_sq: np.float32,
     bins: int,
     bin_scale: np.float32,
-    counts: NDArray[np.int64],
-    near: NDArray[np.int64],
+    count_log_count: NDArray[np.float64],
+    log_n: float,
+    sum_particles: NDArray[np.int64],
+    sum_cells: NDArray[np.int64],
+    entropy: NDArray[np.float64],
+    mean: NDArray[np.float64],
+    mass: NDArray[np.float64],
 ) -> None:
-    """Resample environments ``lo:hi`` of ``state`` into ``spare`` by the normalised
-    ``weights (B, T, N)`` (stratified: ``uniforms (hi - lo, T, N)``, one per stratum;
-    systematic: ``(hi - lo, T, 1)``), then count the resampled particles per entropy bin
-    (``counts ((hi - lo) * T, bins * bins)``, zeroed here; bin ``i * bins + k`` from
-    ``int(pos * bin_scale)`` clipped to ``[0, bins - 1]``) and within ``sqrt(radius_sq)`` of each
-    seeker (``near (hi - lo, S, T)``; ``seekers (B, S, 2)`` float32 positions).
+    """Weigh, resample and summarise environments ``lo:hi``.
 
-    The same numbers as ``resampling.cumulative`` (a running float64 sum, divided by its last
-    entry), ``stratified_below``/``systematic_below``, ``indices_from_below`` and ``np.take``."""
+    ``likelihood (hi - lo, T, N)`` float32 are the relative weights (``exp`` of the floored
+    relative log-weights); normalised by their float64 total they are resampled (stratified:
+    ``uniforms (hi - lo, T, N)``, one per stratum; systematic: ``(hi - lo, T, 1)``) from
+    ``state`` into ``spare``. Then, of the resampled (equal-weight) particles: ``entropy (B, T)``
+    of the ``bins x bins`` grid (bin from ``int(pos * bin_scale)`` clipped to ``[0, bins - 1]``,
+    ``log N - sum c log c / N`` with ``c log c`` from ``count_log_count``), ``mean (B, T, 4)``,
+    (sums in numpy's order: ``sum_particles``/``sum_cells`` are ``pairwise_program(N)`` and
+    ``pairwise_program(bins^2)``)
+    and ``mass (B, S, T)`` within ``sqrt(radius_sq)`` of each seeker ``(B, S, 2)``.
+
+    The same numbers as ``_update_chunk``'s total and division, ``resampling.cumulative``,
+    ``stratified_below``/``systematic_below``, ``indices_from_below``, ``np.take``,
+    ``grid.entropy``, ``_uniform_mean`` and ``_mass_within``."""
     n = state.shape[3]
     t_count = state.shape[2]
+    cells = bins * bins
     cum = np.empty(n, dtype=np.float64)
     marks = np.empty(n + 1, dtype=np.int64)
+    counts = np.empty(cells, dtype=np.int64)
+    scratch = np.empty(cells, dtype=np.float64)
+    stack = np.empty(64, dtype=np.float64)
     nf = np.float64(n)
+    inv_n = -1.0 / n
     for b in range(lo, hi):
+        row = b - lo
         for j in range(t_count):
-            total = 0.0
+            weights = likelihood[row, j]
+            total = _pairwise(weights, sum_particles, stack)
+            running = 0.0
             for i in range(n):
-                total += weights[b, j, i]
-                cum[i] = total
+                running += np.float64(weights[i]) / total
+                cum[i] = running
             last = cum[n - 1]
             for i in range(n):
                 cum[i] /= last
-            cum[n - 1] = 1.0
+            # marks[v]: particles whose count of positions below them is v; position k takes
+            # particle #{i: below_i <= k} (indices_from_below), branch-free
             marks[:] = 0
             for i in range(n - 1):
                 scaled = cum[i] * nf
                 if stratified:
-                    k = int(scaled)
-                    if k > n - 1:
-                        k = n - 1
-                    below = k + (1 if uniforms[b - lo, j, k] < scaled - float(k) else 0)
+                    stratum = int(scaled)
+                    if stratum > n - 1:
+                        stratum = n - 1
+                    hit = uniforms[row, j, stratum] < scaled - float(stratum)
+                    below = stratum + (1 if hit else 0)
                 else:
-                    below = int(np.ceil(scaled - uniforms[b - lo, j, 0]))
-                    if below > n:
-                        below = n
-                    if below < 0:
-                        below = 0
+                    below = int(np.ceil(scaled - uniforms[row, j, 0]))
+                    below = min(max(below, 0), n)
                 marks[below] += 1
             marks[n] += 1  # below[-1] == N
-            row = (b - lo) * t_count + j
-            counts[row, :] = 0
+            counts[:] = 0
+            src, dst = state[:, b, j], spare[:, b, j]  # (4, N) views
             taken = 0
             for k in range(n):
-                taken += marks[k]  # position k takes particle #{i: below_i <= k}
-                for c in range(4):
-                    spare[c, b, j, k] = state[c, b, j, taken]
-                cn = int(spare[0, b, j, k] * bin_scale)
-                ce = int(spare[1, b, j, k] * bin_scale)
-                cn = min(max(cn, 0), bins - 1)
-                ce = min(max(ce, 0), bins - 1)
-                counts[row, cn * bins + ce] += 1
+                taken += marks[k]
+                north = src[0, taken]
+                east = src[1, taken]
+                dst[0, k] = north
+                dst[1, k] = east
+                dst[2, k] = src[2, taken]
+                dst[3, k] = src[3, taken]
+                cn = min(max(int(north * bin_scale), 0), bins - 1)
+                ce = min(max(int(east * bin_scale), 0), bins - 1)
+                counts[cn * bins + ce] += 1
+            for cell in range(cells):
+                scratch[cell] = count_log_count[counts[cell]]
+            clogc = _pairwise(scratch, sum_cells, stack)
+            clogc *= inv_n
+            clogc += log_n
+            entropy[b, j] = clogc
+            for c in range(4):
+                mean[b, j, c] = _pairwise(spare[c, b, j], sum_particles, stack) / nf
             for s in range(seekers.shape[1]):
                 sn = seekers[b, s, 0]
                 se = seekers[b, s, 1]
@@ -205,4 +426,4 @@ def _resample(
                     de = spare[1, b, j, k] - se
                     if dn * dn + de * de < radius_sq:
                         inside += 1
-                near[b - lo, s, j] = inside
+                mass[b, s, j] = inside / nf

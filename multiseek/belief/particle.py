@@ -20,6 +20,7 @@ exactly what the separate calls give.
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -36,7 +37,15 @@ from multiseek.belief.resampling import (
     indices_from_below,
 )
 from multiseek.config import ScenarioConfig
-from multiseek.rng import Generators, as_generators, standard_normal_f32, uniform
+from multiseek.rng import (
+    U32_ANGLE,
+    U32_SCALE,
+    Generators,
+    as_generators,
+    raw_words,
+    standard_normal_f32,
+    uniform,
+)
 from multiseek.world.sensors import Sensor
 
 DTYPE = np.float32
@@ -114,6 +123,10 @@ class ParticleBelief:
             DTYPE(sigma32[0]) if np.all(sigma32 == sigma32[0]) else sigma32
         )
         self._velocity_sigma_row = np.ascontiguousarray(sigma32)  # (N,), for the kernels
+        self._sum_programs = (
+            kernels.pairwise_program(n),
+            kernels.pairwise_program(config.entropy_bins**2),
+        )
         self._cached: dict[str, NDArray] = {}
         per_env = max(t * n, 1)
         # chunks of at least CHUNK_PARTICLES particles, and no more chunks than threads: each
@@ -173,22 +186,10 @@ class ParticleBelief:
     def _predict_chunk(self, lo: int, hi: int, rngs: Generators, dt: float) -> None:
         c = self.config
         p = self.state[:, lo:hi]
-        noise = standard_normal_f32(rngs, (4, *p.shape[2:]))  # (hi - lo, 4, T, N)
-        predict = _kernel("predict")
-        if predict is not None:
-            predict(
-                self.state,
-                noise,
-                lo,
-                hi,
-                DTYPE(dt),
-                DTYPE(c.position_noise),
-                self._velocity_sigma_row,
-                DTYPE(c.prior_velocity),
-                DTYPE(c.area_size),
-            )
+        if kernels.enabled():
+            self._predict_compiled(lo, hi, rngs, dt)
             return
-        noise = noise.transpose(1, 0, 2, 3)
+        noise = standard_normal_f32(rngs, (4, *p.shape[2:])).transpose(1, 0, 2, 3)
         pos, vel = p[:2], p[2:]
         if dt == 1.0:
             pos += vel  # vel * 1 is vel exactly
@@ -216,6 +217,37 @@ class ParticleBelief:
             np.minimum(pos, area, out=pos)
             np.maximum(pos, 0, out=pos)
 
+    def _predict_compiled(self, lo: int, hi: int, rngs: Generators, dt: float) -> None:
+        """``_predict_chunk`` by the kernels: the same draws (``standard_normal_f32``'s words,
+        with numpy's ``log``/``cos``/``sin``) and the same arithmetic."""
+        c = self.config
+        k = kernels.get()
+        half = (4 * c.n_targets * c.n_particles + 1) // 2
+        radius = np.empty((hi - lo, half), dtype=DTYPE)
+        angle = np.empty((hi - lo, half), dtype=DTYPE)
+        calls = kernels.bit_generator_calls(rngs)
+        if calls is None:
+            words = raw_words(rngs, half).view(np.uint32)  # (hi - lo, 2 half)
+            k["box_muller_inputs"](words, radius, angle, U32_SCALE, U32_ANGLE)
+        else:  # random_raw's words, drawn and converted in one pass
+            k["draw_box_muller_inputs"](calls[0], calls[2], radius, angle, U32_SCALE, U32_ANGLE)
+        np.log(radius, out=radius)
+        cosine = np.cos(angle)
+        sine = np.sin(angle, out=angle)
+        k["predict"](
+            self.state,
+            radius,
+            cosine,
+            sine,
+            lo,
+            hi,
+            DTYPE(dt),
+            DTYPE(c.position_noise),
+            self._velocity_sigma_row,
+            DTYPE(c.prior_velocity),
+            DTYPE(c.area_size),
+        )
+
     def _update_chunk(
         self,
         lo: int,
@@ -225,6 +257,32 @@ class ParticleBelief:
         seekers: NDArray[np.floating],
         sensor: Sensor,
     ) -> None:
+        ll, peak = self._log_weights_chunk(lo, hi, rngs, z, seekers, sensor)
+        self._update_chunk_from(lo, hi, ll, peak)
+
+    def _update_chunk_from(
+        self, lo: int, hi: int, ll: NDArray[np.floating], peak: NDArray[np.floating]
+    ) -> None:
+        """Normalised weights of environments ``lo:hi`` from their log-weights and maxima."""
+        ll -= peak[..., None]
+        # floor the relative log-weights where exp would give denormals (about 15x slower to
+        # compute): a particle e^87 less likely than the best keeps e^-87 (total < 1e-34)
+        np.maximum(ll, _LOG_FLOOR[ll.dtype.type], out=ll)  # type: ignore[call-overload]
+        w = np.exp(ll, out=ll)
+        total = np.add.reduce(w, axis=-1, dtype=np.float64, keepdims=True)
+        np.divide(w, total, out=self._weights[lo:hi])
+
+    def _log_weights_chunk(
+        self,
+        lo: int,
+        hi: int,
+        rngs: Generators,
+        z: NDArray[np.floating],
+        seekers: NDArray[np.floating],
+        sensor: Sensor,
+    ) -> tuple[NDArray[np.floating], NDArray[np.floating]]:
+        """Log-weights ``(hi - lo, T, N)`` of environments ``lo:hi`` and their row maxima
+        (filters whose reading is impossible re-drawn from the prior, flagged)."""
         z, seekers = z[lo:hi], seekers[lo:hi]
         particles = self.particles[lo:hi]
         ll = sensor.log_likelihood(z, seekers, particles)
@@ -247,13 +305,7 @@ class ParticleBelief:
                 )[0, 0]
                 ll[b, j] = row if np.isfinite(row).any() else 0.0
             peak = ll.max(axis=-1)
-        ll -= peak[..., None]
-        # floor the relative log-weights where exp would give denormals (about 15x slower to
-        # compute): a particle e^87 less likely than the best keeps e^-87 (total < 1e-34)
-        np.maximum(ll, _LOG_FLOOR[ll.dtype.type], out=ll)  # type: ignore[call-overload]
-        w = np.exp(ll, out=ll)
-        total = np.add.reduce(w, axis=-1, dtype=np.float64, keepdims=True)
-        np.divide(w, total, out=self._weights[lo:hi])
+        return ll, peak
 
     def _resample_chunk(self, lo: int, hi: int, rngs: Generators) -> None:
         """Resample environments ``lo:hi`` from ``state`` into ``_spare``."""
@@ -378,18 +430,22 @@ class ParticleBelief:
             "mass": np.empty((b, seekers.shape[1], t)),
         }
 
-        resample = _kernel("resample") if self._counts is not None else None
+        compiled = kernels.enabled() and self._counts is not None and self._w() is None
         seekers32 = np.ascontiguousarray(seekers[..., :2], dtype=DTYPE)
 
         def chunk(lo: int, hi: int) -> None:
             r = rngs[lo:hi]
             self._predict_chunk(lo, hi, r, dt)
-            self._update_chunk(lo, hi, r, z, seekers, sensor)
-            if resample is None:
-                self._resample_chunk(lo, hi, r)  # into _spare
-                _summaries_of(self._spare, lo, hi, self.config, seekers, radius, out)
+            if compiled:
+                ll, peak = self._log_weights_chunk(lo, hi, r, z, seekers, sensor)
+                if ll.dtype == DTYPE:
+                    self._resample_compiled(lo, hi, r, ll, peak, seekers32, radius, out)
+                    return
+                self._update_chunk_from(lo, hi, ll, peak)
             else:
-                self._resample_summaries_compiled(resample, lo, hi, r, seekers32, radius, out)
+                self._update_chunk(lo, hi, r, z, seekers, sensor)
+            self._resample_chunk(lo, hi, r)  # into _spare
+            _summaries_of(self._spare, lo, hi, self.config, seekers, radius, out)
 
         _run(chunk, spans)
         self.state, self._spare = self._spare, self.state
@@ -399,43 +455,52 @@ class ParticleBelief:
         self._cached["mean"] = out["mean"]
         return out["mass"]
 
-    def _resample_summaries_compiled(
+    def _resample_compiled(
         self,
-        resample: Callable[..., None],
         lo: int,
         hi: int,
         rngs: Generators,
+        ll: NDArray[np.float32],
+        peak: NDArray[np.float32],
         seekers32: NDArray[np.float32],
         radius: float,
         out: dict[str, NDArray],
     ) -> None:
-        """``_resample_chunk`` then ``_summaries_of`` by the compiled kernel (the same numbers):
-        the resampled particles, their bin counts and the counts near each seeker come from
-        the kernel, the entropy's table sum and the mean from numpy."""
+        """``_update_chunk``'s normalisation, ``_resample_chunk`` and ``_summaries_of`` by the
+        kernels, the same numbers (numpy's ``exp`` in between)."""
         assert self._counts is not None
         c = self.config
-        t, n, bins = c.n_targets, c.n_particles, c.entropy_bins
-        u = uniform(rngs, (t, self._counts[1] or n))
-        counts = np.empty(((hi - lo) * t, bins * bins), dtype=np.int64)
-        near = np.empty((hi - lo, seekers32.shape[1], t), dtype=np.int64)
-        resample(
+        k = kernels.get()
+        n = c.n_particles
+        k["relative_log_weights"](ll, peak, _LOG_FLOOR[np.float32])
+        np.exp(ll, out=ll)
+        shape = (c.n_targets, self._counts[1] or n)
+        calls = kernels.bit_generator_calls(rngs)
+        if calls is None:
+            u = uniform(rngs, shape)
+        else:
+            u = np.empty((hi - lo, *shape))
+            k["draw"](calls[1], calls[2], u.reshape(hi - lo, -1))  # Generator.random's doubles
+        k["resample"](
             self.state,
             self._spare,
-            self._weights,
+            ll,
             u,
             lo,
             hi,
             c.resampler == "stratified",
             seekers32,
             DTYPE(radius * radius),
-            bins,
-            DTYPE(bins / c.area_size),
-            counts,
-            near,
+            c.entropy_bins,
+            DTYPE(c.entropy_bins / c.area_size),
+            grid.count_log_count(n),
+            math.log(n),
+            self._sum_programs[0],
+            self._sum_programs[1],
+            out["entropy"],
+            out["mean"],
+            out["mass"],
         )
-        out["entropy"][lo:hi] = grid.entropy_of_counts(counts, n).reshape(hi - lo, t)
-        out["mean"][lo:hi] = _uniform_mean(self._spare[:, lo:hi]).transpose(1, 2, 0)
-        out["mass"][lo:hi] = np.true_divide(near, n)
 
     # -------------------------------------------------------------- summaries
     def _equal_weight_shortcuts(self) -> bool:

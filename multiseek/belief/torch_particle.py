@@ -99,7 +99,7 @@ def grid_entropy(
 ) -> torch.Tensor:
     """``grid.entropy`` of equal-weight particles ``(c, T, N)`` in torch: ``(c, T)`` nats,
     ``log N - sum c log c / N`` over the bin counts. ``count_log_count`` is
-    ``grid._count_log_count(N)``; ``row_offsets (c, T, 1)`` are ``row * bins^2``."""
+    ``grid.count_log_count(N)``; ``row_offsets (c, T, 1)`` are ``row * bins^2``."""
     n = north.shape[-1]
     scale = float(np.float32(bins / area))
     # whole bins in float32 (exact below 2^24), one conversion: floor(clamp(x)) is the numpy
@@ -142,7 +142,7 @@ class TorchParticleBelief(ParticleBelief):
             if isinstance(self._velocity_sigma32, np.floating)
             else torch.as_tensor(self._velocity_sigma32, device=self.device)
         )
-        self._clogc = torch.as_tensor(grid._count_log_count(n), device=self.device)
+        self._clogc = torch.as_tensor(grid.count_log_count(n), device=self.device)
         if self.device.type != "cpu":
             self._spans = [(0, b)]  # one chunk: the device parallelises each kernel
         self._generators = [torch.Generator(device=self.device) for _ in self._spans]
