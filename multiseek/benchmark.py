@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from multiseek.belief import particle
+from multiseek.belief import kernels, particle
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
 from multiseek.rng import spawn
@@ -28,6 +28,9 @@ def single_env_steps_per_s(config: ScenarioConfig, episodes: int = 20, seed: int
     """Steps per second of the PettingZoo env under random discrete actions."""
     env = MultiSeekEnv(config=config)
     rng = np.random.default_rng(seed)
+    env.reset(seed=seed + episodes)  # one untimed episode: compiled kernels loaded, caches warm
+    while env.agents:
+        env.step({a: int(rng.integers(0, 13)) for a in env.agents})
     steps = 0
     start = time.perf_counter()
     for k in range(episodes):
@@ -45,6 +48,9 @@ def batched_env_steps_per_s(
     sim = Simulator(config, batch_size)
     rng = np.random.default_rng(seed)
     generators = spawn(seed, batch_size)
+    sim.reset(spawn(seed + batch_size, batch_size))
+    for _ in range(5):  # untimed: compiled kernels loaded, buffers allocated
+        sim.step(discrete_velocity(rng.integers(0, 13, size=(batch_size, config.n_seekers))))
     sim.reset(generators)
     start = time.perf_counter()
     for k in range(steps):
@@ -163,6 +169,7 @@ def run(
         "backend": config.backend,
         "device": config.device,
         "threads": particle.get_num_threads(),
+        "kernels": kernels.describe() if config.backend == "numpy" else "n/a",
         "repeats": repeats,
         "load_average": round(os.getloadavg()[0], 2),
         "machine": machine(),

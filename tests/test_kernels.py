@@ -130,16 +130,16 @@ def test_pairwise_sum_is_numpys_add_reduce(dtype) -> None:
 def test_kernel_draws_are_numpys_draws() -> None:
     """Words and doubles drawn through the bit generators' C interface are ``random_raw``'s and
     ``Generator.random``'s, and the generators move on as numpy's calls move them."""
-    draw = kernels.get()["draw"]
+    k = kernels.get()
     mine = [np.random.default_rng(s) for s in (1, 2, 3)]
     ref = [np.random.default_rng(s) for s in (1, 2, 3)]
     calls = kernels.bit_generator_calls(mine)
     assert calls is not None
     words = np.empty((3, 100), dtype=np.uint64)
-    draw(calls[0], calls[2], words)
+    k["draw_words"](calls[0], calls[2], words)
     np.testing.assert_array_equal(words, [r.bit_generator.random_raw(100) for r in ref])
     doubles = np.empty((3, 50))
-    draw(calls[1], calls[2], doubles)
+    k["draw_doubles"](calls[1], calls[2], doubles)
     np.testing.assert_array_equal(doubles, [r.random(50) for r in ref])
     np.testing.assert_array_equal([r.random() for r in mine], [r.random() for r in ref])
 

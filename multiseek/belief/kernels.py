@@ -68,36 +68,77 @@ def get() -> dict[str, Any]:
     return kernels
 
 
-_WORD = ctypes.CFUNCTYPE(ctypes.c_uint64, ctypes.c_uint64)
-_DOUBLE = ctypes.CFUNCTYPE(ctypes.c_double, ctypes.c_uint64)
-_calls: dict[tuple[int, int], tuple[Any, Any]] = {}
+#: numpy's own bit generators: their C calls are functions of the type, not of the instance
+_NUMPY_BIT_GENERATORS = (
+    np.random.PCG64,
+    np.random.PCG64DXSM,
+    np.random.MT19937,
+    np.random.Philox,
+    np.random.SFC64,
+)
+_calls: dict[type, tuple[int, int]] = {}
 
 
 def bit_generator_calls(
     rngs: Sequence[np.random.Generator],
-) -> tuple[Any, Any, NDArray[np.uint64]] | None:
-    """``(next_uint64, next_double, states)`` of the generators' bit generators (numpy's C
-    interface, ``BitGenerator.ctypes``) for ``_draw``: the words of ``random_raw`` and the
-    doubles of ``Generator.random``, drawn in the kernels. None when the generators are not all
-    of one kind (the caller then draws through numpy)."""
-    first = None
+) -> tuple[np.uint64, np.uint64, NDArray[np.uint64]] | None:
+    """The addresses ``(next_uint64, next_double, states)`` of the generators' bit generators
+    (numpy's C interface, ``BitGenerator.ctypes``) for the ``draw_*`` kernels: the words of
+    ``random_raw`` and the doubles of ``Generator.random``. None unless the generators are
+    all of one of numpy's bit generator types (the caller then draws through numpy). The
+    addresses are valid while the generators live."""
+    kind: type | None = None
     states = np.empty(len(rngs), dtype=np.uint64)
     for i, rng in enumerate(rngs):
-        iface = rng.bit_generator.ctypes
-        key = (
+        bit_generator = rng.bit_generator
+        if kind is None:
+            kind = type(bit_generator)
+        elif type(bit_generator) is not kind:
+            return None
+        states[i] = bit_generator.ctypes.state_address
+    if kind is None or kind not in _NUMPY_BIT_GENERATORS:
+        return None
+    if kind not in _calls:
+        iface = rngs[0].bit_generator.ctypes
+        _calls[kind] = (
             ctypes.cast(iface.next_uint64, ctypes.c_void_p).value or 0,
             ctypes.cast(iface.next_double, ctypes.c_void_p).value or 0,
         )
-        if first is None:
-            first = key
-        elif key != first:
-            return None
-        states[i] = iface.state_address
-    if first is None:
-        return None
-    if first not in _calls:
-        _calls[first] = (_WORD(first[0]), _DOUBLE(first[1]))
-    return (*_calls[first], states)
+    word, double = _calls[kind]
+    return np.uint64(word), np.uint64(double), states
+
+
+def _c_call(numba: Any, result: str) -> Any:
+    """A numba intrinsic ``f(address, state) -> result`` that calls the C function at
+    ``address`` (a bit generator's ``next_uint64``/``next_double``) on the state pointer
+    ``state``, both passed as uint64 (a pointer-sized integer, as the C ABI passes them)."""
+    from llvmlite import ir
+    from numba import types
+    from numba.extending import intrinsic
+
+    value = getattr(types, result)
+    llvm_value = ir.IntType(64) if result == "uint64" else ir.DoubleType()
+
+    def call(typingctx: Any, address: Any, state: Any) -> Any:
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            function = ir.FunctionType(llvm_value, [ir.IntType(64)])
+            pointer = builder.inttoptr(args[0], function.as_pointer())
+            return builder.call(pointer, [args[1]])
+
+        return value(types.uint64, types.uint64), codegen
+
+    call.__name__ = f"_next_{result}"
+    return intrinsic(call)
+
+
+def _next_word(address: np.uint64, state: np.uint64) -> np.uint64:
+    """The bit generator's next 64-bit word (replaced by the compiled intrinsic at load)."""
+    raise RuntimeError("compiled kernels only")
+
+
+def _next_double(address: np.uint64, state: np.uint64) -> float:
+    """The bit generator's next double in [0, 1) (replaced by the compiled intrinsic)."""
+    raise RuntimeError("compiled kernels only")
 
 
 def _load() -> dict[str, Any] | None:
@@ -110,6 +151,8 @@ def _load() -> dict[str, Any] | None:
         _import_error = f"{type(exc).__name__}: {exc}"
         return None
     jit = numba.njit(nogil=True, cache=True, fastmath=False, error_model="numpy")
+    globals()["_next_word"] = _c_call(numba, "uint64")
+    globals()["_next_double"] = _c_call(numba, "float64")
     # the kernels call these by their global names: make those names the compiled functions
     for name in ("_block_sum", "_pairwise"):
         globals()[name] = jit(globals()[name])
@@ -117,10 +160,13 @@ def _load() -> dict[str, Any] | None:
     _compiled = {
         "pairwise": pairwise,
         "predict": jit(_predict),
-        "draw": jit(_draw),
+        "draw_words": jit(_draw_words),
+        "draw_doubles": jit(_draw_doubles),
         "box_muller_inputs": jit(_box_muller_inputs),
         "draw_box_muller_inputs": jit(_draw_box_muller_inputs),
         "relative_log_weights": jit(_relative_log_weights),
+        "bearing_offsets": jit(_bearing_offsets),
+        "bearing_log_weights": jit(_bearing_log_weights),
         "resample": jit(_resample),
     }
     return _compiled
@@ -202,14 +248,22 @@ def _pairwise(
     return stack[0]
 
 
-def _draw(next_value: Any, states: NDArray[np.uint64], out: NDArray[Any]) -> None:
-    """``out[b, :] = next_value(states[b])`` in order: row ``b`` from bit generator ``b``
-    (``bit_generator_calls``), as ``random_raw`` (words) or ``Generator.random`` (doubles)
-    fill it. The generators must not be used by another thread meanwhile."""
+def _draw_words(address: np.uint64, states: NDArray[np.uint64], out: NDArray[np.uint64]) -> None:
+    """``out[b, :]``: the next words of bit generator ``b`` (``bit_generator_calls``), as
+    ``random_raw`` gives them. The generators must not be used by another thread meanwhile."""
     for b in range(out.shape[0]):
         state = states[b]
         for i in range(out.shape[1]):
-            out[b, i] = next_value(state)
+            out[b, i] = _next_word(address, state)
+
+
+def _draw_doubles(address: np.uint64, states: NDArray[np.uint64], out: NDArray[np.float64]) -> None:
+    """``out[b, :]``: the next doubles of bit generator ``b``, as ``Generator.random`` fills
+    an array."""
+    for b in range(out.shape[0]):
+        state = states[b]
+        for i in range(out.shape[1]):
+            out[b, i] = _next_double(address, state)
 
 
 def _box_muller_inputs(
@@ -231,14 +285,14 @@ def _box_muller_inputs(
 
 
 def _draw_box_muller_inputs(
-    next_uint64: Any,
+    address: np.uint64,
     states: NDArray[np.uint64],
     radius: NDArray[np.float32],
     angle: NDArray[np.float32],
     radius_scale: np.float32,
     angle_scale: np.float32,
 ) -> None:
-    """``_draw`` of ``half`` words per bit generator, then ``_box_muller_inputs`` on their
+    """``_draw_words`` of ``half`` words per bit generator, then ``_box_muller_inputs`` on their
     32-bit halves (little-endian: word ``i`` is 32-bit words ``2i``, low, and ``2i + 1``), in
     one pass: ``radius``/``angle (c, half)``."""
     half = radius.shape[1]
@@ -248,7 +302,7 @@ def _draw_box_muller_inputs(
     for b in range(radius.shape[0]):
         state = states[b]
         for i in range(half):
-            word = next_uint64(state)
+            word = _next_word(address, state)
             for k, part in ((2 * i, word & low_mask), (2 * i + 1, word >> shift)):
                 value = np.float32(np.uint32(part))
                 if k < half:
@@ -306,6 +360,65 @@ def _predict(
                     p = max(p, zero)
                     state[a, b, j, i] = p
                     state[a + 2, b, j, i] = v
+
+
+def _bearing_offsets(
+    state: NDArray[np.float32],
+    lo: int,
+    hi: int,
+    seekers: NDArray[np.float32],
+    north: NDArray[np.float32],
+    east: NDArray[np.float32],
+) -> None:
+    """``BearingSensor.log_likelihood``'s offsets of each particle of environments ``lo:hi``
+    from each of their seekers ``(hi - lo, S, 2+)`` float32: ``north``/``east (hi - lo, S, T,
+    N)``, metres."""
+    for b in range(lo, hi):
+        for s in range(seekers.shape[1]):
+            sn = seekers[b - lo, s, 0]
+            se = seekers[b - lo, s, 1]
+            for j in range(state.shape[2]):
+                for i in range(state.shape[3]):
+                    north[b - lo, s, j, i] = state[0, b, j, i] - sn
+                    east[b - lo, s, j, i] = state[1, b, j, i] - se
+
+
+def _bearing_log_weights(
+    bearing: NDArray[np.float32],
+    minus_inv_turn: np.float32,
+    absolute: NDArray[np.float32],
+    scale: np.float32,
+    log_norm: np.float32,
+    gate: np.float32,
+    log_weights: NDArray[np.float32],
+    peak: NDArray[np.float32],
+    bad: NDArray[np.bool_],
+) -> None:
+    """The rest of ``BearingSensor.log_likelihood`` after numpy's ``arctan2`` (``bearing
+    (c, S, T, N)``, radians east of north; the terms from ``BearingSensor.residual_terms``):
+    ``log_weights (c, T, N)``, summed over the seekers in order; then each row's maximum
+    ``peak (c, T)`` (NaN if any entry is NaN, as ``ndarray.max``) and ``bad (c, T)``: the
+    maximum is not finite or under ``gate`` (the reading is impossible under every
+    particle)."""
+    seekers = bearing.shape[1]
+    for b in range(bearing.shape[0]):
+        for j in range(bearing.shape[2]):
+            top = np.float32(-np.inf)
+            for i in range(bearing.shape[3]):
+                total = np.float32(0.0)
+                for s in range(seekers):
+                    turns = bearing[b, s, j, i] * minus_inv_turn
+                    turns = turns + absolute[b, s, j]
+                    turns = turns - np.rint(turns)
+                    turns = turns * scale
+                    turns = turns * turns
+                    total = turns if s == 0 else total + turns
+                value = log_norm - total
+                log_weights[b, j, i] = value
+                if value > top or value != value:
+                    top = value if top == top else top
+            peak[b, j] = top
+            bad[b, j] = not np.isfinite(top) or top < gate
 
 
 def _relative_log_weights(

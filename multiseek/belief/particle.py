@@ -24,6 +24,7 @@ import math
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -46,7 +47,7 @@ from multiseek.rng import (
     standard_normal_f32,
     uniform,
 )
-from multiseek.world.sensors import Sensor
+from multiseek.world.sensors import BearingSensor, Sensor
 
 DTYPE = np.float32
 #: particles per chunk of environments (a chunk is at least one environment)
@@ -76,11 +77,6 @@ def set_num_threads(count: int) -> None:
     if _pool is not None:
         _pool.shutdown(wait=True)
         _pool = None
-
-
-def _kernel(name: str) -> Callable[..., None] | None:
-    """The compiled kernel ``name`` (``belief.kernels``), or None to run the numpy passes."""
-    return kernels.get()[name] if kernels.enabled() else None
 
 
 def _run(fn: Callable[[int, int], None], spans: list[tuple[int, int]]) -> None:
@@ -123,6 +119,7 @@ class ParticleBelief:
             DTYPE(sigma32[0]) if np.all(sigma32 == sigma32[0]) else sigma32
         )
         self._velocity_sigma_row = np.ascontiguousarray(sigma32)  # (N,), for the kernels
+        self._calls_cache: tuple[list[np.random.Generator], Any] = ([], None)
         self._sum_programs = (
             kernels.pairwise_program(n),
             kernels.pairwise_program(config.entropy_bins**2),
@@ -183,11 +180,13 @@ class ParticleBelief:
         self._cached.clear()
 
     # ------------------------------------------------------------ chunk kernels
-    def _predict_chunk(self, lo: int, hi: int, rngs: Generators, dt: float) -> None:
+    def _predict_chunk(
+        self, lo: int, hi: int, rngs: Generators, dt: float, calls: Any = None
+    ) -> None:
         c = self.config
         p = self.state[:, lo:hi]
         if kernels.enabled():
-            self._predict_compiled(lo, hi, rngs, dt)
+            self._predict_compiled(lo, hi, rngs, dt, calls)
             return
         noise = standard_normal_f32(rngs, (4, *p.shape[2:])).transpose(1, 0, 2, 3)
         pos, vel = p[:2], p[2:]
@@ -217,15 +216,18 @@ class ParticleBelief:
             np.minimum(pos, area, out=pos)
             np.maximum(pos, 0, out=pos)
 
-    def _predict_compiled(self, lo: int, hi: int, rngs: Generators, dt: float) -> None:
+    def _predict_compiled(
+        self, lo: int, hi: int, rngs: Generators, dt: float, calls: Any = None
+    ) -> None:
         """``_predict_chunk`` by the kernels: the same draws (``standard_normal_f32``'s words,
-        with numpy's ``log``/``cos``/``sin``) and the same arithmetic."""
+        with numpy's ``log``/``cos``/``sin``) and the same arithmetic. ``calls``: the chunk's
+        ``kernels.bit_generator_calls`` when known."""
         c = self.config
         k = kernels.get()
         half = (4 * c.n_targets * c.n_particles + 1) // 2
         radius = np.empty((hi - lo, half), dtype=DTYPE)
         angle = np.empty((hi - lo, half), dtype=DTYPE)
-        calls = kernels.bit_generator_calls(rngs)
+        calls = calls or kernels.bit_generator_calls(rngs)
         if calls is None:
             words = raw_words(rngs, half).view(np.uint32)  # (hi - lo, 2 half)
             k["box_muller_inputs"](words, radius, angle, U32_SCALE, U32_ANGLE)
@@ -285,10 +287,13 @@ class ParticleBelief:
         (filters whose reading is impossible re-drawn from the prior, flagged)."""
         z, seekers = z[lo:hi], seekers[lo:hi]
         particles = self.particles[lo:hi]
-        ll = sensor.log_likelihood(z, seekers, particles)
         gate = sensor.gate_log_likelihood * seekers.shape[1]
-        peak = ll.max(axis=-1)
-        bad = ~np.isfinite(peak) | (peak < gate)  # the reading is impossible under every particle
+        if isinstance(sensor, BearingSensor) and kernels.enabled() and self._w() is None:
+            ll, peak, bad = self._bearing_log_weights_compiled(lo, hi, z, seekers, sensor, gate)
+        else:
+            ll = sensor.log_likelihood(z, seekers, particles)
+            peak = ll.max(axis=-1)
+            bad = ~np.isfinite(peak) | (peak < gate)  # impossible under every particle
         if self._w() is not None:
             with np.errstate(divide="ignore"):
                 ll = ll + np.log(self.weights[lo:hi])
@@ -306,6 +311,36 @@ class ParticleBelief:
                 ll[b, j] = row if np.isfinite(row).any() else 0.0
             peak = ll.max(axis=-1)
         return ll, peak
+
+    def _bearing_log_weights_compiled(
+        self,
+        lo: int,
+        hi: int,
+        z: NDArray[np.floating],
+        seekers: NDArray[np.floating],
+        sensor: BearingSensor,
+        gate: float,
+    ) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.bool_]]:
+        """``sensor.log_likelihood`` of environments ``lo:hi`` (``z``, ``seekers`` already
+        sliced), its row maxima and the impossible rows, by the kernels around numpy's
+        ``arctan2``: the same numbers."""
+        k = kernels.get()
+        c, s = hi - lo, seekers.shape[1]
+        t, n = self.config.n_targets, self.config.n_particles
+        north = np.empty((c, s, t, n), dtype=DTYPE)
+        east = np.empty((c, s, t, n), dtype=DTYPE)
+        k["bearing_offsets"](
+            self.state, lo, hi, np.ascontiguousarray(seekers, dtype=DTYPE), north, east
+        )
+        bearing = np.arctan2(east, north, out=east)
+        minus_inv_turn, absolute, scale, log_norm = sensor.residual_terms(z, seekers, DTYPE)
+        ll = np.empty((c, t, n), dtype=DTYPE)
+        peak = np.empty((c, t), dtype=DTYPE)
+        bad = np.empty((c, t), dtype=bool)
+        k["bearing_log_weights"](
+            bearing, minus_inv_turn, absolute, scale, log_norm, DTYPE(gate), ll, peak, bad
+        )
+        return ll, peak, bad
 
     def _resample_chunk(self, lo: int, hi: int, rngs: Generators) -> None:
         """Resample environments ``lo:hi`` from ``state`` into ``_spare``."""
@@ -432,14 +467,16 @@ class ParticleBelief:
 
         compiled = kernels.enabled() and self._counts is not None and self._w() is None
         seekers32 = np.ascontiguousarray(seekers[..., :2], dtype=DTYPE)
+        calls = self._bit_generator_calls(rngs) if kernels.enabled() else None
 
         def chunk(lo: int, hi: int) -> None:
             r = rngs[lo:hi]
-            self._predict_chunk(lo, hi, r, dt)
+            own = None if calls is None else (calls[0], calls[1], calls[2][lo:hi])
+            self._predict_chunk(lo, hi, r, dt, own)
             if compiled:
                 ll, peak = self._log_weights_chunk(lo, hi, r, z, seekers, sensor)
                 if ll.dtype == DTYPE:
-                    self._resample_compiled(lo, hi, r, ll, peak, seekers32, radius, out)
+                    self._resample_compiled(lo, hi, r, ll, peak, seekers32, radius, out, own)
                     return
                 self._update_chunk_from(lo, hi, ll, peak)
             else:
@@ -455,6 +492,15 @@ class ParticleBelief:
         self._cached["mean"] = out["mean"]
         return out["mass"]
 
+    def _bit_generator_calls(self, rngs: list[np.random.Generator]) -> Any:
+        """``kernels.bit_generator_calls(rngs)``, kept while the generators are the same
+        objects (held here, so their state addresses stay valid)."""
+        held, calls = self._calls_cache
+        if len(held) != len(rngs) or any(a is not b for a, b in zip(held, rngs, strict=True)):
+            calls = kernels.bit_generator_calls(rngs)
+            self._calls_cache = (list(rngs), calls)
+        return calls
+
     def _resample_compiled(
         self,
         lo: int,
@@ -465,6 +511,7 @@ class ParticleBelief:
         seekers32: NDArray[np.float32],
         radius: float,
         out: dict[str, NDArray],
+        calls: Any = None,
     ) -> None:
         """``_update_chunk``'s normalisation, ``_resample_chunk`` and ``_summaries_of`` by the
         kernels, the same numbers (numpy's ``exp`` in between)."""
@@ -475,12 +522,11 @@ class ParticleBelief:
         k["relative_log_weights"](ll, peak, _LOG_FLOOR[np.float32])
         np.exp(ll, out=ll)
         shape = (c.n_targets, self._counts[1] or n)
-        calls = kernels.bit_generator_calls(rngs)
         if calls is None:
             u = uniform(rngs, shape)
         else:
             u = np.empty((hi - lo, *shape))
-            k["draw"](calls[1], calls[2], u.reshape(hi - lo, -1))  # Generator.random's doubles
+            k["draw_doubles"](calls[1], calls[2], u.reshape(hi - lo, -1))  # Generator.random
         k["resample"](
             self.state,
             self._spare,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from multiseek import benchmark
+from multiseek.belief import kernels
 from multiseek.commands.common import positive_int, print_table, writable_path, write_json
 from multiseek.config import BACKENDS, ScenarioConfig
 
@@ -24,6 +25,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument(
         "--device", default="cpu", help="torch device for --backend torch (cpu, cuda, cuda:1)"
     )
+    p.add_argument(
+        "--no-kernels",
+        action="store_true",
+        help="run the numpy passes instead of the compiled kernels (the same numbers, slower)",
+    )
     p.add_argument("--json", metavar="PATH")
     p.set_defaults(func=run)
 
@@ -31,6 +37,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 def run(args: argparse.Namespace) -> int:
     out = writable_path(args.json, "--json")
     config = ScenarioConfig(backend=args.backend, device=args.device)  # ValueError if unusable
+    if args.no_kernels:
+        kernels.set_enabled(False)
     result = benchmark.run(
         batch_size=args.batch_size,
         episodes=args.episodes,

@@ -126,21 +126,37 @@ class BearingSensor:
     ) -> NDArray[np.floating]:
         # residual in turns: t = (z + h - atan2(de, dn)) / 2 pi, wrapped by t - rint(t)
         dtype = particles.dtype.type
-        inv_turn = 1.0 / TWO_PI
         s = seekers.astype(dtype)[:, :, None, None, :]  # (B, S, 1, 1, 3)
         dn = particles[:, None, :, :, 0] - s[..., 0]  # (B, S, T, N)
         de = particles[:, None, :, :, 1] - s[..., 1]
         turns = np.arctan2(de, dn, out=de)
-        turns *= dtype(-inv_turn)
-        absolute = (z + seekers[:, :, None, 2]) * inv_turn  # measured bearing east of north
-        turns += absolute.astype(dtype)[..., None]
+        minus_inv_turn, absolute, scale, log_norm = self.residual_terms(z, seekers, dtype)
+        turns *= minus_inv_turn
+        turns += absolute[..., None]
         whole = np.rint(turns, out=dn)
         turns -= whole
-        turns *= dtype(TWO_PI * math.sqrt(0.5) / self.sigma)
+        turns *= scale
         np.square(turns, out=turns)
         ll = turns.sum(axis=1) if turns.shape[1] > 1 else turns[:, 0]
-        np.subtract(dtype(self._log_norm * z.shape[1]), ll, out=ll)
+        np.subtract(log_norm, ll, out=ll)
         return ll
+
+    def residual_terms(
+        self, z: NDArray[np.floating], seekers: NDArray[np.floating], dtype: type
+    ) -> tuple[np.floating, NDArray[np.floating], np.floating, np.floating]:
+        """The terms of ``log_likelihood`` in ``dtype`` (also used by the compiled kernels):
+        ``-1 / 2 pi``, the measured bearings east of north in turns ``(B, S, T)``, the scale of
+        a wrapped residual in turns to ``r / (sigma sqrt 2)``, and ``S log(1 / sigma sqrt(2 pi))``
+        for ``S`` seekers; then ``ll = log_norm - sum_s ((atan2 * -1/2pi + absolute) wrapped
+        by rint * scale)^2``."""
+        inv_turn = 1.0 / TWO_PI
+        absolute = (z + seekers[:, :, None, 2]) * inv_turn  # measured bearing east of north
+        return (
+            dtype(-inv_turn),
+            absolute.astype(dtype),
+            dtype(TWO_PI * math.sqrt(0.5) / self.sigma),
+            dtype(self._log_norm * z.shape[1]),
+        )
 
     def log_likelihood_torch(
         self, z: torch.Tensor, seekers: torch.Tensor, north: torch.Tensor, east: torch.Tensor
