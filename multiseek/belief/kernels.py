@@ -165,7 +165,6 @@ def _load() -> dict[str, Any] | None:
         "box_muller_inputs": jit(_box_muller_inputs),
         "draw_box_muller_inputs": jit(_draw_box_muller_inputs),
         "relative_log_weights": jit(_relative_log_weights),
-        "bearing_offsets": jit(_bearing_offsets),
         "bearing_log_weights": jit(_bearing_log_weights),
         "resample": jit(_resample),
     }
@@ -323,6 +322,9 @@ def _predict(
     velocity_sigma: NDArray[np.float32],
     vmax: np.float32,
     area: np.float32,
+    seekers: NDArray[np.float64],
+    north: NDArray[np.float32],
+    east: NDArray[np.float32],
 ) -> None:
     """``ParticleBelief._predict_chunk`` for environments ``lo:hi``: ``pos += vel dt`` then
     ``+= noise position_noise``, ``vel += noise sigma`` clipped to ``[-vmax, vmax]``, positions
@@ -330,7 +332,10 @@ def _predict(
     ``standard_normal_f32``'s: of an environment's ``(4, T, N)`` draws, the position ones
     (entry ``f < half = 2 T N``) are ``sqrt(-2 log_radius[f]) cos[f]`` and the velocity ones
     (entry ``half + f``) ``sqrt(-2 log_radius[f]) sin[f]``, from ``log_radius``, ``cosine``,
-    ``sine`` ``(hi - lo, half)``."""
+    ``sine`` ``(hi - lo, half)``. Then, for the bearing likelihood, each predicted particle's
+    offset from each seeker ``(B, S, 2+)`` (float64, cast to float32 as
+    ``BearingSensor.log_likelihood`` casts them) into ``north``/``east (hi - lo, S, T, N)``
+    (no seekers: ``seekers`` of shape ``(B, 0, 3)``)."""
     twice = np.float32(2.0) * area
     zero = np.float32(0.0)
     minus_two = np.float32(-2.0)
@@ -360,33 +365,22 @@ def _predict(
                     p = max(p, zero)
                     state[a, b, j, i] = p
                     state[a + 2, b, j, i] = v
-
-
-def _bearing_offsets(
-    state: NDArray[np.float32],
-    lo: int,
-    hi: int,
-    seekers: NDArray[np.float32],
-    north: NDArray[np.float32],
-    east: NDArray[np.float32],
-) -> None:
-    """``BearingSensor.log_likelihood``'s offsets of each particle of environments ``lo:hi``
-    from each of their seekers ``(hi - lo, S, 2+)`` float32: ``north``/``east (hi - lo, S, T,
-    N)``, metres."""
-    for b in range(lo, hi):
         for s in range(seekers.shape[1]):
-            sn = seekers[b - lo, s, 0]
-            se = seekers[b - lo, s, 1]
-            for j in range(state.shape[2]):
-                for i in range(state.shape[3]):
-                    north[b - lo, s, j, i] = state[0, b, j, i] - sn
-                    east[b - lo, s, j, i] = state[1, b, j, i] - se
+            sn = np.float32(seekers[b, s, 0])
+            se = np.float32(seekers[b, s, 1])
+            for j in range(t_count):
+                for i in range(n):
+                    north[row, s, j, i] = state[0, b, j, i] - sn
+                    east[row, s, j, i] = state[1, b, j, i] - se
 
 
 def _bearing_log_weights(
     bearing: NDArray[np.float32],
+    z: NDArray[np.float64],
+    seekers: NDArray[np.float64],
+    lo: int,
     minus_inv_turn: np.float32,
-    absolute: NDArray[np.float32],
+    inv_turn: float,
     scale: np.float32,
     log_norm: np.float32,
     gate: np.float32,
@@ -395,20 +389,25 @@ def _bearing_log_weights(
     bad: NDArray[np.bool_],
 ) -> None:
     """The rest of ``BearingSensor.log_likelihood`` after numpy's ``arctan2`` (``bearing
-    (c, S, T, N)``, radians east of north; the terms from ``BearingSensor.residual_terms``):
+    (c, S, T, N)``, radians east of north, of environments ``lo:lo + c``; readings ``z (B, S,
+    T)`` and seekers ``(B, S, 3)``, and the constants of ``BearingSensor.residual_terms``,
+    whose measured bearing in turns ``float32((z + h) * inv_turn)`` is formed here):
     ``log_weights (c, T, N)``, summed over the seekers in order; then each row's maximum
     ``peak (c, T)`` (NaN if any entry is NaN, as ``ndarray.max``) and ``bad (c, T)``: the
     maximum is not finite or under ``gate`` (the reading is impossible under every
     particle)."""
-    seekers = bearing.shape[1]
+    n_seekers = bearing.shape[1]
+    absolute = np.empty(n_seekers, dtype=np.float32)
     for b in range(bearing.shape[0]):
         for j in range(bearing.shape[2]):
+            for s in range(n_seekers):
+                absolute[s] = np.float32((z[lo + b, s, j] + seekers[lo + b, s, 2]) * inv_turn)
             top = np.float32(-np.inf)
             for i in range(bearing.shape[3]):
                 total = np.float32(0.0)
-                for s in range(seekers):
+                for s in range(n_seekers):
                     turns = bearing[b, s, j, i] * minus_inv_turn
-                    turns = turns + absolute[b, s, j]
+                    turns = turns + absolute[s]
                     turns = turns - np.rint(turns)
                     turns = turns * scale
                     turns = turns * turns
@@ -454,6 +453,8 @@ def _resample(
     entropy: NDArray[np.float64],
     mean: NDArray[np.float64],
     mass: NDArray[np.float64],
+    next_double: np.uint64,
+    states: NDArray[np.uint64],
 ) -> None:
     """Weigh, resample and summarise environments ``lo:hi``.
 
@@ -465,7 +466,10 @@ def _resample(
     ``log N - sum c log c / N`` with ``c log c`` from ``count_log_count``), ``mean (B, T, 4)``,
     (sums in numpy's order: ``sum_particles``/``sum_cells`` are ``pairwise_program(N)`` and
     ``pairwise_program(bins^2)``)
-    and ``mass (B, S, T)`` within ``sqrt(radius_sq)`` of each seeker ``(B, S, 2)``.
+    and ``mass (B, S, T)`` within ``sqrt(radius_sq)`` of each seeker ``(B, S, 2)``. With
+    ``states`` (one per environment, ``bit_generator_calls``) the uniforms of environment ``b``
+    are drawn here, first, into ``uniforms[b - lo]`` (as ``Generator.random`` fills it);
+    with an empty ``states`` they are given.
 
     The same numbers as ``_update_chunk``'s total and division, ``resampling.cumulative``,
     ``stratified_below``/``systematic_below``, ``indices_from_below``, ``np.take``,
@@ -480,8 +484,14 @@ def _resample(
     stack = np.empty(64, dtype=np.float64)
     nf = np.float64(n)
     inv_n = -1.0 / n
+    draw = states.shape[0] > 0
     for b in range(lo, hi):
         row = b - lo
+        if draw:
+            state_address = states[row]
+            for j in range(t_count):
+                for i in range(uniforms.shape[2]):
+                    uniforms[row, j, i] = _next_double(next_double, state_address)
         for j in range(t_count):
             weights = likelihood[row, j]
             total = _pairwise(weights, sum_particles, stack)

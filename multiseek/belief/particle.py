@@ -47,9 +47,13 @@ from multiseek.rng import (
     standard_normal_f32,
     uniform,
 )
-from multiseek.world.sensors import BearingSensor, Sensor
+from multiseek.world.sensors import INV_TURN, BearingSensor, Sensor
 
 DTYPE = np.float32
+# empty stand-ins for the kernels' optional arrays (no offsets to compute, no states to draw)
+_NO_SEEKERS = np.empty((0, 0, 3))
+_NO_OFFSETS = np.empty((0, 0, 0, 0), dtype=np.float32)
+_NO_STATES = np.empty(0, dtype=np.uint64)
 #: particles per chunk of environments (a chunk is at least one environment)
 CHUNK_PARTICLES = int(os.environ.get("MULTISEEK_CHUNK_PARTICLES", 32768))
 _threads = int(os.environ.get("MULTISEEK_THREADS", min(os.cpu_count() or 1, 8)))
@@ -120,6 +124,7 @@ class ParticleBelief:
         )
         self._velocity_sigma_row = np.ascontiguousarray(sigma32)  # (N,), for the kernels
         self._calls_cache: tuple[list[np.random.Generator], Any] = ([], None)
+        self._chunk_buffers: dict[tuple[int, int], dict[str, NDArray]] = {}
         self._sum_programs = (
             kernels.pairwise_program(n),
             kernels.pairwise_program(config.entropy_bins**2),
@@ -217,16 +222,23 @@ class ParticleBelief:
             np.maximum(pos, 0, out=pos)
 
     def _predict_compiled(
-        self, lo: int, hi: int, rngs: Generators, dt: float, calls: Any = None
+        self,
+        lo: int,
+        hi: int,
+        rngs: Generators,
+        dt: float,
+        calls: Any = None,
+        seekers: NDArray[np.float64] | None = None,
     ) -> None:
         """``_predict_chunk`` by the kernels: the same draws (``standard_normal_f32``'s words,
         with numpy's ``log``/``cos``/``sin``) and the same arithmetic. ``calls``: the chunk's
-        ``kernels.bit_generator_calls`` when known."""
+        ``kernels.bit_generator_calls`` when known; with ``seekers (B, S, 3)`` also the
+        offsets of the bearing likelihood, into the chunk's ``north``/``east`` buffers."""
         c = self.config
         k = kernels.get()
-        half = (4 * c.n_targets * c.n_particles + 1) // 2
-        radius = np.empty((hi - lo, half), dtype=DTYPE)
-        angle = np.empty((hi - lo, half), dtype=DTYPE)
+        buf = self._scratch(lo, hi)
+        radius, angle, cosine = buf["radius"], buf["angle"], buf["cosine"]
+        half = radius.shape[1]
         calls = calls or kernels.bit_generator_calls(rngs)
         if calls is None:
             words = raw_words(rngs, half).view(np.uint32)  # (hi - lo, 2 half)
@@ -234,8 +246,12 @@ class ParticleBelief:
         else:  # random_raw's words, drawn and converted in one pass
             k["draw_box_muller_inputs"](calls[0], calls[2], radius, angle, U32_SCALE, U32_ANGLE)
         np.log(radius, out=radius)
-        cosine = np.cos(angle)
+        np.cos(angle, out=cosine)
         sine = np.sin(angle, out=angle)
+        if seekers is None:
+            seekers, north, east = _NO_SEEKERS, _NO_OFFSETS, _NO_OFFSETS
+        else:
+            north, east = buf["north"], buf["east"]
         k["predict"](
             self.state,
             radius,
@@ -248,7 +264,31 @@ class ParticleBelief:
             self._velocity_sigma_row,
             DTYPE(c.prior_velocity),
             DTYPE(c.area_size),
+            seekers,
+            north,
+            east,
         )
+
+    def _scratch(self, lo: int, hi: int) -> dict[str, NDArray]:
+        """Scratch arrays of the kernels for the chunk ``lo:hi`` (made once, reused)."""
+        buf = self._chunk_buffers.get((lo, hi))
+        if buf is None:
+            c = self.config
+            m, s, t, n = hi - lo, c.n_seekers, c.n_targets, c.n_particles
+            per_row = self._counts[1] if self._counts is not None else None
+            buf = {
+                "radius": np.empty((m, 2 * t * n), dtype=DTYPE),
+                "angle": np.empty((m, 2 * t * n), dtype=DTYPE),
+                "cosine": np.empty((m, 2 * t * n), dtype=DTYPE),
+                "north": np.empty((m, s, t, n), dtype=DTYPE),
+                "east": np.empty((m, s, t, n), dtype=DTYPE),
+                "log_weights": np.empty((m, t, n), dtype=DTYPE),
+                "peak": np.empty((m, t), dtype=DTYPE),
+                "bad": np.empty((m, t), dtype=bool),
+                "uniforms": np.empty((m, t, per_row or n)),
+            }
+            self._chunk_buffers[(lo, hi)] = buf
+        return buf
 
     def _update_chunk(
         self,
@@ -288,12 +328,9 @@ class ParticleBelief:
         z, seekers = z[lo:hi], seekers[lo:hi]
         particles = self.particles[lo:hi]
         gate = sensor.gate_log_likelihood * seekers.shape[1]
-        if isinstance(sensor, BearingSensor) and kernels.enabled() and self._w() is None:
-            ll, peak, bad = self._bearing_log_weights_compiled(lo, hi, z, seekers, sensor, gate)
-        else:
-            ll = sensor.log_likelihood(z, seekers, particles)
-            peak = ll.max(axis=-1)
-            bad = ~np.isfinite(peak) | (peak < gate)  # impossible under every particle
+        ll = sensor.log_likelihood(z, seekers, particles)
+        peak = ll.max(axis=-1)
+        bad = ~np.isfinite(peak) | (peak < gate)  # the reading is impossible under every particle
         if self._w() is not None:
             with np.errstate(divide="ignore"):
                 ll = ll + np.log(self.weights[lo:hi])
@@ -301,46 +338,32 @@ class ParticleBelief:
             bad |= ~np.isfinite(peak)  # or under every particle that has weight
         self.reset_flags[lo:hi] = bad
         if bad.any():
-            for b, j in zip(*np.nonzero(bad), strict=True):
-                self.state[:, lo + b, j] = self.prior(rngs[b], self.config.n_particles).T
-                row = sensor.log_likelihood(
-                    z[b : b + 1, :, j : j + 1],
-                    seekers[b : b + 1],
-                    particles[b : b + 1, j : j + 1],
-                )[0, 0]
-                ll[b, j] = row if np.isfinite(row).any() else 0.0
-            peak = ll.max(axis=-1)
+            peak = self._redraw_impossible(lo, rngs, z, seekers, sensor, ll, bad)
         return ll, peak
 
-    def _bearing_log_weights_compiled(
+    def _redraw_impossible(
         self,
         lo: int,
-        hi: int,
+        rngs: Generators,
         z: NDArray[np.floating],
         seekers: NDArray[np.floating],
-        sensor: BearingSensor,
-        gate: float,
-    ) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.bool_]]:
-        """``sensor.log_likelihood`` of environments ``lo:hi`` (``z``, ``seekers`` already
-        sliced), its row maxima and the impossible rows, by the kernels around numpy's
-        ``arctan2``: the same numbers."""
-        k = kernels.get()
-        c, s = hi - lo, seekers.shape[1]
-        t, n = self.config.n_targets, self.config.n_particles
-        north = np.empty((c, s, t, n), dtype=DTYPE)
-        east = np.empty((c, s, t, n), dtype=DTYPE)
-        k["bearing_offsets"](
-            self.state, lo, hi, np.ascontiguousarray(seekers, dtype=DTYPE), north, east
-        )
-        bearing = np.arctan2(east, north, out=east)
-        minus_inv_turn, absolute, scale, log_norm = sensor.residual_terms(z, seekers, DTYPE)
-        ll = np.empty((c, t, n), dtype=DTYPE)
-        peak = np.empty((c, t), dtype=DTYPE)
-        bad = np.empty((c, t), dtype=bool)
-        k["bearing_log_weights"](
-            bearing, minus_inv_turn, absolute, scale, log_norm, DTYPE(gate), ll, peak, bad
-        )
-        return ll, peak, bad
+        sensor: Sensor,
+        ll: NDArray[np.floating],
+        bad: NDArray[np.bool_],
+    ) -> NDArray[np.floating]:
+        """Re-draw from the prior the filters ``bad (c, T)`` of environments ``lo:lo + c``
+        (``z``, ``seekers`` of those environments) and their rows of the log-weights ``ll``
+        (0 where the reading stays impossible); returns the new row maxima."""
+        particles = self.particles[lo : lo + ll.shape[0]]
+        for b, j in zip(*np.nonzero(bad), strict=True):
+            self.state[:, lo + b, j] = self.prior(rngs[b], self.config.n_particles).T
+            row = sensor.log_likelihood(
+                z[b : b + 1, :, j : j + 1],
+                seekers[b : b + 1],
+                particles[b : b + 1, j : j + 1],
+            )[0, 0]
+            ll[b, j] = row if np.isfinite(row).any() else 0.0
+        return ll.max(axis=-1)
 
     def _resample_chunk(self, lo: int, hi: int, rngs: Generators) -> None:
         """Resample environments ``lo:hi`` from ``state`` into ``_spare``."""
@@ -466,17 +489,29 @@ class ParticleBelief:
         }
 
         compiled = kernels.enabled() and self._counts is not None and self._w() is None
+        calls = self._bit_generator_calls(rngs) if compiled else None
+        # the whole step in kernels (around numpy's log, cos, sin, arctan2 and exp): the
+        # bearing sensor and generators the kernels can call
+        whole = calls is not None and isinstance(sensor, BearingSensor)
+        seekers64 = np.ascontiguousarray(seekers, dtype=np.float64)
         seekers32 = np.ascontiguousarray(seekers[..., :2], dtype=DTYPE)
-        calls = self._bit_generator_calls(rngs) if kernels.enabled() else None
+        z64 = np.ascontiguousarray(z, dtype=np.float64)
 
         def chunk(lo: int, hi: int) -> None:
             r = rngs[lo:hi]
             own = None if calls is None else (calls[0], calls[1], calls[2][lo:hi])
+            if whole:
+                assert isinstance(sensor, BearingSensor)
+                w = self._weigh_bearing_compiled(lo, hi, r, dt, own, z64, seekers64, sensor)
+                self._resample_compiled(lo, hi, r, w, own, seekers32, radius, out)
+                return
             self._predict_chunk(lo, hi, r, dt, own)
             if compiled:
                 ll, peak = self._log_weights_chunk(lo, hi, r, z, seekers, sensor)
                 if ll.dtype == DTYPE:
-                    self._resample_compiled(lo, hi, r, ll, peak, seekers32, radius, out, own)
+                    kernels.get()["relative_log_weights"](ll, peak, _LOG_FLOOR[np.float32])
+                    np.exp(ll, out=ll)
+                    self._resample_compiled(lo, hi, r, ll, own, seekers32, radius, out)
                     return
                 self._update_chunk_from(lo, hi, ll, peak)
             else:
@@ -501,36 +536,64 @@ class ParticleBelief:
             self._calls_cache = (list(rngs), calls)
         return calls
 
+    def _weigh_bearing_compiled(
+        self,
+        lo: int,
+        hi: int,
+        rngs: Generators,
+        dt: float,
+        calls: Any,
+        z: NDArray[np.float64],
+        seekers: NDArray[np.float64],
+        sensor: BearingSensor,
+    ) -> NDArray[np.float32]:
+        """``_predict_chunk`` then ``_log_weights_chunk`` and ``_update_chunk``'s relative
+        weights ``exp(max(ll - peak, floor))`` for the bearing sensor, by the kernels around
+        numpy's ``log``/``cos``/``sin``, ``arctan2`` and ``exp``: the same numbers. Returns the
+        chunk's relative weights ``(hi - lo, T, N)`` float32 (a reused buffer)."""
+        k = kernels.get()
+        buf = self._scratch(lo, hi)
+        self._predict_compiled(lo, hi, rngs, dt, calls, seekers)
+        bearing = np.arctan2(buf["east"], buf["north"], out=buf["east"])
+        minus_inv_turn, scale, log_norm = sensor.residual_constants(seekers.shape[1], DTYPE)
+        gate = DTYPE(sensor.gate_log_likelihood * seekers.shape[1])
+        ll, peak, bad = buf["log_weights"], buf["peak"], buf["bad"]
+        k["bearing_log_weights"](
+            bearing, z, seekers, lo, minus_inv_turn, INV_TURN, scale, log_norm, gate, ll, peak, bad
+        )
+        self.reset_flags[lo:hi] = bad
+        if bad.any():
+            peak = self._redraw_impossible(lo, rngs, z[lo:hi], seekers[lo:hi], sensor, ll, bad)
+        k["relative_log_weights"](ll, peak, _LOG_FLOOR[np.float32])
+        return np.exp(ll, out=ll)
+
     def _resample_compiled(
         self,
         lo: int,
         hi: int,
         rngs: Generators,
-        ll: NDArray[np.float32],
-        peak: NDArray[np.float32],
+        weights: NDArray[np.float32],
+        calls: Any,
         seekers32: NDArray[np.float32],
         radius: float,
         out: dict[str, NDArray],
-        calls: Any = None,
     ) -> None:
-        """``_update_chunk``'s normalisation, ``_resample_chunk`` and ``_summaries_of`` by the
-        kernels, the same numbers (numpy's ``exp`` in between)."""
+        """``_update_chunk``'s normalisation of the relative ``weights (hi - lo, T, N)``,
+        ``_resample_chunk`` and ``_summaries_of`` by the kernel: the same numbers. The
+        resampling uniforms are drawn in the kernel when ``calls`` is given."""
         assert self._counts is not None
         c = self.config
-        k = kernels.get()
         n = c.n_particles
-        k["relative_log_weights"](ll, peak, _LOG_FLOOR[np.float32])
-        np.exp(ll, out=ll)
-        shape = (c.n_targets, self._counts[1] or n)
+        u = self._scratch(lo, hi)["uniforms"]
         if calls is None:
-            u = uniform(rngs, shape)
+            u[...] = uniform(rngs, u.shape[1:])
+            address, states = np.uint64(0), _NO_STATES
         else:
-            u = np.empty((hi - lo, *shape))
-            k["draw_doubles"](calls[1], calls[2], u.reshape(hi - lo, -1))  # Generator.random
-        k["resample"](
+            address, states = calls[1], calls[2]
+        kernels.get()["resample"](
             self.state,
             self._spare,
-            ll,
+            weights,
             u,
             lo,
             hi,
@@ -546,6 +609,8 @@ class ParticleBelief:
             out["entropy"],
             out["mean"],
             out["mass"],
+            address,
+            states,
         )
 
     # -------------------------------------------------------------- summaries

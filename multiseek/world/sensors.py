@@ -22,6 +22,8 @@ if TYPE_CHECKING:
     import torch
 
 TWO_PI = 2 * np.pi
+#: turns per radian
+INV_TURN = 1.0 / TWO_PI
 
 
 def wrap_pi(angle: NDArray[np.floating]) -> NDArray[np.floating]:
@@ -130,9 +132,10 @@ class BearingSensor:
         dn = particles[:, None, :, :, 0] - s[..., 0]  # (B, S, T, N)
         de = particles[:, None, :, :, 1] - s[..., 1]
         turns = np.arctan2(de, dn, out=de)
-        minus_inv_turn, absolute, scale, log_norm = self.residual_terms(z, seekers, dtype)
+        minus_inv_turn, scale, log_norm = self.residual_constants(z.shape[1], dtype)
         turns *= minus_inv_turn
-        turns += absolute[..., None]
+        absolute = (z + seekers[:, :, None, 2]) * INV_TURN  # measured bearing east of north
+        turns += absolute.astype(dtype)[..., None]
         whole = np.rint(turns, out=dn)
         turns -= whole
         turns *= scale
@@ -141,21 +144,16 @@ class BearingSensor:
         np.subtract(log_norm, ll, out=ll)
         return ll
 
-    def residual_terms(
-        self, z: NDArray[np.floating], seekers: NDArray[np.floating], dtype: type
-    ) -> tuple[np.floating, NDArray[np.floating], np.floating, np.floating]:
-        """The terms of ``log_likelihood`` in ``dtype`` (also used by the compiled kernels):
-        ``-1 / 2 pi``, the measured bearings east of north in turns ``(B, S, T)``, the scale of
-        a wrapped residual in turns to ``r / (sigma sqrt 2)``, and ``S log(1 / sigma sqrt(2 pi))``
-        for ``S`` seekers; then ``ll = log_norm - sum_s ((atan2 * -1/2pi + absolute) wrapped
-        by rint * scale)^2``."""
-        inv_turn = 1.0 / TWO_PI
-        absolute = (z + seekers[:, :, None, 2]) * inv_turn  # measured bearing east of north
+    def residual_constants(
+        self, n_seekers: int, dtype: type
+    ) -> tuple[np.floating, np.floating, np.floating]:
+        """The constants of ``log_likelihood`` in ``dtype`` (also used by the compiled
+        kernels): ``-1 / 2 pi``, the scale of a wrapped residual in turns to
+        ``r / (sigma sqrt 2)``, and ``S log(1 / (sigma sqrt(2 pi)))`` for ``S`` seekers."""
         return (
-            dtype(-inv_turn),
-            absolute.astype(dtype),
+            dtype(-INV_TURN),
             dtype(TWO_PI * math.sqrt(0.5) / self.sigma),
-            dtype(self._log_norm * z.shape[1]),
+            dtype(self._log_norm * n_seekers),
         )
 
     def log_likelihood_torch(
