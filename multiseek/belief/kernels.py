@@ -40,7 +40,7 @@ def available() -> bool:
 
 def enabled() -> bool:
     """True when the particle filter uses the kernels (numba installed and not turned off)."""
-    return _enabled and available()
+    return _enabled and (_compiled is not None or available())
 
 
 def set_enabled(flag: bool) -> None:
@@ -62,6 +62,8 @@ def describe() -> str:
 
 def get() -> dict[str, Any]:
     """The compiled kernels by name; numba must be available."""
+    if _compiled is not None:
+        return _compiled
     kernels = _load()
     if kernels is None:
         raise RuntimeError(f"numba kernels unavailable: {_import_error}")
@@ -387,7 +389,7 @@ def _bearing_log_weights(
     log_weights: NDArray[np.float32],
     peak: NDArray[np.float32],
     bad: NDArray[np.bool_],
-) -> None:
+) -> int:
     """The rest of ``BearingSensor.log_likelihood`` after numpy's ``arctan2`` (``bearing
     (c, S, T, N)``, radians east of north, of environments ``lo:lo + c``; readings ``z (B, S,
     T)`` and seekers ``(B, S, 3)``, and the constants of ``BearingSensor.residual_terms``,
@@ -395,9 +397,10 @@ def _bearing_log_weights(
     ``log_weights (c, T, N)``, summed over the seekers in order; then each row's maximum
     ``peak (c, T)`` (NaN if any entry is NaN, as ``ndarray.max``) and ``bad (c, T)``: the
     maximum is not finite or under ``gate`` (the reading is impossible under every
-    particle)."""
+    particle). Returns the number of such rows."""
     n_seekers = bearing.shape[1]
     absolute = np.empty(n_seekers, dtype=np.float32)
+    impossible = 0
     for b in range(bearing.shape[0]):
         for j in range(bearing.shape[2]):
             for s in range(n_seekers):
@@ -418,6 +421,8 @@ def _bearing_log_weights(
                     top = value if top == top else top
             peak[b, j] = top
             bad[b, j] = not np.isfinite(top) or top < gate
+            impossible += bad[b, j]
+    return impossible
 
 
 def _relative_log_weights(

@@ -125,6 +125,14 @@ class ParticleBelief:
         self._velocity_sigma_row = np.ascontiguousarray(sigma32)  # (N,), for the kernels
         self._calls_cache: tuple[list[np.random.Generator], Any] = ([], None)
         self._chunk_buffers: dict[tuple[int, int], dict[str, NDArray]] = {}
+        self._residual_cache: tuple[Any, tuple[np.floating, ...]] = (None, ())
+        # the kernels' float32 constants of the config
+        self._constants32 = {
+            "position_noise": DTYPE(config.position_noise),
+            "prior_velocity": DTYPE(config.prior_velocity),
+            "area_size": DTYPE(config.area_size),
+            "bin_scale": DTYPE(config.entropy_bins / config.area_size),
+        }
         self._sum_programs = (
             kernels.pairwise_program(n),
             kernels.pairwise_program(config.entropy_bins**2),
@@ -260,10 +268,10 @@ class ParticleBelief:
             lo,
             hi,
             DTYPE(dt),
-            DTYPE(c.position_noise),
+            self._constants32["position_noise"],
             self._velocity_sigma_row,
-            DTYPE(c.prior_velocity),
-            DTYPE(c.area_size),
+            self._constants32["prior_velocity"],
+            self._constants32["area_size"],
             seekers,
             north,
             east,
@@ -531,7 +539,7 @@ class ParticleBelief:
         """``kernels.bit_generator_calls(rngs)``, kept while the generators are the same
         objects (held here, so their state addresses stay valid)."""
         held, calls = self._calls_cache
-        if len(held) != len(rngs) or any(a is not b for a, b in zip(held, rngs, strict=True)):
+        if held != rngs:  # list equality of Generators is identity (they define no __eq__)
             calls = kernels.bit_generator_calls(rngs)
             self._calls_cache = (list(rngs), calls)
         return calls
@@ -555,14 +563,19 @@ class ParticleBelief:
         buf = self._scratch(lo, hi)
         self._predict_compiled(lo, hi, rngs, dt, calls, seekers)
         bearing = np.arctan2(buf["east"], buf["north"], out=buf["east"])
-        minus_inv_turn, scale, log_norm = sensor.residual_constants(seekers.shape[1], DTYPE)
-        gate = DTYPE(sensor.gate_log_likelihood * seekers.shape[1])
+        key, constants = self._residual_cache
+        if key != (sensor, seekers.shape[1]):
+            key = (sensor, seekers.shape[1])
+            gate = DTYPE(sensor.gate_log_likelihood * seekers.shape[1])
+            constants = (*sensor.residual_constants(seekers.shape[1], DTYPE), gate)
+            self._residual_cache = (key, constants)
+        minus_inv_turn, scale, log_norm, gate = constants
         ll, peak, bad = buf["log_weights"], buf["peak"], buf["bad"]
-        k["bearing_log_weights"](
+        impossible = k["bearing_log_weights"](
             bearing, z, seekers, lo, minus_inv_turn, INV_TURN, scale, log_norm, gate, ll, peak, bad
         )
         self.reset_flags[lo:hi] = bad
-        if bad.any():
+        if impossible:
             peak = self._redraw_impossible(lo, rngs, z[lo:hi], seekers[lo:hi], sensor, ll, bad)
         k["relative_log_weights"](ll, peak, _LOG_FLOOR[np.float32])
         return np.exp(ll, out=ll)
@@ -601,7 +614,7 @@ class ParticleBelief:
             seekers32,
             DTYPE(radius * radius),
             c.entropy_bins,
-            DTYPE(c.entropy_bins / c.area_size),
+            self._constants32["bin_scale"],
             grid.count_log_count(n),
             math.log(n),
             self._sum_programs[0],
