@@ -121,7 +121,7 @@ def agent_infos(
     # the per-env summaries once, as Python floats (the same values as per-agent numpy calls)
     mean_entropy = float(np.add.reduce(entropy) / entropy.shape[0])  # == entropy.mean()
     mean_error = float(np.add.reduce(error) / error.shape[0])
-    collision = sim.collision[env].sum(axis=-1).tolist()
+    collision = np.add.reduce(sim.collision[env], axis=-1).tolist()
     any_reset = bool(reset.any()) and not first
     for i, a in enumerate(seekers):
         info: dict[str, Any] = {

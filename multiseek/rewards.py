@@ -14,9 +14,10 @@ def seeker_rewards(
 ) -> NDArray[np.float64]:
     """Per-seeker rewards ``(B, S)`` from entropies ``(B, T)`` (nats) and collision penalties
     ``(B, S, T)`` (belief mass within ``safe_distance``)."""
-    # sum / count is what np.mean computes, without its Python-level wrapper (hot at B = 1)
-    info = entropy.sum(axis=-1, keepdims=True) / entropy.shape[-1]
-    return -(info + config.collision_weight * collision.sum(axis=-1))
+    # sum / count is what np.mean computes; np.add.reduce is ndarray.sum without its Python
+    # wrapper (hot at B = 1)
+    info = np.add.reduce(entropy, axis=-1, keepdims=True) / entropy.shape[-1]
+    return -(info + config.collision_weight * np.add.reduce(collision, axis=-1))
 
 
 def target_rewards(

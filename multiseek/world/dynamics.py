@@ -59,7 +59,7 @@ def move_seekers(
     un, ue = u[..., 0], u[..., 1]
     moving = np.hypot(un, ue) > 1e-9
     heading = np.arctan2(ue, un)
-    heading[heading < 0] += 2 * np.pi  # [0, 2 pi) as np.mod gives it
+    heading = np.where(heading < 0, heading + 2 * np.pi, heading)  # [0, 2 pi) as np.mod gives
     out[..., 2] = np.where(moving, heading, seekers[..., 2])
     return out
 
