@@ -1,8 +1,11 @@
 """Profile of the PettingZoo env's step (cProfile, by own time) or of the batched core's phases
-(wall time per env-step of each particle-filter phase, minimum over steps).
+(CPU time per env-step of each particle-filter phase, summed over the pool's threads, mean
+over steps; the kernel-path and the numpy-path phases, whichever ran).
 
     python benchmarks/profile_step.py single
-    python benchmarks/profile_step.py phases 16
+    python benchmarks/profile_step.py phases 256           # threads as configured
+    MULTISEEK_THREADS=1 python benchmarks/profile_step.py phases 256
+    MULTISEEK_KERNELS=0 python benchmarks/profile_step.py phases 256   # the numpy passes
 """
 
 from __future__ import annotations
@@ -12,13 +15,14 @@ import cProfile
 import functools
 import pstats
 import sys
+import threading
 import time
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from multiseek.belief import particle
+from multiseek.belief import kernels, particle
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
 from multiseek.rng import spawn
@@ -46,35 +50,50 @@ def single(steps: int = 1000) -> None:
 
 
 def phases(b: int, steps: int = 150) -> None:
-    particle.set_num_threads(1)
-    times: dict[str, list[float]] = collections.defaultdict(list)
+    times: dict[str, float] = collections.defaultdict(float)
+    lock = threading.Lock()
 
     def timed(owner: Any, name: str) -> None:
         f: Callable[..., Any] = getattr(owner, name)
 
         @functools.wraps(f)
         def g(*a: Any, **k: Any) -> Any:
-            t0 = time.perf_counter()
+            t0 = time.thread_time()
             out = f(*a, **k)
-            times[name].append(time.perf_counter() - t0)
+            with lock:
+                times[name] += time.thread_time() - t0
             return out
 
         setattr(owner, name, g)
 
-    for name in ("_predict_chunk", "_update_chunk", "_resample_chunk", "advance"):
+    for name in (
+        "_predict_chunk",  # numpy path: draws and arithmetic; kernel path: calls the next
+        "_predict_compiled",  # draws, Box-Muller, predict (and the bearing offsets)
+        "_weigh_bearing_compiled",  # the above, arctan2, residuals, relative weights, exp
+        "_update_chunk",
+        "_resample_chunk",
+        "_resample_compiled",  # normalisation, uniforms, resampling, entropy, mean, mass
+    ):
         timed(particle.ParticleBelief, name)
     for name in ("standard_normal_f32", "uniform", "_summaries_of"):
         timed(particle, name)
-    timed(Simulator, "step")
     sim = Simulator(ScenarioConfig(), b)
     sim.reset(spawn(0, b))
     rng = np.random.default_rng(0)
+    for _ in range(5):  # untimed: kernels loaded
+        sim.step(discrete_velocity(rng.integers(0, 13, size=(b, 1))))
+    times.clear()
+    cpu, wall = time.process_time(), time.perf_counter()
     for k in range(steps):
         if k and k % 100 == 0:
             sim.reset(spawn(k, b))
         sim.step(discrete_velocity(rng.integers(0, 13, size=(b, 1))))
+    cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+    print(f"kernels: {kernels.describe()}, threads: {particle.get_num_threads()}, B = {b}")
     for name, v in times.items():
-        print(f"{name:22s} {min(v[5:]) * 1e6 / b:8.2f} us per env-step (min over steps)")
+        print(f"{name:26s} {v / steps / b * 1e6:8.2f} us CPU per env-step")
+    print(f"{'whole step (process CPU)':26s} {cpu / steps / b * 1e6:8.2f} us per env-step")
+    print(f"{'whole step (wall)':26s} {wall / steps / b * 1e6:8.2f} us per env-step")
 
 
 if __name__ == "__main__":

@@ -118,7 +118,7 @@ def test_grid_entropy_and_mass_match_numpy() -> None:
     particles = _particles(rng, b, t, n)
     particles[0, 0, :, :2] = 37.0  # all in one bin: entropy 0
     particles[1, 0, :5, 0] = 200.0  # on the far wall
-    table = torch.as_tensor(grid.count_log_count(n))
+    table = torch.tensor(grid.count_log_count(n))
     offsets = torch.arange(0, b * t * bins * bins, bins * bins).view(b, t, 1)
     got = tp.grid_entropy(
         torch.as_tensor(particles[..., 0]),

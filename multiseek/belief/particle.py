@@ -242,7 +242,6 @@ class ParticleBelief:
         with numpy's ``log``/``cos``/``sin``) and the same arithmetic. ``calls``: the chunk's
         ``kernels.bit_generator_calls`` when known; with ``seekers (B, S, 3)`` also the
         offsets of the bearing likelihood, into the chunk's ``north``/``east`` buffers."""
-        c = self.config
         k = kernels.get()
         buf = self._scratch(lo, hi)
         radius, angle, cosine = buf["radius"], buf["angle"], buf["cosine"]

@@ -142,7 +142,7 @@ class TorchParticleBelief(ParticleBelief):
             if isinstance(self._velocity_sigma32, np.floating)
             else torch.as_tensor(self._velocity_sigma32, device=self.device)
         )
-        self._clogc = torch.as_tensor(grid.count_log_count(n), device=self.device)
+        self._clogc = torch.tensor(grid.count_log_count(n), device=self.device)
         if self.device.type != "cpu":
             self._spans = [(0, b)]  # one chunk: the device parallelises each kernel
         self._generators = [torch.Generator(device=self.device) for _ in self._spans]
