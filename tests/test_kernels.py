@@ -144,6 +144,29 @@ def test_kernel_draws_are_numpys_draws() -> None:
     np.testing.assert_array_equal([r.random() for r in mine], [r.random() for r in ref])
 
 
+@pytest.mark.parametrize(
+    "kind", [np.random.PCG64, np.random.PCG64DXSM, np.random.MT19937, np.random.Philox]
+)
+def test_every_numpy_bit_generator_gives_the_numpy_draws(kind, kernels_flag) -> None:
+    """Generators of each numpy type step the same filter with the kernels on and off (MT19937,
+    whose raw words are 32 bits, draws through numpy)."""
+    if kind is np.random.MT19937:
+        assert kernels.bit_generator_calls([np.random.Generator(kind(1))]) is None
+    config = ScenarioConfig(n_particles=300)
+    states = []
+    for flag in (False, True):
+        kernels_flag(flag)
+        belief = particle.ParticleBelief(config, 2)
+        rngs = [np.random.Generator(kind(s)) for s in (1, 2)]
+        belief.initialize(rngs)
+        seekers = np.array([[[100.0, 100.0, 0.0]], [[50.0, 60.0, 1.0]]])
+        z = np.array([[[0.5]], [[2.0]]])
+        for _ in range(3):
+            belief.advance(rngs, 1.0, z, seekers, Simulator(config).sensor, 20.0)
+        states.append(belief.state.copy())
+    np.testing.assert_array_equal(states[0], states[1])
+
+
 def test_mixed_bit_generators_fall_back_to_numpys_draws(kernels_flag) -> None:
     """Generators of different kinds have no common C call: numpy draws, results unchanged."""
     mixed = [np.random.Generator(np.random.MT19937(1)), np.random.default_rng(2)]

@@ -70,15 +70,10 @@ def get() -> dict[str, Any]:
     return kernels
 
 
-#: numpy's own bit generators: their C calls are functions of the type, not of the instance
-_NUMPY_BIT_GENERATORS = (
-    np.random.PCG64,
-    np.random.PCG64DXSM,
-    np.random.MT19937,
-    np.random.Philox,
-    np.random.SFC64,
-)
-_calls: dict[type, tuple[int, int]] = {}
+#: numpy's bit generators whose ``random_raw`` words are their ``next_uint64`` (not MT19937,
+#: whose raw output is 32 bits): their C calls are functions of the type, not of the instance
+_NUMPY_BIT_GENERATORS = (np.random.PCG64, np.random.PCG64DXSM, np.random.Philox, np.random.SFC64)
+_calls: dict[type, tuple[int, int] | None] = {}
 
 
 def bit_generator_calls(
@@ -87,8 +82,9 @@ def bit_generator_calls(
     """The addresses ``(next_uint64, next_double, states)`` of the generators' bit generators
     (numpy's C interface, ``BitGenerator.ctypes``) for the ``draw_*`` kernels: the words of
     ``random_raw`` and the doubles of ``Generator.random``. None unless the generators are
-    all of one of numpy's bit generator types (the caller then draws through numpy). The
-    addresses are valid while the generators live."""
+    all of one of numpy's bit generator types whose calls give numpy's draws (checked once per
+    type on a fresh generator); the caller then draws through numpy. The addresses are valid
+    while the generators live."""
     kind: type | None = None
     states = np.empty(len(rngs), dtype=np.uint64)
     for i, rng in enumerate(rngs):
@@ -98,16 +94,34 @@ def bit_generator_calls(
         elif type(bit_generator) is not kind:
             return None
         states[i] = bit_generator.ctypes.state_address
-    if kind is None or kind not in _NUMPY_BIT_GENERATORS:
+    if kind is None:
         return None
     if kind not in _calls:
-        iface = rngs[0].bit_generator.ctypes
-        _calls[kind] = (
-            ctypes.cast(iface.next_uint64, ctypes.c_void_p).value or 0,
-            ctypes.cast(iface.next_double, ctypes.c_void_p).value or 0,
-        )
-    word, double = _calls[kind]
-    return np.uint64(word), np.uint64(double), states
+        _calls[kind] = _checked_calls(kind)
+    calls = _calls[kind]
+    if calls is None:
+        return None
+    return np.uint64(calls[0]), np.uint64(calls[1]), states
+
+
+def _checked_calls(kind: type) -> tuple[int, int] | None:
+    """``(next_uint64, next_double)`` addresses of bit generator type ``kind``, if drawing
+    through them gives what ``random_raw`` and ``Generator.random`` give (else None)."""
+    if kind not in _NUMPY_BIT_GENERATORS or (compiled := _load()) is None:
+        return None
+    probe, reference = np.random.Generator(kind(2024)), np.random.Generator(kind(2024))
+    iface = probe.bit_generator.ctypes
+    word = ctypes.cast(iface.next_uint64, ctypes.c_void_p).value or 0
+    double = ctypes.cast(iface.next_double, ctypes.c_void_p).value or 0
+    states = np.array([iface.state_address], dtype=np.uint64)
+    words = np.empty((1, 8), dtype=np.uint64)
+    doubles = np.empty((1, 8))
+    compiled["draw_words"](np.uint64(word), states, words)
+    compiled["draw_doubles"](np.uint64(double), states, doubles)
+    same = np.array_equal(words[0], reference.bit_generator.random_raw(8)) and np.array_equal(
+        doubles[0], reference.random(8)
+    )
+    return (word, double) if same else None
 
 
 def _c_call(numba: Any, result: str) -> Any:
