@@ -7,6 +7,8 @@ import os
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from multiseek.belief import kernels, particle
 from multiseek.config import ScenarioConfig
@@ -184,3 +186,56 @@ def test_mixed_bit_generators_fall_back_to_numpys_draws(kernels_flag) -> None:
             belief.advance(rngs, 1.0, z, seekers, Simulator(config).sensor, 20.0)
         states.append(belief.state.copy())
     np.testing.assert_array_equal(states[0], states[1])
+
+
+kernel_configs = st.fixed_dictionaries(
+    {
+        "n_seekers": st.integers(1, 3),
+        "n_targets": st.integers(1, 2),
+        "n_particles": st.integers(2, 400),
+        "area_size": st.floats(30.0, 400.0),
+        "target_motion": st.sampled_from(["patrol", "constant_velocity", "waypoints", "flee"]),
+        "resampler": st.sampled_from(["stratified", "systematic"]),
+        "motion_model": st.sampled_from(["cv", "manoeuvre"]),
+        "entropy_bins": st.integers(1, 60),
+        "dt": st.floats(0.1, 2.0),
+        "position_noise": st.floats(0.0, 5.0),
+        "velocity_noise": st.floats(0.0, 3.0),
+        "prior_velocity": st.floats(0.5, 20.0),
+        "bearing_sigma_deg": st.floats(0.2, 40.0),
+        "safe_distance": st.floats(1.0, 60.0),
+    }
+)
+
+
+@given(kwargs=kernel_configs, seed=st.integers(0, 2**31))
+def test_kernels_equal_numpy_passes_on_random_configs(kwargs: dict, seed: int) -> None:
+    """Property: for any config the kernels serve, the episode is the numpy passes' bit for
+    bit (tiny particle counts, one-bin grids, wall bounces in small areas, zero noise)."""
+    config = ScenarioConfig(max_steps=12, **kwargs)
+    before = kernels.enabled()
+    try:
+        runs = []
+        for flag in (False, True):
+            kernels.set_enabled(flag)
+            sim = Simulator(config, 3)
+            sim.reset([np.random.default_rng(seed + b) for b in range(3)])
+            actions = np.random.default_rng(seed).integers(0, 13, size=(10, 3, config.n_seekers))
+            steps = []
+            for k in range(10):
+                sim.step(discrete_velocity(actions[k]))
+                steps.append(
+                    (
+                        sim.belief.state.copy(),
+                        sim.entropy.copy(),
+                        sim.belief.estimate().copy(),
+                        sim.collision.copy(),
+                        sim.belief.reset_flags.copy(),
+                    )
+                )
+            runs.append(steps)
+    finally:
+        kernels.set_enabled(before)
+    for k, (a, b) in enumerate(zip(*runs, strict=True)):
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_array_equal(x, y, err_msg=f"step {k}")
