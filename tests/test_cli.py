@@ -26,8 +26,23 @@ def test_bench_writes_the_spec_json(tmp_path: Path, capsys: pytest.CaptureFixtur
     ):
         assert key in data
     assert data["batch_size"] == 8 and data["particles"] == 2000
+    assert data["kernels"].startswith("numba ") or data["kernels"].startswith("off")
     assert data["single_env_steps_per_s"] > 0 and data["pf_update_us"] > 0
     assert "single_env_steps_per_s" in capsys.readouterr().out
+
+
+def test_bench_without_kernels_reports_it(tmp_path: Path) -> None:
+    from multiseek.belief import kernels
+
+    before = kernels.enabled()
+    out = tmp_path / "bench.json"
+    argv = ["bench", "--no-kernels", "--episodes", "1", "--batch-size", "4"]
+    try:
+        assert main([*argv, "--json", str(out)]) == 0
+    finally:
+        kernels.set_enabled(before)
+    data = json.loads(out.read_text())
+    assert data["kernels"].startswith("off") and data["batched_env_steps_per_s"] > 0
 
 
 def test_bench_on_the_torch_backend(tmp_path: Path) -> None:
