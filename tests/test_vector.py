@@ -150,3 +150,36 @@ def test_bad_actions_and_configs_are_rejected() -> None:
         SeekerVectorEnv(2, autoreset_mode="disabled")
     with pytest.raises(ValueError, match="n_particles"):
         SeekerVecEnv(2, n_particles=0)
+
+
+@pytest.mark.parametrize("mode", ["next_step", "same_step"])
+def test_gymnasium_vector_env_equals_gymnasiums_sync_vector_env(mode: str) -> None:
+    """Gymnasium's own reference vector env (``SyncVectorEnv`` of single envs, the same
+    autoreset mode) gives the same observations, rewards, ends and per-env infos, and the
+    spaces are its batched spaces."""
+    from gymnasium.utils.env_checker import data_equivalence
+    from gymnasium.vector import SyncVectorEnv
+    from gymnasium.vector.utils import batch_space
+
+    k, seed = 3, 5
+    venv = SeekerVectorEnv(k, max_steps=7, autoreset_mode=mode)
+    reference = SyncVectorEnv(
+        [lambda: multiseek.SeekerEnv(max_steps=7) for _ in range(k)],
+        autoreset_mode=AutoresetMode("NextStep" if mode == "next_step" else "SameStep"),
+    )
+    assert venv.single_observation_space == reference.single_observation_space
+    assert venv.observation_space == batch_space(venv.single_observation_space, k)
+    assert venv.action_space == reference.action_space
+    obs, infos = venv.reset(seed=seed)
+    ref_obs, ref_infos = reference.reset(seed=seed)
+    assert data_equivalence(obs, ref_obs, exact=True)
+    np.testing.assert_array_equal(infos["entropy"], ref_infos["entropy"])
+    for a in _actions("discrete", 18, k):
+        got = venv.step(a)
+        ref = reference.step(a)
+        for x, y in zip(got[:4], ref[:4], strict=True):
+            assert data_equivalence(x, y, exact=True)
+        for key in ("entropy", "tracking_error"):
+            mask = ref[4].get(f"_{key}", np.ones(k, dtype=bool))
+            np.testing.assert_array_equal(got[4][key][mask], ref[4][key][mask])
+    reference.close()
