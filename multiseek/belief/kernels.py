@@ -1,21 +1,25 @@
 """Compiled (numba) kernels of the particle filter's step, bit-identical to its numpy passes.
 
-``belief.particle.ParticleBelief`` runs its predict arithmetic, its O(N) resampling (the
-cumulative weights, the stratified or systematic counts, the indices and the gather) and the
-integer parts of its summaries (the entropy grid's bin counts, the count of particles near each
-seeker) through these kernels when numba is installed (``pip install "multiseek[fast]"``). The
-numpy passes stay the reference: every kernel performs the same IEEE operations in the same
-order (no fast-math, no fused multiply-add), so the particles, indices and counts are equal bit
-for bit (``tests/test_kernels.py``), and an episode is the same with and without numba. The
-vectorised transcendental passes (the Box-Muller normals, the sensor's ``arctan2``, ``exp``)
-and the floating-point sums (the weights' total, the entropy table sum, the mean) stay in
-numpy: numpy's SIMD ``log``/``sin``/``arctan2`` are faster here than numba's scalar libm calls,
-and their pairwise sums set the bits.
+``belief.particle.ParticleBelief`` runs its step through these kernels when numba is installed
+(``pip install "multiseek[fast]"``): the draws (each environment's bit generator called
+through its own C function, so the words and doubles are numpy's ``random_raw`` and
+``Generator.random``), the Box-Muller inputs, predict (noise, clip, wall reflection) with the
+bearing likelihood's offsets, the bearing residuals with the row maxima and the
+impossible-reading gate, the relative weights, and one resampling kernel for the
+normalisation, the cumulative weights, the stratified or systematic counts, the indices, the
+gather, the entropy grid, the mean and the collision mass. The transcendental functions stay in
+numpy (``log``, ``cos``, ``sin``, ``arctan2``, ``exp``): its SIMD loops are faster here than
+numba's scalar libm calls, and they set the bits.
+
+The numpy passes stay the reference: every kernel performs the IEEE operations of the pass it
+replaces, in the same order and precision (no fast-math, no fused multiply-add; numpy's
+pairwise summation reproduced by ``pairwise_program``), so an episode is the same with and
+without numba, bit for bit (``tests/test_kernels.py``). ``MULTISEEK_KERNELS=0`` or
+``set_enabled(False)`` runs the numpy passes.
 
 Layout: particles component-major ``(4, B, T, N)`` float32 ``[n, e, vn, ve]`` (metres, m/s);
 each kernel works on the environments ``lo:hi`` of the whole arrays and releases the GIL, so
-the chunks of a batch run on ``particle``'s thread pool. ``MULTISEEK_KERNELS=0`` (or
-``set_enabled(False)``) turns them off.
+the chunks of a batch run on ``particle``'s thread pool.
 """
 
 from __future__ import annotations

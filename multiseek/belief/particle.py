@@ -15,7 +15,9 @@ a small thread pool (numpy releases the GIL inside its loops and its generators)
 set of whole environments and every operation is row-wise, so the result of environment ``b``
 does not depend on ``B``, on the chunking or on the threads. ``advance`` fuses predict, update,
 resample and the summaries (entropy, estimate, collision mass) in one pass per chunk; it gives
-exactly what the separate calls give.
+exactly what the separate calls give. With numba installed the chunks run through the compiled
+kernels of ``belief.kernels`` (the same numbers, bit for bit; the numpy passes here are the
+reference and the fallback).
 """
 
 from __future__ import annotations
