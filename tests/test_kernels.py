@@ -4,6 +4,8 @@ the kernels on and off are equal in every state, weight, reading and score."""
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -239,3 +241,33 @@ def test_kernels_equal_numpy_passes_on_random_configs(kwargs: dict, seed: int) -
     for k, (a, b) in enumerate(zip(*runs, strict=True)):
         for x, y in zip(a, b, strict=True):
             np.testing.assert_array_equal(x, y, err_msg=f"step {k}")
+
+
+def test_kernels_compile_without_a_writable_cache() -> None:
+    """Where numba finds no writable cache location it raises at decoration; the kernels are
+    then compiled in memory (a fresh process, so that nothing is cached yet)."""
+    code = """
+import numba
+import numpy as np
+real = numba.njit
+def njit(*args, **kwargs):
+    if kwargs.get("cache"):
+        raise RuntimeError("cannot cache function: no locator available")
+    return real(*args, **kwargs)
+numba.njit = njit
+from multiseek.belief import kernels
+from multiseek.config import ScenarioConfig
+from multiseek.sim import Simulator
+assert kernels.enabled(), kernels.describe()
+out = []
+for flag in (False, True):
+    kernels.set_enabled(flag)
+    sim = Simulator(ScenarioConfig(n_particles=200), 2)
+    sim.reset([np.random.default_rng(1), np.random.default_rng(2)])
+    sim.step(np.zeros((2, 1, 2)))
+    out.append(sim.belief.state.copy())
+assert np.array_equal(out[0], out[1])
+print("ok")
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]

@@ -161,6 +161,29 @@ def _next_double(address: np.uint64, state: np.uint64) -> float:
     raise RuntimeError("compiled kernels only")
 
 
+def _build(numba: Any, cache: bool) -> dict[str, Any]:
+    """Compile (lazily, at first call) every kernel; ``cache``: keep the machine code in
+    numba's cache (``__pycache__`` or ``NUMBA_CACHE_DIR``) for the next process."""
+    jit = numba.njit(nogil=True, cache=cache, fastmath=False, error_model="numpy")
+    g = globals()
+    g["_next_word"] = _c_call(numba, "uint64")
+    g["_next_double"] = _c_call(numba, "float64")
+    # the kernels call these by their global names: make those names the compiled functions
+    for name in ("_block_sum", "_pairwise"):
+        g[name] = jit(_PYTHON[name])
+    names = (
+        "predict",
+        "draw_words",
+        "draw_doubles",
+        "box_muller_inputs",
+        "draw_box_muller_inputs",
+        "relative_log_weights",
+        "bearing_log_weights",
+        "resample",
+    )
+    return {"pairwise": g["_pairwise"], **{n: jit(_PYTHON[f"_{n}"]) for n in names}}
+
+
 def _load() -> dict[str, Any] | None:
     global _compiled, _import_error
     if _compiled is not None or _import_error is not None:
@@ -170,24 +193,10 @@ def _load() -> dict[str, Any] | None:
     except Exception as exc:  # ImportError, or a numba that fails to load its LLVM
         _import_error = f"{type(exc).__name__}: {exc}"
         return None
-    jit = numba.njit(nogil=True, cache=True, fastmath=False, error_model="numpy")
-    globals()["_next_word"] = _c_call(numba, "uint64")
-    globals()["_next_double"] = _c_call(numba, "float64")
-    # the kernels call these by their global names: make those names the compiled functions
-    for name in ("_block_sum", "_pairwise"):
-        globals()[name] = jit(globals()[name])
-    pairwise = globals()["_pairwise"]
-    _compiled = {
-        "pairwise": pairwise,
-        "predict": jit(_predict),
-        "draw_words": jit(_draw_words),
-        "draw_doubles": jit(_draw_doubles),
-        "box_muller_inputs": jit(_box_muller_inputs),
-        "draw_box_muller_inputs": jit(_draw_box_muller_inputs),
-        "relative_log_weights": jit(_relative_log_weights),
-        "bearing_log_weights": jit(_bearing_log_weights),
-        "resample": jit(_resample),
-    }
+    try:
+        _compiled = _build(numba, cache=True)
+    except RuntimeError:  # no writable cache location (numba's "no locator available")
+        _compiled = _build(numba, cache=False)
     return _compiled
 
 
@@ -573,3 +582,21 @@ def _resample(
                     if dn * dn + de * de < radius_sq:
                         inside += 1
                 mass[b, s, j] = inside / nf
+
+
+#: the kernels as plain Python functions (``_build`` compiles these)
+_PYTHON: dict[str, Any] = {
+    f.__name__: f
+    for f in (
+        _block_sum,
+        _pairwise,
+        _predict,
+        _draw_words,
+        _draw_doubles,
+        _box_muller_inputs,
+        _draw_box_muller_inputs,
+        _relative_log_weights,
+        _bearing_log_weights,
+        _resample,
+    )
+}
