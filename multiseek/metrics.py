@@ -35,6 +35,7 @@ class EpisodeMetrics:
         self.error = np.zeros(shape)
         self.collided = np.zeros(shape, dtype=bool)
         self.reward = np.zeros(shape)
+        self._rows = np.arange(batch_size)
 
     def reset(self, env_ids: Sequence[int] | None = None) -> None:
         ids = slice(None) if env_ids is None else list(env_ids)
@@ -51,11 +52,15 @@ class EpisodeMetrics:
     ) -> None:
         """Record step ``step (B,)`` (1-based) of each environment."""
         col = np.asarray(step) - 1
-        rows = np.nonzero(col < self.error.shape[1])[0]  # steps past max_steps are not kept
-        col = col[rows]
-        self.error[rows, col] = np.asarray(error)[rows]
-        self.collided[rows, col] = np.asarray(collided)[rows]
-        self.reward[rows, col] = np.asarray(reward)[rows]
+        if col.max() < self.error.shape[1]:  # every environment within its max_steps
+            rows: NDArray[np.intp] = self._rows
+        else:  # steps past max_steps are not kept
+            rows = np.nonzero(col < self.error.shape[1])[0]
+            col = col[rows]
+            error, collided, reward = (np.asarray(x)[rows] for x in (error, collided, reward))
+        self.error[rows, col] = error
+        self.collided[rows, col] = collided
+        self.reward[rows, col] = reward
 
     def summary(self, env: int, steps: int | None = None) -> dict[str, Any]:
         """The metrics of environment ``env`` over its first ``steps`` steps."""

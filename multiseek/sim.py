@@ -194,9 +194,9 @@ class Simulator:
         error, reward = self.tracking_error, self.seeker_reward  # means as sum / count
         self.metrics.record(
             st.step,
-            error.sum(axis=1) / error.shape[1],
+            np.add.reduce(error, axis=1) / error.shape[1],
             collided,
-            reward.sum(axis=1) / reward.shape[1],
+            np.add.reduce(reward, axis=1) / reward.shape[1],
         )
         return StepResult(self.seeker_reward, self.target_reward, st.step >= c.max_steps)
 
