@@ -169,7 +169,7 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
     g["_next_word"] = _c_call(numba, "uint64")
     g["_next_double"] = _c_call(numba, "float64")
     # the kernels call these by their global names: make those names the compiled functions
-    for name in ("_block_sum", "_pairwise"):
+    for name in ("_block_sum", "_pairwise", "_store_word_halves"):
         g[name] = jit(_PYTHON[name])
     names = (
         "predict",
@@ -294,22 +294,40 @@ def _draw_doubles(address: np.uint64, states: NDArray[np.uint64], out: NDArray[n
             out[b, i] = _next_double(address, state)
 
 
-def _box_muller_inputs(
-    words: NDArray[np.uint32],
+def _store_word_halves(
+    word: np.uint64,
+    b: int,
+    i: int,
     radius: NDArray[np.float32],
     angle: NDArray[np.float32],
     radius_scale: np.float32,
     angle_scale: np.float32,
 ) -> None:
-    """``rng.standard_normal_f32``'s uniforms: from the 32-bit words ``(c, 2 half)`` of the raw
-    draws, ``radius = (k + 1/2) 2^-32`` from the first half and ``angle = 2 pi k 2^-32`` from
-    the second, ``(c, half)`` each, float32."""
+    """``rng.standard_normal_f32``'s uniforms from raw word ``i`` of row ``b``: its 32-bit
+    halves are 32-bit words ``2i`` (low) and ``2i + 1`` (little-endian); 32-bit word ``k``
+    gives ``radius[b, k] = (k + 1/2) 2^-32`` in the first half of the ``2 half`` and
+    ``angle[b, k - half] = 2 pi k 2^-32`` in the second, float32."""
     half = radius.shape[1]
-    offset = np.float32(0.5)
+    for k, part in ((2 * i, word & np.uint64(0xFFFFFFFF)), (2 * i + 1, word >> np.uint64(32))):
+        value = np.float32(np.uint32(part))
+        if k < half:
+            radius[b, k] = (value + np.float32(0.5)) * radius_scale
+        else:
+            angle[b, k - half] = value * angle_scale
+
+
+def _box_muller_inputs(
+    words: NDArray[np.uint64],
+    radius: NDArray[np.float32],
+    angle: NDArray[np.float32],
+    radius_scale: np.float32,
+    angle_scale: np.float32,
+) -> None:
+    """The Box-Muller uniforms ``radius``/``angle (c, half)`` of the raw words ``(c, half)``
+    (``rng.raw_words``), by ``_store_word_halves``."""
     for b in range(words.shape[0]):
-        for i in range(half):
-            radius[b, i] = (np.float32(words[b, i]) + offset) * radius_scale
-            angle[b, i] = np.float32(words[b, half + i]) * angle_scale
+        for i in range(words.shape[1]):
+            _store_word_halves(words[b, i], b, i, radius, angle, radius_scale, angle_scale)
 
 
 def _draw_box_muller_inputs(
@@ -320,23 +338,13 @@ def _draw_box_muller_inputs(
     radius_scale: np.float32,
     angle_scale: np.float32,
 ) -> None:
-    """``_draw_words`` of ``half`` words per bit generator, then ``_box_muller_inputs`` on their
-    32-bit halves (little-endian: word ``i`` is 32-bit words ``2i``, low, and ``2i + 1``), in
-    one pass: ``radius``/``angle (c, half)``."""
-    half = radius.shape[1]
-    offset = np.float32(0.5)
-    low_mask = np.uint64(0xFFFFFFFF)
-    shift = np.uint64(32)
+    """``_draw_words`` of ``half`` words per bit generator and ``_box_muller_inputs`` of them
+    in one pass: ``radius``/``angle (c, half)``."""
     for b in range(radius.shape[0]):
         state = states[b]
-        for i in range(half):
+        for i in range(radius.shape[1]):
             word = _next_word(address, state)
-            for k, part in ((2 * i, word & low_mask), (2 * i + 1, word >> shift)):
-                value = np.float32(np.uint32(part))
-                if k < half:
-                    radius[b, k] = (value + offset) * radius_scale
-                else:
-                    angle[b, k - half] = value * angle_scale
+            _store_word_halves(word, b, i, radius, angle, radius_scale, angle_scale)
 
 
 def _predict(
@@ -590,6 +598,7 @@ _PYTHON: dict[str, Any] = {
     for f in (
         _block_sum,
         _pairwise,
+        _store_word_halves,
         _predict,
         _draw_words,
         _draw_doubles,

@@ -250,8 +250,7 @@ class ParticleBelief:
         half = radius.shape[1]
         calls = calls or kernels.bit_generator_calls(rngs)
         if calls is None:
-            words = raw_words(rngs, half).view(np.uint32)  # (hi - lo, 2 half)
-            k["box_muller_inputs"](words, radius, angle, U32_SCALE, U32_ANGLE)
+            k["box_muller_inputs"](raw_words(rngs, half), radius, angle, U32_SCALE, U32_ANGLE)
         else:  # random_raw's words, drawn and converted in one pass
             k["draw_box_muller_inputs"](calls[0], calls[2], radius, angle, U32_SCALE, U32_ANGLE)
         np.log(radius, out=radius)
@@ -502,9 +501,11 @@ class ParticleBelief:
         # the whole step in kernels (around numpy's log, cos, sin, arctan2 and exp): the
         # bearing sensor and generators the kernels can call
         whole = calls is not None and isinstance(sensor, BearingSensor)
-        seekers64 = np.ascontiguousarray(seekers, dtype=np.float64)
-        seekers32 = np.ascontiguousarray(seekers[..., :2], dtype=DTYPE)
-        z64 = np.ascontiguousarray(z, dtype=np.float64)
+        if compiled:  # the kernels' contiguous inputs, once for every chunk
+            seekers32 = np.ascontiguousarray(seekers[..., :2], dtype=DTYPE)
+        if whole:
+            seekers64 = np.ascontiguousarray(seekers, dtype=np.float64)
+            z64 = np.ascontiguousarray(z, dtype=np.float64)
 
         def chunk(lo: int, hi: int) -> None:
             r = rngs[lo:hi]
