@@ -39,10 +39,15 @@ def kernels_flag():
     kernels.set_enabled(before)
 
 
-def _episode(config: ScenarioConfig, batch: int, steps: int) -> list[dict[str, np.ndarray]]:
+def _episode(
+    config: ScenarioConfig, batch: int, steps: int, seed: int = 100, action_seed: int = 7
+) -> list[dict[str, np.ndarray]]:
+    """Per-step snapshots of ``batch`` environments seeded ``seed + b`` under random actions."""
     sim = Simulator(config, batch)
-    sim.reset([np.random.default_rng(100 + b) for b in range(batch)])
-    actions = np.random.default_rng(7).integers(0, 13, size=(steps, batch, config.n_seekers))
+    sim.reset([np.random.default_rng(seed + b) for b in range(batch)])
+    actions = np.random.default_rng(action_seed).integers(
+        0, 13, size=(steps, batch, config.n_seekers)
+    )
     out = []
     for k in range(steps):
         sim.step(discrete_velocity(actions[k]))
@@ -62,6 +67,29 @@ def _episode(config: ScenarioConfig, batch: int, steps: int) -> list[dict[str, n
     return out
 
 
+def _assert_same_steps(a: list[dict[str, np.ndarray]], b: list[dict[str, np.ndarray]]) -> None:
+    for step, (x, y) in enumerate(zip(a, b, strict=True)):
+        for key in x:
+            np.testing.assert_array_equal(x[key], y[key], err_msg=f"{key} at step {step}")
+
+
+def _advance_three_steps(config: ScenarioConfig, make_rngs, kernels_flag) -> None:
+    """Two filters on generators from ``make_rngs()``, three fused steps with the kernels off
+    and on: the same particles."""
+    states = []
+    for flag in (False, True):
+        kernels_flag(flag)
+        belief = particle.ParticleBelief(config, 2)
+        rngs = make_rngs()
+        belief.initialize(rngs)
+        seekers = np.array([[[100.0, 100.0, 0.0]], [[50.0, 60.0, 1.0]]])
+        z = np.array([[[0.5]], [[2.0]]])
+        for _ in range(3):
+            belief.advance(rngs, 1.0, z, seekers, Simulator(config).sensor, 20.0)
+        states.append(belief.state.copy())
+    np.testing.assert_array_equal(states[0], states[1])
+
+
 @pytest.mark.parametrize("kwargs", CONFIGS)
 @pytest.mark.parametrize("batch", [1, 6])
 def test_kernels_equal_numpy_passes_bit_for_bit(kwargs: dict, batch: int, kernels_flag) -> None:
@@ -71,9 +99,7 @@ def test_kernels_equal_numpy_passes_bit_for_bit(kwargs: dict, batch: int, kernel
     kernels_flag(True)
     assert kernels.enabled()
     compiled = _episode(config, batch, 25)
-    for step, (a, b) in enumerate(zip(reference, compiled, strict=True)):
-        for key in a:
-            np.testing.assert_array_equal(a[key], b[key], err_msg=f"{key} at step {step}")
+    _assert_same_steps(reference, compiled)
 
 
 def test_kernels_on_threads_equal_one_thread(kernels_flag, monkeypatch) -> None:
@@ -88,9 +114,7 @@ def test_kernels_on_threads_equal_one_thread(kernels_flag, monkeypatch) -> None:
         three = _episode(config, 9, 15)
     finally:
         particle.set_num_threads(2)
-    for a, b in zip(one, three, strict=True):
-        for key in a:
-            np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    _assert_same_steps(one, three)
 
 
 def test_walls_reflect_in_the_kernel_as_in_numpy(kernels_flag) -> None:
@@ -156,38 +180,22 @@ def test_every_numpy_bit_generator_gives_the_numpy_draws(kind, kernels_flag) -> 
     whose raw words are 32 bits, draws through numpy)."""
     if kind is np.random.MT19937:
         assert kernels.bit_generator_calls([np.random.Generator(kind(1))]) is None
-    config = ScenarioConfig(n_particles=300)
-    states = []
-    for flag in (False, True):
-        kernels_flag(flag)
-        belief = particle.ParticleBelief(config, 2)
-        rngs = [np.random.Generator(kind(s)) for s in (1, 2)]
-        belief.initialize(rngs)
-        seekers = np.array([[[100.0, 100.0, 0.0]], [[50.0, 60.0, 1.0]]])
-        z = np.array([[[0.5]], [[2.0]]])
-        for _ in range(3):
-            belief.advance(rngs, 1.0, z, seekers, Simulator(config).sensor, 20.0)
-        states.append(belief.state.copy())
-    np.testing.assert_array_equal(states[0], states[1])
+    _advance_three_steps(
+        ScenarioConfig(n_particles=300),
+        lambda: [np.random.Generator(kind(s)) for s in (1, 2)],
+        kernels_flag,
+    )
 
 
 def test_mixed_bit_generators_fall_back_to_numpys_draws(kernels_flag) -> None:
     """Generators of different kinds have no common C call: numpy draws, results unchanged."""
     mixed = [np.random.Generator(np.random.MT19937(1)), np.random.default_rng(2)]
     assert kernels.bit_generator_calls(mixed) is None
-    config = ScenarioConfig(n_particles=300)
-    states = []
-    for flag in (False, True):
-        kernels_flag(flag)
-        belief = particle.ParticleBelief(config, 2)
-        rngs = [np.random.Generator(np.random.MT19937(1)), np.random.default_rng(2)]
-        belief.initialize(rngs)
-        seekers = np.array([[[100.0, 100.0, 0.0]], [[50.0, 60.0, 1.0]]])
-        z = np.array([[[0.5]], [[2.0]]])
-        for _ in range(3):
-            belief.advance(rngs, 1.0, z, seekers, Simulator(config).sensor, 20.0)
-        states.append(belief.state.copy())
-    np.testing.assert_array_equal(states[0], states[1])
+    _advance_three_steps(
+        ScenarioConfig(n_particles=300),
+        lambda: [np.random.Generator(np.random.MT19937(1)), np.random.default_rng(2)],
+        kernels_flag,
+    )
 
 
 kernel_configs = st.fixed_dictionaries(
@@ -215,32 +223,15 @@ def test_kernels_equal_numpy_passes_on_random_configs(kwargs: dict, seed: int) -
     """Property: for any config the kernels serve, the episode is the numpy passes' bit for
     bit (tiny particle counts, one-bin grids, wall bounces in small areas, zero noise)."""
     config = ScenarioConfig(max_steps=12, **kwargs)
-    before = kernels.enabled()
+    before = kernels.enabled()  # hypothesis runs examples outside function-scoped fixtures
     try:
         runs = []
         for flag in (False, True):
             kernels.set_enabled(flag)
-            sim = Simulator(config, 3)
-            sim.reset([np.random.default_rng(seed + b) for b in range(3)])
-            actions = np.random.default_rng(seed).integers(0, 13, size=(10, 3, config.n_seekers))
-            steps = []
-            for k in range(10):
-                sim.step(discrete_velocity(actions[k]))
-                steps.append(
-                    (
-                        sim.belief.state.copy(),
-                        sim.entropy.copy(),
-                        sim.belief.estimate().copy(),
-                        sim.collision.copy(),
-                        sim.belief.reset_flags.copy(),
-                    )
-                )
-            runs.append(steps)
+            runs.append(_episode(config, 3, 10, seed=seed, action_seed=seed))
     finally:
         kernels.set_enabled(before)
-    for k, (a, b) in enumerate(zip(*runs, strict=True)):
-        for x, y in zip(a, b, strict=True):
-            np.testing.assert_array_equal(x, y, err_msg=f"step {k}")
+    _assert_same_steps(*runs)
 
 
 def test_kernels_compile_without_a_writable_cache() -> None:
