@@ -15,9 +15,9 @@ from typing import Any, ClassVar, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.actions import velocity_to_action
 from multiseek.config import ScenarioConfig
-from multiseek.env import BeliefView
-from multiseek.world.dynamics import DISCRETE_VELOCITIES, HOLD_ACTION
+from multiseek.views import BeliefView
 
 
 class Controller(ABC):
@@ -53,17 +53,6 @@ class Controller(ABC):
         action mode: itself (norm clipped to 1) or the nearest of the 12 headings (hold when
         the velocity is under half speed)."""
         return velocity_to_action(u_fraction, self.config.action_mode)
-
-
-def velocity_to_action(u_fraction: NDArray[np.floating], mode: str) -> Any:
-    """See ``Controller.velocity_action``."""
-    u = np.asarray(u_fraction, dtype=np.float64)
-    norm = float(np.linalg.norm(u))
-    if mode == "continuous":
-        return (u / max(norm, 1.0)).astype(np.float32)
-    if norm < 0.5:
-        return HOLD_ACTION
-    return int(np.argmax(DISCRETE_VELOCITIES[:12] @ (u / norm)))
 
 
 ControllerFactory = Callable[..., Controller]

@@ -45,10 +45,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from baselines import learned
-from baselines.base import make, velocity_to_action
+from baselines.base import make
 from baselines.rollout import rollout
+from multiseek.actions import velocity_to_action
 from multiseek.config import ScenarioConfig
-from multiseek.env import BeliefView, MultiSeekEnv
+from multiseek.env import MultiSeekEnv
+from multiseek.views import BeliefView
 from multiseek.wrappers import Policy, SeekerEnv, TargetEnv
 
 MODELS_DIR = learned.MODELS_DIR

@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 from baselines.base import Controller, register
 from multiseek.belief import grid
 from multiseek.config import ScenarioConfig
-from multiseek.env import BeliefView
+from multiseek.views import BeliefView
 from multiseek.world import dynamics
 from multiseek.world.dynamics import DISCRETE_VELOCITIES, N_DISCRETE_ACTIONS
 from multiseek.world.sensors import BearingSensor, Sensor, true_bearing, wrap_2pi

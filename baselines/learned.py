@@ -43,10 +43,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from baselines.base import Controller, register_factory, velocity_to_action
+from baselines.base import Controller, register_factory
+from multiseek.actions import velocity_to_action
 from multiseek.config import ScenarioConfig
-from multiseek.env import BeliefView
 from multiseek.observations import build_seeker_observations
+from multiseek.views import BeliefView
 from multiseek.world.dynamics import DISCRETE_VELOCITIES
 
 ALGOS = ("dqn", "ddpg", "td3")

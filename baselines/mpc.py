@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 
 from baselines.base import Controller, register
 from multiseek.config import ScenarioConfig
-from multiseek.env import BeliefView
+from multiseek.views import BeliefView
 
 
 @dataclass

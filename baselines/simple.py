@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 
 from baselines.base import Controller, register
 from multiseek.config import ScenarioConfig
-from multiseek.env import BeliefView
+from multiseek.views import BeliefView
 from multiseek.world.dynamics import HOLD_ACTION, N_DISCRETE_ACTIONS
 
 

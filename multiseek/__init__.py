@@ -10,7 +10,8 @@ from __future__ import annotations
 import gymnasium as _gym
 
 from multiseek.config import ScenarioConfig
-from multiseek.env import BeliefView, MultiSeekEnv, env, parallel_env
+from multiseek.env import MultiSeekEnv, env, parallel_env
+from multiseek.views import BeliefView
 from multiseek.wrappers import SeekerEnv, TargetEnv
 
 __version__ = "0.1.0"

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import collections
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
@@ -23,129 +22,15 @@ from pettingzoo.utils import parallel_to_aec
 from pettingzoo.utils.env import AECEnv
 
 from multiseek import observations as obs_lib
+from multiseek.actions import action_space, discrete_action_index, parse_action
 from multiseek.config import ScenarioConfig
+from multiseek.infos import AgentID, agent_infos
 from multiseek.sim import Simulator
-from multiseek.world.dynamics import DISCRETE_VELOCITIES, N_DISCRETE_ACTIONS
-from multiseek.world.sensors import Sensor
+from multiseek.views import BeliefView, belief_view
+from multiseek.world.dynamics import DISCRETE_VELOCITIES
 
 if TYPE_CHECKING:
     from multiseek.render import FrameRenderer, HumanViewer
-
-AgentID = str
-
-
-@dataclass(frozen=True)
-class BeliefView:
-    """What a controller may see of one environment: the seekers (fully observable) and the
-    belief (read-only arrays), never the true targets. Shapes: ``seekers (S, 3)``,
-    ``particles (T, N, 4)``, ``weights (T, N)``, ``estimate (T, 4)``, ``covariance (T, 4, 4)``,
-    ``spread (T, 2)`` (position standard deviation, metres), ``entropy (T,)`` (nats),
-    ``collision (S, T)`` (belief mass within ``safe_distance`` of each seeker);
-    ``seeker_index`` is the index of the asking seeker (or -1)."""
-
-    config: ScenarioConfig
-    sensor: Sensor
-    seeker_index: int
-    seekers: NDArray[np.float64]
-    particles: NDArray[np.float32]
-    weights: NDArray[np.float64]
-    estimate: NDArray[np.float64]
-    covariance: NDArray[np.float64]
-    spread: NDArray[np.float64]
-    entropy: NDArray[np.float64]
-    collision: NDArray[np.float64]
-    step: int
-
-
-def _read_only(x: NDArray) -> NDArray:
-    view = x.view()
-    view.flags.writeable = False
-    return view
-
-
-def action_space(mode: str) -> spaces.Space[Any]:
-    """The action space of an agent in ``mode`` (``discrete`` or ``continuous``)."""
-    if mode == "discrete":
-        return spaces.Discrete(N_DISCRETE_ACTIONS)
-    return spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
-
-
-def _discrete_action(agent: str, action: Any) -> int:
-    """The index ``k`` of a discrete action, or a ValueError naming the agent and the value."""
-    if type(action) is int:  # the common case, without numpy
-        k = action
-    else:
-        arr = np.asarray(action)
-        if arr.size != 1 or arr.dtype.kind not in "iu" or isinstance(action, bool):
-            raise ValueError(
-                f"action of {agent!r} must be an integer in [0, {N_DISCRETE_ACTIONS}), "
-                f"got {action!r}"
-            )
-        k = int(arr.reshape(()))
-    if not 0 <= k < N_DISCRETE_ACTIONS:
-        raise ValueError(
-            f"action of {agent!r} must be in [0, {N_DISCRETE_ACTIONS}), got {action!r}"
-        )
-    return k
-
-
-def parse_action(agent: str, action: Any, mode: str) -> NDArray[np.float64]:
-    """The velocity fraction ``(2,)`` [north, east] of one agent's action, or a ValueError
-    naming the agent and the value."""
-    if mode == "discrete":
-        return DISCRETE_VELOCITIES[_discrete_action(agent, action)].copy()
-    try:
-        arr = np.asarray(action, dtype=np.float64)
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"action of {agent!r} must be 2 numbers, got {action!r}") from err
-    if arr.shape != (2,):
-        raise ValueError(f"action of {agent!r} must have shape (2,), got {arr.shape}: {action!r}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"action of {agent!r} must be finite, got {arr.tolist()}")
-    if np.any(np.abs(arr) > 1.0):
-        raise ValueError(f"action of {agent!r} must lie in [-1, 1], got {arr.tolist()}")
-    return arr
-
-
-def agent_infos(
-    sim: Simulator, env: int, seekers: list[AgentID], targets: list[AgentID], first: bool
-) -> dict[AgentID, dict[str, Any]]:
-    """``infos`` of environment ``env`` of ``sim`` for the named agents (SPEC 5): the state
-    after the step's motion; ``first`` at reset (no measurement, no filter reset yet)."""
-    est = sim.belief.estimate()[env]
-    entropy = sim.entropy[env]
-    error = sim.tracking_error[env]
-    dist = sim.true_distance[env]
-    reset = sim.belief.reset_flags[env]
-    infos: dict[AgentID, dict[str, Any]] = {}
-    # the per-env summaries once, as Python floats (the same values as per-agent numpy calls)
-    mean_entropy = float(np.add.reduce(entropy) / entropy.shape[0])  # == entropy.mean()
-    mean_error = float(np.add.reduce(error) / error.shape[0])
-    collision = np.add.reduce(sim.collision[env], axis=-1).tolist()
-    any_reset = bool(reset.any()) and not first
-    for i, a in enumerate(seekers):
-        info: dict[str, Any] = {
-            "entropy": mean_entropy,
-            "collision_penalty": collision[i],
-            "tracking_error": mean_error,
-            "estimate": est.copy(),
-            "true_distance": dist[i].copy(),
-            "filter_reset": any_reset,
-        }
-        if not first:
-            info["measurement"] = sim.measurements[env, i].copy()
-        infos[a] = info
-    if targets:
-        entropies, errors, resets = entropy.tolist(), error.tolist(), reset.tolist()
-        for j, a in enumerate(targets):
-            infos[a] = {
-                "entropy": entropies[j],
-                "tracking_error": errors[j],
-                "estimate": est[j].copy(),
-                "true_distance": dist[:, j].copy(),
-                "filter_reset": resets[j] and not first,
-            }
-    return infos
 
 
 class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
@@ -229,7 +114,7 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
         c = self.config
         if c.action_mode == "discrete":
             # one table lookup for every seeker (parse_action checks each action first)
-            index = [_discrete_action(a, actions[a]) for a in self.seekers]
+            index = [discrete_action_index(a, actions[a]) for a in self.seekers]
             seeker_u = DISCRETE_VELOCITIES[index]
         else:
             seeker_u = np.stack([parse_action(a, actions[a], c.action_mode) for a in self.seekers])
@@ -290,23 +175,8 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
             raise ValueError("belief_view() called before reset()")
         if agent is not None and agent not in self.possible_agents:
             raise ValueError(f"unknown agent {agent!r}")
-        sim = self._sim
         index = self.seekers.index(agent) if agent in self.seekers else -1
-        belief = sim.belief
-        return BeliefView(
-            config=self.config,
-            sensor=sim.sensor,
-            seeker_index=index,
-            seekers=_read_only(sim.state.seekers[0]),
-            particles=_read_only(belief.particles[0]),
-            weights=_read_only(np.broadcast_to(belief.weights[0], belief.particles.shape[1:3])),
-            estimate=_read_only(belief.estimate()[0]),
-            covariance=_read_only(belief.covariance()[0]),
-            spread=_read_only(belief.spread()[0]),
-            entropy=_read_only(sim.entropy[0]),
-            collision=_read_only(sim.collision[0]),
-            step=int(sim.state.step[0]),
-        )
+        return belief_view(self._sim, 0, index)
 
     @property
     def simulator(self) -> Simulator:

@@ -12,7 +12,7 @@
 
 One seeker (``seeker_0``) learns against the scripted target; teammates hold, as in
 ``SeekerEnv``. Observation and action spaces are ``SeekerEnv``'s; observations come from
-``multiseek.observations``, infos from ``multiseek.env.agent_infos``. Sub-env ``i`` seeded with
+``multiseek.observations``, infos from ``multiseek.infos.agent_infos``. Sub-env ``i`` seeded with
 ``seed + i`` gives exactly what a ``SeekerEnv`` reset with ``seed + i`` gives (and later resets
 continue its generator, as ``SeekerEnv.reset()`` without a seed does).
 """
@@ -29,8 +29,9 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
+from multiseek.actions import action_space
 from multiseek.config import ScenarioConfig
-from multiseek.env import action_space, agent_infos
+from multiseek.infos import agent_infos
 from multiseek.observations import seeker_observation_space, seeker_observations
 from multiseek.sim import Simulator
 from multiseek.world.dynamics import DISCRETE_VELOCITIES, N_DISCRETE_ACTIONS

@@ -16,7 +16,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multiseek.config import ScenarioConfig
-from multiseek.env import BeliefView, MultiSeekEnv
+from multiseek.env import MultiSeekEnv
+from multiseek.views import BeliefView
 from multiseek.world.dynamics import DISCRETE_VELOCITIES, HOLD_ACTION
 
 Policy = Callable[[NDArray[np.float32], BeliefView], Any]

@@ -19,7 +19,8 @@ from baselines.mpc import MPC
 from baselines.rollout import rollout
 from multiseek.belief import grid
 from multiseek.config import ScenarioConfig
-from multiseek.env import BeliefView, MultiSeekEnv
+from multiseek.env import MultiSeekEnv
+from multiseek.views import BeliefView
 
 CONTROLLERS = ("hover", "random", "circle", "greedy", "mpc")
 
