@@ -25,9 +25,9 @@ from tqdm.auto import tqdm
 
 from baselines.base import Controller, available, make
 from baselines.render_episode import scenario, target_policies
-from baselines.rollout import rollout
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
+from multiseek.rollout import rollout
 
 MEAN_METRICS = ("tracking_error", "tracking_error_settled", "collision_rate", "average_cost")
 CHUNK = 10  # episodes per task: a controller (an MPC's solver) is built once per chunk

@@ -46,10 +46,10 @@ from numpy.typing import NDArray
 
 from baselines import learned
 from baselines.base import make
-from baselines.rollout import rollout
 from multiseek.actions import velocity_to_action
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
+from multiseek.rollout import rollout
 from multiseek.views import BeliefView
 from multiseek.wrappers import Policy, SeekerEnv, TargetEnv
 

@@ -29,11 +29,11 @@ from numpy.typing import NDArray
 from tqdm import tqdm
 
 from baselines.base import make
-from baselines.rollout import rollout
 from multiseek.belief.ekf import BearingEKF
 from multiseek.belief.filters import ParticleFilter
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
+from multiseek.rollout import rollout
 
 FILTERS = ("particle", "ekf")
 # two-sided 95 % bounds of a chi-square with 2 dof: F^-1(p) = -2 ln(1 - p)

@@ -43,7 +43,7 @@ def render_episode(
     """Play one episode and write it; with ``log``, also the bearing log of the episode (with
     the true target in extra columns, readable by ``multiseek track``). Returns the frame
     count and the episode metrics."""
-    from baselines.rollout import rollout
+    from multiseek.rollout import rollout
     from multiseek.tracklog import LogRecorder
 
     config = scenario(target, n_seekers)

@@ -16,10 +16,10 @@ import numpy as np
 
 from baselines import learned
 from baselines.base import make
-from baselines.rollout import rollout
 from multiseek.commands.common import print_table
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
+from multiseek.rollout import rollout
 
 
 def evaluate(name: str, config: ScenarioConfig, episodes: int, seed: int) -> dict[str, Any]:

@@ -178,6 +178,12 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
         index = self.seekers.index(agent) if agent in self.seekers else -1
         return belief_view(self._sim, 0, index)
 
+    def episode_metrics(self) -> dict[str, Any]:
+        """The metrics of SPEC 4 of the episode that has just ended (a ValueError before)."""
+        if not self._has_reset or self.agents:
+            raise ValueError("episode_metrics() is defined once the episode has ended")
+        return self._sim.episode_metrics(0)
+
     @property
     def simulator(self) -> Simulator:
         """The batched core under this env (B = 1)."""

@@ -16,10 +16,10 @@ import pytest
 from baselines.base import make
 from baselines.greedy import Greedy
 from baselines.mpc import MPC
-from baselines.rollout import rollout
 from multiseek.belief import grid
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
+from multiseek.rollout import rollout
 from multiseek.views import BeliefView
 
 CONTROLLERS = ("hover", "random", "circle", "greedy", "mpc")

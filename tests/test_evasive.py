@@ -16,10 +16,10 @@ pytest.importorskip("stable_baselines3")
 
 from baselines import evasive
 from baselines.base import make
-from baselines.rollout import rollout
 from multiseek.cli import main
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
+from multiseek.rollout import rollout
 from multiseek.world.dynamics import ZIGZAG_PERIOD, ZIGZAG_TURN_DEG
 from multiseek.wrappers import TargetEnv
 

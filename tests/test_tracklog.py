@@ -112,7 +112,7 @@ def test_write_then_read_is_exact(tmp_path: Path) -> None:
 def run_env_episode(belief: str, seed: int, tmp_path: Path, **config):
     import multiseek
     from baselines.base import make
-    from baselines.rollout import rollout
+    from multiseek.rollout import rollout
 
     env = multiseek.parallel_env(belief=belief, **config)
     ctl = make("circle", env.config)

@@ -14,9 +14,9 @@ import numpy as np
 
 from baselines import base
 from baselines.rllib_seeker import RLlibSeeker, RLlibTarget
-from baselines.rollout import rollout
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
+from multiseek.rollout import rollout
 
 CKPT = sys.argv[1] if len(sys.argv) > 1 else "shipped"
 EPISODES = int(sys.argv[2]) if len(sys.argv) > 2 else 30

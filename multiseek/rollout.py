@@ -1,4 +1,5 @@
-"""Run controllers through whole episodes of the PettingZoo env (the loop every tool shares)."""
+"""The one episode runner: policies through whole episodes of the PettingZoo env (every tool
+that plays episodes, in ``baselines`` and ``integrations``, shares it)."""
 
 from __future__ import annotations
 
@@ -43,7 +44,7 @@ def rollout(
         reset = getattr(p, "reset", None)
         if callable(reset):
             reset(seed)
-    obs, infos = env.reset(seed=seed, options=options)
+    obs, _ = env.reset(seed=seed, options=options)
     episode = Episode(metrics={})
     sim = env.simulator
 
@@ -64,11 +65,11 @@ def rollout(
             actions[agent] = policies[agent](obs[agent], view)
             if agent in env.seekers:
                 episode.decision_ms.append(1e3 * (time.perf_counter() - t0))
-        obs, _, _, _, infos = env.step(actions)
+        obs, _, _, _, _ = env.step(actions)
         snapshot()
         if record:
             episode.measurements.append(sim.measurements[0].copy())
         if on_step is not None:
             on_step(env)
-    episode.metrics = infos[env.possible_agents[0]]["episode"]
+    episode.metrics = env.episode_metrics()
     return episode
