@@ -44,6 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from baselines.base import Controller, register_factory
+from multiseek import models
 from multiseek.actions import velocity_to_action
 from multiseek.config import ScenarioConfig
 from multiseek.observations import build_seeker_observations
@@ -52,7 +53,7 @@ from multiseek.world.dynamics import DISCRETE_VELOCITIES
 
 ALGOS = ("dqn", "ddpg", "td3")
 PRESETS = ("paper", "tuned")
-MODELS_DIR = Path(__file__).resolve().parent.parent / "multiseek" / "models"
+MODELS_DIR = models.directory()
 #: evaluation seeds used while training (never the compare seeds 0..99)
 EVAL_SEED_BASE = 10_000
 #: config fields that shape the observation a model expects

@@ -18,46 +18,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from baselines.base import Controller, register_factory
+from multiseek import models
 from multiseek.actions import velocity_to_action
 from multiseek.config import ScenarioConfig
+from multiseek.policies import load_policy, mlp_forward
 from multiseek.views import BeliefView
 from multiseek.world.dynamics import DISCRETE_VELOCITIES
 
-FORMAT = "multiseek-rllib-mlp-v1"
 #: config fields that shape a seeker's observation
 OBS_FIELDS = ("obs_mode", "n_seekers", "n_targets", "area_size", "prior_velocity", "entropy_bins")
 #: the shipped seeker policy (multiseek/models/RLLIB.md); ``path=`` loads another
-DEFAULT_PATH = Path(__file__).resolve().parent.parent / "multiseek" / "models" / "rllib_seeker.pt"
-
-
-def mlp_forward(payload: Mapping[str, Any], obs: Any) -> Any:
-    """The exported actor's outputs for a float tensor ``obs (N, dim)``: logits, or for a Box
-    action the Gaussian's mean then log-std."""
-    import torch
-
-    act = {"tanh": torch.tanh, "relu": torch.relu}[payload["activation"]]
-    x = obs
-    layers = payload["layers"]
-    for i, (w, b) in enumerate(layers):
-        x = torch.nn.functional.linear(x, w, b)
-        if i < len(layers) - 1:
-            x = act(x)
-    return x
-
-
-def load_policy(path: str | Path) -> dict[str, Any]:
-    """An exported policy (``torch.load(weights_only=True)``), format-checked."""
-    try:
-        import torch
-    except ModuleNotFoundError as err:  # pragma: no cover - depends on the install
-        raise ValueError("RLlib policies need torch: pip install 'multiseek[rl]'") from err
-    p = Path(path)
-    if not p.is_file():
-        raise ValueError(f"no exported RLlib policy at {str(p)!r} (train-rllib --checkpoint DIR)")
-    payload = torch.load(p, weights_only=True)
-    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
-        raise ValueError(f"{str(p)!r} is not an exported RLlib policy ({FORMAT})")
-    return payload
+DEFAULT_PATH = models.path("rllib_seeker.pt")
 
 
 class _MLPPolicy:

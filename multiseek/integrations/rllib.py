@@ -14,7 +14,6 @@ Needs the ``rllib`` extra (``pip install 'multiseek[rllib]'``).
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping
 from pathlib import Path
@@ -295,22 +294,17 @@ def env_runner_nodes(algo: Any) -> list[dict[str, str]]:
     return list(algo.env_runner_group.foreach_env_runner(where, local_env_runner=False))
 
 
-def save_json(path: Path, data: Any) -> None:
-    """Write ``data`` as indented JSON."""
-    path.write_text(json.dumps(data, indent=2) + "\n")
-
-
 def export_policy(
     algo: Any, path: Path, env_config: Mapping[str, Any], module_id: str = SEEKER_POLICY
 ) -> Path:
     """Write the deterministic actor of ``module_id`` (RLlib's default PPO MLP: actor encoder
     then ``pi`` head) as plain torch tensors, ``{"layers": [(W, b), ...], "activation",
-    "action", "env_config"}``, loadable without Ray by ``baselines.rllib_seeker``. The copy is
-    checked against the module's own ``forward_inference`` on random observations; a mismatch
-    is a ValueError."""
+    "action", "env_config"}``, loadable without Ray by ``multiseek.policies.load_policy``
+    (``baselines.rllib_seeker`` acts with it). The copy is checked against the module's own
+    ``forward_inference`` on random observations; a mismatch is a ValueError."""
     import torch
 
-    from baselines.rllib_seeker import FORMAT, mlp_forward
+    from multiseek.policies import FORMAT, mlp_forward
 
     module = algo.get_module(module_id)
     linears = [

@@ -1,0 +1,45 @@
+"""Exported MLP policies as plain torch tensors (format ``multiseek-rllib-mlp-v1``): the
+payload's forward pass and its format-checked loader.
+
+``multiseek.integrations.rllib.export_policy`` writes the payload (``{"format", "module_id",
+"layers": [(W, b), ...], "activation", "action", "env_config"}``) and ``baselines.rllib_seeker``
+acts with it; both import this module, which needs only torch (the ``rl`` extra), not Ray.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+FORMAT = "multiseek-rllib-mlp-v1"
+
+
+def mlp_forward(payload: Mapping[str, Any], obs: Any) -> Any:
+    """The exported actor's outputs for a float tensor ``obs (N, dim)``: logits, or for a Box
+    action the Gaussian's mean then log-std."""
+    import torch
+
+    act = {"tanh": torch.tanh, "relu": torch.relu}[payload["activation"]]
+    x = obs
+    layers = payload["layers"]
+    for i, (w, b) in enumerate(layers):
+        x = torch.nn.functional.linear(x, w, b)
+        if i < len(layers) - 1:
+            x = act(x)
+    return x
+
+
+def load_policy(path: str | Path) -> dict[str, Any]:
+    """An exported policy (``torch.load(weights_only=True)``), format-checked."""
+    try:
+        import torch
+    except ModuleNotFoundError as err:  # pragma: no cover - depends on the install
+        raise ValueError("RLlib policies need torch: pip install 'multiseek[rl]'") from err
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"no exported RLlib policy at {str(p)!r} (train-rllib --checkpoint DIR)")
+    payload = torch.load(p, weights_only=True)
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        raise ValueError(f"{str(p)!r} is not an exported RLlib policy ({FORMAT})")
+    return payload
