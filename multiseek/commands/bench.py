@@ -6,14 +6,27 @@ import argparse
 
 from multiseek import benchmark
 from multiseek.belief import kernels
-from multiseek.commands.common import positive_int, print_table, writable_path, write_json
+from multiseek.commands.common import (
+    episodes_flag,
+    json_flag,
+    positive_int,
+    print_table,
+    writable_path,
+    write_json,
+)
 from multiseek.config import BACKENDS, ScenarioConfig
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("bench", help="measure steps per second of the env and the batched core")
+    p = sub.add_parser(
+        "bench",
+        help="measure steps per second of the env and the batched core",
+        parents=[
+            episodes_flag(20, "episodes of the single env"),
+            json_flag("write the figures as JSON (SPEC 7)"),
+        ],
+    )
     p.add_argument("--batch-size", type=positive_int, default=256)
-    p.add_argument("--episodes", type=positive_int, default=20, help="episodes of the single env")
     p.add_argument("--repeats", type=positive_int, default=1, help="report medians of N runs")
     p.add_argument("--peer", action="store_true", help="also time the pyfebol loop (if installed)")
     p.add_argument(
@@ -30,7 +43,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         action="store_true",
         help="run the numpy passes instead of the compiled kernels (the same numbers, slower)",
     )
-    p.add_argument("--json", metavar="PATH")
     p.set_defaults(func=run)
 
 

@@ -1,16 +1,85 @@
-"""Helpers shared by the subcommands: output paths, JSON, tables."""
+"""Helpers shared by the subcommands: the parent parsers of their shared flags, output paths,
+JSON, tables.
+
+A command builds its parser as ``sub.add_parser(name, parents=[json_flag(), seed_flag(), ...])``
+so that every shared flag has one spelling, metavar and type; the help text and default may be
+the command's own.
+"""
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import shutil
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from rich.console import Console
 from rich.table import Table
+
+
+def _parent() -> argparse.ArgumentParser:
+    return argparse.ArgumentParser(add_help=False)
+
+
+def json_flag(help: str = "write the results as JSON") -> argparse.ArgumentParser:
+    """``--json PATH``."""
+    parent = _parent()
+    parent.add_argument("--json", metavar="PATH", help=help)
+    return parent
+
+
+def plot_flag(help: str, metavar: str = "PATH") -> argparse.ArgumentParser:
+    """``--plot PATH``: a figure file, its format from the suffix (see ``figure_path``)."""
+    parent = _parent()
+    parent.add_argument("--plot", metavar=metavar, help=help)
+    return parent
+
+
+def seed_flag(default: int | None = 0, help: str | None = None) -> argparse.ArgumentParser:
+    """``--seed N``."""
+    parent = _parent()
+    parent.add_argument("--seed", type=int, default=default, help=help)
+    return parent
+
+
+def episodes_flag(
+    default: int, help: str | None = None, type: Callable[[str], int] | None = None
+) -> argparse.ArgumentParser:
+    """``--episodes N`` (``type`` defaults to ``positive_int``)."""
+    parent = _parent()
+    parent.add_argument("--episodes", type=type or positive_int, default=default, help=help)
+    return parent
+
+
+def out_flag(
+    help: str, default: str | None = None, metavar: str | None = None, required: bool = False
+) -> argparse.ArgumentParser:
+    """``--out PATH``: the command's main output file."""
+    parent = _parent()
+    parent.add_argument("--out", default=default, required=required, metavar=metavar, help=help)
+    return parent
+
+
+def no_progress_flag(help: str = "no progress bar") -> argparse.ArgumentParser:
+    """``--no-progress``."""
+    parent = _parent()
+    parent.add_argument("--no-progress", action="store_true", help=help)
+    return parent
+
+
+def n_particles_flag() -> argparse.ArgumentParser:
+    """``--n-particles N`` (default None: ScenarioConfig's)."""
+    parent = _parent()
+    parent.add_argument(
+        "--n-particles",
+        type=positive_int,
+        default=None,
+        help="particles of the belief (default: the paper's 2000)",
+    )
+    return parent
 
 
 def writable_path(path: str | None, what: str) -> Path | None:
@@ -27,7 +96,22 @@ def writable_path(path: str | None, what: str) -> Path | None:
     return p
 
 
+def figure_path(path: str | None, what: str = "--plot") -> Path | None:
+    """``writable_path`` of a figure file whose suffix matplotlib can write."""
+    p = writable_path(path, what)
+    if p is not None:
+        from matplotlib.figure import Figure
+
+        formats = Figure().canvas.get_supported_filetypes()
+        if p.suffix.lstrip(".").lower() not in formats:
+            raise ValueError(
+                f"{what} {path!r}: unknown figure format; use one of {', '.join(formats)}"
+            )
+    return p
+
+
 def write_json(path: Path | None, data: Any) -> None:
+    """``data`` as indented JSON at ``path`` (nothing for None; floats for numpy scalars)."""
     if path is not None:
         path.write_text(json.dumps(data, indent=2, default=float) + "\n")
 
@@ -51,6 +135,7 @@ def _fmt(value: Any) -> str:
 
 
 def positive_int(text: str) -> int:
+    """An argparse type: an integer above zero."""
     value = int(text)
     if value <= 0:
         raise ValueError(f"expected a positive integer, got {text}")

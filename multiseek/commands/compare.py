@@ -9,28 +9,43 @@ from __future__ import annotations
 
 import argparse
 
-from multiseek.commands.common import print_table, writable_path, write_json
+from multiseek.commands.common import (
+    episodes_flag,
+    figure_path,
+    json_flag,
+    no_progress_flag,
+    plot_flag,
+    print_table,
+    seed_flag,
+    writable_path,
+    write_json,
+)
 
 TARGETS_HELP = "patrol|constant_velocity|stationary|waypoints|flee|evasive"
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("compare", help="compare seekers on common episodes")
+    p = sub.add_parser(
+        "compare",
+        help="compare seekers on common episodes",
+        parents=[
+            episodes_flag(100, "episodes per controller", type=int),
+            seed_flag(0, "episode k uses seed + k"),
+            json_flag("write the comparison as JSON"),
+            plot_flag("a figure file (.png, .pdf, .svg, ...)"),
+            no_progress_flag(),
+        ],
+    )
     p.add_argument(
         "--controllers",
         default=None,
         help="comma-separated names, e.g. hover,random,circle,greedy,mpc,dqn,ddpg,td3 "
         "(default: every registered controller that can be built)",
     )
-    p.add_argument("--episodes", type=int, default=100, help="episodes per controller")
-    p.add_argument("--seed", type=int, default=0, help="episode k uses seed + k")
     p.add_argument("--target", default="patrol", help=TARGETS_HELP)
     p.add_argument("--n-seekers", type=int, default=1)
     p.add_argument("--workers", type=int, default=None, help="processes (default min(2, cores))")
     p.add_argument("--no-floor", action="store_true", help="skip the optimised floor row")
-    p.add_argument("--json", metavar="PATH")
-    p.add_argument("--plot", metavar="PATH", help="a figure file (.png, .pdf, .svg, ...)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 
@@ -50,15 +65,7 @@ def run(args: argparse.Namespace) -> int:
     if args.target not in (*TARGET_MOTIONS, "evasive"):
         raise ValueError(f"--target must be one of {TARGETS_HELP}, got {args.target!r}")
     json_path = writable_path(args.json, "--json")
-    plot_path = writable_path(args.plot, "--plot")
-    if plot_path is not None:
-        from matplotlib.figure import Figure
-
-        formats = Figure().canvas.get_supported_filetypes()
-        if plot_path.suffix.lstrip(".").lower() not in formats:
-            raise ValueError(
-                f"--plot {args.plot!r}: unknown figure format; use one of {', '.join(formats)}"
-            )
+    plot_path = figure_path(args.plot)
     config = scenario(args.target, args.n_seekers)
     if args.controllers is None:
         names, skipped = buildable_controllers(config)

@@ -4,7 +4,17 @@ from __future__ import annotations
 
 import argparse
 
-from multiseek.commands.common import positive_int, print_table, writable_path, write_json
+from multiseek.commands.common import (
+    episodes_flag,
+    figure_path,
+    json_flag,
+    plot_flag,
+    positive_int,
+    print_table,
+    seed_flag,
+    writable_path,
+    write_json,
+)
 
 FIGURES = (
     "tracking_error",
@@ -25,14 +35,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p = sub.add_parser(
         "compare-filters",
         help="particle filter vs EKF on the same measurement stream of the same episodes",
+        parents=[
+            episodes_flag(50),
+            seed_flag(0, "episode k uses seed + k"),
+            json_flag("write the figures as JSON"),
+            plot_flag("PNG of the error over time"),
+        ],
     )
     p.add_argument("--controller", default="circle", help="controller flying on the PF estimate")
-    p.add_argument("--episodes", type=positive_int, default=50)
-    p.add_argument("--seed", type=int, default=0, help="episode k uses seed + k")
     p.add_argument("--target", default="patrol", choices=TARGET_MOTIONS)
     p.add_argument("--n-seekers", type=positive_int, default=1)
-    p.add_argument("--json", metavar="PATH", help="write the figures as JSON")
-    p.add_argument("--plot", metavar="PATH", help="PNG of the error over time")
     p.set_defaults(func=run)
 
 
@@ -41,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     from multiseek.config import ScenarioConfig
 
     json_path = writable_path(args.json, "--json")
-    plot_path = writable_path(args.plot, "--plot")
+    plot_path = figure_path(args.plot)
     config = ScenarioConfig(target_motion=args.target, n_seekers=args.n_seekers)
     result = compare_filters(
         controller=args.controller, episodes=args.episodes, seed=args.seed, config=config

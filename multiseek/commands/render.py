@@ -4,19 +4,21 @@ from __future__ import annotations
 
 import argparse
 
-from multiseek.commands.common import writable_path
+from multiseek.commands.common import out_flag, seed_flag, writable_path
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     from multiseek.config import TARGET_MOTIONS
 
-    p = sub.add_parser("render", help="render an episode of a controller to a GIF or PNG")
+    p = sub.add_parser(
+        "render",
+        help="render an episode of a controller to a GIF or PNG",
+        parents=[seed_flag(0), out_flag("FILE.gif or FILE.png", required=True)],
+    )
     p.add_argument("--controller", default="circle")
     p.add_argument("--target", default="patrol", choices=[*TARGET_MOTIONS, "evasive"])
-    p.add_argument("--seed", type=int, default=0)
     p.add_argument("--n-seekers", type=int, default=1)
     p.add_argument("--frames", type=int, default=6, help="frames in a PNG strip")
-    p.add_argument("--out", required=True, help="FILE.gif or FILE.png")
     p.add_argument("--log", metavar="LOG.csv", help="also write the episode's bearing log")
     p.set_defaults(func=run)
 

@@ -4,28 +4,41 @@ from __future__ import annotations
 
 import argparse
 
+from multiseek.commands.common import (
+    figure_path,
+    json_flag,
+    out_flag,
+    plot_flag,
+    print_table,
+    seed_flag,
+    writable_path,
+    write_json,
+)
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("track", help="replay a bearing log (CSV) through the PF or the EKF")
+    p = sub.add_parser(
+        "track",
+        help="replay a bearing log (CSV) through the PF or the EKF",
+        parents=[
+            seed_flag(None, "particle filter seed (default: the log's)"),
+            out_flag("write the per-step estimates", metavar="EST.csv"),
+            plot_flag("PNG of the track"),
+            json_flag("write the summary as JSON"),
+        ],
+    )
     p.add_argument("log", metavar="LOG.csv", help="time, seeker_n, seeker_e, heading_deg, ...")
     p.add_argument("--filter", default="particle", choices=("particle", "ekf"))
-    p.add_argument(
-        "--seed", type=int, default=None, help="particle filter seed (default: the log's)"
-    )
     p.add_argument("--area-size", type=float, default=None, help="metres (default: the log's)")
-    p.add_argument("--out", metavar="EST.csv", help="write the per-step estimates")
-    p.add_argument("--plot", metavar="PATH", help="PNG of the track")
-    p.add_argument("--json", metavar="PATH", help="write the summary as JSON")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from multiseek.commands.common import print_table, writable_path, write_json
     from multiseek.config import ScenarioConfig
     from multiseek.tracklog import plot_track, read_log, replay, write_estimates
 
     out = writable_path(args.out, "--out")
-    plot = writable_path(args.plot, "--plot")
+    plot = figure_path(args.plot)
     json_path = writable_path(args.json, "--json")
     log = read_log(args.log)
     config = log.config or ScenarioConfig()

@@ -6,11 +6,29 @@ import argparse
 import shlex
 import sys
 
-from multiseek.commands.common import positive_int, print_table, writable_path
+from multiseek.commands.common import (
+    no_progress_flag,
+    out_flag,
+    positive_int,
+    print_table,
+    seed_flag,
+    writable_path,
+)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("train", help="train a DQN/DDPG/TD3 seeker on Stable-Baselines3")
+    p = sub.add_parser(
+        "train",
+        help="train a DQN/DDPG/TD3 seeker on Stable-Baselines3",
+        parents=[
+            seed_flag(0),
+            out_flag(
+                "model zip (the best checkpoint); NAME.last.zip, NAME.history.json beside",
+                default="runs/model.zip",
+            ),
+            no_progress_flag(),
+        ],
+    )
     p.add_argument("--algo", choices=("dqn", "ddpg", "td3"), required=True)
     p.add_argument(
         "--preset",
@@ -19,17 +37,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         help="paper: Table 1 of the paper; tuned: ours (see baselines/learned.py)",
     )
     p.add_argument("--timesteps", type=positive_int, default=100_000, help="env steps to train")
-    p.add_argument("--seed", type=int, default=0)
     p.add_argument(
         "--n-envs",
         type=positive_int,
         default=1,
         help="environments stepped together (multiseek.vector.SeekerVecEnv)",
-    )
-    p.add_argument(
-        "--out",
-        default="runs/model.zip",
-        help="model zip (the best checkpoint); NAME.last.zip, NAME.history.json beside",
     )
     p.add_argument(
         "--eval-every",
@@ -60,7 +72,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         default=None,
         help="wall-time budget: stop (after one last evaluation) once spent",
     )
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 

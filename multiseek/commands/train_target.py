@@ -7,7 +7,18 @@ import argparse
 import shlex
 import sys
 
-from multiseek.commands.common import positive_int, print_table, writable_path, write_json
+from multiseek.commands.common import (
+    episodes_flag,
+    json_flag,
+    n_particles_flag,
+    no_progress_flag,
+    out_flag,
+    positive_int,
+    print_table,
+    seed_flag,
+    writable_path,
+    write_json,
+)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -17,6 +28,19 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         description="Train a learned target (target_0 of TargetEnv, continuous velocity actions) "
         "against a seeker; with --rounds K the seeker side responds (--respond) and the target "
         "is retrained, K times, with a table of the seeker's metrics per round.",
+        parents=[
+            episodes_flag(
+                100, "evaluation episodes per (seeker, target) pair, seeds --eval-seed + k"
+            ),
+            seed_flag(0, "training seed"),
+            n_particles_flag(),
+            out_flag(
+                "the last round's target; NAME.round<k>.zip and NAME.rounds.json beside",
+                default="runs/evasive_target.zip",
+            ),
+            json_flag("write the round table as JSON"),
+            no_progress_flag("no progress bars"),
+        ],
     )
     p.add_argument(
         "--seeker",
@@ -71,32 +95,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         help="start from this target model instead of training round 0",
     )
     p.add_argument(
-        "--episodes",
-        type=positive_int,
-        default=100,
-        help="evaluation episodes per (seeker, target) pair, seeds --eval-seed + k",
-    )
-    p.add_argument(
         "--max-collisions",
         type=float,
         default=0.01,
         help="--respond tune: the highest collision rate (fraction of steps) a radius may have",
     )
     p.add_argument("--eval-seed", type=int, default=0)
-    p.add_argument("--seed", type=int, default=0, help="training seed")
-    p.add_argument(
-        "--n-particles",
-        type=positive_int,
-        default=None,
-        help="particles of the belief (default: the paper's 2000)",
-    )
-    p.add_argument(
-        "--out",
-        default="runs/evasive_target.zip",
-        help="the last round's target; NAME.round<k>.zip and NAME.rounds.json beside",
-    )
-    p.add_argument("--json", metavar="PATH", help="write the round table as JSON")
-    p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.set_defaults(func=run)
 
 

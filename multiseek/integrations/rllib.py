@@ -9,13 +9,18 @@ adapter keeps ``possible_agents`` in the env's order, mirrors the env's ``agents
 ``reset`` and ``step`` (empty once the episode is over) and renders without an argument. The
 env itself is used as it is.
 
+``train`` runs a whole training (Ray started and stopped, per-iteration figures, checkpoints and
+exported policies), ``plot_curves`` draws its curves; ``multiseek train-rllib`` is their shell.
+
 Needs the ``rllib`` extra (``pip install 'multiseek[rllib]'``).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +35,7 @@ from ray.rllib.utils.metrics.metrics_logger import MetricsLogger
 from ray.rllib.utils.typing import AgentID, MultiAgentDict
 from ray.tune.registry import register_env as _tune_register_env
 
+from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
 
 ENV_NAME = "multiseek"
@@ -39,6 +45,17 @@ TARGET_POLICY = "target"
 METRIC_PREFIX = "multiseek"
 #: env_config keys the adapter takes (the others are ScenarioConfig fields)
 ADAPTER_KEYS = ("render_mode", "reward_scale")
+#: the columns of a training's per-iteration table (``iteration_row``)
+ITERATION_COLUMNS = (
+    "iter",
+    "seeker return",
+    "target return",
+    "settled error (m)",
+    "collisions",
+    "env steps",
+    "sampling steps/s",
+    "iter s",
+)
 
 
 class MultiSeekRLlibEnv(MultiAgentEnv):
@@ -342,3 +359,229 @@ def export_policy(
         raise ValueError(f"exported {module_id!r} policy does not reproduce the RLlib module")
     torch.save(payload, path)
     return path
+
+
+def training_env_config(
+    *,
+    n_seekers: int = 1,
+    n_targets: int = 1,
+    obs_mode: str = "rich",
+    collision_weight: float = 10.0,
+    target_reward: str = "entropy",
+    n_particles: int | None = None,
+    max_steps: int | None = None,
+    reward_scale: float = 1.0,
+) -> dict[str, Any]:
+    """The ``env_config`` of a seeker-versus-learned-target training (``learned_target=True``):
+    the ScenarioConfig fields, checked here (a bad field is a ValueError before Ray starts),
+    and ``reward_scale``; ``n_particles`` and ``max_steps`` default to ScenarioConfig's."""
+    config: dict[str, Any] = {
+        "learned_target": True,
+        "n_seekers": n_seekers,
+        "n_targets": n_targets,
+        "obs_mode": obs_mode,
+        "collision_weight": collision_weight,
+        "target_reward": target_reward,
+    }
+    if n_particles is not None:
+        config["n_particles"] = n_particles
+    if max_steps is not None:
+        config["max_steps"] = max_steps
+    ScenarioConfig(**config)
+    if not (math.isfinite(reward_scale) and reward_scale > 0):
+        raise ValueError(f"reward_scale must be positive, got {reward_scale}")
+    return {**config, "reward_scale": reward_scale}
+
+
+@dataclass
+class TrainingRun:
+    """What ``train`` did: ``meta`` (algorithm, env_config, runners, batch, the Ray cluster's
+    nodes and CPUs, where the driver and each env runner ran), one ``iteration_figures`` dict
+    per iteration (with ``wall_s``, seconds since the first iteration began) and the
+    checkpoint folder (None without one)."""
+
+    meta: dict[str, Any]
+    iterations: list[dict[str, Any]] = field(default_factory=list)
+    checkpoint: Path | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        return {"meta": self.meta, "iterations": self.iterations}
+
+    @property
+    def env_steps(self) -> int:
+        """Env steps sampled over the whole run."""
+        return sum(int(f["env_steps"]) for f in self.iterations)
+
+
+def iteration_row(fig: Mapping[str, Any]) -> list[Any]:
+    """One iteration's figures in the order of ``ITERATION_COLUMNS``."""
+    return [
+        fig["iteration"],
+        fig["seeker_return"],
+        fig["target_return"],
+        fig["tracking_error_settled"],
+        fig["collision_rate"],
+        fig["env_steps"],
+        fig["env_steps_per_s"],
+        fig["iteration_s"],
+    ]
+
+
+def _cell(value: Any) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
+
+
+def train(
+    env_config: Mapping[str, Any],
+    *,
+    iterations: int,
+    algo: str = "ppo",
+    address: str | None = None,
+    num_cpus: int | None = None,
+    num_env_runners: int = 1,
+    num_envs_per_env_runner: int = 1,
+    train_batch_size: int = 2000,
+    minibatch_size: int = 250,
+    num_epochs: int = 6,
+    lr: float = 3e-4,
+    gamma: float = 0.98,
+    gae_lambda: float = 0.95,
+    hiddens: tuple[int, ...] = (64, 64),
+    seed: int | None = 0,
+    checkpoint: str | Path | None = None,
+    checkpoint_every: int = 10,
+    restore: str | Path | None = None,
+    max_minutes: float | None = None,
+    progress: bool = True,
+    on_iteration: Callable[[TrainingRun], None] | None = None,
+) -> TrainingRun:
+    """Train the ``seeker`` and ``target`` policies of ``build_config`` for ``iterations``
+    iterations (fewer once ``max_minutes`` of wall time have passed after an iteration), on a
+    local Ray instance of ``num_cpus`` CPUs or on the running cluster at ``address``; Ray is
+    shut down at the end, also on an error. ``minibatch_size`` is capped at
+    ``train_batch_size``. Writes a line per iteration to stdout (tqdm, with a bar unless
+    ``progress`` is False) and calls ``on_iteration(run)`` after each. With ``checkpoint``
+    (a folder) saves the algorithm there every ``checkpoint_every`` iterations and at the end,
+    then the two policies for evaluation without Ray as ``<policy>_policy.pt``
+    (``export_policy``); ``restore`` continues from such a checkpoint."""
+    if restore is not None and not Path(restore).is_dir():
+        raise ValueError(f"restore {str(restore)!r} is not a checkpoint folder")
+    import ray
+    from tqdm import tqdm
+
+    ckpt = None if checkpoint is None else Path(checkpoint).resolve()
+    if address:
+        ray.init(address=address, log_to_driver=False)
+    else:
+        ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False)
+    try:
+        algo_config = build_config(
+            env_config,
+            algo=algo,
+            num_env_runners=num_env_runners,
+            num_envs_per_env_runner=num_envs_per_env_runner,
+            train_batch_size=train_batch_size,
+            minibatch_size=min(minibatch_size, train_batch_size),
+            num_epochs=num_epochs,
+            lr=lr,
+            gamma=gamma,
+            gae_lambda=gae_lambda,
+            hiddens=hiddens,
+            seed=seed,
+        )
+        trainer = algo_config.build_algo()
+        if restore is not None:
+            trainer.restore_from_path(str(Path(restore).resolve()))
+        run = TrainingRun(
+            meta={
+                "algo": algo,
+                "env_config": dict(env_config),
+                "env_runners": num_env_runners,
+                "envs_per_runner": num_envs_per_env_runner,
+                "batch": train_batch_size,
+                "address": address,
+                "nodes": [
+                    {"node_id": n["NodeID"], "node_ip": n["NodeManagerAddress"]}
+                    for n in ray.nodes()
+                    if n.get("Alive")
+                ],
+                "driver_node_id": ray.get_runtime_context().get_node_id(),
+                "env_runner_nodes": env_runner_nodes(trainer),
+                "cluster_cpus": ray.cluster_resources().get("CPU"),
+            },
+            checkpoint=ckpt,
+        )
+        start = time.perf_counter()
+        bar = tqdm(total=iterations, desc="train-rllib", disable=not progress)
+        for runner in run.meta["env_runner_nodes"]:
+            bar.write(
+                f"env runner pid {runner['pid']} on node {runner['node_id']} ({runner['node_ip']})"
+            )
+        bar.write("  ".join(ITERATION_COLUMNS))
+        for k in range(iterations):
+            fig = iteration_figures(trainer.train())
+            fig["wall_s"] = time.perf_counter() - start
+            run.iterations.append(fig)
+            bar.write("  ".join(_cell(v) for v in iteration_row(fig)))
+            bar.update(1)
+            if ckpt is not None and ((k + 1) % checkpoint_every == 0):
+                trainer.save_to_path(str(ckpt))
+            if on_iteration is not None:
+                on_iteration(run)
+            if max_minutes is not None and fig["wall_s"] > 60 * max_minutes:
+                bar.write(f"stopping: max_minutes {max_minutes} reached")
+                break
+        bar.close()
+        if ckpt is not None:
+            trainer.save_to_path(str(ckpt))
+            for module_id in (SEEKER_POLICY, TARGET_POLICY):
+                export_policy(trainer, ckpt / f"{module_id}_policy.pt", env_config, module_id)
+        trainer.stop()
+    finally:
+        ray.shutdown()
+    return run
+
+
+def plot_curves(history: list[dict[str, Any]], path: Path, title: str = "") -> None:
+    """Per-iteration curves of ``TrainingRun.iterations`` against env steps: both sides'
+    returns, the seekers' settled tracking error (metres) and collision rate, and the
+    throughput of whole iterations (sampling and learning), as a figure file at ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    def series(key: str) -> Any:
+        return np.array([np.nan if f[key] is None else f[key] for f in history], dtype=float)
+
+    steps = np.cumsum([f["env_steps"] for f in history]) / 1e3
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    axes[0].plot(steps, series("seeker_return"), label="seeker")
+    axes[0].plot(steps, series("target_return"), label="target")
+    axes[0].set_ylabel("mean episode return")
+    axes[0].legend()
+    err = series("tracking_error_settled")
+    axes[1].plot(steps, err, color="tab:red", alpha=0.35, label="per iteration")
+    k = min(5, len(err))
+    if k > 1:
+        smooth = np.convolve(err, np.ones(k) / k, mode="valid")
+        axes[1].plot(steps[k - 1 :], smooth, color="tab:red", label=f"mean of {k}")
+    axes[1].set_ylabel("settled tracking error (m)")
+    ax2 = axes[1].twinx()
+    ax2.plot(steps, 100 * series("collision_rate"), color="tab:gray", lw=0.8)
+    ax2.set_ylabel("collision steps (%)", color="tab:gray")
+    axes[1].legend(loc="upper right")
+    wall = [f["env_steps"] / f["iteration_s"] for f in history]
+    axes[2].plot(steps, wall, color="tab:green")
+    axes[2].set_ylabel("env steps/s, whole iteration")
+    for ax in axes:
+        ax.set_xlabel("env steps (thousands)")
+        ax.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
