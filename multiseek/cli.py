@@ -1,5 +1,6 @@
 """The ``multiseek`` command line: parses, calls, prints. Each subcommand lives in
-``multiseek.commands.<name>`` with ``add_parser(subparsers)``; the logic lives elsewhere."""
+``multiseek.commands.<name>`` with ``add_parser(new_parser)`` (``new_parser`` makes the command's
+parser) and ``run(args)``; the logic lives in the library."""
 
 from __future__ import annotations
 
@@ -32,7 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
             if err.name == f"multiseek.commands.{name}":
                 continue
             raise
-        module.add_parser(sub)
+        module.add_parser(sub.add_parser)
     return parser
 
 

@@ -7,6 +7,7 @@ import argparse
 from multiseek import benchmark
 from multiseek.belief import kernels
 from multiseek.commands.common import (
+    NewParser,
     episodes_flag,
     json_flag,
     positive_int,
@@ -17,8 +18,8 @@ from multiseek.commands.common import (
 from multiseek.config import BACKENDS, ScenarioConfig
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser(
+def add_parser(new_parser: NewParser) -> None:
+    p = new_parser(
         "bench",
         help="measure steps per second of the env and the batched core",
         parents=[

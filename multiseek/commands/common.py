@@ -1,7 +1,7 @@
 """Helpers shared by the subcommands: the parent parsers of their shared flags, output paths,
 JSON, tables.
 
-A command builds its parser as ``sub.add_parser(name, parents=[json_flag(), seed_flag(), ...])``
+A command builds its parser as ``new_parser(name, parents=[json_flag(), seed_flag(), ...])``
 so that every shared flag has one spelling, metavar and type; the help text and default may be
 the command's own.
 """
@@ -18,6 +18,10 @@ from typing import Any
 
 from rich.console import Console
 from rich.table import Table
+
+#: what ``add_parser`` of a command module is handed: ``add_parser`` of the command line's
+#: subparsers (``new_parser(name, help=..., parents=[...])`` returns the command's parser)
+NewParser = Callable[..., argparse.ArgumentParser]
 
 
 def _parent() -> argparse.ArgumentParser:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 
 from multiseek.commands.common import (
+    NewParser,
     episodes_flag,
     figure_path,
     json_flag,
@@ -24,8 +25,8 @@ from multiseek.commands.common import (
 TARGETS_HELP = "patrol|constant_velocity|stationary|waypoints|flee|evasive"
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser(
+def add_parser(new_parser: NewParser) -> None:
+    p = new_parser(
         "compare",
         help="compare seekers on common episodes",
         parents=[

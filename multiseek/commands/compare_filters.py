@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from multiseek.commands.common import (
+    NewParser,
     episodes_flag,
     figure_path,
     json_flag,
@@ -29,10 +30,10 @@ FIGURES = (
 )
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(new_parser: NewParser) -> None:
     from multiseek.config import TARGET_MOTIONS
 
-    p = sub.add_parser(
+    p = new_parser(
         "compare-filters",
         help="particle filter vs EKF on the same measurement stream of the same episodes",
         parents=[

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import argparse
 
-from multiseek.commands.common import out_flag, seed_flag, writable_path
+from multiseek.commands.common import NewParser, out_flag, seed_flag, writable_path
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(new_parser: NewParser) -> None:
     from multiseek.config import TARGET_MOTIONS
 
-    p = sub.add_parser(
+    p = new_parser(
         "render",
         help="render an episode of a controller to a GIF or PNG",
         parents=[seed_flag(0), out_flag("FILE.gif or FILE.png", required=True)],

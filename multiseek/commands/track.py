@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from multiseek.commands.common import (
+    NewParser,
     figure_path,
     json_flag,
     out_flag,
@@ -16,8 +17,8 @@ from multiseek.commands.common import (
 )
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser(
+def add_parser(new_parser: NewParser) -> None:
+    p = new_parser(
         "track",
         help="replay a bearing log (CSV) through the PF or the EKF",
         parents=[

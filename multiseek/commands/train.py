@@ -7,6 +7,7 @@ import shlex
 import sys
 
 from multiseek.commands.common import (
+    NewParser,
     no_progress_flag,
     out_flag,
     positive_int,
@@ -16,8 +17,8 @@ from multiseek.commands.common import (
 )
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser(
+def add_parser(new_parser: NewParser) -> None:
+    p = new_parser(
         "train",
         help="train a DQN/DDPG/TD3 seeker on Stable-Baselines3",
         parents=[

@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 
 from multiseek.commands.common import (
+    NewParser,
     figure_path,
     json_flag,
     n_particles_flag,
@@ -20,8 +21,8 @@ from multiseek.commands.common import (
 )
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser(
+def add_parser(new_parser: NewParser) -> None:
+    p = new_parser(
         "train-rllib",
         help="train seekers and learned targets together on Ray RLlib (needs the rllib extra)",
         description="Multi-agent training on Ray RLlib: one policy shared by the seekers and one "

@@ -8,6 +8,7 @@ import shlex
 import sys
 
 from multiseek.commands.common import (
+    NewParser,
     episodes_flag,
     json_flag,
     n_particles_flag,
@@ -21,8 +22,8 @@ from multiseek.commands.common import (
 )
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser(
+def add_parser(new_parser: NewParser) -> None:
+    p = new_parser(
         "train-target",
         help="train an evasive target against a seeker (and alternate best responses)",
         description="Train a learned target (target_0 of TargetEnv, continuous velocity actions) "
