@@ -1,10 +1,12 @@
-"""The particle filter and the EKF on the same measurement stream of the same episodes.
+"""The particle filters, the EKF and the UKF on the same measurement stream of the same episodes.
 
 A controller (default ``circle``) flies on the env's particle filter; every episode's
-readings (seeker poses and bearings) are then fed to both standalone filters: the
-``ParticleFilter`` seeded with the env's belief seed (it reproduces the env's particle filter
-exactly, the deviation is reported) and the ``BearingEKF``. Episode ``k`` uses seed
-``seed + k``.
+readings (seeker poses and bearings) are then fed to every standalone filter of ``FILTERS``
+(name -> factory): ``particle`` (the config's particle filter, seeded with the env's belief
+seed: it reproduces the env's belief exactly, the deviation is reported), ``bootstrap`` (the
+paper's bootstrap filter: the same with ``resample_ess = 1``, resampling every step),
+``particle_50k`` (a 50,000-particle reference), ``ekf`` (``BearingEKF``) and ``ukf``
+(``BearingUKF``). Episode ``k`` uses seed ``seed + k``.
 
 Figures per filter: ``tracking_error`` and ``tracking_error_settled`` (mean over episodes of
 the per-episode mean position error, metres, over all steps and over steps
@@ -20,6 +22,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -31,11 +34,27 @@ from tqdm import tqdm
 from baselines.base import make
 from multiseek.belief.ekf import BearingEKF
 from multiseek.belief.filters import ParticleFilter
+from multiseek.belief.ukf import BearingUKF
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
 from multiseek.rollout import rollout
 
-FILTERS = ("particle", "ekf")
+#: a standalone filter: ``predict(dt)``, ``update(z, seeker_poses)``, ``estimate``, ``cov``
+StandaloneFilter = ParticleFilter | BearingEKF | BearingUKF
+#: particles of the reference particle filter
+REFERENCE_PARTICLES = 50_000
+#: name -> factory ``(config, belief_seed) -> filter``, in the order of the reports
+FILTERS: dict[str, Callable[[ScenarioConfig, int], StandaloneFilter]] = {
+    "particle": lambda config, seed: ParticleFilter(config=config, seed=seed),
+    "bootstrap": lambda config, seed: ParticleFilter(
+        config=config.replace(resample_ess=1.0), seed=seed
+    ),
+    "particle_50k": lambda config, seed: ParticleFilter(
+        config=config.replace(n_particles=REFERENCE_PARTICLES), seed=seed
+    ),
+    "ekf": lambda config, seed: BearingEKF(config=config),
+    "ukf": lambda config, seed: BearingUKF(config=config),
+}
 # two-sided 95 % bounds of a chi-square with 2 dof: F^-1(p) = -2 ln(1 - p)
 NEES_DOF = 2
 NEES_LOW = -2.0 * math.log(1.0 - 0.025)
@@ -132,12 +151,9 @@ def run_filter(
 ) -> tuple[FilterRun, NDArray[np.float64]]:
     """Filter ``name`` over one episode: seekers ``(K, S, 3)``, readings ``(K, S)``, true targets
     ``(K, 2+)``. Returns the run and the estimates ``(K, 4)``."""
-    f: ParticleFilter | BearingEKF
-    f = (
-        ParticleFilter(config=config, seed=belief_seed)
-        if name == "particle"
-        else BearingEKF(config=config)
-    )
+    if name not in FILTERS:
+        raise ValueError(f"filter must be one of {tuple(FILTERS)}, got {name!r}")
+    f = FILTERS[name](config, belief_seed)
     steps = z.shape[0]
     error = np.empty(steps)
     nees = np.empty(steps)
@@ -163,7 +179,7 @@ def compare_filters(
     progress: bool = True,
 ) -> Comparison:
     """Run ``episodes`` episodes of ``controller`` on the particle-filter env and feed the
-    readings of each to both filters (see the module docstring)."""
+    readings of each to every filter of ``FILTERS`` (see the module docstring)."""
     if episodes < 1:
         raise ValueError(f"episodes must be positive, got {episodes}")
     cfg = (config or ScenarioConfig()).replace(belief="particle")
@@ -203,7 +219,13 @@ def plot_errors(result: Comparison, path: str | Path) -> None:
     fig = Figure(figsize=(8, 4.5), dpi=100)
     FigureCanvasAgg(fig)
     ax = fig.subplots()
-    colours = {"particle": "tab:blue", "ekf": "tab:orange"}
+    colours = {
+        "particle": "tab:blue",
+        "bootstrap": "tab:cyan",
+        "particle_50k": "tab:purple",
+        "ekf": "tab:orange",
+        "ukf": "tab:green",
+    }
     for name in result.runs:
         err = result.errors(name)
         steps = np.arange(1, err.shape[1] + 1)

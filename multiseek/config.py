@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -16,12 +17,14 @@ SENSORS = ("bearing", "fov")
 RESAMPLERS = ("stratified", "systematic", "multinomial", "residual")
 ACTION_MODES = ("discrete", "continuous")
 OBS_MODES = ("paper", "rich", "grid")
-BELIEFS = ("particle", "ekf")
+BELIEFS = ("particle", "ekf", "ukf")
 MOTION_MODELS = ("cv", "manoeuvre")
 TARGET_REWARDS = ("entropy", "tracking_error")
 BACKENDS = ("numpy", "torch")
 #: resamplers of the torch backend (residual runs only on numpy)
 TORCH_RESAMPLERS = ("stratified", "systematic", "multinomial")
+#: a belief estimated under this many bytes is not checked against the machine's memory
+MEMORY_CHECK_FLOOR = 256 * 2**20
 
 
 @dataclass(frozen=True)
@@ -164,6 +167,7 @@ class ScenarioConfig:
                 f"ScenarioConfig.learned_target must be a bool, got {self.learned_target!r}"
             )
         self._check_backend()
+        check_belief_memory(self, 1)
 
     def _check_backend(self) -> None:
         """``backend``/``device``: numpy runs on the CPU; torch on the CPU or a CUDA device,
@@ -248,3 +252,94 @@ class ScenarioConfig:
         if not isinstance(config, cls):
             raise ValueError(f"config must be a ScenarioConfig, got {type(config).__name__}")
         return dataclasses.replace(config, **kwargs) if kwargs else config
+
+
+# ------------------------------------------------------------------------------ memory guard
+def belief_bytes(config: ScenarioConfig, batch_size: int = 1) -> int:
+    """Estimated peak bytes of the belief of ``batch_size`` environments of ``config``, from
+    its ``(B, T, N)`` arrays (``S`` = ``n_seekers``).
+
+    Particle filter, per particle: the particles float32 ``(B, T, N, 4)`` and the resampler's
+    spare copy (32), weights float64 (8), the compiled path's scratch (radius, angle and cosine
+    float32 ``(B, 2 T N)``: 24; log-weights float32 and resampling uniforms float64: 12), and
+    per seeker the north/east offsets float32 ``(B, S, T, N)`` (8) plus two float64 likelihood
+    temporaries ``(B, S, T, N)`` (16). EKF/UKF, per sample: weights (8), the float32 samples
+    (16), their float64 construction and einsum temporaries (64) and the collision mass's
+    float64 copy (32), plus per seeker its two float64 offsets and the mask ``(B, S, T, N)``
+    (17)."""
+    s, t, n = config.n_seekers, config.n_targets, config.n_particles
+    if config.belief == "particle":
+        per_particle = 32 + 8 + 24 + 12 + s * (8 + 16)
+    else:
+        per_particle = 8 + 16 + 64 + 32 + s * 17
+    return int(batch_size) * t * n * per_particle
+
+
+def _cgroup_headroom() -> int | None:
+    """Bytes left under the process's cgroup memory limit (v2 or v1), or None without one."""
+    for limit_path, usage_path in (
+        ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"),
+        (
+            "/sys/fs/cgroup/memory/memory.limit_in_bytes",
+            "/sys/fs/cgroup/memory/memory.usage_in_bytes",
+        ),
+    ):
+        try:
+            with open(limit_path, encoding="ascii") as f:
+                text = f.read().strip()
+            if text == "max":
+                continue
+            limit = int(text)
+            if limit >= 2**60:  # v1's "no limit"
+                continue
+            with open(usage_path, encoding="ascii") as f:
+                usage = int(f.read().strip())
+            return max(limit - usage, 0)
+        except (OSError, ValueError):
+            continue
+    return None
+
+
+def available_memory_bytes() -> int:
+    """Memory this process can still take, bytes: ``MemAvailable`` of ``/proc/meminfo`` (else
+    the physical memory, ``SC_PHYS_PAGES * SC_PAGE_SIZE``), capped by a cgroup limit."""
+    available: int | None = None
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    available = int(line.split()[1]) * 1024
+                    break
+    except (OSError, ValueError, IndexError):
+        available = None
+    if available is None:
+        try:
+            available = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+        except (AttributeError, OSError, ValueError):
+            return 2**63 - 1  # unknown: nothing to compare with
+    headroom = _cgroup_headroom()
+    return available if headroom is None else min(available, headroom)
+
+
+def check_belief_memory(config: ScenarioConfig, batch_size: int = 1) -> None:
+    """A ValueError naming ``n_particles``, ``n_targets``, ``n_seekers`` (and ``batch_size``
+    above 1) and the bytes needed when the belief of ``batch_size`` environments would need
+    more memory than is available (``belief_bytes`` against ``available_memory_bytes``).
+    Allocates nothing; beliefs under ``MEMORY_CHECK_FLOOR`` bytes are not checked. The CUDA
+    device's memory is not checked (``backend="torch"`` on a GPU)."""
+    if config.backend == "torch" and config.device != "cpu":
+        return
+    needed = belief_bytes(config, batch_size)
+    if needed < MEMORY_CHECK_FLOOR:
+        return
+    available = available_memory_bytes()
+    if needed <= available:
+        return
+    batch = f", batch_size={batch_size}" if batch_size != 1 else ""
+    raise ValueError(
+        f"ScenarioConfig: the {config.belief} belief of n_particles={config.n_particles}, "
+        f"n_targets={config.n_targets}, n_seekers={config.n_seekers}{batch} would need about "
+        f"{needed / 2**30:.1f} GiB ({needed} bytes), more than the {available / 2**30:.1f} GiB "
+        f"({available} bytes) of memory available; lower n_particles"
+        + (" or the batch size" if batch else "")
+    )

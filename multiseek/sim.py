@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multiseek.belief.particle import ParticleBelief
-from multiseek.config import ScenarioConfig
+from multiseek.config import ScenarioConfig, check_belief_memory
 from multiseek.metrics import EpisodeMetrics
 from multiseek.rewards import seeker_rewards, target_rewards
 from multiseek.rng import Generators
@@ -63,7 +63,13 @@ class Belief(Protocol):
 
 
 def make_belief(config: ScenarioConfig, batch_size: int) -> Belief:
-    """The belief the config names (``particle`` or ``ekf``) on its ``backend``."""
+    """The belief the config names (``particle``, ``ekf`` or ``ukf``) on its ``backend``;
+    a ValueError before allocating anything when it would not fit in memory."""
+    check_belief_memory(config, batch_size)
+    if config.belief == "ukf":
+        from multiseek.belief.ukf import UKFBelief
+
+        return UKFBelief(config, batch_size)
     if config.belief == "ekf":
         from multiseek.belief.ekf import EKFBelief
 
@@ -104,6 +110,7 @@ class Simulator:
     def __init__(self, config: ScenarioConfig, batch_size: int = 1) -> None:
         if batch_size < 1:
             raise ValueError(f"batch_size must be positive, got {batch_size}")
+        check_belief_memory(config, batch_size)  # before any (B, ...) array
         self.config = config
         self.batch_size = batch_size
         self.sensor: Sensor = make_sensor(config)

@@ -19,9 +19,9 @@ and ``config`` (the ``ScenarioConfig`` as JSON), so that ``replay`` of it throug
 filter reproduces the simulator's own estimates. Any malformed line raises a ``ValueError``
 naming its row (1-based, data rows) and line and the reason.
 
-``replay(log, filter)`` runs ``ParticleFilter`` or ``BearingEKF`` over the log: the prior is
-dated one nominal step (``config.dt``) before the first reading, then per step of the log
-``predict(t_k - t_{k-1})`` and ``update`` with the readings of all seekers at ``t_k`` (the
+``replay(log, filter)`` runs ``ParticleFilter``, ``BearingEKF`` or ``BearingUKF`` over the log:
+the prior is dated one nominal step (``config.dt``) before the first reading, then per step of
+the log ``predict(t_k - t_{k-1})`` and ``update`` with the readings of all seekers at ``t_k`` (the
 simulator's order: initialise, then predict, update, resample).
 """
 
@@ -42,12 +42,13 @@ from numpy.typing import NDArray
 
 from multiseek.belief.ekf import BearingEKF
 from multiseek.belief.filters import ParticleFilter
+from multiseek.belief.ukf import BearingUKF
 from multiseek.config import ScenarioConfig
 
 REQUIRED_COLUMNS = ("time", "seeker_n", "seeker_e", "heading_deg", "bearing_deg")
 SEEKER_COLUMN = "seeker"
 TRUTH_COLUMNS = ("target_n", "target_e")
-FILTERS = ("particle", "ekf")
+FILTERS = ("particle", "ekf", "ukf")
 ESTIMATE_COLUMNS = (
     "time",
     "n",
@@ -484,7 +485,7 @@ def replay(
     seed: int | None = None,
     config: ScenarioConfig | None = None,
 ) -> TrackEstimates:
-    """Run ``filter`` (``particle`` or ``ekf``) over ``log``; one estimate per step.
+    """Run ``filter`` (``particle``, ``ekf`` or ``ukf``) over ``log``; one estimate per step.
 
     ``config`` defaults to the log's recorded one (else ``ScenarioConfig()``), ``seed`` to the
     log's ``belief_seed`` (else 0). Seeker positions must lie in ``[0, area_size]``."""
@@ -504,8 +505,13 @@ def replay(
             f"row {k + 1} (line {line}): seeker position {log.pose[k, :2].tolist()} outside "
             f"the area [0, {area:g}] (set config.area_size)"
         )
-    f: ParticleFilter | BearingEKF
-    f = ParticleFilter(config=cfg, seed=seed) if filter == "particle" else BearingEKF(config=cfg)
+    f: ParticleFilter | BearingEKF | BearingUKF
+    if filter == "particle":
+        f = ParticleFilter(config=cfg, seed=seed)
+    elif filter == "ukf":
+        f = BearingUKF(config=cfg)
+    else:
+        f = BearingEKF(config=cfg)
     times, states, covs, resets, truth = [], [], [], [], []
     previous: float | None = None
     for t, rows in log.steps():

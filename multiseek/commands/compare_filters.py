@@ -1,4 +1,5 @@
-"""``multiseek compare-filters``: the particle filter and the EKF on the same readings (SPEC 7)."""
+"""``multiseek compare-filters``: the particle filters, the EKF and the UKF on the same readings
+(SPEC 7)."""
 
 from __future__ import annotations
 

@@ -8,7 +8,7 @@ import argparse
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser("track", help="replay a bearing log (CSV) through the PF or the EKF")
     p.add_argument("log", metavar="LOG.csv", help="time, seeker_n, seeker_e, heading_deg, ...")
-    p.add_argument("--filter", default="particle", choices=("particle", "ekf"))
+    p.add_argument("--filter", default="particle", choices=("particle", "ekf", "ukf"))
     p.add_argument(
         "--seed", type=int, default=None, help="particle filter seed (default: the log's)"
     )
