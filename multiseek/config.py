@@ -257,19 +257,20 @@ class ScenarioConfig:
 # ------------------------------------------------------------------------------ memory guard
 def belief_bytes(config: ScenarioConfig, batch_size: int = 1) -> int:
     """Estimated peak bytes of the belief of ``batch_size`` environments of ``config``, from
-    its ``(B, T, N)`` arrays (``S`` = ``n_seekers``).
+    its ``(B, T, N)`` arrays (``S`` = ``n_seekers``); an upper bound of the peaks tracemalloc
+    measures over a few steps (``tests/test_memory_guard.py``).
 
     Particle filter, per particle: the particles float32 ``(B, T, N, 4)`` and the resampler's
     spare copy (32), weights float64 (8), the compiled path's scratch (radius, angle and cosine
-    float32 ``(B, 2 T N)``: 24; log-weights float32 and resampling uniforms float64: 12), and
-    per seeker the north/east offsets float32 ``(B, S, T, N)`` (8) plus two float64 likelihood
-    temporaries ``(B, S, T, N)`` (16). EKF/UKF, per sample: weights (8), the float32 samples
-    (16), their float64 construction and einsum temporaries (64) and the collision mass's
-    float64 copy (32), plus per seeker its two float64 offsets and the mask ``(B, S, T, N)``
-    (17)."""
+    float32 ``(B, 2 T N)``, log-weights, resampling uniforms: 36), the log-likelihood,
+    normalisation and resampling temporaries of the numpy passes and of the ESS-threshold path
+    (about 84), and per seeker the north/east offsets float32 ``(B, S, T, N)`` (8).
+    EKF/UKF, per sample: weights (8), the float32 samples (16), their float64 construction
+    and einsum temporaries (64) and the collision mass's float64 copy (32), plus per seeker its
+    two float64 offsets and the mask ``(B, S, T, N)`` (17)."""
     s, t, n = config.n_seekers, config.n_targets, config.n_particles
     if config.belief == "particle":
-        per_particle = 32 + 8 + 24 + 12 + s * (8 + 16)
+        per_particle = 32 + 8 + 36 + 84 + s * 8
     else:
         per_particle = 8 + 16 + 64 + 32 + s * 17
     return int(batch_size) * t * n * per_particle

@@ -1,0 +1,349 @@
+"""The UKF (standalone, as the env's belief, in ``multiseek track`` and ``compare-filters``)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from multiseek.belief import BearingEKF, BearingUKF, UKFBelief
+from multiseek.belief.ukf import angle_mean
+from multiseek.config import ScenarioConfig
+from multiseek.world.sensors import BearingSensor, wrap_2pi, wrap_pi
+
+SIGMA = np.radians(5.0)
+
+
+def bearings(
+    rng: np.random.Generator, target: np.ndarray, poses: np.ndarray, sigma: float = SIGMA
+) -> np.ndarray:
+    """Noisy relative bearings ``(S,)`` of ``target [n, e]`` from ``poses (S, 3)``."""
+    beta = np.arctan2(target[1] - poses[:, 1], target[0] - poses[:, 0])
+    return wrap_2pi(beta - poses[:, 2] + sigma * rng.standard_normal(len(poses)))
+
+
+def is_spd(p: np.ndarray) -> bool:
+    if not np.all(np.isfinite(p)) or not np.allclose(p, p.T, rtol=0, atol=1e-9 * np.abs(p).max()):
+        return False
+    return bool(np.all(np.linalg.eigvalsh(p) > 0))
+
+
+# ------------------------------------------------------------------ the standalone filter
+def test_ukf_converges_on_a_stationary_target_seen_from_a_circling_seeker() -> None:
+    target = np.array([150.0, 60.0])
+    errors = []
+    for seed in range(20):
+        rng = np.random.default_rng(seed)
+        f = BearingUKF()
+        for k in range(40):
+            angle = 0.15 * k
+            pose = np.array(
+                [[100 + 40 * np.cos(angle), 100 + 40 * np.sin(angle), (angle + np.pi / 2)]]
+            )
+            f.predict(1.0)
+            f.update(bearings(rng, target, pose), pose)
+        errors.append(np.linalg.norm(f.estimate[:2] - target))
+        assert is_spd(f.cov)
+    assert np.median(errors) < 5.0, errors
+    assert np.max(errors) < 15.0, errors
+
+
+def test_ukf_localises_from_two_seekers_at_right_angles() -> None:
+    poses = np.array([[60.0, 100.0, 0.0], [100.0, 60.0, np.pi / 2]])
+    centre = np.array([100.0, 100.0])
+    errors = []
+    for seed in range(20):
+        rng = np.random.default_rng(1000 + seed)
+        f = BearingUKF()
+        for _ in range(10):
+            f.predict(1.0)
+            f.update(bearings(rng, centre, poses), poses)
+        errors.append(np.linalg.norm(f.estimate[:2] - centre))
+    assert np.median(errors) < 5.0, errors
+
+
+def test_angle_mean_of_readings_straddling_north_is_north() -> None:
+    weights = np.array([0.5, 0.5])
+    mean = angle_mean(np.radians([[359.0], [1.0]]), weights)
+    assert mean.shape == (1,)
+    assert mean[0] == pytest.approx(0.0, abs=1e-12)  # not 180 degrees
+    # columns are separate readings; relative bearings come unwrapped (e.g. 2 pi + 0.1)
+    angles = np.array([[2 * np.pi - 0.1, np.pi - 0.2], [2 * np.pi + 0.1, np.pi + 0.2]])
+    mean = angle_mean(angles, weights)
+    assert np.all((mean >= -np.pi) & (mean < np.pi))
+    assert np.allclose(wrap_pi(mean - np.array([0.0, np.pi])), 0.0, atol=1e-12)
+    # unequal weights lean to the heavier side (the weighted resultant's direction)
+    lean = angle_mean(np.radians([[350.0], [20.0], [170.0]]), np.array([0.75, 0.25, 0.0]))
+    a, b = np.radians(350.0), np.radians(20.0)
+    expected = np.arctan2(0.75 * np.sin(a) + 0.25 * np.sin(b), 0.75 * np.cos(a) + 0.25 * np.cos(b))
+    assert lean[0] == pytest.approx(expected, abs=1e-12)
+    # opposite angles of equal weight have no mean direction: the wrapped mean about the first
+    flat = angle_mean(np.array([[0.2], [0.2 + np.pi]]), weights)
+    assert np.isfinite(flat).all()
+    with pytest.raises(ValueError, match="weights"):
+        angle_mean(np.zeros((3, 1)), np.ones(2))
+
+
+def test_due_north_readings_near_zero_and_two_pi_do_not_blow_up() -> None:
+    pose = np.array([[100.0, 100.0, 0.0]])
+    for z_first in (1e-4, 2 * np.pi - 1e-4):
+        f = BearingUKF()
+        f.update([z_first], pose)
+        for k in range(20):
+            f.predict(1.0)
+            z = 0.01 if k % 2 == 0 else 2 * np.pi - 0.01
+            f.update([z], pose)
+            # the sigma points straddle north: the innovation is wrapped, never ~2 pi
+            assert abs(float(np.asarray(f.ukf.y).ravel()[0])) < 0.1, "residual must be wrapped"
+        est = f.estimate
+        assert abs(est[1] - 100.0) < 5.0, est
+        assert est[0] > 100.0
+        assert is_spd(f.cov)
+
+
+def test_ukf_prior_and_first_reading_are_the_ekfs() -> None:
+    ukf, ekf = BearingUKF(), BearingEKF()
+    np.testing.assert_array_equal(ukf.estimate, ekf.estimate)
+    np.testing.assert_array_equal(ukf.cov, ekf.cov)
+    pose = np.array([[100.0, 100.0, 0.0]])
+    ukf.update([np.pi / 2], pose)
+    ekf.update([np.pi / 2], pose)
+    np.testing.assert_allclose(ukf.estimate, ekf.estimate, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ukf.cov, ekf.cov, rtol=1e-12, atol=1e-12)
+    assert ukf.estimate[1] == pytest.approx(100.0 + 200.0 / 3.0)
+    assert ukf.entropy() == pytest.approx(ekf.entropy())
+    # before a reading, predict leaves the prior alone (as the EKF)
+    fresh = BearingUKF(area_size=300.0)
+    fresh.predict(5.0)
+    assert np.allclose(fresh.estimate[:2], [150.0, 150.0])
+
+
+def test_ukf_predict_moves_the_mean_at_its_velocity_and_grows_the_covariance() -> None:
+    f = BearingUKF()
+    f.update([0.5], np.array([[20.0, 20.0, 0.0]]))
+    f.ukf.x = np.array([100.0, 100.0, 1.0, -0.5])
+    before = f.cov
+    f.predict(2.0)
+    np.testing.assert_allclose(f.estimate, [102.0, 99.0, 1.0, -0.5], atol=1e-9)
+    assert np.all(np.diag(f.cov) > np.diag(before))
+    # a linear motion model: the unscented transform is the Kalman predict exactly
+    fmat = np.eye(4)
+    fmat[0, 2] = fmat[1, 3] = 2.0
+    expected = fmat @ before @ fmat.T + np.diag(f.q_diag)
+    np.testing.assert_allclose(f.cov, expected, rtol=1e-9, atol=1e-9)
+
+
+def test_ukf_bad_inputs_raise_value_error_naming_the_argument() -> None:
+    f = BearingUKF()
+    pose = np.array([[50.0, 50.0, 0.0]])
+    with pytest.raises(ValueError, match="z must be finite"):
+        f.update([np.nan], pose)
+    with pytest.raises(ValueError, match="seeker_poses must have shape"):
+        f.update([0.1, 0.2], pose)
+    with pytest.raises(ValueError, match="dt"):
+        f.predict(-1.0)
+    with pytest.raises(ValueError, match="area_size"):
+        BearingUKF(area_size=-1.0)
+    with pytest.raises(ValueError, match="config must be a ScenarioConfig"):
+        BearingUKF(config="default")  # type: ignore[arg-type]
+
+
+def test_ukf_divergence_reinitialises_from_the_next_reading_without_nan() -> None:
+    f = BearingUKF()
+    pose = np.array([[50.0, 50.0, 0.0]])
+    f.update([0.5], pose)
+    f.ukf.P = np.full((4, 4), np.nan)  # as if the arithmetic had broken down
+    f.predict(1.0)
+    assert np.all(np.isfinite(f.estimate)) and is_spd(f.cov)
+    assert f.update([0.5], pose) is True
+    assert f.resets == 1
+    assert np.all(np.isfinite(f.estimate)) and is_spd(f.cov)
+    assert f.update([0.52], pose) is False
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    n_seekers=st.integers(1, 3),
+    steps=st.integers(1, 30),
+    dt=st.floats(0.0, 3.0),
+)
+def test_ukf_never_nan_and_covariance_stays_symmetric_positive_definite(
+    seed: int, n_seekers: int, steps: int, dt: float
+) -> None:
+    rng = np.random.default_rng(seed)
+    f = BearingUKF()
+    target = rng.uniform(0, 200, 2)
+    vel = rng.uniform(-2, 2, 2)
+    poses = np.column_stack(
+        [rng.uniform(0, 200, (n_seekers, 2)), rng.uniform(0, 2 * np.pi, n_seekers)]
+    )
+    for _ in range(steps):
+        target = np.clip(target + vel * dt, 0, 200)
+        poses[:, :2] = np.clip(poses[:, :2] + rng.normal(0, 8, (n_seekers, 2)), 0, 200)
+        poses[:, 2] = rng.uniform(0, 2 * np.pi, n_seekers)
+        if rng.random() < 0.1:
+            poses[0, :2] = target  # a seeker on top of the target
+        f.predict(dt)
+        f.update(bearings(rng, target, poses, sigma=rng.choice([SIGMA, 0.5])), poses)
+        x, p = f.estimate, f.cov
+        assert np.all(np.isfinite(x))
+        assert np.all((x[:2] >= 0) & (x[:2] <= 200))
+        assert np.array_equal(p, p.T)
+        assert is_spd(p), p
+        assert np.isfinite(f.entropy())
+
+
+# ------------------------------------------------------------------ the batched belief
+def test_ukf_belief_has_the_particle_belief_shapes() -> None:
+    from multiseek.belief.particle import ParticleBelief
+
+    c = ScenarioConfig(n_seekers=2, n_targets=2, n_particles=300, belief="ukf")
+    b = 3
+    rngs = [np.random.default_rng(i) for i in range(b)]
+    seekers = np.tile(np.array([[40.0, 50.0, 0.0], [150.0, 160.0, 1.0]]), (b, 1, 1))
+    targets = np.tile(np.array([[100.0, 120.0, 1.0, 0.0], [30.0, 170.0, 0.0, -1.0]]), (b, 1, 1))
+    sensor = BearingSensor(c.bearing_sigma)
+    ukf, pf = UKFBelief(c, b), ParticleBelief(c.replace(belief="particle"), b)
+    assert all(isinstance(f, BearingUKF) for row in ukf.filters for f in row)
+    for belief in (ukf, pf):
+        belief.initialize(rngs)
+        z = sensor.sample(rngs, seekers, targets)
+        belief.predict(rngs, 1.0)
+        flags = belief.update(rngs, z, seekers, sensor)
+        belief.resample(rngs)
+        assert flags.shape == (b, 2) and flags.dtype == bool
+    for name in ("estimate", "covariance", "spread", "entropy", "image"):
+        assert getattr(ukf, name)().shape == getattr(pf, name)().shape, name
+    assert ukf.mass_within(seekers, 15.0).shape == pf.mass_within(seekers, 15.0).shape
+    assert ukf.particles.shape == pf.particles.shape == (b, 2, 300, 4)
+    assert ukf.particles.dtype == pf.particles.dtype
+    assert np.all(ukf.entropy() > 0) and np.all(ukf.entropy() <= np.log(2500) + 1e-9)
+    with pytest.raises(ValueError, match="bearing"):
+        UKFBelief(ScenarioConfig(sensor="fov", belief="ukf"), 1)
+
+
+def test_ukf_env_is_deterministic_for_a_seed_and_differs_from_the_ekf() -> None:
+    import multiseek
+
+    def run(belief: str) -> list[np.ndarray]:
+        env = multiseek.parallel_env(belief=belief)
+        env.reset(seed=7)
+        out = []
+        for k in range(15):
+            _, rew, _, _, infos = env.step({"seeker_0": k % 13})
+            out.append(np.concatenate([infos["seeker_0"]["estimate"].ravel(), [rew["seeker_0"]]]))
+        return out
+
+    a, b, ekf = run("ukf"), run("ukf"), run("ekf")
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    assert all(np.all(np.isfinite(x)) for x in a)
+    assert not all(np.array_equal(x, y) for x, y in zip(a, ekf, strict=True))
+
+
+def test_ukf_belief_passes_pettingzoo_parallel_api_test() -> None:
+    from pettingzoo.test import parallel_api_test
+
+    import multiseek
+
+    parallel_api_test(multiseek.parallel_env(belief="ukf"), num_cycles=60)
+    parallel_api_test(multiseek.parallel_env(belief="ukf", n_seekers=2, n_targets=2), num_cycles=30)
+
+
+def test_ukf_belief_passes_pettingzoo_aec_api_and_render_tests() -> None:
+    from pettingzoo.test import api_test, render_test
+
+    import multiseek
+
+    api_test(multiseek.env(belief="ukf"), num_cycles=30)
+    render_test(lambda render_mode=None: multiseek.env(render_mode=render_mode, belief="ukf"))
+
+
+def test_ukf_env_runs_a_whole_episode_with_the_particle_env_info_keys() -> None:
+    import multiseek
+
+    keys = []
+    for belief in ("particle", "ukf"):
+        env = multiseek.parallel_env(belief=belief)
+        env.reset(seed=1)
+        steps = 0
+        while env.agents:
+            _, _, _, _, infos = env.step({"seeker_0": steps % 13})
+            steps += 1
+            info = infos["seeker_0"]
+            assert np.isfinite(info["entropy"]).all()
+            assert np.isfinite(info["estimate"]).all()
+        assert steps == env.config.max_steps
+        keys.append(set(info))
+    assert keys[0] == keys[1]
+
+
+# ------------------------------------------------------------------ track and compare-filters
+def test_track_filter_ukf_on_a_log_written_by_render(tmp_path: Path) -> None:
+    from multiseek.cli import main
+
+    log, gif = tmp_path / "LOG.csv", tmp_path / "ep.png"
+    assert (
+        main(["render", "--seed", "3", "--frames", "2", "--out", str(gif), "--log", str(log)]) == 0
+    )
+    out, js = tmp_path / "EST.csv", tmp_path / "t.json"
+    argv = ["track", str(log), "--filter", "ukf", "--out", str(out), "--json", str(js)]
+    assert main(argv) == 0
+    summary = json.loads(js.read_text())
+    assert summary["filter"] == "ukf"
+    assert summary["steps"] == 100
+    assert np.isfinite(summary["mean_error"]) and summary["final_error"] < 50.0
+    lines = out.read_text().splitlines()
+    assert len(lines) == 101 and lines[0].startswith("time,n,e,vn,ve")
+
+
+def test_replaying_a_ukf_env_log_reproduces_the_env_estimates(tmp_path: Path) -> None:
+    import multiseek
+    from baselines.base import make
+    from multiseek.rollout import rollout
+    from multiseek.tracklog import LogRecorder, read_log, replay
+
+    env = multiseek.parallel_env(belief="ukf")
+    ctl = make("circle", env.config)
+    rec = LogRecorder()
+    episode = rollout(
+        env,
+        dict.fromkeys(env.seekers, ctl),
+        seed=11,
+        record=True,
+        on_step=lambda e: rec.record_simulator(e.simulator),
+    )
+    path = tmp_path / "ukf.csv"
+    rec.write(path)
+    est = replay(read_log(path), "ukf")
+    env_estimates = np.array(episode.estimates[1:])[:, 0]
+    assert est.state.shape == env_estimates.shape == (100, 4)
+    np.testing.assert_allclose(est.state, env_estimates, rtol=0, atol=1e-9)
+
+
+def test_compare_filters_json_has_the_ukf_beside_the_others(tmp_path: Path) -> None:
+    from baselines.filter_compare import FILTERS
+    from multiseek.cli import main
+
+    js = tmp_path / "cf.json"
+    assert main(["compare-filters", "--episodes", "1", "--json", str(js)]) == 0
+    results = json.loads(js.read_text())["results"]
+    assert list(results) == list(FILTERS)
+    assert {"particle", "bootstrap", "particle_50k", "ekf", "ukf"} <= set(results)
+    for name, figures in results.items():
+        for key in (
+            "tracking_error_settled",
+            "tracking_error_settled_median",
+            "nees_in_bounds",
+            "update_us",
+        ):
+            assert np.isfinite(figures[key]), (name, key)
+        assert 0.0 <= figures["lost_episodes"] <= 1.0
+        assert figures["resets"] >= 0
+    # the bootstrap filter resamples every step; the reference carries 50,000 particles
+    assert FILTERS["bootstrap"](ScenarioConfig(), 0).config.resample_ess == 1.0
+    assert FILTERS["particle_50k"](ScenarioConfig(), 0).config.n_particles == 50_000
