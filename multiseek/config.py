@@ -338,8 +338,9 @@ def check_belief_memory(config: ScenarioConfig, batch_size: int = 1) -> None:
         return
     batch = f", batch_size={batch_size}" if batch_size != 1 else ""
     raise ValueError(
-        f"ScenarioConfig: the {config.belief} belief of n_particles={config.n_particles}, "
-        f"n_targets={config.n_targets}, n_seekers={config.n_seekers}{batch} would need about "
+        f"belief too large for memory: the {config.belief} belief of "
+        f"n_particles={config.n_particles}, n_targets={config.n_targets}, "
+        f"n_seekers={config.n_seekers}{batch} would need about "
         f"{needed / 2**30:.1f} GiB ({needed} bytes), more than the {available / 2**30:.1f} GiB "
         f"({available} bytes) of memory available; lower n_particles"
         + (" or the batch size" if batch else "")
