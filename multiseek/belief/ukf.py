@@ -77,6 +77,11 @@ def angle_mean(angles: NDArray[np.floating], weights: NDArray[np.floating]) -> N
     return bearing_residual(mean, np.zeros_like(mean))
 
 
+def _unset_measurement(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The UKF's default ``hx``: every update passes the function of its seekers instead."""
+    raise ValueError("BearingUKF readings need their seeker poses: call update(z, seeker_poses)")
+
+
 def _constant_velocity(x: NDArray[np.float64], dt: float) -> NDArray[np.float64]:
     """State ``x (4,)`` moved ``dt`` seconds at its own velocity."""
     out = np.array(x, dtype=np.float64)
@@ -131,7 +136,7 @@ class BearingUKF:
             dim_x=4,
             dim_z=1,
             dt=float(c.dt),
-            hx=lambda x: np.zeros(1),  # every update passes its seekers' hx
+            hx=_unset_measurement,
             fx=_constant_velocity,
             points=self.points,
             z_mean_fn=angle_mean,
