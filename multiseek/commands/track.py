@@ -20,7 +20,7 @@ from multiseek.commands.common import (
 def add_parser(new_parser: NewParser) -> None:
     p = new_parser(
         "track",
-        help="replay a bearing log (CSV) through the PF or the EKF",
+        help="replay a bearing log (CSV) through the particle filter, the EKF or the UKF",
         parents=[
             seed_flag(None, "particle filter seed (default: the log's)"),
             out_flag("write the per-step estimates", metavar="EST.csv"),
@@ -29,7 +29,7 @@ def add_parser(new_parser: NewParser) -> None:
         ],
     )
     p.add_argument("log", metavar="LOG.csv", help="time, seeker_n, seeker_e, heading_deg, ...")
-    p.add_argument("--filter", default="particle", choices=("particle", "ekf"))
+    p.add_argument("--filter", default="particle", choices=("particle", "ekf", "ukf"))
     p.add_argument("--area-size", type=float, default=None, help="metres (default: the log's)")
     p.set_defaults(func=run)
 
