@@ -2,7 +2,7 @@
 
 The PettingZoo env (``parallel_env``, ``env``), the Gymnasium faces (``SeekerEnv``,
 ``TargetEnv``, registered as ``multiseek/Seeker-v0`` and ``multiseek/Target-v0``), the scenario
-(``ScenarioConfig``) and the batched core (``multiseek.core``).
+(``ScenarioConfig``) and the batched core (``multiseek.sim.Simulator``).
 """
 
 from __future__ import annotations

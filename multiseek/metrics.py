@@ -5,11 +5,17 @@ target positions (averaged over targets); ``tracking_error_settled``: the same o
 ``settle_steps + 1 .. max_steps``; ``collision_rate``: fraction of steps on which some seeker
 is within ``safe_distance`` of a true target; ``average_cost``: mean seeker reward;
 ``time_to_localize``: first step after which the error stays under ``localize_threshold``.
+
+``summarize_episode`` turns one episode's per-step records into these metrics;
+``summarize_episodes`` turns the metric dicts of many episodes into means, standard errors and
+95 % confidence intervals (every evaluation in ``baselines`` and ``benchmarks`` reports those).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -65,7 +71,7 @@ class EpisodeMetrics:
     def summary(self, env: int, steps: int | None = None) -> dict[str, Any]:
         """The metrics of environment ``env`` over its first ``steps`` steps."""
         steps = self.config.max_steps if steps is None else steps
-        return summarize(
+        return summarize_episode(
             self.error[env, :steps],
             self.collided[env, :steps],
             self.reward[env, :steps],
@@ -74,7 +80,7 @@ class EpisodeMetrics:
         )
 
 
-def summarize(
+def summarize_episode(
     error: NDArray[np.floating],
     collided: NDArray[np.bool_],
     reward: NDArray[np.floating],
@@ -84,7 +90,7 @@ def summarize(
     """SPEC 4 metrics of one episode from its per-step error, collision and reward."""
     steps = len(error)
     if steps == 0:
-        raise ValueError("summarize needs at least one step")
+        raise ValueError("summarize_episode needs at least one step, got 0")
     settled = error[settle_steps:] if steps > settle_steps else error[-1:]
     above = np.nonzero(error >= localize_threshold)[0]
     if len(above) == 0:
@@ -100,3 +106,59 @@ def summarize(
         "average_cost": float(np.mean(reward)),
         "time_to_localize": ttl,
     }
+
+
+#: the normal quantile of a two-sided 95 % interval (the intervals are normal approximations)
+Z_95 = 1.959963984540054
+
+
+@dataclass(frozen=True)
+class MetricSummary:
+    """One metric over episodes: the mean of its ``n`` defined values (``time_to_localize``
+    is undefined for an episode that never localised), the standard error of that mean
+    (None for fewer than two values) and its normal-approximation 95 % interval."""
+
+    mean: float | None
+    se: float | None
+    ci95: tuple[float, float] | None
+    n: int
+
+
+@dataclass(frozen=True)
+class EpisodesSummary:
+    """The metrics of ``episodes`` episodes: one ``MetricSummary`` per metric and the
+    fraction of episodes that localised."""
+
+    episodes: int
+    metrics: dict[str, MetricSummary]
+    localized_fraction: float
+
+    def mean_row(self) -> dict[str, Any]:
+        """``{"episodes", <metric>: mean, ..., "localized": fraction}`` (the JSON rows of the
+        learned-seeker and evasive-target evaluations)."""
+        out: dict[str, Any] = {"episodes": self.episodes}
+        out.update({name: m.mean for name, m in self.metrics.items()})
+        out["localized"] = self.localized_fraction
+        return out
+
+
+def summarize_episodes(
+    rows: Sequence[Mapping[str, Any]], names: Sequence[str] = METRIC_NAMES
+) -> EpisodesSummary:
+    """Means, standard errors and 95 % intervals of the metrics ``names`` over episodes
+    ``rows`` (each a dict of SPEC 4 metrics, e.g. ``Episode.metrics``); None values (an
+    episode that never localised) are left out of their metric."""
+    if not rows:
+        raise ValueError("summarize_episodes needs at least one episode, got 0")
+    metrics = {}
+    for name in names:
+        values = np.array([r[name] for r in rows if r.get(name) is not None], dtype=np.float64)
+        if len(values) == 0:
+            metrics[name] = MetricSummary(None, None, None, 0)
+            continue
+        mean = float(values.mean())
+        se = float(values.std(ddof=1) / math.sqrt(len(values))) if len(values) > 1 else None
+        ci = None if se is None else (mean - Z_95 * se, mean + Z_95 * se)
+        metrics[name] = MetricSummary(mean, se, ci, len(values))
+    localized = sum(r.get("time_to_localize") is not None for r in rows)
+    return EpisodesSummary(len(rows), metrics, localized / len(rows))

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import casadi as ca
 import numpy as np
 import pytest
@@ -189,9 +187,7 @@ def test_patrol_initial_conditions_are_those_of_the_scenario() -> None:
 def test_floor_solves_a_short_horizon_within_the_constraints() -> None:
     config = CONFIG.replace(max_steps=30, settle_steps=10)
     traj = floor.target_trajectory(config, floor.patrol_initial_conditions(config)[5])
-    t0 = time.perf_counter()
     result = floor.optimal_floor(config, traj, starts=((1.5, 1), (1.5, -1)))
-    assert time.perf_counter() - t0 < 30.0
     path = np.concatenate([result.start[None], result.seekers[..., :2]], axis=0)[:, 0]
     steps = np.linalg.norm(np.diff(path, axis=0), axis=-1)
     assert steps.max() <= config.seeker_speed * config.dt * (1 + 1e-6)

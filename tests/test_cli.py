@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -12,26 +13,55 @@ from PIL import Image
 
 from multiseek.cli import main
 
+BENCH_KEYS = {
+    "single_env_steps_per_s",
+    "batched_env_steps_per_s",
+    "batch_size",
+    "particles",
+    "pf_update_us",
+    "backend",
+    "device",
+    "threads",
+    "kernels",
+    "repeats",
+    "load_average",
+    "machine",
+}
+BENCH_SPEEDS = ("single_env_steps_per_s", "batched_env_steps_per_s", "pf_update_us")
+
+
+def _printed_figures(out: str) -> dict[str, str]:
+    """The ``figure -> value`` rows of the bench table printed to stdout."""
+    rows = {}
+    for line in out.splitlines():
+        cells = [c.strip() for c in line.strip().strip("│").split("│")]
+        if len(cells) == 2 and cells[0] in BENCH_KEYS:
+            rows[cells[0]] = cells[1]
+    return rows
+
+
+def _assert_bench_figures(data: dict, printed: dict[str, str], batch_size: int) -> None:
+    """The JSON holds every figure, each speed is a finite float, and the table printed the
+    same figures (to its 4 significant digits, thousands without decimals)."""
+    assert BENCH_KEYS <= set(data), BENCH_KEYS - set(data)
+    assert data["batch_size"] == batch_size and data["particles"] == 2000
+    assert data["repeats"] == 1
+    for key in BENCH_SPEEDS:
+        assert isinstance(data[key], float) and math.isfinite(data[key]), (key, data[key])
+        shown = float(printed[key].replace(",", ""))
+        assert shown == pytest.approx(data[key], rel=5e-4, abs=0.5), (key, shown, data[key])
+    assert printed["kernels"] == data["kernels"] and printed["backend"] == data["backend"]
+
 
 def test_bench_writes_the_spec_json(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     out = tmp_path / "bench.json"
     assert main(["bench", "--episodes", "1", "--batch-size", "8", "--json", str(out)]) == 0
     data = json.loads(out.read_text())
-    for key in (
-        "single_env_steps_per_s",
-        "batched_env_steps_per_s",
-        "batch_size",
-        "particles",
-        "pf_update_us",
-    ):
-        assert key in data
-    assert data["batch_size"] == 8 and data["particles"] == 2000
+    _assert_bench_figures(data, _printed_figures(capsys.readouterr().out), batch_size=8)
     assert data["kernels"].startswith("numba ") or data["kernels"].startswith("off")
-    assert data["single_env_steps_per_s"] > 0 and data["pf_update_us"] > 0
-    assert "single_env_steps_per_s" in capsys.readouterr().out
 
 
-def test_bench_without_kernels_reports_it(tmp_path: Path) -> None:
+def test_bench_without_kernels_reports_it(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     from multiseek.belief import kernels
 
     before = kernels.enabled()
@@ -42,17 +72,18 @@ def test_bench_without_kernels_reports_it(tmp_path: Path) -> None:
     finally:
         kernels.set_enabled(before)
     data = json.loads(out.read_text())
-    assert data["kernels"].startswith("off") and data["batched_env_steps_per_s"] > 0
+    _assert_bench_figures(data, _printed_figures(capsys.readouterr().out), batch_size=4)
+    assert data["kernels"].startswith("off")
 
 
-def test_bench_on_the_torch_backend(tmp_path: Path) -> None:
+def test_bench_on_the_torch_backend(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     pytest.importorskip("torch")
     out = tmp_path / "bench.json"
     argv = ["bench", "--backend", "torch", "--episodes", "1", "--batch-size", "8"]
     assert main([*argv, "--json", str(out)]) == 0
     data = json.loads(out.read_text())
     assert data["backend"] == "torch" and data["device"] == "cpu" and "torch" in data
-    assert data["batched_env_steps_per_s"] > 0
+    _assert_bench_figures(data, _printed_figures(capsys.readouterr().out), batch_size=8)
 
 
 def test_render_png_strip_and_gif(tmp_path: Path) -> None:

@@ -5,9 +5,16 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from baselines.base import make
+from baselines.evaluate import compare
+from baselines.render_episode import scenario
 from multiseek.cli import main
+from multiseek.env import MultiSeekEnv
+from multiseek.rollout import Episode, rollout
+from multiseek.world.sensors import true_bearing, wrap_pi
 
 
 def test_compare_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
@@ -40,13 +47,44 @@ def test_compare_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture) -> No
     assert "settled" in capsys.readouterr().out
 
 
-def test_common_random_numbers(tmp_path: Path) -> None:
-    """The same controller twice sees the same episodes: identical figures."""
-    from baselines.evaluate import compare
+def _noise(episode: Episode, sigma: float) -> np.ndarray:
+    """The sensor noise ``(K, S, T)`` of a recorded episode in units of ``sigma``: each
+    reading minus the noiseless bearing relative to the heading, wrapped to ``[-pi, pi)``."""
+    seekers, targets = np.array(episode.seekers[1:]), np.array(episode.targets[1:])
+    clean = true_bearing(seekers, targets) - seekers[:, :, None, 2]
+    return np.asarray(wrap_pi(np.array(episode.measurements) - clean)) / sigma
 
-    a = compare(["random"], episodes=2, workers=1, floor=False, progress=False).summary()
-    b = compare(["random"], episodes=2, workers=1, floor=False, progress=False).summary()
-    assert a["random"]["tracking_error"] == b["random"]["tracking_error"]
+
+def test_common_random_numbers_two_controllers_meet_the_same_world() -> None:
+    """Episode ``k`` of every controller is drawn from seed ``seed + k``: a controller that
+    hovers and one that orbits meet the same target (initial state and whole patrol
+    trajectory) and the same sensor noise, though they fly apart and read other bearings."""
+    config = scenario("patrol", 1)
+    env = MultiSeekEnv(config=config)
+    runs = {}
+    for name in ("hover", "circle"):
+        policies = dict.fromkeys(env.seekers, make(name, config, seed=0))
+        runs[name] = [rollout(env, policies, seed=seed, record=True) for seed in (0, 1)]
+    for hover, circle in zip(runs["hover"], runs["circle"], strict=True):
+        np.testing.assert_array_equal(np.array(hover.targets), np.array(circle.targets))
+        assert not np.allclose(np.array(hover.seekers), np.array(circle.seekers))
+        assert not np.allclose(np.array(hover.measurements), np.array(circle.measurements))
+        noise = _noise(hover, config.bearing_sigma)
+        np.testing.assert_allclose(_noise(circle, config.bearing_sigma), noise, atol=1e-9)
+        assert 0.5 < noise.std() < 2.0  # standard normal draws, not zeros
+    # and the episodes of one seed differ from those of the next
+    assert not np.array_equal(runs["hover"][0].targets[0], runs["hover"][1].targets[0])
+
+
+def test_compare_runs_every_controller_on_the_same_targets() -> None:
+    """``compare`` gives every controller episode ``seed + k``: the first episode's target
+    trajectory it keeps for the plot is the same for two different controllers."""
+    result = compare(["hover", "circle"], episodes=2, workers=1, floor=False, progress=False)
+    hover, circle = (result.records[n][0].trajectory for n in ("hover", "circle"))
+    assert hover is not None and circle is not None
+    np.testing.assert_array_equal(hover["targets"], circle["targets"])
+    assert not np.allclose(hover["seekers"], circle["seekers"])
+    assert [r.seed for r in result.records["circle"]] == [0, 1]
 
 
 @pytest.fixture

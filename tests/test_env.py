@@ -57,14 +57,21 @@ def test_same_seed_same_episode_bit_for_bit(kwargs: dict) -> None:
 
 
 def test_reset_without_seed_continues_the_generator() -> None:
-    env = multiseek.parallel_env()
+    """``reset()`` after ``reset(seed=3)`` draws the next episode of seed 3's generator: a
+    new episode, the same one in any env that took the same resets."""
+    env, other = multiseek.parallel_env(), multiseek.parallel_env()
     env.reset(seed=3)
     a = env.simulator.state.targets.copy()
     env.reset()
     b = env.simulator.state.targets.copy()
+    other.reset(seed=3)
+    np.testing.assert_array_equal(other.simulator.state.targets, a)
+    other.reset()
+    np.testing.assert_array_equal(other.simulator.state.targets, b)
+    np.testing.assert_array_equal(other.simulator.belief.particles, env.simulator.belief.particles)
+    assert not np.array_equal(a, b)  # the second reset is another episode
     env.reset(seed=3)
     np.testing.assert_array_equal(env.simulator.state.targets, a)
-    assert env.simulator.belief.particles is not None and b.shape == a.shape
 
 
 def test_reset_options_fix_the_initial_states() -> None:
