@@ -25,8 +25,10 @@ from tqdm.auto import tqdm
 
 from baselines.base import Controller, available, make
 from baselines.render_episode import scenario, target_policies
+from multiseek.bounds import episode_bound_settled, episode_bound_validity
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
+from multiseek.metrics import summarize_episodes
 from multiseek.rollout import rollout
 
 MEAN_METRICS = ("tracking_error", "tracking_error_settled", "collision_rate", "average_cost")
@@ -69,19 +71,13 @@ class ComparisonResult:
         out: dict[str, dict[str, Any]] = {}
         for name, recs in self.records.items():
             row: dict[str, Any] = {}
+            episodes = summarize_episodes([r.metrics for r in recs])
             for m in MEAN_METRICS:
-                values = np.array([r.metrics[m] for r in recs], dtype=np.float64)
-                row[m] = float(values.mean())
-                row[f"{m}_se"] = (
-                    float(values.std(ddof=1) / math.sqrt(len(values))) if len(values) > 1 else 0.0
-                )
-            ttl = [r.metrics["time_to_localize"] for r in recs]
-            hits = [t for t in ttl if t is not None]
-            row["time_to_localize"] = float(np.mean(hits)) if hits else None
-            row["time_to_localize_se"] = (
-                float(np.std(hits, ddof=1) / math.sqrt(len(hits))) if len(hits) > 1 else None
-            )
-            row["localized_fraction"] = len(hits) / len(recs)
+                row[m] = episodes.metrics[m].mean
+                row[f"{m}_se"] = episodes.metrics[m].se or 0.0  # 0 for a single episode
+            row["time_to_localize"] = episodes.metrics["time_to_localize"].mean
+            row["time_to_localize_se"] = episodes.metrics["time_to_localize"].se
+            row["localized_fraction"] = episodes.localized_fraction
             times = [t for r in recs for t in r.decision_ms]
             row["decision_ms"] = float(np.median(times)) if times else None
             row["decision_ms_p90"] = float(np.percentile(times, 90)) if times else None
@@ -181,11 +177,8 @@ class _TimedPolicy:
         return action
 
 
-def _episode_bound(ep: Any, config: ScenarioConfig) -> tuple[float | None, float | None]:
-    try:
-        from multiseek.bounds import episode_bound_settled, episode_bound_validity
-    except ImportError:  # pragma: no cover - the bound module ships with the package
-        return None, None
+def _episode_bound(ep: Any, config: ScenarioConfig) -> tuple[float, float]:
+    """The settled bound (m) and its validity over the flown trajectories of episode ``ep``."""
     seekers = np.stack(ep.seekers[1:])  # skip the state at reset
     targets = np.stack(ep.targets[1:])
     return (

@@ -80,8 +80,12 @@ class _MLPPolicy:
 
 
 def _to_mode(kind: str, value: Any, mode: str) -> Any:
+    """The policy's raw action (a heading index or a velocity fraction) as an action of
+    ``mode``, through the one converter of ``multiseek.actions``."""
     if kind == "discrete":
-        return value if mode == "discrete" else DISCRETE_VELOCITIES[value].astype(np.float32)
+        if mode == "discrete":
+            return value
+        value = DISCRETE_VELOCITIES[value]  # the heading's full-speed velocity
     return velocity_to_action(value, mode)
 
 

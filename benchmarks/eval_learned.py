@@ -19,6 +19,7 @@ from baselines.base import make
 from multiseek.commands.common import print_table
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
+from multiseek.metrics import summarize_episodes
 from multiseek.rollout import rollout
 
 
@@ -32,7 +33,7 @@ def evaluate(name: str, config: ScenarioConfig, episodes: int, seed: int) -> dic
         ep = rollout(env, {a: ctrl for a in env.possible_agents}, seed=seed + k)
         rows.append(ep.metrics)
         ms.extend(ep.decision_ms)
-    out = learned.summarize(rows)
+    out = summarize_episodes(rows).mean_row()
     out["decision_ms"] = float(np.median(ms))
     return out
 

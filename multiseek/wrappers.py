@@ -15,10 +15,11 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.actions import velocity_to_action
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
 from multiseek.views import BeliefView
-from multiseek.world.dynamics import DISCRETE_VELOCITIES, HOLD_ACTION
+from multiseek.world.dynamics import HOLD_ACTION
 
 Policy = Callable[[NDArray[np.float32], BeliefView], Any]
 
@@ -31,15 +32,11 @@ def hold_policy(mode: str) -> Policy:
 
 def keep_velocity_policy(mode: str) -> Policy:
     """A target policy that keeps its current velocity (read from its own observation,
-    ``obs[2:4]`` = velocity / target speed), as the scripted patrol does."""
+    ``obs[2:4]`` = velocity / target speed), as the scripted patrol does: that velocity as an
+    action of ``mode`` (``multiseek.actions.velocity_to_action``)."""
 
     def policy(obs: NDArray[np.float32], view: BeliefView) -> Any:
-        v = np.asarray(obs[2:4], dtype=np.float64)
-        if mode == "continuous":
-            return np.clip(v, -1, 1).astype(np.float32)
-        if np.linalg.norm(v) < 1e-6:
-            return HOLD_ACTION
-        return int(np.argmax(DISCRETE_VELOCITIES[:12] @ v))
+        return velocity_to_action(np.asarray(obs[2:4], dtype=np.float64), mode)
 
     return policy
 
