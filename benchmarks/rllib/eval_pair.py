@@ -10,12 +10,11 @@ import json
 import sys
 import time
 
-import numpy as np
-
 from baselines import base
 from baselines.rllib_seeker import RLlibSeeker, RLlibTarget
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
+from multiseek.metrics import summarize_episodes
 from multiseek.rollout import rollout
 
 CKPT = sys.argv[1] if len(sys.argv) > 1 else "shipped"
@@ -40,13 +39,14 @@ for target in ("patrol", "rllib-target"):
             policies["target_0"] = RLlibTarget(config, TARGET)
         t0 = time.perf_counter()
         ms = [rollout(env, policies, seed=k).metrics for k in range(EPISODES)]
+        means = summarize_episodes(ms).metrics
         row = {
             "target": target,
             "seeker": name,
             "episodes": EPISODES,
-            "tracking_error_settled": float(np.mean([m["tracking_error_settled"] for m in ms])),
-            "collision_rate": float(np.mean([m["collision_rate"] for m in ms])),
-            "tracking_error": float(np.mean([m["tracking_error"] for m in ms])),
+            "tracking_error_settled": means["tracking_error_settled"].mean,
+            "collision_rate": means["collision_rate"].mean,
+            "tracking_error": means["tracking_error"].mean,
             "wall_s": time.perf_counter() - t0,
         }
         rows.append(row)
