@@ -167,7 +167,11 @@ def test_mpc_fallbacks_and_cpu_times_in_the_results() -> None:
     one = compare(["mpc"], episodes=2, workers=1, floor=False, progress=False, config=config)
     row = one.summary()["mpc"]
     assert row["fallbacks"] == 0
-    assert row["decision_ms"] > 0 and row["decision_cpu_ms"] > 0
+    records = one.records["mpc"]
+    assert [len(r.decision_ms) for r in records] == [config.max_steps] * 2  # one per step
+    assert [len(r.decision_cpu_ms) for r in records] == [config.max_steps] * 2
+    assert row["decision_ms"] == np.median([t for r in records for t in r.decision_ms])
+    assert row["decision_cpu_ms"] == np.median([t for r in records for t in r.decision_cpu_ms])
     two = compare(
         ["hover", "mpc"], episodes=2, workers=2, floor=False, progress=False, config=config
     )
