@@ -134,12 +134,47 @@ def test_missing_or_corrupt_model_is_a_value_error_naming_the_path(tmp_path: Pat
         evasive.load_target(bad)
 
 
-def test_evaluate_uses_common_seeds() -> None:
+def test_evaluate_gives_two_seekers_the_same_episodes(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Common random numbers: ``evaluate`` plays episode ``seed + k`` for every seeker, so a
+    hovering and an orbiting seeker meet the same scripted targets (the whole trajectory) and,
+    against the shipped evasive target, the same initial target states."""
+    import baselines.evasive.seekers as seekers_module
+
+    played: list[tuple[int | None, np.ndarray]] = []
+
+    def recording_rollout(env: MultiSeekEnv, policies: Any, seed: int | None = None) -> Any:
+        states: list[np.ndarray] = []
+
+        def record(e: MultiSeekEnv) -> None:
+            states.append(e.simulator.state.targets[0].copy())
+
+        episode = rollout(env, policies, seed=seed, on_step=record)
+        played.append((seed, np.array(states)))
+        return episode
+
+    monkeypatch.setattr(seekers_module, "rollout", recording_rollout)
     cfg = SMALL.replace(max_steps=30)
-    factory = lambda c: make("circle", c, seed=0)  # noqa: E731
-    a = evasive.evaluate(factory, cfg, None, episodes=2, seed=5)
-    b = evasive.evaluate(factory, cfg, None, episodes=2, seed=5)
-    assert a == b and a["episodes"] == 2
+    runs = {}
+    for name in ("hover", "circle"):
+        played.clear()
+        factory = lambda c, name=name: make(name, c, seed=0)  # noqa: E731
+        metrics = evasive.evaluate(factory, cfg, None, episodes=2, seed=5)
+        runs[name] = (metrics, list(played))
+    (hover, hover_eps), (circle, circle_eps) = runs["hover"], runs["circle"]
+    assert [seed for seed, _ in hover_eps] == [seed for seed, _ in circle_eps] == [5, 6]
+    for (_, a), (_, b) in zip(hover_eps, circle_eps, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert hover["tracking_error"] != circle["tracking_error"]  # the seekers flew differently
+    evasive_cfg = evasive.evasive_config(cfg)
+    target = evasive.load_evasive_target(evasive_cfg)
+    starts = []
+    for name in ("hover", "circle"):
+        played.clear()
+        factory = lambda c, name=name: make(name, c, seed=0)  # noqa: E731
+        evasive.evaluate(factory, evasive_cfg, target, episodes=2, seed=5)
+        starts.append([states[0] for _, states in played])
+    for a, b in zip(*starts, strict=True):
+        np.testing.assert_array_equal(a, b)
 
 
 def test_train_target_cli_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
