@@ -33,24 +33,8 @@ from multiseek.config import ScenarioConfig
 from multiseek.views import BeliefView
 from multiseek.world import dynamics
 from multiseek.world.dynamics import DISCRETE_VELOCITIES, N_DISCRETE_ACTIONS
-from multiseek.world.sensors import BearingSensor, Sensor, true_bearing, wrap_2pi
-
-
-def predict_mean(particles: NDArray[np.floating], dt: float, area: float) -> NDArray[np.float32]:
-    """Particles ``(T, N, 4)`` moved by their own velocity for ``dt`` (no noise), positions
-    reflected at the walls ``0`` and ``area`` (velocity flipped there), as the filter does."""
-    out = np.array(particles, dtype=np.float32)
-    pos, vel = out[..., :2], out[..., 2:]
-    pos += vel * np.float32(dt)
-    outside = (pos < 0) | (pos > area)
-    if outside.any():
-        np.abs(pos, out=pos)
-        np.subtract(area, pos, out=pos)
-        np.abs(pos, out=pos)
-        np.subtract(area, pos, out=pos)
-        np.negative(vel, out=vel, where=outside)
-        np.clip(pos, 0.0, area, out=pos)
-    return out
+from multiseek.world.motion import TargetMotionModel
+from multiseek.world.sensors import BearingSensor, Sensor
 
 
 @register("greedy")
@@ -65,6 +49,8 @@ class Greedy(Controller):
         if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
             raise ValueError(f"greedy samples must be a positive integer, got {samples!r}")
         self.samples = samples
+        #: the belief's target motion (the prediction of the particles)
+        self.motion = TargetMotionModel.from_config(config)
         #: the expected costs ``(13,)`` of the last decision
         self.last_costs: NDArray[np.float64] = np.zeros(N_DISCRETE_ACTIONS)
 
@@ -82,7 +68,7 @@ class Greedy(Controller):
         n_actions = N_DISCRETE_ACTIONS
         i = max(view.seeker_index, 0)
         poses = self.candidate_poses(view.seekers[i])  # (A, 3)
-        predicted = predict_mean(view.particles, c.dt, c.area_size)  # (T, N, 4)
+        predicted = self.motion.predict_mean(view.particles, c.dt)  # (T, N, 4) float32
         n_targets, n_particles = predicted.shape[:2]
         weights = np.asarray(view.weights, dtype=np.float64)
         weights = weights / weights.sum(axis=-1, keepdims=True)
@@ -111,9 +97,9 @@ class Greedy(Controller):
         info = entropy.reshape(n_actions, k_samples, n_targets).mean(axis=(1, 2))
 
         # collision penalty at each candidate pose: prior mass within safe_distance
-        d = predicted[None, :, :, :2] - poses[:, None, None, :2].astype(np.float32)
-        inside = np.einsum("atnk,atnk->atn", d, d) < np.float32(c.safe_distance**2)
-        collision = np.einsum("tn,atn->at", weights, inside.astype(np.float64)).sum(axis=-1)
+        state = predicted.transpose(2, 0, 1)[:, None]  # (4, 1, T, N)
+        mass = grid.mass_within(state, weights[None], poses[None], c.safe_distance)  # (1, A, T)
+        collision = mass[0].sum(axis=-1)
         return np.asarray(info + c.collision_weight * collision, dtype=np.float64)
 
     def _binned_entropy(
@@ -162,8 +148,7 @@ class Greedy(Controller):
         if isinstance(sensor, BearingSensor):
             noise = self.rng.standard_normal((k_samples, n_targets))
             noise = np.tile(noise, (rows // k_samples, 1))[:, None, :]
-            beta = true_bearing(seekers, truths)
-            return np.asarray(wrap_2pi(beta - seekers[:, :, None, 2] + sensor.sigma * noise))
+            return sensor.readings_from_noise(seekers, truths, noise)
         return sensor.sample([self.rng] * rows, seekers, truths)
 
     def act(self, observation: NDArray[np.float32], view: BeliefView) -> Any:

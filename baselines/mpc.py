@@ -10,6 +10,9 @@ The objective is the D-optimal design of the bearings the plan will take:
     maximise  sum_j log det( J_j + sum_k H_jk^T H_jk / sigma^2 ),
     H_jk = d beta / d [n, e] = [-de, dn] / r^2   at  (dn, de) = p_jk - x_k,  r = |p_jk - x_k|,
 
+with ``H^T H / sigma^2`` the sensor's ``BearingSensor.information_terms``, the one formula
+evaluated here on CasADi symbols,
+
 ``J_j`` the prior information of target ``j``: the inverse of the filter's position covariance
 (m^-2) plus the information the other seekers gather over the horizon if they hold their
 positions (so that several seekers spread their lines of sight). A stand-off constraint keeps
@@ -42,6 +45,10 @@ from numpy.typing import NDArray
 from baselines.base import Controller, register
 from multiseek.config import ScenarioConfig
 from multiseek.views import BeliefView
+from multiseek.world.sensors import BearingSensor
+
+#: added to the squared range (m^2) of the symbolic information (smooth at a zero range)
+MIN_RANGE_SQ = 1e-6
 
 
 @dataclass
@@ -115,6 +122,8 @@ class MPC(Controller):
         self.last_status = ""
         self._plans: dict[int, Plan] = {}  # by seeker index
         self._counts: dict[int, int] = {}  # decisions per seeker index in this episode
+        #: the bearing sensor whose information the plan maximises
+        self.sensor = BearingSensor(config.bearing_sigma)
         self._cold, self._warm = self._build()
 
     # ----------------------------------------------------------------- the problem
@@ -127,7 +136,6 @@ class MPC(Controller):
         c = self.config
         h, t = self.horizon, c.n_targets
         dt, speed, area = c.dt, c.seeker_speed, c.area_size
-        inv_var = 1.0 / c.bearing_sigma**2
         opti = ca.Opti()
         u = opti.variable(2, h)
         slack = opti.variable(t, h)
@@ -145,11 +153,11 @@ class MPC(Controller):
             opti.subject_to(opti.bounded(0.0, pos, area))
             for j in range(t):
                 d = p[:, j] + (k + 1) * dt * v[:, j] - pos
-                r2 = ca.sumsqr(d) + 1e-6
-                w = inv_var / r2**2
-                info[j][0] = info[j][0] + w * d[1] ** 2
-                info[j][1] = info[j][1] - w * d[0] * d[1]
-                info[j][2] = info[j][2] + w * d[0] ** 2
+                r2 = ca.sumsqr(d) + MIN_RANGE_SQ
+                i_nn, i_ne, i_ee = self.sensor.information_terms(d[0], d[1], r2)
+                info[j][0] = info[j][0] + i_nn
+                info[j][1] = info[j][1] + i_ne
+                info[j][2] = info[j][2] + i_ee
                 opti.subject_to(r2 / standoff[0, j] ** 2 >= 1.0 - slack[j, k])
             opti.subject_to(slack[:, k] >= 0.0)
         self._rows_per_step = 3 + 2 * t
@@ -204,10 +212,13 @@ class MPC(Controller):
         if others:
             steps = np.arange(1, self.horizon + 1)[:, None, None] * c.dt
             targets = view.estimate[None, :, :2] + steps * view.estimate[None, :, 2:]  # (H,T,2)
-            d = targets[:, :, None, :] - view.seekers[None, None, others, :2]  # (H, T, O, 2)
-            r2 = np.maximum(np.einsum("htoi,htoi->hto", d, d), 1e-6)
-            jac = np.stack([-d[..., 1], d[..., 0]], axis=-1) / r2[..., None]
-            info += np.einsum("htoi,htoj->tij", jac, jac) / c.bearing_sigma**2
+            seekers = view.seekers[None, None, others]  # (1, 1, O, 3)
+            # (T, H O) readings: the sensor's Fisher information summed over them
+            points = np.moveaxis(targets, 1, 0)[:, :, None, :]  # (T, H, 1, 2)
+            seen = np.broadcast_shapes(points.shape[:-1], seekers.shape[1:-1])  # (T, H, O)
+            flat_points = np.broadcast_to(points, (*seen, 2)).reshape(seen[0], -1, 2)
+            flat_seekers = np.broadcast_to(seekers[0], (*seen, 3)).reshape(seen[0], -1, 3)
+            info += self.sensor.fisher_information(flat_seekers, flat_points, summed=True)
         return info
 
     def standoff_radius(self, view: BeliefView) -> NDArray[np.float64]:

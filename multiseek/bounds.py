@@ -63,6 +63,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from multiseek.config import ScenarioConfig
+from multiseek.world.motion import TargetMotionModel
 from multiseek.world.sensors import BearingSensor
 
 FloatArray = NDArray[np.float64]
@@ -85,37 +86,34 @@ def resolve_motion(config: ScenarioConfig, motion: str | None = None) -> str:
 
 
 def transition_matrix(config: ScenarioConfig) -> FloatArray:
-    """Constant-velocity transition ``F (4, 4)`` over ``dt`` for ``[n, e, vn, ve]``."""
-    f = np.eye(4)
-    f[0, 2] = f[1, 3] = config.dt
-    return f
+    """Constant-velocity transition ``F (4, 4)`` over ``dt`` for ``[n, e, vn, ve]`` (the
+    belief's ``TargetMotionModel.transition``)."""
+    return TargetMotionModel.from_config(config).transition(config.dt)
 
 
 def process_noise(config: ScenarioConfig) -> FloatArray:
-    """The particle filter's process noise ``Q (4, 4)`` per step: ``position_noise^2`` m^2 per
-    position axis and the velocity noise variance (m/s)^2 per velocity axis, diagonal."""
-    qv = config.velocity_noise**2
-    if config.motion_model == "manoeuvre":
-        f = config.manoeuvre_fraction
-        qv = (1 - f) * config.velocity_noise**2 + f * config.manoeuvre_velocity_noise**2
-    return np.diag([config.position_noise**2] * 2 + [qv] * 2)
+    """The particle filter's process noise ``Q (4, 4)`` per step (``TargetMotionModel
+    .process_noise``): ``position_noise^2`` m^2 per position axis and the velocity noise
+    variance (m/s)^2 per velocity axis (the manoeuvre mixture's with
+    ``motion_model="manoeuvre"``), diagonal."""
+    return TargetMotionModel.from_config(config).process_noise(config.dt)
 
 
 def prior_information(config: ScenarioConfig) -> FloatArray:
-    """``J_0 (4, 4)``: the inverse covariance of the uniform prior of SPEC 3 (positions over the
-    area: ``area^2 / 12`` m^2; velocities in ``[-v, v]``: ``(2 v)^2 / 12`` (m/s)^2)."""
-    pos_var = config.area_size**2 / 12.0
-    vel_var = (2.0 * config.prior_velocity) ** 2 / 12.0
-    return np.diag([1.0 / pos_var] * 2 + [1.0 / vel_var] * 2)
+    """``J_0 (4, 4)``: the inverse covariance of the uniform prior of SPEC 3 (``TargetMotionModel
+    .prior_covariance``: positions over the area, ``area^2 / 12`` m^2; velocities in ``[-v,
+    v]``, ``(2 v)^2 / 12`` (m/s)^2)."""
+    cov = TargetMotionModel.from_config(config).prior_covariance()
+    return np.diag(1.0 / np.diag(cov))
 
 
 def measurement_information(seekers: ArrayLike, targets: ArrayLike, sigma: float) -> FloatArray:
     """``sum_i H_i^T R^-1 H_i``: ``(..., 4, 4)`` per m^2 for seekers ``(..., S, 3)`` (or
-    ``(..., S, 2)``) and targets ``(..., 4)`` (or ``(..., 2)``), bearing noise ``sigma`` radians."""
+    ``(..., S, 2)``) and targets ``(..., 4)`` (or ``(..., 2)``), bearing noise ``sigma`` radians
+    (the sensor's ``fisher_information`` summed over the seekers)."""
     s = np.asarray(seekers, dtype=np.float64)
     t = np.asarray(targets, dtype=np.float64)
-    h = BearingSensor(sigma).jacobian(s, t[..., None, :])  # (..., S, 2)
-    pos = np.einsum("...si,...sj->...ij", h, h) / sigma**2
+    pos = BearingSensor(sigma).fisher_information(s, t[..., None, :], summed=True)
     out = np.zeros((*pos.shape[:-2], 4, 4))
     out[..., :2, :2] = pos
     return out
@@ -340,8 +338,5 @@ def triangulation_covariance(
     ``sigma^2 (r_1^2 u_1 u_1^T + r_2^2 u_2 u_2^T) / readings``."""
     s = np.asarray(seekers, dtype=np.float64)[:, :2]
     p = np.asarray(target, dtype=np.float64)[:2]
-    d = p[None] - s  # line of sight (dn, de)
-    r = np.linalg.norm(d, axis=-1)
-    normal = np.stack([-d[:, 1], d[:, 0]], axis=-1) / r[:, None]
-    info = readings * np.einsum("s,si,sj->ij", 1.0 / (sigma * r) ** 2, normal, normal)
-    return np.linalg.inv(info)
+    info = readings * BearingSensor(sigma).fisher_information(s, p[None], summed=True)
+    return np.asarray(np.linalg.inv(info), dtype=np.float64)

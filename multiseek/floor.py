@@ -53,7 +53,8 @@ from multiseek.bounds import (
     transition_matrix,
 )
 from multiseek.config import ScenarioConfig
-from multiseek.world.dynamics import move_targets
+from multiseek.world.dynamics import heading_of, move_targets
+from multiseek.world.sensors import bearing_jacobian_terms, bearing_of
 
 FloatArray = NDArray[np.float64]
 
@@ -87,7 +88,7 @@ def _headings(path: FloatArray, start: FloatArray) -> FloatArray:
     previous = np.zeros(path.shape[1])
     for k in range(path.shape[0]):
         moving = np.linalg.norm(steps[k], axis=-1) > 1e-9
-        current = np.mod(np.arctan2(steps[k, :, 1], steps[k, :, 0]), 2 * np.pi)
+        current = heading_of(steps[k])
         previous = np.where(moving, current, previous)
         heading[k] = previous
     return heading
@@ -119,7 +120,7 @@ def orbit_guess(
     v = config.seeker_speed * config.dt
     rate = sense * max(0.8 * (config.seeker_speed - config.target_speed), 0.5) / radius
     offset = pos - traj[0, :2]
-    angle0 = math.atan2(offset[1], offset[0]) + phase
+    angle0 = bearing_of(float(offset[0]), float(offset[1])) + phase
     out = np.empty((traj.shape[0], 2))
     for k in range(traj.shape[0]):
         angle = angle0 + rate * config.dt * k
@@ -152,8 +153,8 @@ def _settled_objective(
         for p in positions:
             dn = targets[k, 0] - p[k, 0]
             de = targets[k, 1] - p[k, 1]
-            r2 = dn**2 + de**2
-            h = ca.horzcat(-de / r2, dn / r2, 0, 0)
+            h_n, h_e = bearing_jacobian_terms(dn, de, dn**2 + de**2)
+            h = ca.horzcat(h_n, h_e, 0, 0)
             ph = cov @ h.T
             cov = cov - (ph @ ph.T) / (h @ ph + r)
         if k >= first:

@@ -43,6 +43,7 @@ from numpy.typing import NDArray
 from multiseek.belief.ekf import BearingEKF
 from multiseek.belief.filters import ParticleFilter
 from multiseek.config import ScenarioConfig
+from multiseek.world.sensors import bearing_of
 
 REQUIRED_COLUMNS = ("time", "seeker_n", "seeker_e", "heading_deg", "bearing_deg")
 SEEKER_COLUMN = "seeker"
@@ -584,7 +585,8 @@ def plot_track(
         vals, vecs = np.linalg.eigh(est.cov[k, :2, :2])
         vals = np.maximum(vals, 0.0)
         # matplotlib angle is from the x (east) axis; the eigenvector is [n, e]
-        angle = math.degrees(math.atan2(vecs[0, 1], vecs[1, 1]))
+        # (the bearing of the mirrored vector [e, n] is the angle from east toward north)
+        angle = math.degrees(bearing_of(float(vecs[1, 1]), float(vecs[0, 1])))
         ax.add_patch(
             Ellipse(
                 (est.state[k, 1], est.state[k, 0]),

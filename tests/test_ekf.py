@@ -88,19 +88,20 @@ def test_prior_comes_from_the_first_bearing_not_the_target() -> None:
 
 
 def test_ekf_jacobian_matches_bearing_sensor_and_finite_differences() -> None:
-    from multiseek.belief.ekf import bearing_jacobian, relative_bearing
-
     x = np.array([120.0, 80.0, 1.0, -0.5])
     poses = np.array([[60.0, 100.0, 0.3], [150.0, 20.0, 2.0]])
-    jac = bearing_jacobian(x, poses)
+    f = BearingEKF(bearing_sigma_deg=np.degrees(SIGMA))
+    jac = f.state_jacobian(x, poses)
     sensor = BearingSensor(SIGMA)
     assert np.allclose(jac[:, :2], sensor.jacobian(poses, x[None, :2]))
+    assert np.all(jac[:, 2:] == 0.0)
     eps = 1e-6
     for i in range(4):
         dx = np.zeros(4)
         dx[i] = eps
-        fd = (relative_bearing(x + dx, poses) - relative_bearing(x - dx, poses)) / (2 * eps)
-        assert np.allclose(jac[:, i], fd, atol=1e-7)
+        ahead = sensor.relative_bearing(poses, (x + dx)[None])
+        behind = sensor.relative_bearing(poses, (x - dx)[None])
+        assert np.allclose(jac[:, i], (ahead - behind) / (2 * eps), atol=1e-7)
 
 
 def test_bad_inputs_raise_value_error_naming_the_argument() -> None:

@@ -15,7 +15,7 @@ torch = pytest.importorskip("torch")
 import multiseek  # noqa: E402
 from multiseek.belief import grid, resampling  # noqa: E402
 from multiseek.belief import torch_particle as tp  # noqa: E402
-from multiseek.belief.particle import _mass_within  # noqa: E402
+from multiseek.belief.grid import mass_within  # noqa: E402
 from multiseek.config import ScenarioConfig  # noqa: E402
 from multiseek.rng import spawn  # noqa: E402
 from multiseek.sim import Simulator  # noqa: E402
@@ -135,7 +135,7 @@ def test_grid_entropy_and_mass_match_numpy() -> None:
     mass = tp.mass_within(
         torch.as_tensor(state[0]), torch.as_tensor(state[1]), torch.as_tensor(points), 40.0
     )
-    np.testing.assert_array_equal(mass.numpy(), _mass_within(state, None, points, 40.0))
+    np.testing.assert_array_equal(mass.numpy(), mass_within(state, None, points, 40.0))
 
 
 # ------------------------------------------------------------------ the belief

@@ -5,13 +5,14 @@
 radians east of north); readings ``z`` are bearings relative to the seeker's heading, radians
 in ``[0, 2 pi)`` (``z = wrap(beta - h + noise)``, ``beta = atan2(te - se, tn - sn)``).
 
-* Motion: the particle filter's model linearised exactly: ``pos += vel dt + w_p``,
-  ``vel += w_v`` with ``w_p ~ N(0, position_noise^2)`` and ``w_v ~ N(0, velocity_noise^2)``
-  per predict step (per axis), as the particle filter adds them.
-* Measurement: ``h(x) = atan2(e - se, n - sn) - h_s``, residual wrapped to ``[-pi, pi)`` (a
-  target due north reads near 0 and near 2 pi), Jacobian ``[-de / r^2, dn / r^2, 0, 0]``; the
-  readings of several seekers in one step are stacked into one update with
-  ``R = sigma^2 I``. filterpy updates in Joseph form; the covariance is symmetrised after
+* Motion: the particle filter's model (``world.motion.TargetMotionModel``) linearised exactly:
+  ``pos += vel dt + w_p``, ``vel += w_v`` with ``w_p ~ N(0, position_noise^2)`` and ``w_v`` of
+  the model's velocity variance per predict step (per axis): ``velocity_noise^2``, or with
+  ``motion_model="manoeuvre"`` the variance of the manoeuvre mixture (moment matched).
+* Measurement (``world.sensors.BearingSensor``): ``h(x) = atan2(e - se, n - sn) - h_s``,
+  residual wrapped to ``[-pi, pi)`` (a target due north reads near 0 and near 2 pi),
+  Jacobian ``[-de / r^2, dn / r^2, 0, 0]``; the readings of several seekers in one step are
+  stacked into one update with ``R = sigma^2 I``. filterpy updates in Joseph form; the covariance is symmetrised after
   every step and the mean clipped to the area and the velocity prior.
 * Prior: before any reading the moments of the particle filter's uniform prior (mean at the
   centre, ``area^2 / 12`` per axis, velocity variance ``v^2 / 3``). The first reading
@@ -41,7 +42,8 @@ from numpy.typing import NDArray
 from multiseek.belief import grid
 from multiseek.config import ScenarioConfig
 from multiseek.rng import Generators
-from multiseek.world.sensors import Sensor, wrap_pi
+from multiseek.world.motion import TargetMotionModel, reflect_at_walls
+from multiseek.world.sensors import BearingSensor, Sensor
 
 # the fixed standard-normal set behind EKFBelief.particles (not an episode's randomness)
 _SAMPLE_SEED = 20240917
@@ -52,7 +54,7 @@ _EIG_FLOOR_ABS = 1e-10
 _VAR_LIMIT = 1e12
 
 
-def _config(config: ScenarioConfig | None, **overrides: Any) -> ScenarioConfig:
+def config_with_overrides(config: ScenarioConfig | None, **overrides: Any) -> ScenarioConfig:
     """``config`` (default ScenarioConfig()) with the keywords that are not None replaced."""
     base = ScenarioConfig() if config is None else config
     if not isinstance(base, ScenarioConfig):
@@ -102,31 +104,6 @@ def check_dt(dt: Any) -> float:
     if not math.isfinite(value) or value < 0:
         raise ValueError(f"dt must be a non-negative finite number of seconds, got {dt!r}")
     return value
-
-
-def relative_bearing(x: NDArray[np.floating], poses: NDArray[np.floating]) -> NDArray[np.float64]:
-    """Predicted relative bearings ``(S,)`` radians (not wrapped) of state ``x (4,)`` from poses
-    ``(S, 3)``."""
-    dn = x[0] - poses[:, 0]
-    de = x[1] - poses[:, 1]
-    return np.arctan2(de, dn) - poses[:, 2]
-
-
-def bearing_jacobian(x: NDArray[np.floating], poses: NDArray[np.floating]) -> NDArray[np.float64]:
-    """``d h / d x`` ``(S, 4)`` of the relative bearing at state ``x (4,)`` from poses ``(S, 3)``:
-    ``[-de / r^2, dn / r^2, 0, 0]`` per metre (heading does not depend on the state)."""
-    dn = x[0] - poses[:, 0]
-    de = x[1] - poses[:, 1]
-    r2 = np.maximum(dn * dn + de * de, 1e-9)
-    jac = np.zeros((poses.shape[0], 4))
-    jac[:, 0] = -de / r2
-    jac[:, 1] = dn / r2
-    return jac
-
-
-def bearing_residual(a: NDArray[np.floating], b: NDArray[np.floating]) -> NDArray[np.float64]:
-    """``a - b`` wrapped to ``[-pi, pi)`` (filterpy's ``residual``)."""
-    return np.asarray(wrap_pi(np.asarray(a, dtype=np.float64) - b), dtype=np.float64)
 
 
 def distance_to_wall(pose: NDArray[np.floating], bearing: float, area: float) -> float:
@@ -183,7 +160,7 @@ class BearingEKF:
         entropy_bins: int | None = None,
         config: ScenarioConfig | None = None,
     ) -> None:
-        self.config = _config(
+        self.config = config_with_overrides(
             config,
             area_size=area_size,
             bearing_sigma_deg=bearing_sigma_deg,
@@ -194,9 +171,12 @@ class BearingEKF:
         )
         c = self.config
         self.area = float(c.area_size)
-        self.sigma = float(c.bearing_sigma)
+        #: the measurement model (bearing, residual, Jacobian) and the motion model (F, Q,
+        #: prior), shared with the particle filter and the bound
+        self.sensor = BearingSensor(c.bearing_sigma)
+        self.motion = TargetMotionModel.from_config(c)
+        self.sigma = self.sensor.sigma
         self.vmax = float(c.prior_velocity)
-        self.q_diag = np.array([c.position_noise**2] * 2 + [c.velocity_noise**2] * 2, dtype=float)
         # imported here: filterpy pulls in scipy.stats (~0.7 s), which `import multiseek` skips
         from filterpy.kalman import ExtendedKalmanFilter
 
@@ -209,9 +189,8 @@ class BearingEKF:
     # ----------------------------------------------------------------- state
     def reset(self) -> None:
         """Back to the uninformed prior (no reading yet)."""
-        a, v = self.area, self.vmax
-        self.kf.x = np.array([[a / 2], [a / 2], [0.0], [0.0]])
-        self.kf.P = np.diag([a * a / 12, a * a / 12, v * v / 3, v * v / 3])
+        self.kf.x = self.motion.prior_mean().reshape(4, 1)
+        self.kf.P = self.motion.prior_covariance()
         self.initialized = False
         self._pending_reset = False
 
@@ -263,10 +242,8 @@ class BearingEKF:
         dt = check_dt(dt)
         if not self.initialized:
             return
-        f = np.eye(4)
-        f[0, 2] = f[1, 3] = dt
-        self.kf.F = f
-        self.kf.Q = np.diag(self.q_diag)
+        self.kf.F = self.motion.transition(dt)
+        self.kf.Q = self.motion.process_noise(dt)
         with np.errstate(all="ignore"):
             self.kf.predict()
         if not self._set(np.asarray(self.kf.x), np.asarray(self.kf.P)):
@@ -303,14 +280,25 @@ class BearingEKF:
             try:
                 self.kf.update(
                     z.reshape(s, 1),
-                    lambda x: bearing_jacobian(np.asarray(x).reshape(4), poses),
-                    lambda x: relative_bearing(np.asarray(x).reshape(4), poses).reshape(s, 1),
+                    lambda x: self.state_jacobian(np.asarray(x).reshape(4), poses),
+                    lambda x: self.sensor.relative_bearing(
+                        poses, np.asarray(x).reshape(1, 4)
+                    ).reshape(s, 1),
                     R=r,
-                    residual=lambda a, b: bearing_residual(a, b),
+                    residual=self.sensor.residual,
                 )
             except (np.linalg.LinAlgError, ValueError):
                 return False
         return self._set(np.asarray(self.kf.x), np.asarray(self.kf.P))
+
+    def state_jacobian(
+        self, x: NDArray[np.floating], poses: NDArray[np.floating]
+    ) -> NDArray[np.float64]:
+        """``d h / d x`` ``(S, 4)`` of the relative bearings at state ``x (4,)`` from poses
+        ``(S, 3)``: the sensor's Jacobian per metre, zero in the velocities."""
+        jac = np.zeros((poses.shape[0], 4))
+        jac[:, :2] = self.sensor.jacobian(poses, x[None])
+        return jac
 
     def _initialize_from(self, z: float, pose: NDArray[np.float64]) -> None:
         """Mean and covariance from one bearing and the range prior along it."""
@@ -326,7 +314,7 @@ class BearingEKF:
         x[:2] = np.asarray(pose[:2], dtype=np.float64) + mean_r * u
         p = np.zeros((4, 4))
         p[:2, :2] = pos_cov
-        p[2, 2] = p[3, 3] = self.vmax**2 / 3.0
+        p[2:, 2:] = self.motion.prior_covariance()[2:, 2:]
         self._set(x, p)
         self.initialized = True
 
@@ -474,11 +462,8 @@ class EKFBelief:
             mean = self.estimate()
             chol = _cholesky(self.covariance())
             pts = mean[:, :, None, :] + np.einsum("btij,nj->btni", chol, self._normal)
-            area = c.area_size
-            pos = pts[..., :2]
-            pos[...] = area - np.abs(area - np.abs(pos))  # reflect at 0 and at the far wall
-            np.clip(pos, 0.0, area, out=pos)
             np.clip(pts[..., 2:], -c.prior_velocity, c.prior_velocity, out=pts[..., 2:])
+            reflect_at_walls(pts[..., :2], pts[..., 2:], c.area_size)  # as the filter reflects
             self._cached["particles"] = pts.astype(np.float32)
         return self._cached["particles"]
 
@@ -486,12 +471,8 @@ class EKFBelief:
         """Gaussian mass of each target within ``radius`` (m) of each point ``(B, S, 2+)``:
         ``(B, S, T)``, the fraction of the ``particles`` samples inside (as the particle
         filter counts its particles)."""
-        p = self.particles.astype(np.float64)
-        pts = np.asarray(points, dtype=np.float64)
-        dn = p[:, None, :, :, 0] - pts[:, :, None, None, 0]
-        de = p[:, None, :, :, 1] - pts[:, :, None, None, 1]
-        inside = dn * dn + de * de < radius * radius
-        return inside.mean(axis=-1)
+        state = self.particles.astype(np.float64).transpose(3, 0, 1, 2)  # (4, B, T, N)
+        return grid.mass_within(state, None, np.asarray(points, dtype=np.float64), radius)
 
     def image(self) -> NDArray[np.float32]:
         """The belief image ``(B, T, bins, bins)`` in ``[0, 1]`` (grid mass over its peak)."""

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multiseek.belief import grid
-from multiseek.belief.ekf import _config, check_dt, check_measurements
+from multiseek.belief.ekf import check_dt, check_measurements, config_with_overrides
 from multiseek.belief.particle import ParticleBelief
 from multiseek.config import ScenarioConfig
 from multiseek.world.sensors import Sensor, make_sensor
@@ -46,7 +46,7 @@ class ParticleFilter:
         config: ScenarioConfig | None = None,
         rng: np.random.Generator | None = None,
     ) -> None:
-        cfg = _config(
+        cfg = config_with_overrides(
             config,
             n_particles=n_particles,
             area_size=area_size,

@@ -133,3 +133,27 @@ def entropy_of_mass(mass: NDArray[np.floating]) -> NDArray[np.float64]:
     with np.errstate(divide="ignore", invalid="ignore"):
         terms = np.where(m > 0, m * np.log(np.where(m > 0, m, 1.0)), 0.0)
     return -terms.sum(axis=-1)
+
+
+def mass_within(
+    state: NDArray[np.floating],
+    weights: NDArray[np.floating] | None,
+    points: NDArray[np.floating],
+    radius: float,
+) -> NDArray[np.float64]:
+    """Belief mass within ``radius`` (metres, strictly inside) of each point ``(B, S, 2+)`` of
+    the particles ``state (4+, B, T, N)`` (component-major ``[n, e, ...]``), weighted by
+    ``weights (B, T, N)`` (equal weights when None): ``(B, S, T)``. Distances are computed in
+    ``state``'s dtype (the collision penalty ``C_ij`` when the points are the seekers)."""
+    dtype = state.dtype.type
+    pts = points[..., :2].astype(dtype)[:, :, None, None, :]  # (B, S, 1, 1, 2)
+    dn = state[0][:, None] - pts[..., 0]
+    np.square(dn, out=dn)
+    de = state[1][:, None] - pts[..., 1]
+    np.square(de, out=de)
+    dn += de
+    inside = np.less(dn, dtype(radius * radius))
+    if weights is None:
+        count = np.count_nonzero(inside, axis=-1)
+        return np.true_divide(count, state.shape[-1])
+    return np.einsum("btn,bstn->bst", weights, inside.astype(np.float64))

@@ -4,12 +4,16 @@
 (``pip install "multiseek[fast]"``): the draws (each environment's bit generator called
 through its own C function, so the words and doubles are numpy's ``random_raw`` and
 ``Generator.random``), the Box-Muller inputs, predict (noise, clip, wall reflection) with the
-bearing likelihood's offsets, the bearing residuals with the row maxima and the
+bearing likelihood's offsets (the predict kernel implements
+``world.motion.TargetMotionModel.predict`` in one loop, with the model's float32 parameters
+``TargetMotionModel.kernel_constants`` and ``velocity_noise_per_slot`` passed in by
+``ParticleBelief``, never read from a config here; ``tests/test_kernels.py`` tests it against
+``TargetMotionModel.predict`` bit for bit), the bearing residuals with the row maxima and the
 impossible-reading gate, the relative weights, and one resampling kernel for the
 normalisation, the cumulative weights, the stratified or systematic counts, the indices, the
 gather, the entropy grid, the mean and the collision mass. The transcendental functions stay in
-numpy (``log``, ``cos``, ``sin``, ``arctan2``, ``exp``): its SIMD loops are faster here than
-numba's scalar libm calls, and they set the bits.
+numpy (``log``, ``cos``, ``sin``, ``exp``, and the sensor's ``arctan2``): its SIMD loops are
+faster here than numba's scalar libm calls, and they set the bits.
 
 The numpy passes stay the reference: every kernel performs the IEEE operations of the pass it
 replaces, in the same order and precision (no fast-math, no fused multiply-add; numpy's
@@ -363,7 +367,8 @@ def _predict(
     north: NDArray[np.float32],
     east: NDArray[np.float32],
 ) -> None:
-    """``ParticleBelief._predict_chunk`` for environments ``lo:hi``: ``pos += vel dt`` then
+    """``TargetMotionModel.predict`` (``ParticleBelief._predict_chunk``) for environments
+    ``lo:hi``, with the model's float32 parameters: ``pos += vel dt`` then
     ``+= noise position_noise``, ``vel += noise sigma`` clipped to ``[-vmax, vmax]``, positions
     reflected at the walls ``[0, area]`` (velocity flipped). The noise is
     ``standard_normal_f32``'s: of an environment's ``(4, T, N)`` draws, the position ones

@@ -3,7 +3,8 @@
 Particles ``(B, T, N, 4)`` are ``[n, e, vn, ve]`` (metres, m/s), float32, stored component-major
 (``state``: ``(4, B, T, N)``, so that every arithmetic pass runs over contiguous memory) and shown
 as a ``(B, T, N, 4)`` view; weights ``(B, T, N)`` float64, normalised. Each step: ``predict``
-(constant velocity plus noise, velocities clipped, positions reflected at the walls),
+(``world.motion.TargetMotionModel``: constant velocity plus noise, velocities clipped,
+positions reflected at the walls),
 ``update`` (sensor log-likelihood, normalised in log space, re-initialised from the prior when
 every particle finds the reading impossible), ``resample`` (every step, or when the effective
 sample size falls under ``resample_ess * N``). Randomness comes only from the per-environment
@@ -49,6 +50,7 @@ from multiseek.rng import (
     standard_normal_f32,
     uniform,
 )
+from multiseek.world.motion import TargetMotionModel
 from multiseek.world.sensors import INV_TURN, BearingSensor, Sensor
 
 DTYPE = np.float32
@@ -61,7 +63,7 @@ CHUNK_PARTICLES = int(os.environ.get("MULTISEEK_CHUNK_PARTICLES", 32768))
 _threads = int(os.environ.get("MULTISEEK_THREADS", min(os.cpu_count() or 1, 8)))
 _pool: ThreadPoolExecutor | None = None
 #: lowest relative log-weight before exp (the smallest normal float32 is e^-87.3, float64 e^-708)
-_LOG_FLOOR: dict[type, np.floating] = {
+LOG_FLOOR: dict[type, np.floating] = {
     np.float32: np.float32(-87.0),
     np.float64: np.float64(-700.0),
 }
@@ -85,7 +87,7 @@ def set_num_threads(count: int) -> None:
         _pool = None
 
 
-def _run(fn: Callable[[int, int], None], spans: list[tuple[int, int]]) -> None:
+def run_chunks(fn: Callable[[int, int], None], spans: list[tuple[int, int]]) -> None:
     """``fn(lo, hi)`` for every chunk of environments, on the pool when there are several."""
     global _pool
     if len(spans) == 1 or _threads == 1:
@@ -113,13 +115,10 @@ class ParticleBelief:
         self.reset_flags = np.zeros((b, t), dtype=bool)
         self._resample = RESAMPLERS[config.resampler]
         self._counts = CUMULATIVE_COUNTS.get(config.resampler)
-        # slots whose velocity follows manoeuvres (motion_model="manoeuvre"), evenly spread
-        k = np.arange(n)
-        f = config.manoeuvre_fraction if config.motion_model == "manoeuvre" else 0.0
-        manoeuvring = np.floor((k + 1) * f) > np.floor(k * f)
-        self._velocity_sigma = np.where(
-            manoeuvring, config.manoeuvre_velocity_noise, config.velocity_noise
-        )
+        #: the target motion the filter assumes (transition, noise, prior, walls)
+        self.motion = TargetMotionModel.from_config(config)
+        # velocity noise of each slot (manoeuvring slots with motion_model="manoeuvre")
+        self._velocity_sigma = self.motion.velocity_noise_per_slot(n)
         sigma32 = self._velocity_sigma.astype(DTYPE)
         self._velocity_sigma32: NDArray[np.float32] | np.float32 = (
             DTYPE(sigma32[0]) if np.all(sigma32 == sigma32[0]) else sigma32
@@ -130,9 +129,7 @@ class ParticleBelief:
         self._residual_cache: tuple[Any, tuple[np.floating, ...]] = (None, ())
         # the kernels' float32 constants of the config
         self._constants32 = {
-            "position_noise": DTYPE(config.position_noise),
-            "prior_velocity": DTYPE(config.prior_velocity),
-            "area_size": DTYPE(config.area_size),
+            **self.motion.kernel_constants(),
             "bin_scale": DTYPE(config.entropy_bins / config.area_size),
         }
         self._sum_programs = (
@@ -173,13 +170,10 @@ class ParticleBelief:
 
     # ------------------------------------------------------------------ prior
     def prior(self, rng: np.random.Generator, count: int) -> NDArray[np.float32]:
-        """``(count, 4)`` particles from the prior: positions uniform over the area,
-        velocities uniform in ``[-prior_velocity, prior_velocity]`` per axis."""
-        c = self.config
-        out = np.empty((count, 4), dtype=DTYPE)
-        out[:, :2] = rng.uniform(0.0, c.area_size, size=(count, 2))
-        out[:, 2:] = rng.uniform(-c.prior_velocity, c.prior_velocity, size=(count, 2))
-        return out
+        """``(count, 4)`` particles from the prior (``TargetMotionModel.sample_prior``):
+        positions uniform over the area, velocities uniform in ``[-prior_velocity,
+        prior_velocity]`` per axis."""
+        return self.motion.sample_prior(rng, count)
 
     def initialize(self, rngs: Generators, env_ids: Sequence[int] | None = None) -> None:
         """Reset the filters of ``env_ids`` (all if None) to the prior; ``rngs[i]`` serves
@@ -198,38 +192,12 @@ class ParticleBelief:
     def _predict_chunk(
         self, lo: int, hi: int, rngs: Generators, dt: float, calls: Any = None
     ) -> None:
-        c = self.config
         p = self.state[:, lo:hi]
         if kernels.enabled():
             self._predict_compiled(lo, hi, rngs, dt, calls)
             return
         noise = standard_normal_f32(rngs, (4, *p.shape[2:])).transpose(1, 0, 2, 3)
-        pos, vel = p[:2], p[2:]
-        if dt == 1.0:
-            pos += vel  # vel * 1 is vel exactly
-        else:
-            pos += vel * DTYPE(dt)
-        step = noise[:2]
-        if c.position_noise != 1.0:
-            step *= DTYPE(c.position_noise)
-        pos += step
-        step = noise[2:]
-        step *= self._velocity_sigma32
-        vel += step
-        vmax = DTYPE(c.prior_velocity)
-        np.minimum(vel, vmax, out=vel)
-        np.maximum(vel, -vmax, out=vel)
-        area = DTYPE(c.area_size)
-        if np.minimum.reduce(pos, axis=None) < 0 or np.maximum.reduce(pos, axis=None) > area:
-            # reflect at the walls (exact where a particle stayed inside), flip the velocity
-            low = pos < 0
-            high = pos > area
-            np.negative(pos, out=pos, where=low)
-            np.subtract(DTYPE(2) * area, pos, out=pos, where=high)
-            low |= high
-            np.negative(vel, out=vel, where=low)
-            np.minimum(pos, area, out=pos)
-            np.maximum(pos, 0, out=pos)
+        self.motion.predict(p, noise, dt, self._velocity_sigma32)
 
     def _predict_compiled(
         self,
@@ -317,7 +285,7 @@ class ParticleBelief:
         ll -= peak[..., None]
         # floor the relative log-weights where exp would give denormals (about 15x slower to
         # compute): a particle e^87 less likely than the best keeps e^-87 (total < 1e-34)
-        np.maximum(ll, _LOG_FLOOR[ll.dtype.type], out=ll)  # type: ignore[call-overload]
+        np.maximum(ll, LOG_FLOOR[ll.dtype.type], out=ll)  # type: ignore[call-overload]
         w = np.exp(ll, out=ll)
         total = np.add.reduce(w, axis=-1, dtype=np.float64, keepdims=True)
         np.divide(w, total, out=self._weights[lo:hi])
@@ -408,7 +376,9 @@ class ParticleBelief:
         """Propagate: ``pos += vel dt + N(0, position_noise^2)``, ``vel += N(0, sigma_v^2)``,
         velocities clipped, positions reflected at the walls (velocity flipped there)."""
         rngs = as_generators(rngs, self.batch_size)
-        _run(lambda lo, hi: self._predict_chunk(lo, hi, rngs[lo:hi], dt), self._spans_for(rngs))
+        run_chunks(
+            lambda lo, hi: self._predict_chunk(lo, hi, rngs[lo:hi], dt), self._spans_for(rngs)
+        )
         self._cached.clear()
 
     # ----------------------------------------------------------------- update
@@ -424,7 +394,7 @@ class ParticleBelief:
         reading was impossible under every particle (or not finite)."""
         rngs = as_generators(rngs, self.batch_size)
         self._prepare_update()
-        _run(
+        run_chunks(
             lambda lo, hi: self._update_chunk(lo, hi, rngs[lo:hi], z, seekers, sensor),
             self._spans_for(rngs),
         )
@@ -447,7 +417,9 @@ class ParticleBelief:
         if threshold >= 1.0:
             self.weights  # noqa: B018
             self._ensure_spare()
-            _run(lambda lo, hi: self._resample_chunk(lo, hi, rngs[lo:hi]), self._spans_for(rngs))
+            run_chunks(
+                lambda lo, hi: self._resample_chunk(lo, hi, rngs[lo:hi]), self._spans_for(rngs)
+            )
             self.state, self._spare = self._spare, self.state
             self._set_uniform()
         else:
@@ -498,8 +470,8 @@ class ParticleBelief:
 
         compiled = kernels.enabled() and self._counts is not None and self._w() is None
         calls = self._bit_generator_calls(rngs) if compiled else None
-        # the whole step in kernels (around numpy's log, cos, sin, arctan2 and exp): the
-        # bearing sensor and generators the kernels can call
+        # the whole step in kernels (around numpy's log, cos, sin and exp, and the sensor's
+        # arctan2): the bearing sensor and generators the kernels can call
         whole = calls is not None and isinstance(sensor, BearingSensor)
         if compiled:  # the kernels' contiguous inputs, once for every chunk
             seekers32 = np.ascontiguousarray(seekers[..., :2], dtype=DTYPE)
@@ -519,7 +491,7 @@ class ParticleBelief:
             if compiled:
                 ll, peak = self._log_weights_chunk(lo, hi, r, z, seekers, sensor)
                 if ll.dtype == DTYPE:
-                    kernels.get()["relative_log_weights"](ll, peak, _LOG_FLOOR[np.float32])
+                    kernels.get()["relative_log_weights"](ll, peak, LOG_FLOOR[np.float32])
                     np.exp(ll, out=ll)
                     self._resample_compiled(lo, hi, r, ll, own, seekers32, radius, out)
                     return
@@ -529,7 +501,7 @@ class ParticleBelief:
             self._resample_chunk(lo, hi, r)  # into _spare
             _summaries_of(self._spare, lo, hi, self.config, seekers, radius, out)
 
-        _run(chunk, spans)
+        run_chunks(chunk, spans)
         self.state, self._spare = self._spare, self.state
         self._set_uniform()
         self._cached.clear()
@@ -564,7 +536,7 @@ class ParticleBelief:
         k = kernels.get()
         buf = self._scratch(lo, hi)
         self._predict_compiled(lo, hi, rngs, dt, calls, seekers)
-        bearing = np.arctan2(buf["east"], buf["north"], out=buf["east"])
+        bearing = sensor.bearings_of_offsets(buf["north"], buf["east"])
         key, constants = self._residual_cache
         if key != (sensor, seekers.shape[1]):
             key = (sensor, seekers.shape[1])
@@ -579,7 +551,7 @@ class ParticleBelief:
         self.reset_flags[lo:hi] = bad
         if impossible:
             peak = self._redraw_impossible(lo, rngs, z[lo:hi], seekers[lo:hi], sensor, ll, bad)
-        k["relative_log_weights"](ll, peak, _LOG_FLOOR[np.float32])
+        k["relative_log_weights"](ll, peak, LOG_FLOOR[np.float32])
         return np.exp(ll, out=ll)
 
     def _resample_compiled(
@@ -687,7 +659,7 @@ class ParticleBelief:
     def mass_within(self, points: NDArray[np.floating], radius: float) -> NDArray[np.float64]:
         """Belief mass of each target within ``radius`` of each point ``(B, S, 2+)``:
         ``(B, S, T)`` (the collision penalty ``C_ij`` when the points are the seekers)."""
-        return _mass_within(self.state, self._w(), points, radius)
+        return grid.mass_within(self.state, self._w(), points, radius)
 
     def image(self) -> NDArray[np.float32]:
         """The belief image ``(B, T, bins, bins)`` in ``[0, 1]``."""
@@ -710,31 +682,10 @@ def _summaries_of(
     positions = p.transpose(1, 2, 3, 0)[..., :2]
     out["entropy"][lo:hi] = grid.entropy(positions, None, c.area_size, c.entropy_bins)
     out["mean"][lo:hi] = _uniform_mean(p).transpose(1, 2, 0)
-    out["mass"][lo:hi] = _mass_within(p, None, points[lo:hi], radius)
+    out["mass"][lo:hi] = grid.mass_within(p, None, points[lo:hi], radius)
 
 
 def _uniform_mean(state: NDArray[np.float32]) -> NDArray[np.float64]:
     """Mean over the particles of component-major ``state (4, B, T, N)``: ``(4, B, T)``."""
     total = np.add.reduce(state, axis=-1, dtype=np.float64)
     return np.true_divide(total, state.shape[-1], out=total)
-
-
-def _mass_within(
-    state: NDArray[np.float32],
-    weights: NDArray[np.float64] | None,
-    points: NDArray[np.floating],
-    radius: float,
-) -> NDArray[np.float64]:
-    """Mass of component-major particles ``state (4, B, T, N)`` within ``radius`` of each
-    point ``(B, S, 2+)``: ``(B, S, T)``."""
-    pts = points[..., :2].astype(DTYPE)[:, :, None, None, :]  # (B, S, 1, 1, 2)
-    dn = state[0][:, None] - pts[..., 0]
-    np.square(dn, out=dn)
-    de = state[1][:, None] - pts[..., 1]
-    np.square(de, out=de)
-    dn += de
-    inside = np.less(dn, DTYPE(radius * radius))
-    if weights is None:
-        count = np.count_nonzero(inside, axis=-1)
-        return np.true_divide(count, state.shape[-1])
-    return np.einsum("btn,bstn->bst", weights, inside.astype(np.float64))

@@ -29,7 +29,7 @@ import torch
 from numpy.typing import NDArray
 
 from multiseek.belief import grid
-from multiseek.belief.particle import _LOG_FLOOR, ParticleBelief, _run
+from multiseek.belief.particle import LOG_FLOOR, ParticleBelief, run_chunks
 from multiseek.config import ScenarioConfig
 from multiseek.rng import Generators, as_generators
 from multiseek.world.sensors import Sensor
@@ -117,7 +117,7 @@ def mass_within(
     north: torch.Tensor, east: torch.Tensor, points: torch.Tensor, radius: float
 ) -> torch.Tensor:
     """Equal-weight mass of particles ``(c, T, N)`` within ``radius`` of each point
-    ``(c, S, 2+)``: ``(c, S, T)`` float64 (``particle._mass_within`` in torch)."""
+    ``(c, S, 2+)``: ``(c, S, T)`` float64 (``grid.mass_within`` in torch)."""
     pts = points[:, :, None, None, :2].to(north.dtype)  # (c, S, 1, 1, 2)
     dn = north[:, None] - pts[..., 0]
     de = east[:, None] - pts[..., 1]
@@ -235,32 +235,10 @@ class TorchParticleBelief(ParticleBelief):
 
     # ------------------------------------------------------------ chunk kernels
     def _predict_span(self, lo: int, hi: int, dt: float) -> None:
-        c = self.config
         p = self._t[:, lo:hi]
         g = self._generators[self._spans.index((lo, hi))]
         noise = torch.randn(p.shape, generator=g, out=self._buffer("noise", lo, p.shape))
-        pos, vel = p[:2], p[2:]
-        if dt == 1.0:
-            pos.add_(vel)  # vel * 1 is vel exactly
-        else:
-            pos.add_(vel, alpha=dt)
-        if c.position_noise == 1.0:
-            pos.add_(noise[:2])
-        else:
-            pos.add_(noise[:2], alpha=c.position_noise)
-        step = noise[2:]
-        step.mul_(self._velocity_sigma_t)
-        vel.add_(step)
-        vmax = float(np.float32(c.prior_velocity))
-        vel.clamp_(-vmax, vmax)
-        area = float(np.float32(c.area_size))
-        low, high = pos.aminmax()
-        if bool(low < 0) or bool(high > area):
-            # reflect at the walls (exact where a particle stayed inside), flip the velocity
-            below, above = pos < 0, pos > area
-            pos.copy_(torch.where(below, -pos, torch.where(above, 2 * area - pos, pos)))
-            vel.copy_(torch.where(below | above, -vel, vel))
-            pos.clamp_(0.0, area)
+        self.motion.predict_torch(p, noise, dt, self._velocity_sigma_t)
 
     def _log_weights_span(
         self,
@@ -299,7 +277,7 @@ class TorchParticleBelief(ParticleBelief):
                 ll[b, j] = row if bool(torch.isfinite(row).any()) else 0.0
             peak = ll.amax(dim=-1)
         ll = ll - peak[..., None]
-        return ll.clamp_(min=float(_LOG_FLOOR[np.float32]))
+        return ll.clamp_(min=float(LOG_FLOOR[np.float32]))
 
     def _indices_span(self, lo: int, hi: int, cum: torch.Tensor) -> torch.Tensor:
         """Resampling indices ``(c, T, N)`` for the normalised cumulative weights."""
@@ -344,7 +322,7 @@ class TorchParticleBelief(ParticleBelief):
     # --------------------------------------------------------- separate calls
     def predict(self, rngs: Generators, dt: float) -> None:
         rngs = as_generators(rngs, self.batch_size)
-        _run(lambda lo, hi: self._predict_span(lo, hi, dt), self._spans_for(rngs))
+        run_chunks(lambda lo, hi: self._predict_span(lo, hi, dt), self._spans_for(rngs))
         self._changed()
 
     def update(
@@ -367,7 +345,7 @@ class TorchParticleBelief(ParticleBelief):
             w = torch.exp(self._log_weights_span(lo, hi, rngs[lo:hi], zt, st, sensor))
             weights[lo:hi] = w / w.sum(dim=-1, keepdim=True, dtype=torch.float64)
 
-        _run(span, self._spans_for(rngs))
+        run_chunks(span, self._spans_for(rngs))
         self._tweights = weights
         self.uniform_weights = False
         self._changed()
@@ -391,7 +369,7 @@ class TorchParticleBelief(ParticleBelief):
         def span(lo: int, hi: int) -> None:
             self._take_span(lo, hi, self._indices_span(lo, hi, cumulative(w[lo:hi])))
 
-        _run(span, self._spans_for(rngs))
+        run_chunks(span, self._spans_for(rngs))
         if threshold >= 1.0:
             self._t, self._tspare = self._tspare, self._t
             self._set_uniform()
@@ -437,7 +415,7 @@ class TorchParticleBelief(ParticleBelief):
             self._take_span(lo, hi, self._indices_span(lo, hi, cumulative(torch.exp(rel))))
             self._summaries_span(lo, hi, st, radius, out)
 
-        _run(chunk, spans)
+        run_chunks(chunk, spans)
         self._t, self._tspare = self._tspare, self._t
         self._set_uniform()
         self._changed()

@@ -10,6 +10,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multiseek.config import ScenarioConfig
+from multiseek.world.motion import reflect_at_walls
+from multiseek.world.sensors import bearing_of
 
 N_DIRECTIONS = 12
 HOLD_ACTION = 12
@@ -58,10 +60,15 @@ def move_seekers(
     np.minimum(pos, config.area_size, out=pos)
     un, ue = u[..., 0], u[..., 1]
     moving = np.hypot(un, ue) > 1e-9
-    heading = np.arctan2(ue, un)
-    heading = np.where(heading < 0, heading + 2 * np.pi, heading)  # [0, 2 pi) as np.mod gives
-    out[..., 2] = np.where(moving, heading, seekers[..., 2])
+    out[..., 2] = np.where(moving, heading_of(u), seekers[..., 2])
     return out
+
+
+def heading_of(velocity: NDArray[np.floating]) -> NDArray[np.float64]:
+    """Direction of travel ``(...,)`` radians east of north in ``[0, 2 pi)`` of vectors
+    ``(..., 2)`` ``[north, east]`` (0 for a zero vector)."""
+    heading = bearing_of(velocity[..., 0], velocity[..., 1])
+    return np.where(heading < 0, heading + 2 * np.pi, heading)  # [0, 2 pi) as np.mod gives
 
 
 def move_targets(
@@ -77,10 +84,7 @@ def move_targets(
     pos = targets[..., :2] + (vel if config.dt == 1.0 else vel * config.dt)
     out = np.empty_like(targets)
     if pos.min() < 0.0 or pos.max() > area:
-        low, high = pos < 0.0, pos > area
-        pos = np.where(low, -pos, np.where(high, 2 * area - pos, pos))
-        vel = np.where(low | high, -vel, vel)
-        np.clip(pos, 0.0, area, out=pos)
+        reflect_at_walls(pos, vel, area)  # the belief's reflection (world.motion), in float64
     out[..., :2] = pos
     out[..., 2:] = vel
     return out

@@ -10,7 +10,7 @@ radians; for ``fov`` 0.0 or 1.0.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,6 +24,10 @@ if TYPE_CHECKING:
 TWO_PI = 2 * np.pi
 #: turns per radian
 INV_TURN = 1.0 / TWO_PI
+#: smallest squared range (m^2) of the numpy Jacobian (a target on the seeker)
+MIN_RANGE_SQ = 1e-9
+#: numbers of any array module: floats, numpy arrays, CasADi SX/MX
+Expr = TypeVar("Expr")
 
 
 def wrap_pi(angle: NDArray[np.floating]) -> NDArray[np.floating]:
@@ -46,12 +50,40 @@ def wrap_2pi(angle: NDArray[np.floating]) -> NDArray[np.floating]:
     return np.where(out >= TWO_PI, 0.0, out)
 
 
+def bearing_of(dn: Any, de: Any, out: NDArray[np.floating] | None = None) -> Any:
+    """Bearing east of north ``atan2(de, dn)`` radians in ``(-pi, pi]`` of the offset ``[dn,
+    de]`` (metres north, east): a float for Python floats (``math.atan2``), else an array in
+    the inputs' dtype (numpy's ``arctan2``, into ``out`` when given). The one place outside the
+    compiled kernels where the code takes an arctangent."""
+    if isinstance(dn, float) and isinstance(de, float) and out is None:
+        return math.atan2(de, dn)
+    return np.arctan2(de, dn, out=out)
+
+
 def true_bearing(seekers: NDArray[np.floating], points: NDArray[np.floating]) -> NDArray:
     """Bearing east of north ``atan2(e - se, n - sn)`` from each seeker ``(B, S, 3)`` to each
     point ``(B, T, 2+)``: ``(B, S, T)`` radians in ``(-pi, pi]``."""
     dn = points[:, None, :, 0] - seekers[:, :, None, 0]
     de = points[:, None, :, 1] - seekers[:, :, None, 1]
     return np.arctan2(de, dn)
+
+
+def bearing_jacobian_terms(dn: Expr, de: Expr, range_sq: Expr) -> tuple[Expr, Expr]:
+    """``d beta / d [n, e]`` of the bearing ``beta = atan2(de, dn)`` of a point at offset ``[dn,
+    de]`` (metres) from the seeker: ``(-de / r^2, dn / r^2)`` per metre for ``range_sq = r^2``.
+    Plain arithmetic: floats, numpy arrays and CasADi symbols alike."""
+    return -de / range_sq, dn / range_sq  # type: ignore[operator]
+
+
+def bearing_information_terms(
+    dn: Expr, de: Expr, range_sq: Expr, sigma: float
+) -> tuple[Expr, Expr, Expr]:
+    """The Fisher information ``J^T J / sigma^2`` (per m^2) of one bearing reading (noise
+    ``sigma`` radians) about the point at offset ``[dn, de]`` (metres, ``range_sq = r^2``), as
+    its entries ``(I_nn, I_ne, I_ee) = (de^2, -dn de, dn^2) / (sigma^2 r^4)``. Plain arithmetic:
+    floats, numpy arrays and CasADi symbols alike (the MPC builds its objective with it)."""
+    w = (1.0 / sigma**2) / (range_sq * range_sq)  # type: ignore[operator]
+    return w * (de * de), -(w * dn * de), w * (dn * dn)  # type: ignore[operator]
 
 
 def relative_bearing_to_particles(
@@ -62,7 +94,7 @@ def relative_bearing_to_particles(
     s = seekers.astype(particles.dtype)[:, :, None, None, :]
     dn = particles[:, None, :, :, 0] - s[..., 0]
     de = particles[:, None, :, :, 1] - s[..., 1]
-    out = np.arctan2(de, dn, out=de)
+    out = bearing_of(dn, de, out=de)
     out -= s[..., 2]
     return out
 
@@ -120,6 +152,17 @@ class BearingSensor:
     ) -> NDArray[np.float64]:
         rngs = as_generators(rng, seekers.shape[0])
         noise = standard_normal(rngs, (seekers.shape[1], targets.shape[1]))
+        return self.readings_from_noise(seekers, targets, noise)
+
+    def readings_from_noise(
+        self,
+        seekers: NDArray[np.floating],
+        targets: NDArray[np.floating],
+        noise: NDArray[np.floating],
+    ) -> NDArray[np.float64]:
+        """Readings ``(B, S, T)`` in ``[0, 2 pi)`` of seekers ``(B, S, 3)`` at targets ``(B, T,
+        2+)`` for the given standard-normal ``noise`` (broadcast to ``(B, S, T)``): ``sample``
+        with its draws supplied (common random numbers for planners)."""
         beta = true_bearing(seekers, targets)
         return np.asarray(wrap_2pi(beta - seekers[:, :, None, 2] + self.sigma * noise), np.float64)
 
@@ -172,13 +215,59 @@ class BearingSensor:
         ll = turns.sum(dim=1) if turns.shape[1] > 1 else turns[:, 0]
         return ll.neg_().add_(self._log_norm * z.shape[1])
 
+    # ----------------------------------------------- the measurement model
+    def absolute_bearing(
+        self, seeker: NDArray[np.floating], point: NDArray[np.floating]
+    ) -> NDArray[np.float64]:
+        """``h``: bearing east of north ``(...,)`` radians in ``(-pi, pi]`` of ``point (...,
+        2+)`` seen from ``seeker (..., 2+)`` (broadcast)."""
+        return np.asarray(
+            bearing_of(point[..., 0] - seeker[..., 0], point[..., 1] - seeker[..., 1])
+        )
+
+    def relative_bearing(
+        self, seeker: NDArray[np.floating], point: NDArray[np.floating]
+    ) -> NDArray[np.float64]:
+        """The reading's mean: the bearing ``(...,)`` of ``point (..., 2+)`` relative to the
+        heading of ``seeker (..., 3)``, radians (not wrapped)."""
+        return self.absolute_bearing(seeker, point) - seeker[..., 2]
+
+    @staticmethod
+    def residual(a: NDArray[np.floating], b: NDArray[np.floating]) -> NDArray[np.float64]:
+        """Bearing residual ``a - b`` wrapped to ``[-pi, pi)`` radians (float64)."""
+        return np.asarray(wrap_pi(np.asarray(a, dtype=np.float64) - b), dtype=np.float64)
+
     def jacobian(self, seeker: NDArray[np.floating], point: NDArray[np.floating]) -> NDArray:
         """``d beta / d [n, e]`` at ``point (..., 2+)`` seen from ``seeker (..., 3)``: ``(..., 2)``
-        per metre (for the EKF and the Cramer-Rao bound)."""
+        per metre (for the EKF and the Cramer-Rao bound); the heading does not enter."""
         dn = point[..., 0] - seeker[..., 0]
         de = point[..., 1] - seeker[..., 1]
-        r2 = np.maximum(dn**2 + de**2, 1e-9)
-        return np.stack([-de / r2, dn / r2], axis=-1)
+        r2 = np.maximum(dn**2 + de**2, MIN_RANGE_SQ)
+        return np.stack(bearing_jacobian_terms(dn, de, r2), axis=-1)
+
+    def fisher_information(
+        self, seeker: NDArray[np.floating], point: NDArray[np.floating], summed: bool = False
+    ) -> NDArray[np.float64]:
+        """Fisher information ``J^T J / sigma^2`` (per m^2) about the position of ``point (...,
+        2+)`` from one reading of ``seeker (..., 3)`` (broadcast): ``(..., 2, 2)``; with
+        ``summed`` the sum over the readings axis ``-1`` of the broadcast shape (``(..., S)``
+        readings give ``(..., 2, 2)``)."""
+        jac = self.jacobian(seeker, point)
+        if summed:
+            return np.asarray(np.einsum("...si,...sj->...ij", jac, jac) / self.sigma**2)
+        return np.asarray(np.einsum("...i,...j->...ij", jac, jac) / self.sigma**2)
+
+    def information_terms(self, dn: Expr, de: Expr, range_sq: Expr) -> tuple[Expr, Expr, Expr]:
+        """``bearing_information_terms`` with this sensor's ``sigma``: ``(I_nn, I_ne, I_ee)``
+        per m^2 at offset ``[dn, de]`` (floats, numpy arrays or CasADi symbols)."""
+        return bearing_information_terms(dn, de, range_sq, self.sigma)
+
+    def bearings_of_offsets(
+        self, north: NDArray[np.float32], east: NDArray[np.float32]
+    ) -> NDArray[np.float32]:
+        """Absolute bearings of particle offsets ``north``, ``east`` (metres, any shape) from
+        the seekers, written over ``east`` (the compiled path's step between kernels)."""
+        return np.asarray(bearing_of(north, east, out=east))
 
 
 class FovSensor:
