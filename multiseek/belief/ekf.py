@@ -12,8 +12,9 @@ in ``[0, 2 pi)`` (``z = wrap(beta - h + noise)``, ``beta = atan2(te - se, tn - s
 * Measurement (``world.sensors.BearingSensor``): ``h(x) = atan2(e - se, n - sn) - h_s``,
   residual wrapped to ``[-pi, pi)`` (a target due north reads near 0 and near 2 pi),
   Jacobian ``[-de / r^2, dn / r^2, 0, 0]``; the readings of several seekers in one step are
-  stacked into one update with ``R = sigma^2 I``. filterpy updates in Joseph form; the covariance is symmetrised after
-  every step and the mean clipped to the area and the velocity prior.
+  stacked into one update with ``R = sigma^2 I``. filterpy updates in Joseph form; the
+  covariance is symmetrised after every step and the mean clipped to the area and the
+  velocity prior.
 * Prior: before any reading the moments of the particle filter's uniform prior (mean at the
   centre, ``area^2 / 12`` per axis, velocity variance ``v^2 / 3``). The first reading
   initialises the filter from what the seeker knows: its bearing and the range prior that a
