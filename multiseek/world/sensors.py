@@ -1,6 +1,12 @@
 """Sensors: the bearing-only antenna (SPEC 2) and Dressel's field-of-view antenna.
 
-A sensor draws one reading per seeker per target and scores particles against readings.
+A sensor draws one reading per seeker per target and scores particles against readings. The
+measurement model is written here once: the bearing ``h`` (``BearingGeometry``: absolute and
+relative to the heading) and the wrapped residual; for the bearing sensor also the Jacobian and
+the per-reading Fisher information (``fisher_information``, and ``information_terms``, the
+same formula in plain arithmetic for CasADi), ``sample`` and ``log_likelihood``. The EKF, the
+Cramér-Rao bound, the floor, ``greedy`` and ``mpc`` call these; no module outside ``world``
+takes an arctangent (``bearing_of``).
 Seekers ``(B, S, 3)`` are ``[n, e, h]`` (metres, radians east of north); targets
 ``(B, T, 4)`` and particles ``(B, T, N, 4)`` are ``[n, e, vn, ve]``. Readings ``z`` are
 ``(B, S, T)``: for ``bearing`` the bearing relative to the seeker's heading in ``[0, 2 pi)``
@@ -55,7 +61,7 @@ def bearing_of(dn: Any, de: Any, out: NDArray[np.floating] | None = None) -> Any
     de]`` (metres north, east): a float for Python floats (``math.atan2``), else an array in
     the inputs' dtype (numpy's ``arctan2``, into ``out`` when given). The one place outside the
     compiled kernels where the code takes an arctangent."""
-    if isinstance(dn, float) and isinstance(de, float) and out is None:
+    if type(dn) is float and type(de) is float and out is None:  # not numpy scalars
         return math.atan2(de, dn)
     return np.arctan2(de, dn, out=out)
 
@@ -131,7 +137,34 @@ class Sensor(Protocol):
         ...
 
 
-class BearingSensor:
+class BearingGeometry:
+    """The geometry both antennas measure: ``h``, the bearing of a point from a seeker
+    (absolute, east of north, and relative to the seeker's heading), and the wrapped residual
+    of two bearings."""
+
+    def absolute_bearing(
+        self, seeker: NDArray[np.floating], point: NDArray[np.floating]
+    ) -> NDArray[np.float64]:
+        """``h``: bearing east of north ``(...,)`` radians in ``(-pi, pi]`` of ``point (...,
+        2+)`` seen from ``seeker (..., 2+)`` (broadcast)."""
+        return np.asarray(
+            bearing_of(point[..., 0] - seeker[..., 0], point[..., 1] - seeker[..., 1])
+        )
+
+    def relative_bearing(
+        self, seeker: NDArray[np.floating], point: NDArray[np.floating]
+    ) -> NDArray[np.float64]:
+        """The reading's mean: the bearing ``(...,)`` of ``point (..., 2+)`` relative to the
+        heading of ``seeker (..., 3)``, radians (not wrapped)."""
+        return self.absolute_bearing(seeker, point) - seeker[..., 2]
+
+    @staticmethod
+    def residual(a: NDArray[np.floating], b: NDArray[np.floating]) -> NDArray[np.float64]:
+        """Bearing residual ``a - b`` wrapped to ``[-pi, pi)`` radians (float64)."""
+        return np.asarray(wrap_pi(np.asarray(a, dtype=np.float64) - b), dtype=np.float64)
+
+
+class BearingSensor(BearingGeometry):
     """The paper's antenna: ``z = wrap(beta - h + N(0, sigma^2))`` in ``[0, 2 pi)``."""
 
     name = "bearing"
@@ -216,27 +249,6 @@ class BearingSensor:
         return ll.neg_().add_(self._log_norm * z.shape[1])
 
     # ----------------------------------------------- the measurement model
-    def absolute_bearing(
-        self, seeker: NDArray[np.floating], point: NDArray[np.floating]
-    ) -> NDArray[np.float64]:
-        """``h``: bearing east of north ``(...,)`` radians in ``(-pi, pi]`` of ``point (...,
-        2+)`` seen from ``seeker (..., 2+)`` (broadcast)."""
-        return np.asarray(
-            bearing_of(point[..., 0] - seeker[..., 0], point[..., 1] - seeker[..., 1])
-        )
-
-    def relative_bearing(
-        self, seeker: NDArray[np.floating], point: NDArray[np.floating]
-    ) -> NDArray[np.float64]:
-        """The reading's mean: the bearing ``(...,)`` of ``point (..., 2+)`` relative to the
-        heading of ``seeker (..., 3)``, radians (not wrapped)."""
-        return self.absolute_bearing(seeker, point) - seeker[..., 2]
-
-    @staticmethod
-    def residual(a: NDArray[np.floating], b: NDArray[np.floating]) -> NDArray[np.float64]:
-        """Bearing residual ``a - b`` wrapped to ``[-pi, pi)`` radians (float64)."""
-        return np.asarray(wrap_pi(np.asarray(a, dtype=np.float64) - b), dtype=np.float64)
-
     def jacobian(self, seeker: NDArray[np.floating], point: NDArray[np.floating]) -> NDArray:
         """``d beta / d [n, e]`` at ``point (..., 2+)`` seen from ``seeker (..., 3)``: ``(..., 2)``
         per metre (for the EKF and the Cramer-Rao bound); the heading does not enter."""
@@ -270,7 +282,7 @@ class BearingSensor:
         return np.asarray(bearing_of(north, east, out=east))
 
 
-class FovSensor:
+class FovSensor(BearingGeometry):
     """Dressel's field-of-view antenna: 1 with probability ``1 - alpha`` when the target lies in
     the front cone of ``cone`` radians around the heading, ``alpha`` in the back cone, 0.5 on
     the sides."""
