@@ -108,6 +108,31 @@ def test_wall_reflection_known_answers() -> None:
     np.testing.assert_array_equal(vel, [[4.0, 1.0], [-6.0, 2.0], [-9.0, -1.0]])
 
 
+def test_positions_only_reflection_keeps_velocities() -> None:
+    pos = np.array([[-3.0, 250.0]])
+    reflect_at_walls(pos, None, 200.0)
+    np.testing.assert_array_equal(pos, [[3.0, 150.0]])
+
+
+def test_true_target_bounce_numbers_are_the_mirror_formula() -> None:
+    """``move_targets`` (now through ``reflect_at_walls``) gives the numbers of the explicit
+    mirror ``-p`` / ``2 area - p`` with the velocity flipped, clipped, on random bounces."""
+    config = ScenarioConfig(area_size=150.0)
+    rng = np.random.default_rng(3)
+    targets = np.concatenate(
+        [rng.uniform(-1.0, 151.0, (64, 3, 2)), rng.uniform(-40.0, 40.0, (64, 3, 2))], axis=-1
+    )
+    targets[..., :2] = np.clip(targets[..., :2], 0.0, 150.0)
+    moved = move_targets(targets, targets[..., 2:], config)
+    pos = targets[..., :2] + targets[..., 2:]
+    low, high = pos < 0.0, pos > 150.0
+    expected_pos = np.clip(np.where(low, -pos, np.where(high, 300.0 - pos, pos)), 0.0, 150.0)
+    expected_vel = np.where(low | high, -targets[..., 2:], targets[..., 2:])
+    assert (low | high).any()
+    np.testing.assert_array_equal(moved[..., :2], expected_pos)
+    np.testing.assert_array_equal(moved[..., 2:], expected_vel)
+
+
 def test_true_targets_bounce_as_the_belief_reflects() -> None:
     config = ScenarioConfig()
     targets = np.array([[[1.0, 199.0, -3.0, 2.5], [100.0, 100.0, 1.0, 1.0]]])

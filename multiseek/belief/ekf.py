@@ -463,8 +463,10 @@ class EKFBelief:
             mean = self.estimate()
             chol = _cholesky(self.covariance())
             pts = mean[:, :, None, :] + np.einsum("btij,nj->btni", chol, self._normal)
+            # positions reflected into the area as the filter reflects them (the samples'
+            # velocities are kept: this is the Gaussian's sample, not a motion step), clipped
+            reflect_at_walls(pts[..., :2], None, c.area_size)
             np.clip(pts[..., 2:], -c.prior_velocity, c.prior_velocity, out=pts[..., 2:])
-            reflect_at_walls(pts[..., :2], pts[..., 2:], c.area_size)  # as the filter reflects
             self._cached["particles"] = pts.astype(np.float32)
         return self._cached["particles"]
 

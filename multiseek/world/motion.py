@@ -38,19 +38,22 @@ if TYPE_CHECKING:
 DTYPE = np.float32
 
 
-def reflect_at_walls(pos: NDArray[np.floating], vel: NDArray[np.floating], area: float) -> None:
+def reflect_at_walls(
+    pos: NDArray[np.floating], vel: NDArray[np.floating] | None, area: float
+) -> None:
     """Reflect positions ``pos (2, ...)`` or ``(..., 2)`` in place at the walls ``0`` and
     ``area`` (metres; ``-p`` below 0, ``2 area - p`` above), flip the matching components of
-    ``vel`` (same shape) and clip what is still outside (a step longer than the area). Exact
-    where a position stayed inside; computed in ``pos``'s dtype."""
+    ``vel`` (same shape; None: positions only) and clip what is still outside (a step longer
+    than the area). Exact where a position stayed inside; computed in ``pos``'s dtype."""
     dtype = pos.dtype.type
     edge = dtype(area)
     low = pos < 0
     high = pos > edge
     np.negative(pos, out=pos, where=low)
     np.subtract(dtype(2) * edge, pos, out=pos, where=high)
-    low |= high
-    np.negative(vel, out=vel, where=low)
+    if vel is not None:
+        low |= high
+        np.negative(vel, out=vel, where=low)
     np.minimum(pos, edge, out=pos)
     np.maximum(pos, 0, out=pos)
 
