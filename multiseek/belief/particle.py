@@ -127,7 +127,7 @@ class ParticleBelief:
         self._calls_cache: tuple[list[np.random.Generator], Any] = ([], None)
         self._chunk_buffers: dict[tuple[int, int], dict[str, NDArray]] = {}
         self._residual_cache: tuple[Any, tuple[np.floating, ...]] = (None, ())
-        # the kernels' float32 constants of the config
+        # the kernels' float32 constants: the motion model's and the grid's
         self._constants32 = {
             **self.motion.kernel_constants(),
             "bin_scale": DTYPE(config.entropy_bins / config.area_size),
