@@ -10,6 +10,7 @@ import pytest
 
 from multiseek import bounds
 from multiseek.belief import BearingEKF, ParticleBelief
+from multiseek.belief.ukf import BearingUKF
 from multiseek.config import MOTION_MODELS, ScenarioConfig
 from multiseek.world.dynamics import heading_of, move_targets
 from multiseek.world.motion import TargetMotionModel, reflect_at_walls
@@ -46,6 +47,18 @@ def test_ekf_and_bound_use_the_motion_models_f_and_q(motion_model: str) -> None:
     )
     assert ekf.kf.Q[2, 2] == pytest.approx(expected, rel=1e-12)
     assert ekf.kf.Q[0, 0] == pytest.approx(config.position_noise**2, rel=1e-12)
+
+
+@pytest.mark.parametrize("motion_model", MOTION_MODELS)
+def test_the_ukf_uses_the_motion_models_f_and_q(motion_model: str) -> None:
+    config = _config(motion_model).replace(dt=0.5)
+    model = TargetMotionModel.from_config(config)
+    ukf = BearingUKF(config=config)
+    ukf.update([0.3], [[50.0, 60.0, 0.0]])
+    x = np.array([80.0, 90.0, 1.0, -0.5])
+    np.testing.assert_array_equal(ukf.ukf.fx(x, config.dt), model.transition(config.dt) @ x)
+    ukf.predict(config.dt)
+    np.testing.assert_array_equal(ukf.ukf.Q, model.process_noise(config.dt))
 
 
 def test_the_ekf_honours_the_manoeuvre_model() -> None:

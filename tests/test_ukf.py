@@ -133,7 +133,7 @@ def test_ukf_predict_moves_the_mean_at_its_velocity_and_grows_the_covariance() -
     # a linear motion model: the unscented transform is the Kalman predict exactly
     fmat = np.eye(4)
     fmat[0, 2] = fmat[1, 3] = 2.0
-    expected = fmat @ before @ fmat.T + np.diag(f.q_diag)
+    expected = fmat @ before @ fmat.T + f.motion.process_noise(2.0)
     np.testing.assert_allclose(f.cov, expected, rtol=1e-9, atol=1e-9)
 
 

@@ -8,11 +8,12 @@ readings ``z`` relative bearings in radians (``z = wrap(beta - h + noise)``).
 * Sigma points: Van der Merwe's scaled set, ``alpha = 1``, ``beta = 2``, ``kappa = 0`` (points
   at ``+-2`` standard deviations, mean weights ``0`` and ``1/8``: none negative, so that the
   circular mean of the readings is well defined).
-* Motion: ``pos += vel dt`` through the sigma points, plus ``Q = diag(position_noise^2,
-  position_noise^2, velocity_noise^2, velocity_noise^2)`` per predict step, as the EKF.
-* Measurement: the sigma points' relative bearings ``atan2(e - se, n - sn) - h_s`` (the EKF's
-  ``relative_bearing``), averaged angle-aware (``angle_mean``: atan2 of the weighted sums of
-  sine and cosine), residuals wrapped to ``[-pi, pi)`` (the EKF's ``bearing_residual``); the
+* Motion: the belief's ``TargetMotionModel`` (``multiseek.world.motion``): ``F(dt)`` through the
+  sigma points plus its ``Q`` per predict step (the manoeuvre mixture's variance where
+  ``motion_model="manoeuvre"``), as the EKF.
+* Measurement: the sigma points' relative bearings (``BearingSensor.relative_bearing``),
+  averaged angle-aware (``angle_mean``: atan2 of the weighted sums of sine and cosine),
+  residuals wrapped to ``[-pi, pi)`` (``BearingSensor.residual``); the
   readings of several seekers in one step are one stacked update with ``R = sigma^2 I``. The
   sigma points of an update are drawn from the current mean and covariance.
 * Prior and first reading: exactly the EKF's (the uniform prior's moments; the first bearing
@@ -33,15 +34,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multiseek.belief import grid
-from multiseek.belief.ekf import (
-    BearingEKF,
-    EKFBelief,
-    bearing_residual,
-    check_dt,
-    check_measurements,
-    relative_bearing,
-)
+from multiseek.belief.ekf import BearingEKF, EKFBelief, check_dt, check_measurements
 from multiseek.config import ScenarioConfig, check_belief_memory
+from multiseek.world.motion import TargetMotionModel
+from multiseek.world.sensors import BearingSensor, bearing_of
+
+bearing_residual = BearingSensor.residual
 
 #: Van der Merwe scaled sigma points (alpha, beta, kappa)
 SIGMA_POINT_PARAMETERS = (1.0, 2.0, 0.0)
@@ -69,7 +67,7 @@ def angle_mean(angles: NDArray[np.floating], weights: NDArray[np.floating]) -> N
         )
     sin_sum = w @ np.sin(a)
     cos_sum = w @ np.cos(a)
-    mean = np.arctan2(sin_sum, cos_sum)
+    mean = bearing_of(cos_sum, sin_sum)  # atan2(sin, cos)
     flat = np.hypot(sin_sum, cos_sum) < _RESULTANT_FLOOR * max(float(np.abs(w).sum()), 1.0)
     if np.any(flat):
         ref = a[0]
@@ -80,13 +78,6 @@ def angle_mean(angles: NDArray[np.floating], weights: NDArray[np.floating]) -> N
 def _unset_measurement(x: NDArray[np.float64]) -> NDArray[np.float64]:
     """The UKF's default ``hx``: every update passes the function of its seekers instead."""
     raise ValueError("BearingUKF readings need their seeker poses: call update(z, seeker_poses)")
-
-
-def _constant_velocity(x: NDArray[np.float64], dt: float) -> NDArray[np.float64]:
-    """State ``x (4,)`` moved ``dt`` seconds at its own velocity."""
-    out = np.array(x, dtype=np.float64)
-    out[:2] += dt * out[2:]
-    return out
 
 
 class BearingUKF:
@@ -126,7 +117,8 @@ class BearingUKF:
         self.area = float(c.area_size)
         self.sigma = float(c.bearing_sigma)
         self.vmax = float(c.prior_velocity)
-        self.q_diag = np.array([c.position_noise**2] * 2 + [c.velocity_noise**2] * 2, dtype=float)
+        self.sensor = BearingSensor(c.bearing_sigma)
+        self.motion = TargetMotionModel.from_config(c)
         # imported here: filterpy pulls in scipy.stats (~0.7 s), which `import multiseek` skips
         from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 
@@ -137,7 +129,7 @@ class BearingUKF:
             dim_z=1,
             dt=float(c.dt),
             hx=_unset_measurement,
-            fx=_constant_velocity,
+            fx=lambda x, dt: self.motion.transition(dt) @ x,
             points=self.points,
             z_mean_fn=angle_mean,
             residual_z=bearing_residual,
@@ -218,7 +210,7 @@ class BearingUKF:
         dt = check_dt(dt)
         if not self.initialized:
             return
-        self.ukf.Q = np.diag(self.q_diag)
+        self.ukf.Q = self.motion.process_noise(dt)
         with np.errstate(all="ignore"):
             try:
                 self.ukf.predict(dt=dt)
@@ -260,7 +252,7 @@ class BearingUKF:
                 ukf.update(
                     z,
                     R=np.eye(z.shape[0]) * self.sigma**2,
-                    hx=lambda x: relative_bearing(np.asarray(x), poses),
+                    hx=lambda x: self.sensor.relative_bearing(poses, np.asarray(x)[None, :2]),
                 )
             except (np.linalg.LinAlgError, ValueError):
                 return False
