@@ -488,11 +488,10 @@ def evaluate_policy(
             reset(seed + k)
         obs, _ = env.reset(seed=seed + k)
         done = False
-        info: dict[str, Any] = {}
         while not done:
-            obs, _, term, trunc, info = env.step(policy(obs, env.belief_view()))
+            obs, _, term, trunc, _ = env.step(policy(obs, env.belief_view()))
             done = term or trunc
-        rows.append(info["episode"])
+        rows.append(env.env.episode_metrics())
     env.close()
     return summarize(rows)
 

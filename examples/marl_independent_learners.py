@@ -92,15 +92,14 @@ def main() -> None:
     print(f"{'episode':>7} {'seeker return':>14} {'target return':>14} {'settled error m':>16}")
     for episode in range(args.episodes):
         observations, _ = env.reset(seed=args.seed + episode)
-        infos: dict = {}
         while env.agents:
             actions = {a: learners[a].act(observations[a]) for a in env.agents}
-            observations, rewards, _, _, infos = env.step(actions)
+            observations, rewards, _, _, _ = env.step(actions)
             for agent, reward in rewards.items():
                 learners[agent].rewards.append(reward)
         returns = {agent: learner.finish() for agent, learner in learners.items()}
         if episode % 5 == 0 or episode == args.episodes - 1:
-            settled = infos["seeker_0"]["episode"]["tracking_error_settled"]
+            settled = env.episode_metrics()["tracking_error_settled"]
             print(
                 f"{episode:7d} {returns['seeker_0']:14.2f} {returns['target_0']:14.2f} "
                 f"{settled:16.2f}"

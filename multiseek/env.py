@@ -146,11 +146,8 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
         done = bool(result.truncated[0])
         terminations = dict.fromkeys(self.agents, False)
         truncations = dict.fromkeys(self.agents, done)
-        infos = self._infos(first=False)
+        infos = self._infos(first=False)  # with the episode_* metrics on the last step
         if done:
-            episode = self._sim.episode_metrics(0)
-            for info in infos.values():
-                info["episode"] = episode
             self.agents = []
         if self.render_mode == "human":
             self.render()

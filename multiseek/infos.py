@@ -1,45 +1,83 @@
 """``infos`` of the agents (SPEC 5), built from the batched Simulator for one environment:
-the state after the step's motion (radians, metres, nats)."""
+the state after the step's motion (radians, metres, nats).
+
+Every info has the same keys, shapes and dtypes at reset and at every step (numbers and
+arrays only), so that libraries that build their specs from ``reset`` (TorchRL's
+``PettingZooWrapper``) can drive the env: ``measurement`` is NaN at reset, and the SPEC 4
+metrics appear as ``episode_<metric>`` floats, NaN until the episode's last step
+(``episode_time_to_localize`` stays NaN where the episode never localised).
+"""
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
+from multiseek.metrics import METRIC_NAMES
 from multiseek.sim import Simulator
 
 AgentID = str
+
+#: the ``infos`` keys of the SPEC 4 metrics, ``episode_<metric>``
+EPISODE_KEYS = tuple(f"episode_{name}" for name in METRIC_NAMES)
+_NO_EPISODE = dict.fromkeys(EPISODE_KEYS, math.nan)
+
+
+def episode_fields(metrics: dict[str, Any] | None) -> dict[str, float]:
+    """The ``episode_<metric>`` floats of a SPEC 4 metrics dict (all NaN for None; a metric
+    that is None, ``time_to_localize`` of an episode that never localised, becomes NaN)."""
+    if metrics is None:
+        return dict(_NO_EPISODE)
+    return {
+        f"episode_{name}": math.nan if metrics[name] is None else float(metrics[name])
+        for name in METRIC_NAMES
+    }
+
+
+def single_agent_info(info: dict[str, Any]) -> dict[str, Any]:
+    """An agent's info as the Gymnasium faces (``SeekerEnv``, the vector envs) give it: the
+    ``episode_*`` keys only once the episode has ended, as Gymnasium's convention for episode
+    statistics has it (its env checker compares step infos with ``==``, which NaN never
+    passes). ``episode_tracking_error`` is finite exactly when the episode has ended."""
+    if math.isnan(info[EPISODE_KEYS[0]]):
+        return {k: v for k, v in info.items() if k not in _NO_EPISODE}
+    return info
 
 
 def agent_infos(
     sim: Simulator, env: int, seekers: list[AgentID], targets: list[AgentID], first: bool
 ) -> dict[AgentID, dict[str, Any]]:
     """``infos`` of environment ``env`` of ``sim`` for the named agents (SPEC 5): the state
-    after the step's motion; ``first`` at reset (no measurement, no filter reset yet)."""
+    after the step's motion; ``first`` at reset (no measurement, no filter reset yet). The
+    ``episode_*`` keys hold the episode's metrics once it reached ``max_steps``."""
     est = sim.belief.estimate()[env]
     entropy = sim.entropy[env]
     error = sim.tracking_error[env]
     dist = sim.true_distance[env]
     reset = sim.belief.reset_flags[env]
+    ended = not first and int(sim.state.step[env]) >= sim.config.max_steps
+    episode = episode_fields(sim.episode_metrics(env) if ended else None)
     infos: dict[AgentID, dict[str, Any]] = {}
     # the per-env summaries once, as Python floats (the same values as per-agent numpy calls)
     mean_entropy = float(np.add.reduce(entropy) / entropy.shape[0])  # == entropy.mean()
     mean_error = float(np.add.reduce(error) / error.shape[0])
     collision = np.add.reduce(sim.collision[env], axis=-1).tolist()
     any_reset = bool(reset.any()) and not first
+    # NaN after a reset (Simulator.reset clears the readings), the step's readings after it
+    measurements = sim.measurements[env]
     for i, a in enumerate(seekers):
-        info: dict[str, Any] = {
+        infos[a] = {
+            "measurement": measurements[i].copy(),
             "entropy": mean_entropy,
             "collision_penalty": collision[i],
             "tracking_error": mean_error,
             "estimate": est.copy(),
             "true_distance": dist[i].copy(),
             "filter_reset": any_reset,
+            **episode,
         }
-        if not first:
-            info["measurement"] = sim.measurements[env, i].copy()
-        infos[a] = info
     if targets:
         entropies, errors, resets = entropy.tolist(), error.tolist(), reset.tolist()
         for j, a in enumerate(targets):
@@ -49,5 +87,6 @@ def agent_infos(
                 "estimate": est[j].copy(),
                 "true_distance": dist[:, j].copy(),
                 "filter_reset": resets[j] and not first,
+                **episode,
             }
     return infos

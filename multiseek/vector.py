@@ -3,8 +3,8 @@
 
 - ``SeekerVecEnv``: a Stable-Baselines3 ``VecEnv`` (reset on the ending step; the last
   observation in ``infos[i]["terminal_observation"]``, the new episode's reset info in
-  ``reset_infos[i]``; ``infos[i]["episode"]`` holds the SPEC 4 metrics plus SB3's ``r``, ``l``,
-  ``t``).
+  ``reset_infos[i]``; on the ending step ``infos[i]["episode"]`` holds the SPEC 4 metrics plus
+  SB3's ``r``, ``l``, ``t``, as SB3's ``Monitor`` writes it and its ``ep_info_buffer`` reads it).
 - ``SeekerVectorEnv``: a ``gymnasium.vector.VectorEnv`` with ``autoreset_mode`` ``next_step``
   (Gymnasium's default: the step after an episode's end resets that sub-env, ignores its action
   and returns its first observation with reward 0) or ``same_step`` (the ending step resets at
@@ -12,7 +12,8 @@
 
 One seeker (``seeker_0``) learns against the scripted target; teammates hold, as in
 ``SeekerEnv``. Observation and action spaces are ``SeekerEnv``'s; observations come from
-``multiseek.observations``, infos from ``multiseek.infos.agent_infos``. Sub-env ``i`` seeded with
+``multiseek.observations``, infos from ``multiseek.infos.agent_infos`` (as ``SeekerEnv`` gives them:
+the ``episode_*`` keys on the ending step only). Sub-env ``i`` seeded with
 ``seed + i`` gives exactly what a ``SeekerEnv`` reset with ``seed + i`` gives (and later resets
 continue its generator, as ``SeekerEnv.reset()`` without a seed does).
 """
@@ -31,7 +32,7 @@ from numpy.typing import NDArray
 
 from multiseek.actions import action_space
 from multiseek.config import ScenarioConfig
-from multiseek.infos import agent_infos
+from multiseek.infos import agent_infos, single_agent_info
 from multiseek.observations import seeker_observation_space, seeker_observations
 from multiseek.sim import Simulator
 from multiseek.world.dynamics import DISCRETE_VELOCITIES, N_DISCRETE_ACTIONS
@@ -118,8 +119,6 @@ class SeekerBatch:
         self._returns += rewards
         truncated = result.truncated.copy()
         infos = [self.info(i, first=False) for i in range(self.num_envs)]
-        for i in np.nonzero(truncated)[0]:
-            infos[i]["episode"] = self.sim.episode_metrics(int(i))
         return self.observations(), rewards, truncated, infos
 
     def observations(self) -> NDArray[np.float32]:
@@ -127,7 +126,9 @@ class SeekerBatch:
         return np.ascontiguousarray(seeker_observations(self.sim)[:, 0])
 
     def info(self, env: int, first: bool) -> dict[str, Any]:
-        return agent_infos(self.sim, env, self.seekers, [], first)[self.seekers[0]]
+        return single_agent_info(
+            agent_infos(self.sim, env, self.seekers, [], first)[self.seekers[0]]
+        )
 
     def generator_states(self, ids: Sequence[int]) -> list[dict[str, Any]]:
         """The world generators' states of ``ids`` (to undo a step's draws before a reset)."""
@@ -317,8 +318,8 @@ if _SB3VecEnv is not None:
                 info["TimeLimit.truncated"] = bool(truncated[i])  # episodes end by truncation
             for i in np.nonzero(truncated)[0].tolist():
                 info = infos[i]
-                info["episode"] = {
-                    **info["episode"],
+                info["episode"] = {  # SB3's Monitor convention, read by its ep_info_buffer
+                    **batch.sim.episode_metrics(i),
                     "r": float(batch._returns[i]),
                     "l": int(batch.sim.state.step[i]),
                     "t": round(now - batch._started[i], 6),

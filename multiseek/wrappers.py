@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
+from multiseek.infos import single_agent_info
 from multiseek.views import BeliefView
 from multiseek.world.dynamics import DISCRETE_VELOCITIES, HOLD_ACTION
 
@@ -72,7 +73,7 @@ class _SingleAgentEnv(gym.Env[NDArray[np.float32], Any]):
             reset = getattr(policy, "reset", None)
             if callable(reset):
                 reset(int(self.np_random.integers(0, 2**31)))
-        return self._obs[self.agent], infos[self.agent]
+        return self._obs[self.agent], single_agent_info(infos[self.agent])
 
     def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         actions = {a: p(self._obs[a], self.env.belief_view(a)) for a, p in self.policies.items()}
@@ -83,7 +84,7 @@ class _SingleAgentEnv(gym.Env[NDArray[np.float32], Any]):
             rewards[self.agent],
             terms[self.agent],
             truncs[self.agent],
-            infos[self.agent],
+            single_agent_info(infos[self.agent]),
         )
 
     def belief_view(self) -> BeliefView:

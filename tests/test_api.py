@@ -83,10 +83,10 @@ def test_agents_emptied_at_end_and_spaces_cached() -> None:
     assert env.observation_space("seeker_0") is env.observation_space("seeker_0")
     env.reset(seed=1)
     for _ in range(3):
-        _, _, _, trunc, infos = env.step({a: 12 for a in env.agents})
+        _, _, _, trunc, _ = env.step({a: 12 for a in env.agents})
     assert env.agents == []
     assert trunc == {"seeker_0": True}
-    assert set(infos["seeker_0"]["episode"]) >= {
+    assert set(env.episode_metrics()) >= {
         "tracking_error",
         "tracking_error_settled",
         "collision_rate",

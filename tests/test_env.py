@@ -35,8 +35,8 @@ def _assert_same(a, b) -> None:
             _assert_same(x, y)
     elif isinstance(a, np.ndarray):
         np.testing.assert_array_equal(a, b)
-    else:
-        assert a == b
+    else:  # a value not defined yet (an episode_* metric before the end) is NaN in both
+        assert a == b or (isinstance(a, float) and math.isnan(a) and math.isnan(b))
 
 
 @pytest.mark.parametrize(

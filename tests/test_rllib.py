@@ -53,7 +53,10 @@ def test_adapter_keeps_agent_order_and_empties_agents_at_the_end() -> None:
         assert truncs["__all__"] is last and terms["__all__"] is False
         assert all(env.get_observation_space(a).contains(o) for a, o in obs.items())
     assert env.agents == [], "agents must be empty once the episode ended"
-    assert "episode" in infos["seeker_0"]
+    assert (
+        infos["seeker_0"]["episode_tracking_error"]
+        == env.par_env.episode_metrics()["tracking_error"]
+    )
     with pytest.raises(ValueError, match="after the episode ended"):
         env.step(dict.fromkeys(order, 0))
     env.reset(seed=4)

@@ -45,7 +45,7 @@ def test_sb3_vec_env_equals_single_envs_across_auto_resets(mode: str) -> None:
             _same_info(infos[i], info)
             if trunc:
                 np.testing.assert_array_equal(infos[i]["terminal_observation"], o)
-                assert infos[i]["episode"]["tracking_error"] == info["episode"]["tracking_error"]
+                assert infos[i]["episode"]["tracking_error"] == info["episode_tracking_error"]
                 assert infos[i]["episode"]["l"] == 10
                 o, info = env.reset()
                 _same_info(venv.reset_infos[i], info)
@@ -105,7 +105,7 @@ def test_gymnasium_vector_env_equals_single_envs(mode: str) -> None:
                 if trunc and mode == "same_step":
                     np.testing.assert_array_equal(infos["final_obs"][i], o)
                     fin = infos["final_info"]
-                    assert fin["episode"]["tracking_error"][i] == info["episode"]["tracking_error"]
+                    assert fin["episode_tracking_error"][i] == info["episode_tracking_error"]
                     o, _ = env.reset()
                 elif trunc:
                     pending[i] = True

@@ -123,7 +123,7 @@ def policy_for(agent_id: AgentID, episode: Any = None, **kwargs: Any) -> str:
 
 class EpisodeMetricsCallback(RLlibCallback):
     """Logs, per ended episode, each side's return (mean over its agents), the env's own
-    ``infos[...]["episode"]`` metrics (SPEC 4), its env steps and its sampling seconds (summed
+    ``infos[...]["episode_*"]`` metrics (SPEC 4), its env steps and its sampling seconds (summed
     over the episode's chunks, as RLlib does for its own returns), as sums, so that
     per-iteration means are exact across env runners: ``multiseek/<name>`` summed and
     ``multiseek/episodes`` counted. (RLlib's own sampling timer is an exponential average
@@ -145,9 +145,11 @@ class EpisodeMetricsCallback(RLlibCallback):
         infos = episode.get_infos(-1)
         summary = next(
             (
-                info["episode"]
+                {k.removeprefix("episode_"): v for k, v in info.items() if k.startswith("episode_")}
                 for info in infos.values()
-                if isinstance(info, dict) and "episode" in info
+                if isinstance(info, dict)
+                and info.get("episode_tracking_error_settled") is not None
+                and not math.isnan(info["episode_tracking_error_settled"])
             ),
             None,
         )
