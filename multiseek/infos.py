@@ -14,6 +14,7 @@ import math
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from multiseek.metrics import METRIC_NAMES
 from multiseek.sim import Simulator
@@ -90,3 +91,36 @@ def agent_infos(
                 **episode,
             }
     return infos
+
+
+def batched_infos(
+    sim: Simulator,
+) -> tuple[dict[str, NDArray[np.float64]], dict[str, NDArray[np.float64]]]:
+    """The per-agent numbers of ``agent_infos`` for every environment at once, as float arrays:
+    the seekers' ``(B, S)`` (``measurement`` ``(B, S, T)``, radians, NaN after a reset) and the
+    targets' ``(B, T)``. ``filter_reset`` is 1.0 where the filter restarted on the last step;
+    the ``episode_*`` metrics are NaN except in environments at ``max_steps``."""
+    b, s = sim.seeker_reward.shape
+    t = sim.entropy.shape[1]
+    entropy, error = sim.entropy, sim.tracking_error  # (B, T)
+    reset = sim.belief.reset_flags.astype(np.float64)  # (B, T)
+    episode = np.full((len(EPISODE_KEYS), b), math.nan)
+    for env in np.nonzero(sim.state.step >= sim.config.max_steps)[0].tolist():
+        episode[:, env] = list(episode_fields(sim.episode_metrics(env)).values())
+    per_env = (b, s)
+    seekers: dict[str, NDArray[np.float64]] = {
+        "measurement": sim.measurements,
+        "entropy": np.broadcast_to((np.add.reduce(entropy, axis=1) / t)[:, None], per_env),
+        "collision_penalty": np.add.reduce(sim.collision, axis=-1),
+        "tracking_error": np.broadcast_to((np.add.reduce(error, axis=1) / t)[:, None], per_env),
+        "filter_reset": np.broadcast_to(reset.max(axis=1)[:, None], per_env),
+    }
+    targets: dict[str, NDArray] = {
+        "entropy": entropy,
+        "tracking_error": error,
+        "filter_reset": reset,
+    }
+    for key, values in zip(EPISODE_KEYS, episode, strict=True):
+        seekers[key] = np.broadcast_to(values[:, None], per_env)
+        targets[key] = np.broadcast_to(values[:, None], (b, t))
+    return seekers, targets
