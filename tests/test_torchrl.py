@@ -15,6 +15,7 @@ from multiseek.metrics import METRIC_NAMES
 
 pytest.importorskip("torchrl")
 
+from tensordict import TensorDict
 from torchrl.envs.libs.pettingzoo import PettingZooWrapper
 from torchrl.envs.utils import check_env_specs
 
@@ -76,3 +77,138 @@ def test_torchrl_pettingzoo_wrapper_drives_the_env(kwargs: dict[str, Any]) -> No
     ended = td["next", "seeker", "truncated"][:, 0, 0].numpy()
     assert ended.tolist() == ([False] * 5 + [True]) * 2
     assert np.all(np.isfinite(error[ended])) and np.all(np.isnan(error[~ended]))
+
+
+# ------------------------------------------------------------ the batched TorchRL env
+def _torch_env(num_envs: int, **kwargs: Any) -> Any:
+    from multiseek.integrations.torchrl import MultiSeekTorchEnv
+
+    return MultiSeekTorchEnv(num_envs, **{**SMALL, **kwargs})
+
+
+@pytest.mark.parametrize("kwargs", [*CASES, {"n_seekers": 1, "obs_mode": "rich"}])
+def test_batched_env_passes_check_env_specs(kwargs: dict[str, Any]) -> None:
+    env = _torch_env(3, seed=1, **kwargs)
+    s = kwargs["n_seekers"]
+    assert env.batch_size == (3,)
+    assert env.observation_spec["seeker", "observation"].shape[:2] == (3, s)
+    assert env.full_reward_spec["seeker", "reward"].shape == (3, s, 1)
+    assert env.full_done_spec["seeker", "done"].shape == (3, s, 1)
+    has_target = ("target", "action") in env.full_action_spec.keys(True)
+    assert has_target == kwargs.get("learned_target", False)
+    check_env_specs(env)
+
+
+def test_batched_env_on_the_torch_belief_passes_check_env_specs() -> None:
+    pytest.importorskip("torch")
+    check_env_specs(_torch_env(2, seed=0, backend="torch"))
+
+
+def _random_actions(env: Any, group: str, rng: np.random.Generator) -> Any:
+    import torch
+
+    spec = env.full_action_spec[group, "action"]
+    if spec.dtype == torch.int64:
+        return torch.as_tensor(rng.integers(0, 13, size=spec.shape))
+    return torch.as_tensor(rng.uniform(-1, 1, size=spec.shape), dtype=torch.float32)
+
+
+@pytest.mark.parametrize("kwargs", CASES)
+def test_batched_env_equals_the_pettingzoo_env_per_sub_env(kwargs: dict[str, Any]) -> None:
+    """Sub-env ``i`` seeded ``seed + i`` plays what ``parallel_env`` reset with ``seed + i``
+    plays, across the automatic resets of ``step_and_maybe_reset`` (steps 6 and 12)."""
+    k, seed, steps = 3, 10, 14
+    env = _torch_env(k, seed=seed, **kwargs)
+    singles = [multiseek.parallel_env(**SMALL, **kwargs) for _ in range(k)]
+    groups = {"seeker": singles[0].seekers, "target": singles[0].targets}
+    groups = {g: names for g, names in groups.items() if names}
+    td = env.reset()
+    expected = [single.reset(seed=seed + i)[0] for i, single in enumerate(singles)]
+    rng = np.random.default_rng(0)
+    for _ in range(steps):
+        for i, obs in enumerate(expected):
+            for g, names in groups.items():
+                for j, agent in enumerate(names):
+                    np.testing.assert_array_equal(td[g, "observation"][i, j].numpy(), obs[agent])
+        for g in groups:
+            td[g, "action"] = _random_actions(env, g, rng)
+        td, td_next = env.step_and_maybe_reset(td)
+        for i, single in enumerate(singles):
+            actions = {
+                agent: td[g, "action"][i, j].numpy()
+                for g, names in groups.items()
+                for j, agent in enumerate(names)
+            }
+            if kwargs["action_mode"] == "discrete":
+                actions = {a: int(v) if v.ndim == 0 else v for a, v in actions.items()}
+            obs, rewards, _, truncs, infos = single.step(actions)
+            for g, names in groups.items():
+                nxt = td["next", g]
+                for j, agent in enumerate(names):
+                    np.testing.assert_array_equal(nxt["observation"][i, j].numpy(), obs[agent])
+                    assert nxt["reward"][i, j, 0].item() == np.float32(rewards[agent])
+                    assert nxt["truncated"][i, j, 0].item() is truncs[agent]
+                    for key in ("entropy", "tracking_error", *EPISODE_KEYS):
+                        np.testing.assert_array_equal(
+                            nxt["info", key][i, j].numpy(), np.float32(infos[agent][key])
+                        )
+            assert td["next", "done"][i, 0].item() is all(truncs.values())
+            if not single.agents:
+                obs, _ = single.reset()
+            expected[i] = obs
+        td = td_next
+
+
+def test_batched_env_ends_at_max_steps_and_resets_only_the_masked_sub_envs() -> None:
+    import torch
+
+    env = _torch_env(3, seed=4)
+    td = env.rollout(100, break_when_any_done=True)
+    assert td.shape == (3, SMALL["max_steps"])  # stops at the end, max_steps later
+    done = td["next", "done"][..., 0]
+    assert not done[:, :-1].any() and done[:, -1].all()
+    assert not td["next", "terminated"].any()
+    assert td["next", "seeker", "truncated"][:, -1].all()
+    assert np.isfinite(td["next", "seeker", "info", "episode_tracking_error"][:, -1].numpy()).all()
+    assert env.simulator.state.step.tolist() == [SMALL["max_steps"]] * 3
+    before = env.simulator.state.targets.copy()
+    mask = torch.tensor([[False], [True], [False]])
+    out = env.reset(TensorDict({"_reset": mask}, batch_size=[3]))
+    assert env.simulator.state.step.tolist() == [SMALL["max_steps"], 0, SMALL["max_steps"]]
+    np.testing.assert_array_equal(env.simulator.state.targets[[0, 2]], before[[0, 2]])
+    assert not out["done"].any()
+    assert np.isnan(out["seeker", "info", "measurement"][1].numpy()).all()
+    assert np.isnan(out["seeker", "info", "episode_tracking_error"][1].numpy()).all()
+
+
+def test_batched_env_rejects_bad_input() -> None:
+    import torch
+
+    with pytest.raises(ValueError, match="num_envs"):
+        _torch_env(0)
+    env = _torch_env(2, seed=0)
+    td = env.reset()
+    td["seeker", "action"] = torch.tensor([[13], [0]])
+    with pytest.raises(ValueError, match="discrete actions"):
+        env.step(td)
+    cont = _torch_env(2, seed=0, action_mode="continuous")
+    td = cont.reset()
+    td["seeker", "action"] = torch.tensor([[[0.0, 2.0]], [[0.0, 0.0]]])
+    with pytest.raises(ValueError, match="continuous actions"):
+        cont.step(td)
+
+
+def test_batched_env_reproduces_from_its_seed() -> None:
+    import torch
+
+    def fly_north(td: Any) -> Any:
+        td["seeker", "action"] = torch.zeros((2, 1), dtype=torch.int64)
+        return td
+
+    a, b, c = _torch_env(2, seed=7), _torch_env(2), _torch_env(2, seed=8)
+    b.set_seed(7)
+    ra, rb, rc = (env.rollout(4, fly_north) for env in (a, b, c))
+    key = ("next", "seeker", "observation")
+    np.testing.assert_array_equal(ra[key].numpy(), rb[key].numpy())
+    # sub-env 1 of seed 7 is sub-env 0 of seed 8
+    np.testing.assert_array_equal(ra[key][1].numpy(), rc[key][0].numpy())
