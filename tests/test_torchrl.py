@@ -212,3 +212,45 @@ def test_batched_env_reproduces_from_its_seed() -> None:
     np.testing.assert_array_equal(ra[key].numpy(), rb[key].numpy())
     # sub-env 1 of seed 7 is sub-env 0 of seed 8
     np.testing.assert_array_equal(ra[key][1].numpy(), rc[key][0].numpy())
+
+
+def test_a_collector_with_a_shared_mlp_actor_samples_whole_episodes() -> None:
+    import torch
+    from tensordict.nn import TensorDictModule
+    from torchrl.collectors import Collector
+    from torchrl.modules import MultiAgentMLP, ProbabilisticActor
+
+    env = _torch_env(4, seed=3, n_seekers=2)
+    net = MultiAgentMLP(
+        n_agent_inputs=env.observation_spec["seeker", "observation"].shape[-1],
+        n_agent_outputs=13,
+        n_agents=2,
+        centralised=False,
+        share_params=True,
+        depth=1,
+        num_cells=16,
+    )
+    actor = ProbabilisticActor(
+        TensorDictModule(net, in_keys=[("seeker", "observation")], out_keys=[("seeker", "logits")]),
+        spec=env.full_action_spec,
+        in_keys={"logits": ("seeker", "logits")},
+        out_keys=[("seeker", "action")],
+        distribution_class=torch.distributions.Categorical,
+    )
+    frames = 4 * 2 * SMALL["max_steps"]
+    collector = Collector(
+        env,
+        actor,
+        frames_per_batch=frames,
+        total_frames=frames,
+        auto_register_policy_transforms=False,
+    )
+    batch = next(iter(collector))
+    collector.shutdown()
+    assert batch.shape == (4, 2 * SMALL["max_steps"])
+    done = batch["next", "done"][..., 0]
+    assert done.sum().item() == 8 and done[:, SMALL["max_steps"] - 1 :: SMALL["max_steps"]].all()
+    # the step after an end starts a new episode: no readings yet at its first observation
+    first = batch["seeker", "info", "measurement"][:, :: SMALL["max_steps"]]
+    assert torch.isnan(first).all()
+    assert torch.isfinite(batch["seeker", "info", "measurement"][:, 1]).all()
