@@ -8,6 +8,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import multiseek
+from multiseek.infos import EPISODE_KEYS
 
 configs = st.fixed_dictionaries(
     {
@@ -42,13 +43,22 @@ def _finite(x) -> bool:
     return bool(np.all(np.isfinite(np.asarray(x, dtype=np.float64))))
 
 
+def _defined(infos: dict, first: bool, ended: bool) -> dict:
+    """The infos without their values not defined yet, NaN by design (SPEC 5): the readings
+    at reset, the episode_* metrics before the end (time_to_localize may never be)."""
+    undefined = {"episode_time_to_localize"} | (set() if ended else set(EPISODE_KEYS))
+    if first:
+        undefined.add("measurement")
+    return {a: {k: v for k, v in i.items() if k not in undefined} for a, i in infos.items()}
+
+
 @given(config=configs, seed=st.integers(0, 2**16), data=st.data())
 def test_no_nan_and_observations_inside_spaces(config: dict, seed: int, data) -> None:
     env = multiseek.parallel_env(**config)
     obs, infos = env.reset(seed=seed)
     for a, o in obs.items():
         assert env.observation_space(a).contains(o), a
-    assert _finite(infos)
+    assert _finite(_defined(infos, first=True, ended=False))
     while env.agents:
         actions = {}
         for a in env.agents:
@@ -61,5 +71,6 @@ def test_no_nan_and_observations_inside_spaces(config: dict, seed: int, data) ->
         obs, rewards, _, _, infos = env.step(actions)
         for a, o in obs.items():
             assert env.observation_space(a).contains(o), (a, o)
-        assert _finite(rewards) and _finite(infos) and _finite(obs)
+        ended = not env.agents
+        assert _finite(rewards) and _finite(_defined(infos, False, ended)) and _finite(obs)
         assert all(np.isfinite(v) for v in rewards.values())
