@@ -15,13 +15,8 @@ in ``[0, 2 pi)`` (``z = wrap(beta - h + noise)``, ``beta = atan2(te - se, tn - s
   stacked into one update with ``R = sigma^2 I``. filterpy updates in Joseph form; the
   covariance is symmetrised after every step and the mean clipped to the area and the
   velocity prior.
-* Prior: before any reading the moments of the particle filter's uniform prior (mean at the
-  centre, ``area^2 / 12`` per axis, velocity variance ``v^2 / 3``). The first reading
-  initialises the filter from what the seeker knows: its bearing and the range prior that a
-  uniform target over the area implies along that bearing (density ``~ r`` on ``[0, L]``,
-  ``L`` the distance to the wall: mean ``2 L / 3``, variance ``L^2 / 18``), never the target.
-* Divergence (a non-finite mean or covariance, or one that is not positive definite): the
-  filter re-initialises from the reading at hand and reports it (``update`` returns True).
+* Prior, first reading and divergence: ``multiseek.belief.gaussian.GaussianBearingFilter``
+  (shared with the UKF).
 
 ``EKFBelief`` is the batched belief of the Simulator (``config.belief == "ekf"``): one
 ``BearingEKF`` per environment and target, with the shapes of ``ParticleBelief``; entropy is
@@ -33,7 +28,6 @@ on either belief. It draws no random numbers: a seed fixes it through the readin
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -41,256 +35,52 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multiseek.belief import grid
+from multiseek.belief.gaussian import GaussianBearingFilter, check_dt
 from multiseek.config import ScenarioConfig
 from multiseek.rng import Generators
-from multiseek.world.motion import TargetMotionModel, reflect_at_walls
-from multiseek.world.sensors import BearingSensor, Sensor
+from multiseek.world.motion import reflect_at_walls
+from multiseek.world.sensors import Sensor
 
 # the fixed standard-normal set behind EKFBelief.particles (not an episode's randomness)
 _SAMPLE_SEED = 20240917
-# smallest eigenvalue kept in a covariance, relative to the largest (and absolute floor)
-_EIG_FLOOR_REL = 1e-12
-_EIG_FLOOR_ABS = 1e-10
-# a covariance whose variance exceeds this (m^2 or (m/s)^2) has diverged
-_VAR_LIMIT = 1e12
 
 
-def config_with_overrides(config: ScenarioConfig | None, **overrides: Any) -> ScenarioConfig:
-    """``config`` (default ScenarioConfig()) with the keywords that are not None replaced."""
-    base = ScenarioConfig() if config is None else config
-    if not isinstance(base, ScenarioConfig):
-        raise ValueError(f"config must be a ScenarioConfig, got {type(base).__name__}")
-    changes = {k: v for k, v in overrides.items() if v is not None}
-    return base.replace(**changes) if changes else base
+class BearingEKF(GaussianBearingFilter):
+    """Constant-velocity EKF of one target from bearing readings (filterpy's
+    ``ExtendedKalmanFilter``); the interface of ``GaussianBearingFilter``."""
 
+    _x_shape = (4, 1)
 
-def check_measurements(
-    z: Any, seeker_poses: Any, *, allow_nan: bool = False
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Readings ``z (S,)`` (radians) and poses ``(S, 3)`` as float arrays, or a ValueError that
-    names the argument and the value."""
-    try:
-        zz = np.asarray(z, dtype=np.float64)
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"z must be an array of bearings in radians, got {z!r}") from err
-    try:
-        poses = np.asarray(seeker_poses, dtype=np.float64)
-    except (TypeError, ValueError) as err:
-        raise ValueError(
-            f"seeker_poses must be an (S, 3) array of [n, e, h], got {seeker_poses!r}"
-        ) from err
-    if zz.ndim == 0:
-        zz = zz.reshape(1)
-    if poses.ndim == 1 and poses.shape == (3,):
-        poses = poses.reshape(1, 3)
-    if zz.ndim != 1 or zz.shape[0] < 1:
-        raise ValueError(f"z must have shape (S,) with S >= 1, got shape {zz.shape}: {z!r}")
-    if poses.shape != (zz.shape[0], 3):
-        raise ValueError(
-            f"seeker_poses must have shape ({zz.shape[0]}, 3) to match z, got {poses.shape}"
-        )
-    if not allow_nan and not np.all(np.isfinite(zz)):
-        raise ValueError(f"z must be finite, got {zz.tolist()}")
-    if not np.all(np.isfinite(poses)):
-        raise ValueError(f"seeker_poses must be finite, got {poses.tolist()}")
-    return zz, poses
-
-
-def check_dt(dt: Any) -> float:
-    """``dt`` as a float, or a ValueError unless it is a finite non-negative number (s)."""
-    try:
-        value = float(dt)
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"dt must be a non-negative number of seconds, got {dt!r}") from err
-    if not math.isfinite(value) or value < 0:
-        raise ValueError(f"dt must be a non-negative finite number of seconds, got {dt!r}")
-    return value
-
-
-def distance_to_wall(pose: NDArray[np.floating], bearing: float, area: float) -> float:
-    """Distance (m) from ``pose[:2]`` along the absolute ``bearing`` (radians east of north) to
-    the edge of the ``[0, area]^2`` box."""
-    un, ue = math.cos(bearing), math.sin(bearing)
-    best = math.inf
-    for pos, u in ((float(pose[0]), un), (float(pose[1]), ue)):
-        if u > 1e-12:
-            best = min(best, (area - pos) / u)
-        elif u < -1e-12:
-            best = min(best, -pos / u)
-    return max(best, 1.0) if math.isfinite(best) else area
-
-
-def _condition(p: NDArray[np.float64]) -> NDArray[np.float64] | None:
-    """The symmetrised ``p``, its eigenvalues floored if it is not positive definite; None when
-    it is not finite or has blown up (divergence)."""
-    if not np.all(np.isfinite(p)):
-        return None
-    p = 0.5 * (p + p.T)
-    if np.max(np.diag(p)) > _VAR_LIMIT:
-        return None
-    try:
-        np.linalg.cholesky(p)
-        return p
-    except np.linalg.LinAlgError:
-        pass
-    vals, vecs = np.linalg.eigh(p)
-    if not np.all(np.isfinite(vals)):
-        return None
-    floor = max(_EIG_FLOOR_ABS, _EIG_FLOOR_REL * float(vals.max()))
-    p = (vecs * np.maximum(vals, floor)) @ vecs.T
-    return 0.5 * (p + p.T)
-
-
-class BearingEKF:
-    """Constant-velocity EKF of one target from bearing readings (filterpy underneath).
-
-    ``predict(dt)`` (seconds), ``update(z, seeker_poses)`` (``z (S,)`` relative bearings in
-    radians, poses ``(S, 3)`` ``[n, e, h]``), ``estimate`` ``(4,)`` ``[n, e, vn, ve]``, ``cov``
-    ``(4, 4)``, ``entropy()`` nats. Keyword parameters override the matching ``config`` fields
-    (``area_size`` m, ``bearing_sigma_deg``, ``position_noise`` m and ``velocity_noise`` m/s per
-    step, ``prior_velocity`` m/s).
-    """
-
-    def __init__(
-        self,
-        area_size: float | None = None,
-        bearing_sigma_deg: float | None = None,
-        position_noise: float | None = None,
-        velocity_noise: float | None = None,
-        prior_velocity: float | None = None,
-        entropy_bins: int | None = None,
-        config: ScenarioConfig | None = None,
-    ) -> None:
-        self.config = config_with_overrides(
-            config,
-            area_size=area_size,
-            bearing_sigma_deg=bearing_sigma_deg,
-            position_noise=position_noise,
-            velocity_noise=velocity_noise,
-            prior_velocity=prior_velocity,
-            entropy_bins=entropy_bins,
-        )
-        c = self.config
-        self.area = float(c.area_size)
-        #: the measurement model (bearing, residual, Jacobian) and the motion model (F, Q,
-        #: prior), shared with the particle filter and the bound
-        self.sensor = BearingSensor(c.bearing_sigma)
-        self.motion = TargetMotionModel.from_config(c)
-        self.sigma = self.sensor.sigma
-        self.vmax = float(c.prior_velocity)
+    def _make_filter(self) -> Any:
         # imported here: filterpy pulls in scipy.stats (~0.7 s), which `import multiseek` skips
         from filterpy.kalman import ExtendedKalmanFilter
 
-        self.kf = ExtendedKalmanFilter(dim_x=4, dim_z=1)
-        self.initialized = False
-        self.resets = 0
-        self._pending_reset = False
-        self.reset()
-
-    # ----------------------------------------------------------------- state
-    def reset(self) -> None:
-        """Back to the uninformed prior (no reading yet)."""
-        self.kf.x = self.motion.prior_mean().reshape(4, 1)
-        self.kf.P = self.motion.prior_covariance()
-        self.initialized = False
-        self._pending_reset = False
+        return ExtendedKalmanFilter(dim_x=4, dim_z=1)
 
     @property
-    def estimate(self) -> NDArray[np.float64]:
-        """Mean ``(4,)`` ``[n, e, vn, ve]`` (m, m/s)."""
-        return np.asarray(self.kf.x, dtype=np.float64).reshape(4).copy()
+    def kf(self) -> Any:
+        """The filterpy ``ExtendedKalmanFilter``."""
+        return self._filter
 
-    @property
-    def x(self) -> NDArray[np.float64]:
-        """Alias of ``estimate`` (filterpy's name)."""
-        return self.estimate
-
-    @property
-    def cov(self) -> NDArray[np.float64]:
-        """Covariance ``(4, 4)`` of ``[n, e, vn, ve]`` (m^2, m^2/s, m^2/s^2)."""
-        return np.array(self.kf.P, dtype=np.float64)
-
-    @property
-    def P(self) -> NDArray[np.float64]:
-        """Alias of ``cov`` (filterpy's name)."""
-        return self.cov
-
-    def entropy(self) -> float:
-        """Entropy (nats) of the Gaussian's position mass on the ``entropy_bins`` grid."""
-        c = self.config
-        mass = grid.gaussian_bin_mass(
-            self.estimate[:2], self.cov[:2, :2], c.area_size, c.entropy_bins
-        )
-        return float(grid.entropy_of_mass(mass))
-
-    def _set(self, x: NDArray[np.float64], p: NDArray[np.float64]) -> bool:
-        """Store a clipped mean and a conditioned covariance; False on divergence."""
-        cond = _condition(p)
-        if cond is None or not np.all(np.isfinite(x)):
-            return False
-        x = x.reshape(4).copy()
-        x[:2] = np.clip(x[:2], 0.0, self.area)
-        x[2:] = np.clip(x[2:], -self.vmax, self.vmax)
-        self.kf.x = x.reshape(4, 1)
-        self.kf.P = cond
-        return True
-
-    # --------------------------------------------------------------- predict
-    def predict(self, dt: float = 1.0) -> None:
-        """Propagate by ``dt`` seconds (constant velocity plus the per-step process noise).
-
-        Before the first reading the belief stays the uninformed prior."""
-        dt = check_dt(dt)
-        if not self.initialized:
-            return
+    def _propagate(self, dt: float) -> bool:
         self.kf.F = self.motion.transition(dt)
         self.kf.Q = self.motion.process_noise(dt)
-        with np.errstate(all="ignore"):
-            self.kf.predict()
-        if not self._set(np.asarray(self.kf.x), np.asarray(self.kf.P)):
-            self._diverged()
-
-    # ---------------------------------------------------------------- update
-    def update(self, z: Any, seeker_poses: Any) -> bool:
-        """Fuse readings ``z (S,)`` (relative bearings, radians) taken from ``seeker_poses (S, 3)``.
-
-        The first reading ever initialises the filter (bearing of seeker 0 plus the range prior)
-        and the others of the step are fused into it. Returns True when the filter had diverged
-        and was re-initialised from these readings."""
-        zz, poses = check_measurements(z, seeker_poses)
-        reset = False
-        rest_z, rest_poses = zz, poses
-        if not self.initialized or self._pending_reset:
-            reset = self._pending_reset
-            self._initialize_from(float(zz[0]), poses[0])
-            rest_z, rest_poses = zz[1:], poses[1:]
-        if rest_z.shape[0] and not self._fuse(rest_z, rest_poses):
-            self._diverged()
-            self._initialize_from(float(zz[0]), poses[0])
-            reset = True
-        if reset:
-            self.resets += 1
-        self._pending_reset = False
-        return reset
+        self.kf.predict()
+        return True
 
     def _fuse(self, z: NDArray[np.float64], poses: NDArray[np.float64]) -> bool:
-        """One stacked EKF update; False when it diverged."""
+        """One stacked EKF update (filterpy's Joseph form)."""
         s = z.shape[0]
-        r = np.eye(s) * self.sigma**2
-        with np.errstate(all="ignore"):
-            try:
-                self.kf.update(
-                    z.reshape(s, 1),
-                    lambda x: self.state_jacobian(np.asarray(x).reshape(4), poses),
-                    lambda x: self.sensor.relative_bearing(
-                        poses, np.asarray(x).reshape(1, 4)
-                    ).reshape(s, 1),
-                    R=r,
-                    residual=self.sensor.residual,
-                )
-            except (np.linalg.LinAlgError, ValueError):
-                return False
-        return self._set(np.asarray(self.kf.x), np.asarray(self.kf.P))
+        self.kf.update(
+            z.reshape(s, 1),
+            lambda x: self.state_jacobian(np.asarray(x).reshape(4), poses),
+            lambda x: self.sensor.relative_bearing(poses, np.asarray(x).reshape(1, 4)).reshape(
+                s, 1
+            ),
+            R=np.eye(s) * self.sigma**2,
+            residual=self.sensor.residual,
+        )
+        return True
 
     def state_jacobian(
         self, x: NDArray[np.floating], poses: NDArray[np.floating]
@@ -301,29 +91,6 @@ class BearingEKF:
         jac[:, :2] = self.sensor.jacobian(poses, x[None])
         return jac
 
-    def _initialize_from(self, z: float, pose: NDArray[np.float64]) -> None:
-        """Mean and covariance from one bearing and the range prior along it."""
-        bearing = float(pose[2]) + z
-        length = distance_to_wall(pose, bearing, self.area)
-        mean_r = 2.0 * length / 3.0
-        var_r = length * length / 18.0
-        var_cross = self.sigma**2 * (length * length / 2.0)
-        u = np.array([math.cos(bearing), math.sin(bearing)])
-        w = np.array([-u[1], u[0]])
-        pos_cov = var_r * np.outer(u, u) + var_cross * np.outer(w, w)
-        x = np.zeros(4)
-        x[:2] = np.asarray(pose[:2], dtype=np.float64) + mean_r * u
-        p = np.zeros((4, 4))
-        p[:2, :2] = pos_cov
-        p[2:, 2:] = self.motion.prior_covariance()[2:, 2:]
-        self._set(x, p)
-        self.initialized = True
-
-    def _diverged(self) -> None:
-        """Forget the diverged state; the next reading re-initialises the filter."""
-        self.reset()
-        self._pending_reset = True
-
 
 class EKFBelief:
     """``B`` environments x ``T`` targets of ``BearingEKF``, with the ``ParticleBelief`` shapes.
@@ -332,6 +99,9 @@ class EKFBelief:
     ``(B, T)`` (nats, Gaussian mass on the grid), collision mass ``(B, S, T)``, images
     ``(B, T, bins, bins)``, and ``particles (B, T, N, 4)`` float32 with equal ``weights``.
     """
+
+    #: the filter of one environment and target
+    filter_class: type[GaussianBearingFilter] = BearingEKF
 
     def __init__(self, config: ScenarioConfig, batch_size: int) -> None:
         if config.sensor != "bearing":
@@ -343,7 +113,9 @@ class EKFBelief:
         self.config = config
         self.batch_size = batch_size
         b, t, n = batch_size, config.n_targets, config.n_particles
-        self.filters = [[BearingEKF(config=config) for _ in range(t)] for _ in range(b)]
+        self.filters: list[list[GaussianBearingFilter]] = [
+            [self.filter_class(config=config) for _ in range(t)] for _ in range(b)
+        ]
         self.reset_flags = np.zeros((b, t), dtype=bool)
         self.weights = np.full((b, t, n), 1.0 / n)
         self.uniform_weights = True

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multiseek.belief import grid
-from multiseek.belief.ekf import check_dt, check_measurements, config_with_overrides
+from multiseek.belief.gaussian import check_dt, check_measurements, config_with_overrides
 from multiseek.belief.particle import ParticleBelief
 from multiseek.config import ScenarioConfig
 from multiseek.world.sensors import Sensor, make_sensor
