@@ -6,29 +6,23 @@ import argparse
 
 from multiseek import benchmark
 from multiseek.belief import kernels
-from multiseek.commands.common import (
-    NewParser,
-    episodes_flag,
-    json_flag,
-    positive_int,
-    print_table,
-    writable_path,
-    write_json,
-)
+from multiseek.commands import common
 from multiseek.config import BACKENDS, ScenarioConfig
 
 
-def add_parser(new_parser: NewParser) -> None:
+def add_parser(new_parser: common.NewParser) -> None:
     p = new_parser(
         "bench",
         help="measure steps per second of the env and the batched core",
         parents=[
-            episodes_flag(20, "episodes of the single env"),
-            json_flag("write the figures as JSON (SPEC 7)"),
+            common.episodes_flag(20, "episodes of the single env"),
+            common.json_flag("write the figures as JSON (SPEC 7)"),
         ],
     )
-    p.add_argument("--batch-size", type=positive_int, default=256)
-    p.add_argument("--repeats", type=positive_int, default=1, help="report medians of N runs")
+    p.add_argument("--batch-size", type=common.positive_int, default=256)
+    p.add_argument(
+        "--repeats", type=common.positive_int, default=1, help="report medians of N runs"
+    )
     p.add_argument("--peer", action="store_true", help="also time the pyfebol loop (if installed)")
     p.add_argument(
         "--backend",
@@ -48,7 +42,7 @@ def add_parser(new_parser: NewParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    out = writable_path(args.json, "--json")
+    out = common.writable_path(args.json, "--json")
     config = ScenarioConfig(backend=args.backend, device=args.device)  # ValueError if unusable
     if args.no_kernels:
         kernels.set_enabled(False)
@@ -59,10 +53,10 @@ def run(args: argparse.Namespace) -> int:
         repeats=args.repeats,
         peer=args.peer,
     )
-    print_table(
+    common.print_table(
         "multiseek bench",
         ["figure", "value"],
         [(k, v) for k, v in result.items()],
     )
-    write_json(out, result)
+    common.write_json(out, result)
     return 0

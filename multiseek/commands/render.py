@@ -4,16 +4,16 @@ from __future__ import annotations
 
 import argparse
 
-from multiseek.commands.common import NewParser, out_flag, seed_flag, writable_path
+from multiseek.commands import common
 
 
-def add_parser(new_parser: NewParser) -> None:
+def add_parser(new_parser: common.NewParser) -> None:
     from multiseek.config import TARGET_MOTIONS
 
     p = new_parser(
         "render",
         help="render an episode of a controller to a GIF or PNG",
-        parents=[seed_flag(0), out_flag("FILE.gif or FILE.png", required=True)],
+        parents=[common.seed_flag(0), common.out_flag("FILE.gif or FILE.png", required=True)],
     )
     p.add_argument("--controller", default="circle")
     p.add_argument("--target", default="patrol", choices=[*TARGET_MOTIONS, "evasive"])
@@ -26,8 +26,8 @@ def add_parser(new_parser: NewParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from baselines.render_episode import render_episode
 
-    out = writable_path(args.out, "--out")
-    log = writable_path(args.log, "--log")
+    out = common.writable_path(args.out, "--out")
+    log = common.writable_path(args.log, "--log")
     assert out is not None
     if out.suffix.lower() not in (".gif", ".png"):
         raise ValueError(f"--out must end in .gif or .png, got {args.out!r}")

@@ -4,28 +4,18 @@ from __future__ import annotations
 
 import argparse
 
-from multiseek.commands.common import (
-    NewParser,
-    figure_path,
-    json_flag,
-    out_flag,
-    plot_flag,
-    print_table,
-    seed_flag,
-    writable_path,
-    write_json,
-)
+from multiseek.commands import common
 
 
-def add_parser(new_parser: NewParser) -> None:
+def add_parser(new_parser: common.NewParser) -> None:
     p = new_parser(
         "track",
         help="replay a bearing log (CSV) through the particle filter, the EKF or the UKF",
         parents=[
-            seed_flag(None, "particle filter seed (default: the log's)"),
-            out_flag("write the per-step estimates", metavar="EST.csv"),
-            plot_flag("PNG of the track"),
-            json_flag("write the summary as JSON"),
+            common.seed_flag(None, "particle filter seed (default: the log's)"),
+            common.out_flag("write the per-step estimates", metavar="EST.csv"),
+            common.plot_flag("PNG of the track"),
+            common.json_flag("write the summary as JSON"),
         ],
     )
     p.add_argument("log", metavar="LOG.csv", help="time, seeker_n, seeker_e, heading_deg, ...")
@@ -38,9 +28,9 @@ def run(args: argparse.Namespace) -> int:
     from multiseek.config import ScenarioConfig
     from multiseek.tracklog import plot_track, read_log, replay, write_estimates
 
-    out = writable_path(args.out, "--out")
-    plot = figure_path(args.plot)
-    json_path = writable_path(args.json, "--json")
+    out = common.writable_path(args.out, "--out")
+    plot = common.figure_path(args.plot)
+    json_path = common.writable_path(args.json, "--json")
     log = read_log(args.log)
     config = log.config or ScenarioConfig()
     if args.area_size is not None:
@@ -49,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
     summary = est.summary()
     summary["seed"] = est.seed
     summary["readings"] = len(log)
-    print_table(f"multiseek track {args.log}", ["figure", "value"], list(summary.items()))
+    common.print_table(f"multiseek track {args.log}", ["figure", "value"], list(summary.items()))
     every = max(len(est.time) // 10, 1)
     std = est.std
     err = est.error
@@ -59,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
         row += [float(std[k, 0]), float(std[k, 1])]
         row.append(None if err is None else float(err[k]))
         rows.append(row)
-    print_table(
+    common.print_table(
         "estimates (m, m/s)",
         ["time", "n", "e", "vn", "ve", "std_n", "std_e", "error"],
         rows,
@@ -70,5 +60,5 @@ def run(args: argparse.Namespace) -> int:
     if plot is not None:
         plot_track(log, est, plot, area_size=config.area_size)
         print(f"wrote {plot}")
-    write_json(json_path, summary)
+    common.write_json(json_path, summary)
     return 0

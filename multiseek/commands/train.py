@@ -6,28 +6,20 @@ import argparse
 import shlex
 import sys
 
-from multiseek.commands.common import (
-    NewParser,
-    no_progress_flag,
-    out_flag,
-    positive_int,
-    print_table,
-    seed_flag,
-    writable_path,
-)
+from multiseek.commands import common
 
 
-def add_parser(new_parser: NewParser) -> None:
+def add_parser(new_parser: common.NewParser) -> None:
     p = new_parser(
         "train",
         help="train a DQN/DDPG/TD3 seeker on Stable-Baselines3",
         parents=[
-            seed_flag(0),
-            out_flag(
+            common.seed_flag(0),
+            common.out_flag(
                 "model zip (the best checkpoint); NAME.last.zip, NAME.history.json beside",
                 default="runs/model.zip",
             ),
-            no_progress_flag(),
+            common.no_progress_flag(),
         ],
     )
     p.add_argument("--algo", choices=("dqn", "ddpg", "td3"), required=True)
@@ -35,12 +27,14 @@ def add_parser(new_parser: NewParser) -> None:
         "--preset",
         choices=("paper", "tuned"),
         default="tuned",
-        help="paper: Table 1 of the paper; tuned: ours (see baselines/learned.py)",
+        help="paper: Table 1 of the paper; tuned: ours (see baselines/learned/presets.py)",
     )
-    p.add_argument("--timesteps", type=positive_int, default=100_000, help="env steps to train")
+    p.add_argument(
+        "--timesteps", type=common.positive_int, default=100_000, help="env steps to train"
+    )
     p.add_argument(
         "--n-envs",
-        type=positive_int,
+        type=common.positive_int,
         default=1,
         help="environments stepped together (multiseek.vector.SeekerVecEnv)",
     )
@@ -52,13 +46,13 @@ def add_parser(new_parser: NewParser) -> None:
     )
     p.add_argument(
         "--eval-episodes",
-        type=positive_int,
+        type=common.positive_int,
         default=20,
         help="episodes per evaluation, seeds 10000 + k",
     )
     p.add_argument(
         "--final-episodes",
-        type=positive_int,
+        type=common.positive_int,
         default=None,
         help="episodes of the final evaluation (default: --eval-episodes)",
     )
@@ -77,7 +71,7 @@ def add_parser(new_parser: NewParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    out = writable_path(args.out, "--out")
+    out = common.writable_path(args.out, "--out")
     assert out is not None
     from baselines import learned
 
@@ -106,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
         command="multiseek " + shlex.join(sys.argv[1:]) if sys.argv[1:2] == ["train"] else None,
     )
     f = result.final
-    print_table(
+    common.print_table(
         f"multiseek train --algo {args.algo} ({result.meta['timesteps']} steps, "
         f"{result.meta['wall_time_s']:.0f} s, {result.meta['steps_per_s']:.0f} steps/s): "
         f"{f['episodes']} episodes, seeds {result.meta['eval_seeds']}",

@@ -6,22 +6,10 @@ from __future__ import annotations
 
 import argparse
 
-from multiseek.commands.common import (
-    NewParser,
-    figure_path,
-    json_flag,
-    n_particles_flag,
-    no_progress_flag,
-    plot_flag,
-    positive_int,
-    print_table,
-    seed_flag,
-    writable_path,
-    write_json,
-)
+from multiseek.commands import common
 
 
-def add_parser(new_parser: NewParser) -> None:
+def add_parser(new_parser: common.NewParser) -> None:
     p = new_parser(
         "train-rllib",
         help="train seekers and learned targets together on Ray RLlib (needs the rllib extra)",
@@ -30,17 +18,17 @@ def add_parser(new_parser: NewParser) -> None:
         "row per iteration (each side's mean episode return, the seekers' settled tracking error "
         "and collision rate over the episodes that ended in it, sampling throughput).",
         parents=[
-            seed_flag(0),
-            n_particles_flag(),
-            json_flag("per-iteration figures as JSON (each iteration)"),
-            plot_flag("curves of the run (returns, error, throughput)", metavar="PNG"),
-            no_progress_flag(),
+            common.seed_flag(0),
+            common.n_particles_flag(),
+            common.json_flag("per-iteration figures as JSON (each iteration)"),
+            common.plot_flag("curves of the run (returns, error, throughput)", metavar="PNG"),
+            common.no_progress_flag(),
         ],
     )
     p.add_argument("--algo", choices=("ppo",), default="ppo")
-    p.add_argument("--iterations", type=positive_int, default=10)
-    p.add_argument("--seekers", type=positive_int, default=1, help="n_seekers")
-    p.add_argument("--targets", type=positive_int, default=1, help="n_targets (all learned)")
+    p.add_argument("--iterations", type=common.positive_int, default=10)
+    p.add_argument("--seekers", type=common.positive_int, default=1, help="n_seekers")
+    p.add_argument("--targets", type=common.positive_int, default=1, help="n_targets (all learned)")
     p.add_argument(
         "--address",
         default=None,
@@ -49,25 +37,25 @@ def add_parser(new_parser: NewParser) -> None:
     )
     p.add_argument(
         "--num-cpus",
-        type=positive_int,
+        type=common.positive_int,
         default=None,
         help="CPUs of the local Ray instance (ignored with --address)",
     )
     p.add_argument(
         "--env-runners",
-        type=positive_int,
+        type=common.positive_int,
         default=1,
         help="remote env-runner actors (one CPU each)",
     )
-    p.add_argument("--envs-per-runner", type=positive_int, default=1)
+    p.add_argument("--envs-per-runner", type=common.positive_int, default=1)
     p.add_argument(
         "--batch",
-        type=positive_int,
+        type=common.positive_int,
         default=2000,
         help="env steps sampled per iteration (train_batch_size_per_learner)",
     )
-    p.add_argument("--minibatch", type=positive_int, default=250)
-    p.add_argument("--epochs", type=positive_int, default=6, help="PPO epochs per batch")
+    p.add_argument("--minibatch", type=common.positive_int, default=250)
+    p.add_argument("--epochs", type=common.positive_int, default=6, help="PPO epochs per batch")
     p.add_argument("--lr", type=float, default=3e-4)
     p.add_argument("--gamma", type=float, default=0.98)
     p.add_argument("--gae-lambda", type=float, default=0.95)
@@ -78,7 +66,7 @@ def add_parser(new_parser: NewParser) -> None:
         help="factor on the rewards RLlib learns from (returns are shown in env units)",
     )
     p.add_argument("--hiddens", default="64,64", help="MLP sizes of both policies")
-    p.add_argument("--max-steps", type=positive_int, default=None, help="episode length")
+    p.add_argument("--max-steps", type=common.positive_int, default=None, help="episode length")
     p.add_argument("--obs-mode", choices=("paper", "rich"), default="rich")
     p.add_argument("--collision-weight", type=float, default=10.0)
     p.add_argument("--target-reward", choices=("entropy", "tracking_error"), default="entropy")
@@ -88,7 +76,7 @@ def add_parser(new_parser: NewParser) -> None:
         default=None,
         help="save the algorithm here (every --checkpoint-every iterations and last)",
     )
-    p.add_argument("--checkpoint-every", type=positive_int, default=10)
+    p.add_argument("--checkpoint-every", type=common.positive_int, default=10)
     p.add_argument(
         "--restore",
         metavar="DIR",
@@ -115,9 +103,9 @@ def _hiddens(text: str) -> tuple[int, ...]:
 
 
 def run(args: argparse.Namespace) -> int:
-    json_path = writable_path(args.json, "--json")
-    plot_path = figure_path(args.plot)
-    checkpoint = writable_path(args.checkpoint, "--checkpoint")
+    json_path = common.writable_path(args.json, "--json")
+    plot_path = common.figure_path(args.plot)
+    checkpoint = common.writable_path(args.checkpoint, "--checkpoint")
     hiddens = _hiddens(args.hiddens)
     try:
         from multiseek.integrations import rllib
@@ -137,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
     )
 
     def save(run: rllib.TrainingRun) -> None:
-        write_json(json_path, run.to_json())
+        common.write_json(json_path, run.to_json())
 
     run = rllib.train(
         env_config,
@@ -167,7 +155,7 @@ def run(args: argparse.Namespace) -> int:
         rllib.plot_curves(
             run.iterations, plot_path, title=f"train-rllib {args.algo}: seeker vs learned target"
         )
-    print_table(
+    common.print_table(
         f"multiseek train-rllib --algo {args.algo}: {len(run.iterations)} iterations, "
         f"{run.env_steps} env steps, {run.iterations[-1]['wall_s']:.0f} s",
         rllib.ITERATION_COLUMNS,

@@ -7,22 +7,10 @@ import argparse
 import shlex
 import sys
 
-from multiseek.commands.common import (
-    NewParser,
-    episodes_flag,
-    json_flag,
-    n_particles_flag,
-    no_progress_flag,
-    out_flag,
-    positive_int,
-    print_table,
-    seed_flag,
-    writable_path,
-    write_json,
-)
+from multiseek.commands import common
 
 
-def add_parser(new_parser: NewParser) -> None:
+def add_parser(new_parser: common.NewParser) -> None:
     p = new_parser(
         "train-target",
         help="train an evasive target against a seeker (and alternate best responses)",
@@ -30,17 +18,17 @@ def add_parser(new_parser: NewParser) -> None:
         "against a seeker; with --rounds K the seeker side responds (--respond) and the target "
         "is retrained, K times, with a table of the seeker's metrics per round.",
         parents=[
-            episodes_flag(
+            common.episodes_flag(
                 100, "evaluation episodes per (seeker, target) pair, seeds --eval-seed + k"
             ),
-            seed_flag(0, "training seed"),
-            n_particles_flag(),
-            out_flag(
+            common.seed_flag(0, "training seed"),
+            common.n_particles_flag(),
+            common.out_flag(
                 "the last round's target; NAME.round<k>.zip and NAME.rounds.json beside",
                 default="runs/evasive_target.zip",
             ),
-            json_flag("write the round table as JSON"),
-            no_progress_flag("no progress bars"),
+            common.json_flag("write the round table as JSON"),
+            common.no_progress_flag("no progress bars"),
         ],
     )
     p.add_argument(
@@ -61,7 +49,7 @@ def add_parser(new_parser: NewParser) -> None:
         help="alternations after the first target (0: train one target)",
     )
     p.add_argument(
-        "--timesteps", type=positive_int, default=50_000, help="target env steps per round"
+        "--timesteps", type=common.positive_int, default=50_000, help="target env steps per round"
     )
     p.add_argument(
         "--respond",
@@ -79,7 +67,7 @@ def add_parser(new_parser: NewParser) -> None:
     )
     p.add_argument(
         "--seeker-timesteps",
-        type=positive_int,
+        type=common.positive_int,
         default=None,
         help="seeker env steps per response (default: --timesteps)",
     )
@@ -87,7 +75,7 @@ def add_parser(new_parser: NewParser) -> None:
         "--reward",
         choices=("tracking_error", "entropy"),
         default="tracking_error",
-        help="the target's reward (see baselines/evasive.py for why tracking_error)",
+        help="the target's reward (see baselines/evasive/training.py for why tracking_error)",
     )
     p.add_argument(
         "--init",
@@ -106,8 +94,8 @@ def add_parser(new_parser: NewParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    out = writable_path(args.out, "--out")
-    json_path = writable_path(args.json, "--json")
+    out = common.writable_path(args.out, "--out")
+    json_path = common.writable_path(args.json, "--json")
     assert out is not None
     if args.rounds < 0:
         raise ValueError(f"--rounds must be >= 0, got {args.rounds}")
@@ -141,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
         max_collisions=args.max_collisions,
     )
     rows = evasive.round_rows(table)
-    print_table(
+    common.print_table(
         f"multiseek train-target --seeker {args.seeker}: the seeker of each round against "
         f"patrol and the targets of its round ({args.episodes} episodes, seeds "
         f"{args.eval_seed}..{args.eval_seed + args.episodes - 1})",
@@ -150,7 +138,7 @@ def run(args: argparse.Namespace) -> int:
     )
     for rnd in table:
         print(f"round {rnd.index}: target {rnd.target_path}; wall s {rnd.wall_s}")
-    write_json(
+    common.write_json(
         json_path, {"rounds": [dict(zip(evasive.ROUND_COLUMNS, r, strict=True)) for r in rows]}
     )
     return 0
