@@ -75,7 +75,7 @@ def add_parser(new_parser: common.NewParser) -> None:
         "--reward",
         choices=("tracking_error", "entropy"),
         default="tracking_error",
-        help="the target's reward (see baselines/evasive/training.py for why tracking_error)",
+        help="the target's reward (see baselines/evasive/__init__.py for why tracking_error)",
     )
     p.add_argument(
         "--init",
