@@ -4,23 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from filter_helpers import SIGMA, bearings, is_spd
 
 from multiseek.belief import BearingEKF, EKFBelief, ParticleFilter
 from multiseek.config import ScenarioConfig
-from multiseek.world.sensors import BearingSensor, wrap_2pi
-
-SIGMA = np.radians(5.0)
-
-
-def bearings(
-    rng: np.random.Generator, target: np.ndarray, poses: np.ndarray, sigma: float = SIGMA
-) -> np.ndarray:
-    """Noisy relative bearings ``(S,)`` of ``target [n, e]`` from ``poses (S, 3)``."""
-    beta = np.arctan2(target[1] - poses[:, 1], target[0] - poses[:, 0])
-    return wrap_2pi(beta - poses[:, 2] + sigma * rng.standard_normal(len(poses)))
-
+from multiseek.world.sensors import BearingSensor
 
 RIGHT_ANGLE_POSES = np.array([[60.0, 100.0, 0.0], [100.0, 60.0, np.pi / 2]])
 CENTRE = np.array([100.0, 100.0])
@@ -36,12 +24,6 @@ def localise(make_filter, seeds: range, steps: int = 10) -> np.ndarray:
             f.update(bearings(rng, CENTRE, RIGHT_ANGLE_POSES), RIGHT_ANGLE_POSES)
         errors.append(np.linalg.norm(f.estimate[:2] - CENTRE))
     return np.array(errors)
-
-
-def is_spd(p: np.ndarray) -> bool:
-    if not np.all(np.isfinite(p)) or not np.allclose(p, p.T, rtol=0, atol=1e-9 * np.abs(p).max()):
-        return False
-    return bool(np.all(np.linalg.eigvalsh(p) > 0))
 
 
 def test_ekf_localises_stationary_target_from_two_seekers_at_right_angles() -> None:
@@ -122,53 +104,6 @@ def test_bad_inputs_raise_value_error_naming_the_argument() -> None:
         pf.update([np.nan], pose)
     with pytest.raises(ValueError, match="n_particles"):
         ParticleFilter(n_particles=0)
-
-
-def test_divergence_reinitialises_from_the_next_reading_without_nan() -> None:
-    f = BearingEKF()
-    pose = np.array([[50.0, 50.0, 0.0]])
-    f.update([0.5], pose)
-    f.kf.P = np.full((4, 4), np.nan)  # as if the arithmetic had broken down
-    f.predict(1.0)
-    assert np.all(np.isfinite(f.estimate)) and is_spd(f.cov)
-    assert f.update([0.5], pose) is True
-    assert f.resets == 1
-    assert np.all(np.isfinite(f.estimate)) and is_spd(f.cov)
-    assert f.update([0.52], pose) is False
-
-
-@settings(max_examples=40, deadline=None)
-@given(
-    seed=st.integers(0, 2**31 - 1),
-    n_seekers=st.integers(1, 3),
-    steps=st.integers(1, 40),
-    dt=st.floats(0.0, 3.0),
-)
-def test_ekf_never_nan_and_covariance_stays_symmetric_positive_definite(
-    seed: int, n_seekers: int, steps: int, dt: float
-) -> None:
-    rng = np.random.default_rng(seed)
-    f = BearingEKF()
-    target = rng.uniform(0, 200, 2)
-    vel = rng.uniform(-2, 2, 2)
-    poses = np.column_stack(
-        [rng.uniform(0, 200, (n_seekers, 2)), rng.uniform(0, 2 * np.pi, n_seekers)]
-    )
-    for _ in range(steps):
-        target = np.clip(target + vel * dt, 0, 200)
-        # seekers wander anywhere, even on top of the target
-        poses[:, :2] = np.clip(poses[:, :2] + rng.normal(0, 8, (n_seekers, 2)), 0, 200)
-        poses[:, 2] = rng.uniform(0, 2 * np.pi, n_seekers)
-        if rng.random() < 0.1:
-            poses[0, :2] = target
-        f.predict(dt)
-        f.update(bearings(rng, target, poses, sigma=rng.choice([SIGMA, 0.5])), poses)
-        x, p = f.estimate, f.cov
-        assert np.all(np.isfinite(x))
-        assert np.all((x[:2] >= 0) & (x[:2] <= 200))
-        assert np.array_equal(p, p.T)
-        assert is_spd(p), p
-        assert np.isfinite(f.entropy())
 
 
 # ------------------------------------------------------------------ the batched belief

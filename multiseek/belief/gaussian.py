@@ -174,6 +174,11 @@ class GaussianBearingFilter(ABC):
     def _make_filter(self) -> Any:
         """The filterpy filter (``x`` and ``P`` attributes)."""
 
+    @property
+    def filterpy_filter(self) -> Any:
+        """The filterpy filter underneath (``x``, ``P``, ``Q``, ...)."""
+        return self._filter
+
     @abstractmethod
     def _propagate(self, dt: float) -> bool:
         """filterpy's predict over ``dt`` seconds; False when it failed."""

@@ -1,0 +1,65 @@
+"""What every Gaussian bearing filter (EKF, UKF) must do: recover from a divergence, never NaN."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from filter_helpers import SIGMA, bearings, is_spd
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from multiseek.belief import BearingEKF, BearingUKF
+from multiseek.belief.gaussian import GaussianBearingFilter
+
+FILTERS = [BearingEKF, BearingUKF]
+
+
+@pytest.mark.parametrize("filter_class", FILTERS)
+def test_divergence_reinitialises_from_the_next_reading_without_nan(
+    filter_class: type[GaussianBearingFilter],
+) -> None:
+    f = filter_class()
+    pose = np.array([[50.0, 50.0, 0.0]])
+    f.update([0.5], pose)
+    f.filterpy_filter.P = np.full((4, 4), np.nan)  # as if the arithmetic had broken down
+    f.predict(1.0)
+    assert np.all(np.isfinite(f.estimate)) and is_spd(f.cov)
+    assert f.update([0.5], pose) is True
+    assert f.resets == 1
+    assert np.all(np.isfinite(f.estimate)) and is_spd(f.cov)
+    assert f.update([0.52], pose) is False
+
+
+@pytest.mark.parametrize("filter_class", FILTERS)
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    n_seekers=st.integers(1, 3),
+    steps=st.integers(1, 40),
+    dt=st.floats(0.0, 3.0),
+)
+def test_never_nan_and_covariance_stays_symmetric_positive_definite(
+    filter_class: type[GaussianBearingFilter], seed: int, n_seekers: int, steps: int, dt: float
+) -> None:
+    rng = np.random.default_rng(seed)
+    f = filter_class()
+    target = rng.uniform(0, 200, 2)
+    vel = rng.uniform(-2, 2, 2)
+    poses = np.column_stack(
+        [rng.uniform(0, 200, (n_seekers, 2)), rng.uniform(0, 2 * np.pi, n_seekers)]
+    )
+    for _ in range(steps):
+        target = np.clip(target + vel * dt, 0, 200)
+        # seekers wander anywhere, even on top of the target
+        poses[:, :2] = np.clip(poses[:, :2] + rng.normal(0, 8, (n_seekers, 2)), 0, 200)
+        poses[:, 2] = rng.uniform(0, 2 * np.pi, n_seekers)
+        if rng.random() < 0.1:
+            poses[0, :2] = target
+        f.predict(dt)
+        f.update(bearings(rng, target, poses, sigma=rng.choice([SIGMA, 0.5])), poses)
+        x, p = f.estimate, f.cov
+        assert np.all(np.isfinite(x))
+        assert np.all((x[:2] >= 0) & (x[:2] <= 200))
+        assert np.array_equal(p, p.T)
+        assert is_spd(p), p
+        assert np.isfinite(f.entropy())
