@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -192,33 +192,42 @@ class EpisodeMetricsCallback(RLlibCallback):
             metrics_logger.log_value(f"{METRIC_PREFIX}/{key}", value, reduce="sum")
 
 
+@dataclass(frozen=True)
+class PPOSettings:
+    """PPO's hyperparameters and the sampling layout of a run: env runners (processes) and
+    envs per runner; ``train_batch_size`` and ``minibatch_size`` count env steps; ``hiddens``
+    the widths of the tanh MLPs of both policies."""
+
+    algo: str = "ppo"
+    num_env_runners: int = 1
+    num_envs_per_env_runner: int = 1
+    train_batch_size: int = 2000
+    minibatch_size: int = 250
+    num_epochs: int = 6
+    lr: float = 3e-4
+    gamma: float = 0.98
+    gae_lambda: float = 0.95
+    hiddens: tuple[int, ...] = (64, 64)
+    seed: int | None = 0
+
+
 def build_config(
-    env_config: Mapping[str, Any],
-    *,
-    algo: str = "ppo",
-    num_env_runners: int = 1,
-    num_envs_per_env_runner: int = 1,
-    train_batch_size: int = 2000,
-    minibatch_size: int = 250,
-    num_epochs: int = 6,
-    lr: float = 3e-4,
-    gamma: float = 0.98,
-    gae_lambda: float = 0.95,
-    hiddens: tuple[int, ...] = (64, 64),
-    seed: int | None = 0,
+    env_config: Mapping[str, Any], settings: PPOSettings | None = None, **overrides: Any
 ) -> AlgorithmConfig:
     """An RLlib config (new API stack) training a ``seeker`` and a ``target`` policy at once
     on ``MultiSeekRLlibEnv(env_config)``; ``train_batch_size`` counts env steps. The value
     loss is not clipped: RLlib's default ``vf_clip_param=10`` caps the squared error of
-    returns of order 100 (an entropy of ~3.5 nats a step) so that the critic never learns."""
-    if algo != "ppo":
-        raise ValueError(f"algo must be 'ppo', got {algo!r}")
+    returns of order 100 (an entropy of ~3.5 nats a step) so that the critic never learns.
+    ``overrides`` replace fields of ``settings`` (default ``PPOSettings()``)."""
+    ppo = replace(settings or PPOSettings(), **overrides)
+    if ppo.algo != "ppo":
+        raise ValueError(f"algo must be 'ppo', got {ppo.algo!r}")
     from ray.rllib.algorithms.ppo import PPOConfig
 
     probe = MultiSeekRLlibEnv(env_config)
     policies = {policy_for(a) for a in probe.possible_agents}
     probe.close()
-    model_config = {"fcnet_hiddens": list(hiddens), "fcnet_activation": "tanh"}
+    model_config = {"fcnet_hiddens": list(ppo.hiddens), "fcnet_activation": "tanh"}
     module_specs = {p: RLModuleSpec(model_config=model_config) for p in sorted(policies)}
     return (
         PPOConfig()
@@ -226,8 +235,8 @@ def build_config(
         .multi_agent(policies=policies, policy_mapping_fn=policy_for)
         .rl_module(rl_module_spec=MultiRLModuleSpec(rl_module_specs=module_specs))  # type: ignore[arg-type]
         .env_runners(
-            num_env_runners=num_env_runners,
-            num_envs_per_env_runner=num_envs_per_env_runner,
+            num_env_runners=ppo.num_env_runners,
+            num_envs_per_env_runner=ppo.num_envs_per_env_runner,
             rollout_fragment_length="auto",
             # on a busy machine a batch can take minutes; RLlib's default (60 s) then returns
             # an empty iteration instead of waiting
@@ -235,16 +244,16 @@ def build_config(
         )
         .learners(num_learners=0)
         .training(
-            train_batch_size_per_learner=train_batch_size,
-            minibatch_size=minibatch_size,
-            num_epochs=num_epochs,
-            lr=lr,
-            gamma=gamma,
-            lambda_=gae_lambda,
+            train_batch_size_per_learner=ppo.train_batch_size,
+            minibatch_size=ppo.minibatch_size,
+            num_epochs=ppo.num_epochs,
+            lr=ppo.lr,
+            gamma=ppo.gamma,
+            lambda_=ppo.gae_lambda,
             vf_clip_param=math.inf,
         )
         .callbacks(EpisodeMetricsCallback)
-        .debugging(seed=seed)
+        .debugging(seed=ppo.seed)
     )
 
 
@@ -441,19 +450,9 @@ def train(
     env_config: Mapping[str, Any],
     *,
     iterations: int,
-    algo: str = "ppo",
+    settings: PPOSettings | None = None,
     address: str | None = None,
     num_cpus: int | None = None,
-    num_env_runners: int = 1,
-    num_envs_per_env_runner: int = 1,
-    train_batch_size: int = 2000,
-    minibatch_size: int = 250,
-    num_epochs: int = 6,
-    lr: float = 3e-4,
-    gamma: float = 0.98,
-    gae_lambda: float = 0.95,
-    hiddens: tuple[int, ...] = (64, 64),
-    seed: int | None = 0,
     checkpoint: str | Path | None = None,
     checkpoint_every: int = 10,
     restore: str | Path | None = None,
@@ -462,14 +461,15 @@ def train(
     on_iteration: Callable[[TrainingRun], None] | None = None,
 ) -> TrainingRun:
     """Train the ``seeker`` and ``target`` policies of ``build_config`` for ``iterations``
-    iterations (fewer once ``max_minutes`` of wall time have passed after an iteration), on a
-    local Ray instance of ``num_cpus`` CPUs or on the running cluster at ``address``; Ray is
-    shut down at the end, also on an error. ``minibatch_size`` is capped at
-    ``train_batch_size``. Writes a line per iteration to stdout (tqdm, with a bar unless
-    ``progress`` is False) and calls ``on_iteration(run)`` after each. With ``checkpoint``
-    (a folder) saves the algorithm there every ``checkpoint_every`` iterations and at the end,
-    then the two policies for evaluation without Ray as ``<policy>_policy.pt``
-    (``export_policy``); ``restore`` continues from such a checkpoint."""
+    iterations (fewer once ``max_minutes`` of wall time have passed after an iteration), on
+    a local Ray instance of ``num_cpus`` CPUs or on the running cluster at ``address``; Ray
+    is shut down at the end, also on an error. ``settings`` (default ``PPOSettings()``): its
+    ``minibatch_size`` is capped at ``train_batch_size``. Writes a line per iteration to
+    stdout (tqdm, with a bar unless ``progress`` is False) and calls ``on_iteration(run)``
+    after each. With ``checkpoint`` (a folder) saves the algorithm there every
+    ``checkpoint_every`` iterations and at the end, then the two policies for evaluation
+    without Ray as ``<policy>_policy.pt`` (``export_policy``); ``restore`` continues from
+    such a checkpoint."""
     if restore is not None and not Path(restore).is_dir():
         raise ValueError(f"restore {str(restore)!r} is not a checkpoint folder")
     import ray
@@ -481,30 +481,19 @@ def train(
     else:
         ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False)
     try:
-        algo_config = build_config(
-            env_config,
-            algo=algo,
-            num_env_runners=num_env_runners,
-            num_envs_per_env_runner=num_envs_per_env_runner,
-            train_batch_size=train_batch_size,
-            minibatch_size=min(minibatch_size, train_batch_size),
-            num_epochs=num_epochs,
-            lr=lr,
-            gamma=gamma,
-            gae_lambda=gae_lambda,
-            hiddens=hiddens,
-            seed=seed,
-        )
+        ppo = settings or PPOSettings()
+        ppo = replace(ppo, minibatch_size=min(ppo.minibatch_size, ppo.train_batch_size))
+        algo_config = build_config(env_config, ppo)
         trainer = algo_config.build_algo()
         if restore is not None:
             trainer.restore_from_path(str(Path(restore).resolve()))
         run = TrainingRun(
             meta={
-                "algo": algo,
+                "algo": ppo.algo,
                 "env_config": dict(env_config),
-                "env_runners": num_env_runners,
-                "envs_per_runner": num_envs_per_env_runner,
-                "batch": train_batch_size,
+                "env_runners": ppo.num_env_runners,
+                "envs_per_runner": ppo.num_envs_per_env_runner,
+                "batch": ppo.train_batch_size,
                 "address": address,
                 "nodes": [
                     {"node_id": n["NodeID"], "node_ip": n["NodeManagerAddress"]}
