@@ -173,24 +173,6 @@ def test_ekf_env_is_deterministic_for_a_seed() -> None:
     assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
 
 
-def test_ekf_belief_passes_pettingzoo_parallel_api_test() -> None:
-    from pettingzoo.test import parallel_api_test
-
-    import multiseek
-
-    parallel_api_test(multiseek.parallel_env(belief="ekf"), num_cycles=60)
-    parallel_api_test(multiseek.parallel_env(belief="ekf", n_seekers=2, n_targets=2), num_cycles=30)
-
-
-def test_ekf_belief_passes_pettingzoo_aec_api_and_render_tests() -> None:
-    from pettingzoo.test import api_test, render_test
-
-    import multiseek
-
-    api_test(multiseek.env(belief="ekf"), num_cycles=30)
-    render_test(lambda render_mode=None: multiseek.env(render_mode=render_mode, belief="ekf"))
-
-
 def test_ekf_env_infos_match_the_particle_env_keys() -> None:
     import multiseek
 

@@ -63,3 +63,27 @@ def test_never_nan_and_covariance_stays_symmetric_positive_definite(
         assert np.array_equal(p, p.T)
         assert is_spd(p), p
         assert np.isfinite(f.entropy())
+
+
+@pytest.mark.parametrize("belief", ["ekf", "ukf"])
+def test_the_env_on_a_gaussian_belief_passes_pettingzoo_parallel_api_test(belief: str) -> None:
+    from pettingzoo.test import parallel_api_test
+
+    import multiseek
+
+    parallel_api_test(multiseek.parallel_env(belief=belief), num_cycles=60)
+    parallel_api_test(
+        multiseek.parallel_env(belief=belief, n_seekers=2, n_targets=2), num_cycles=30
+    )
+
+
+@pytest.mark.parametrize("belief", ["ekf", "ukf"])
+def test_the_env_on_a_gaussian_belief_passes_pettingzoo_aec_api_and_render_tests(
+    belief: str,
+) -> None:
+    from pettingzoo.test import api_test, render_test
+
+    import multiseek
+
+    api_test(multiseek.env(belief=belief), num_cycles=30)
+    render_test(lambda render_mode=None: multiseek.env(render_mode=render_mode, belief=belief))

@@ -182,24 +182,6 @@ def test_ukf_env_is_deterministic_for_a_seed_and_differs_from_the_ekf() -> None:
     assert not all(np.array_equal(x, y) for x, y in zip(a, ekf, strict=True))
 
 
-def test_ukf_belief_passes_pettingzoo_parallel_api_test() -> None:
-    from pettingzoo.test import parallel_api_test
-
-    import multiseek
-
-    parallel_api_test(multiseek.parallel_env(belief="ukf"), num_cycles=60)
-    parallel_api_test(multiseek.parallel_env(belief="ukf", n_seekers=2, n_targets=2), num_cycles=30)
-
-
-def test_ukf_belief_passes_pettingzoo_aec_api_and_render_tests() -> None:
-    from pettingzoo.test import api_test, render_test
-
-    import multiseek
-
-    api_test(multiseek.env(belief="ukf"), num_cycles=30)
-    render_test(lambda render_mode=None: multiseek.env(render_mode=render_mode, belief="ukf"))
-
-
 def test_ukf_env_runs_a_whole_episode_with_the_particle_env_info_keys() -> None:
     import multiseek
 
