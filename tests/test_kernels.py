@@ -3,6 +3,7 @@ the kernels on and off are equal in every state, weight, reading and score."""
 
 from __future__ import annotations
 
+import math
 import os
 import subprocess
 import sys
@@ -12,7 +13,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from multiseek.belief import kernels, particle
+from multiseek.belief import grid, kernels, particle
 from multiseek.config import ScenarioConfig
 from multiseek.sim import Simulator
 from multiseek.world.dynamics import discrete_velocity
@@ -142,17 +143,52 @@ def test_describe_and_switch(kernels_flag) -> None:
 
 
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
-def test_pairwise_sum_is_numpys_add_reduce(dtype) -> None:
-    """The kernels' sums follow numpy's pairwise order, so totals, means and entropies agree
-    to the bit (float32 input summed in float64, as ``dtype=np.float64`` reduces do)."""
-    compiled = kernels.get()["pairwise"]
+def test_sequential_sum_is_the_last_running_sum_left_to_right(dtype) -> None:
+    """``grid.sequential_sum`` (the reference's total, mean and entropy sums) is the last of
+    ``np.add.accumulate``'s running sums, i.e. ``((a0 + a1) + a2) + ...`` in float64, the
+    order of the kernels' loops, and not numpy's pairwise ``add.reduce`` where that differs."""
     rng = np.random.default_rng(0)
-    stack = np.empty(64)
-    for n in [*range(0, 300), 777, 2000, 2500, 4096, 8191, 8192, 8193, 20000]:
-        a = (rng.random(n) * rng.choice([1e-8, 1.0, 1e8])).astype(dtype)
-        expected = np.add.reduce(a, dtype=np.float64)
-        got = compiled(a, kernels.pairwise_program(n), stack)
-        assert got == expected, (n, got, expected)
+    differs = 0
+    for n in [1, 2, 7, 8, 9, 127, 128, 129, 300, 2000, 2500]:
+        a = (rng.random((3, n)) * rng.choice([1e-8, 1.0, 1e8])).astype(dtype)
+        got = grid.sequential_sum(a)
+        for row, value in zip(a, got, strict=True):
+            running = 0.0
+            for term in row.tolist():  # Python floats: float64 additions in order
+                running += term
+            assert value == running, (n, value, running)
+        differs += int(np.any(got != np.add.reduce(a, axis=-1, dtype=np.float64)))
+        np.testing.assert_array_equal(grid.sequential_sum(a, keepdims=True)[:, 0], got)
+    # float64 terms: the orders differ, so the test would see a pairwise sum (float32 terms
+    # of one scale sum exactly in float64 at these sizes, in any order)
+    assert differs > 0 or dtype is np.float32
+    assert grid.sequential_sum(np.empty((2, 0))).tolist() == [0.0, 0.0]
+
+
+def test_resample_kernel_sums_in_the_defined_order(kernels_flag) -> None:
+    """The resample kernel's mean and entropy of one resampled filter are the sequential sums of
+    the particles it wrote (in order) and of the cells' ``c log c`` (in cell order)."""
+    c = ScenarioConfig(n_particles=2000)
+    b = particle.ParticleBelief(c, 1)
+    rngs = [np.random.default_rng(3)]
+    b.initialize(rngs)
+    kernels_flag(True)
+    sensor = Simulator(c).sensor
+    b.advance(rngs, 1.0, np.array([[[0.5]]]), np.array([[[100.0, 100.0, 0.0]]]), sensor, 20.0)
+    mean, entropy = b.estimate()[0, 0], b.entropy()[0, 0]
+    state = b.state[:, 0, 0].astype(np.float64)  # (4, N), the particles the kernel wrote
+    for k in range(4):
+        running = 0.0
+        for term in state[k].tolist():
+            running += term
+        assert mean[k] == running / c.n_particles
+    cells = np.clip((b.state[:2, 0, 0] * np.float32(c.entropy_bins / c.area_size)), 0, None)
+    idx = np.minimum(cells.astype(np.int64), c.entropy_bins - 1)
+    counts = np.bincount(idx[0] * c.entropy_bins + idx[1], minlength=c.entropy_bins**2)
+    running = 0.0
+    for term in grid.count_log_count(c.n_particles)[counts].tolist():
+        running += term
+    assert entropy == running * (-1.0 / c.n_particles) + math.log(c.n_particles)
 
 
 def test_kernel_draws_are_numpys_draws() -> None:

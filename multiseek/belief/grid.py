@@ -66,6 +66,17 @@ def count_log_count(n: int) -> NDArray[np.float64]:
     return out
 
 
+def sequential_sum(a: NDArray[np.floating], keepdims: bool = False) -> NDArray[np.float64]:
+    """Float64 sums over the last axis of ``a (..., N)``, left to right (``((a0 + a1) + a2) +
+    ...``, float32 terms cast first): the last of ``np.add.accumulate``'s running sums, whose
+    order its definition fixes, unlike ``add.reduce``'s pairwise blocks. The compiled kernels
+    (``belief.kernels``) sum in the same order. ``(...)``, or ``(..., 1)`` with ``keepdims``."""
+    if a.shape[-1] == 0:
+        return np.zeros(a.shape[:-1] + ((1,) if keepdims else ()))
+    running = np.add.accumulate(a, axis=-1, dtype=np.float64)
+    return (running[..., -1:] if keepdims else running[..., -1]).copy()
+
+
 def entropy(
     positions: NDArray[np.floating],
     weights: NDArray[np.floating] | None,
@@ -88,8 +99,9 @@ def entropy(
 
 def entropy_of_counts(counts: NDArray[np.int64], n: int) -> NDArray[np.float64]:
     """Entropy (nats) of ``n`` equal-weight particles from their bin counts ``(rows, bins^2)``:
-    ``log n - sum c log c / n`` per row, ``c log c`` read from a table."""
-    clogc = np.add.reduce(np.take(count_log_count(n), counts), axis=1)
+    ``log n - sum c log c / n`` per row, ``c log c`` read from a table and summed in cell
+    order (``sequential_sum``)."""
+    clogc = sequential_sum(np.take(count_log_count(n), counts))
     clogc *= -1.0 / n
     clogc += math.log(n)
     return clogc

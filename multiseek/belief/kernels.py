@@ -16,10 +16,16 @@ numpy (``log``, ``cos``, ``sin``, ``exp``, and the sensor's ``arctan2``): its SI
 faster here than numba's scalar libm calls, and they set the bits.
 
 The numpy passes stay the reference: every kernel performs the IEEE operations of the pass it
-replaces, in the same order and precision (no fast-math, no fused multiply-add; numpy's
-pairwise summation reproduced by ``pairwise_program``), so an episode is the same with and
-without numba, bit for bit (``tests/test_kernels.py``). ``MULTISEEK_KERNELS=0`` or
-``set_enabled(False)`` runs the numpy passes.
+replaces, in the same order and precision (no fast-math, no fused multiply-add), so an episode
+is the same with and without numba, bit for bit (``tests/test_kernels.py``).
+``MULTISEEK_KERNELS=0`` or ``set_enabled(False)`` runs the numpy passes. Both sides use only
+orders that are defined publicly, never numpy's internals: every float64 sum (the weights'
+total, the cumulative weights, the mean, the entropy's ``sum c log c``) is sequential, left to
+right, in the reference by ``np.add.accumulate`` (whose running sums are defined one term at a
+time; the sum is the last) and here by the same loop. The draws go through numpy's documented
+C interface of each bit generator (``BitGenerator.ctypes``: ``next_uint64``, ``next_double``
+and ``state_address``), checked once per generator type against ``random_raw`` and
+``Generator.random`` (``bit_generator_calls``).
 
 Layout: particles component-major ``(4, B, T, N)`` float32 ``[n, e, vn, ve]`` (metres, m/s);
 each kernel works on the environments ``lo:hi`` of the whole arrays and releases the GIL, so
@@ -173,8 +179,7 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
     g["_next_word"] = _c_call(numba, "uint64")
     g["_next_double"] = _c_call(numba, "float64")
     # the kernels call these by their global names: make those names the compiled functions
-    for name in ("_block_sum", "_pairwise", "_store_word_halves"):
-        g[name] = jit(_PYTHON[name])
+    g["_store_word_halves"] = jit(_PYTHON["_store_word_halves"])
     names = (
         "predict",
         "draw_words",
@@ -185,7 +190,7 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
         "bearing_log_weights",
         "resample",
     )
-    return {"pairwise": g["_pairwise"], **{n: jit(_PYTHON[f"_{n}"]) for n in names}}
+    return {n: jit(_PYTHON[f"_{n}"]) for n in names}
 
 
 def _load() -> dict[str, Any] | None:
@@ -207,77 +212,6 @@ def _load() -> dict[str, Any] | None:
 # ----------------------------------------------------------------------------- kernels
 # Plain Python over arrays, compiled by numba in nopython mode. Every floating-point operation
 # below is the operation of the numpy pass it replaces, in the same order and precision.
-
-
-def pairwise_program(n: int) -> NDArray[np.int64]:
-    """The order of numpy's pairwise summation of ``n`` numbers as a postfix program for
-    ``_pairwise``: rows ``(lo, length)`` push the sum of a block of at most 128 numbers, rows
-    ``(-1, 0)`` replace the top two sums by their sum (runs over 128 split in halves rounded
-    down to a multiple of 8, as numpy's ``pairwise_sum`` recurses)."""
-    rows: list[tuple[int, int]] = []
-
-    def visit(lo: int, length: int) -> None:
-        if length <= 128:
-            rows.append((lo, length))
-            return
-        half = length // 2
-        half -= half % 8
-        visit(lo, half)
-        visit(lo + half, length - half)
-        rows.append((-1, 0))
-
-    visit(0, n)
-    return np.array(rows, dtype=np.int64).reshape(-1, 2)
-
-
-def _block_sum(a: NDArray[np.floating], lo: int, n: int) -> float:
-    """numpy's pairwise sum of ``a[lo:lo + n]`` in float64 (float32 input is cast first, as
-    ``np.add.reduce(..., dtype=np.float64)`` does) for ``n <= 128``: sequential under 8, else 8
-    accumulators combined as ``((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))``."""
-    if n < 8:
-        res = 0.0
-        for i in range(n):
-            res += np.float64(a[lo + i])
-        return res
-    r0, r1 = np.float64(a[lo]), np.float64(a[lo + 1])
-    r2, r3 = np.float64(a[lo + 2]), np.float64(a[lo + 3])
-    r4, r5 = np.float64(a[lo + 4]), np.float64(a[lo + 5])
-    r6, r7 = np.float64(a[lo + 6]), np.float64(a[lo + 7])
-    i = 8
-    whole = n - n % 8
-    while i < whole:
-        r0 += np.float64(a[lo + i])
-        r1 += np.float64(a[lo + i + 1])
-        r2 += np.float64(a[lo + i + 2])
-        r3 += np.float64(a[lo + i + 3])
-        r4 += np.float64(a[lo + i + 4])
-        r5 += np.float64(a[lo + i + 5])
-        r6 += np.float64(a[lo + i + 6])
-        r7 += np.float64(a[lo + i + 7])
-        i += 8
-    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        res += np.float64(a[lo + i])
-        i += 1
-    return res
-
-
-def _pairwise(
-    a: NDArray[np.float64], program: NDArray[np.int64], stack: NDArray[np.float64]
-) -> float:
-    """``np.add.reduce(a[:n], dtype=np.float64)`` bit for bit, for ``program =
-    pairwise_program(n)``;
-    ``stack``: scratch of at least 64 entries."""
-    top = 0
-    for r in range(program.shape[0]):
-        lo = program[r, 0]
-        if lo >= 0:
-            stack[top] = _block_sum(a, lo, program[r, 1])
-            top += 1
-        else:
-            top -= 1
-            stack[top - 1] = stack[top - 1] + stack[top]
-    return stack[0]
 
 
 def _draw_words(address: np.uint64, states: NDArray[np.uint64], out: NDArray[np.uint64]) -> None:
@@ -493,8 +427,6 @@ def _resample(
     bin_scale: np.float32,
     count_log_count: NDArray[np.float64],
     log_n: float,
-    sum_particles: NDArray[np.int64],
-    sum_cells: NDArray[np.int64],
     entropy: NDArray[np.float64],
     mean: NDArray[np.float64],
     mass: NDArray[np.float64],
@@ -508,15 +440,17 @@ def _resample(
     ``uniforms (hi - lo, T, N)``, one per stratum; systematic: ``(hi - lo, T, 1)``) from
     ``state`` into ``spare``. Then, of the resampled (equal-weight) particles: ``entropy (B, T)``
     of the ``bins x bins`` grid (bin from ``int(pos * bin_scale)`` clipped to ``[0, bins - 1]``,
-    ``log N - sum c log c / N`` with ``c log c`` from ``count_log_count``), ``mean (B, T, 4)``,
-    (sums in numpy's order: ``sum_particles``/``sum_cells`` are ``pairwise_program(N)`` and
-    ``pairwise_program(bins^2)``)
+    ``log N - sum c log c / N`` with ``c log c`` from ``count_log_count``), ``mean (B, T, 4)``
     and ``mass (B, S, T)`` within ``sqrt(radius_sq)`` of each seeker ``(B, S, 2)``. With
     ``states`` (one per environment, ``bit_generator_calls``) the uniforms of environment ``b``
     are drawn here, first, into ``uniforms[b - lo]`` (as ``Generator.random`` fills it);
     with an empty ``states`` they are given.
 
-    The same numbers as ``_update_chunk``'s total and division, ``resampling.cumulative``,
+    Every float64 sum (the weights' total, the cumulative weights, the ``c log c`` over the
+    cells in cell order, each mean component over the particles) is sequential, left to right
+    from the first term (the start ``-0.0`` is the exact identity of addition), as
+    ``np.add.accumulate`` defines its running sums: the same numbers as ``_update_chunk``'s
+    total and division, ``resampling.cumulative``,
     ``stratified_below``/``systematic_below``, ``indices_from_below``, ``np.take``,
     ``grid.entropy``, ``_uniform_mean`` and ``_mass_within``."""
     n = state.shape[3]
@@ -525,8 +459,6 @@ def _resample(
     cum = np.empty(n, dtype=np.float64)
     marks = np.empty(n + 1, dtype=np.int64)
     counts = np.empty(cells, dtype=np.int64)
-    scratch = np.empty(cells, dtype=np.float64)
-    stack = np.empty(64, dtype=np.float64)
     nf = np.float64(n)
     inv_n = -1.0 / n
     draw = states.shape[0] > 0
@@ -539,8 +471,10 @@ def _resample(
                     uniforms[row, j, i] = _next_double(next_double, state_address)
         for j in range(t_count):
             weights = likelihood[row, j]
-            total = _pairwise(weights, sum_particles, stack)
-            running = 0.0
+            total = -0.0
+            for i in range(n):
+                total += np.float64(weights[i])
+            running = -0.0
             for i in range(n):
                 running += np.float64(weights[i]) / total
                 cum[i] = running
@@ -564,6 +498,7 @@ def _resample(
                 marks[below] += 1
             marks[n] += 1  # below[-1] == N
             counts[:] = 0
+            sum_n = sum_e = sum_vn = sum_ve = -0.0
             src, dst = state[:, b, j], spare[:, b, j]  # (4, N) views
             taken = 0
             for k in range(n):
@@ -572,19 +507,28 @@ def _resample(
                 east = src[1, taken]
                 dst[0, k] = north
                 dst[1, k] = east
-                dst[2, k] = src[2, taken]
-                dst[3, k] = src[3, taken]
+                north_velocity = src[2, taken]
+                east_velocity = src[3, taken]
+                dst[2, k] = north_velocity
+                dst[3, k] = east_velocity
+                # the mean's sums, in particle order, as the resampled rows are written
+                sum_n += np.float64(north)
+                sum_e += np.float64(east)
+                sum_vn += np.float64(north_velocity)
+                sum_ve += np.float64(east_velocity)
                 cn = min(max(int(north * bin_scale), 0), bins - 1)
                 ce = min(max(int(east * bin_scale), 0), bins - 1)
                 counts[cn * bins + ce] += 1
+            clogc = -0.0
             for cell in range(cells):
-                scratch[cell] = count_log_count[counts[cell]]
-            clogc = _pairwise(scratch, sum_cells, stack)
+                clogc += count_log_count[counts[cell]]
             clogc *= inv_n
             clogc += log_n
             entropy[b, j] = clogc
-            for c in range(4):
-                mean[b, j, c] = _pairwise(spare[c, b, j], sum_particles, stack) / nf
+            mean[b, j, 0] = sum_n / nf
+            mean[b, j, 1] = sum_e / nf
+            mean[b, j, 2] = sum_vn / nf
+            mean[b, j, 3] = sum_ve / nf
             for s in range(seekers.shape[1]):
                 sn = seekers[b, s, 0]
                 se = seekers[b, s, 1]
@@ -601,8 +545,6 @@ def _resample(
 _PYTHON: dict[str, Any] = {
     f.__name__: f
     for f in (
-        _block_sum,
-        _pairwise,
         _store_word_halves,
         _predict,
         _draw_words,

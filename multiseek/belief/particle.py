@@ -18,7 +18,10 @@ does not depend on ``B``, on the chunking or on the threads. ``advance`` fuses p
 resample and the summaries (entropy, estimate, collision mass) in one pass per chunk; it gives
 exactly what the separate calls give. With numba installed the chunks run through the compiled
 kernels of ``belief.kernels`` (the same numbers, bit for bit; the numpy passes here are the
-reference and the fallback).
+reference and the fallback). The float64 sums that the kernels mirror (the weights' total, the
+equal-weight mean, the entropy's ``sum c log c``) are ``grid.sequential_sum``: left to right,
+an order that ``np.add.accumulate`` defines and a loop repeats, not numpy's pairwise
+``add.reduce`` (whose blocking is an implementation detail).
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multiseek.belief import grid, kernels
+from multiseek.belief.grid import sequential_sum
 from multiseek.belief.resampling import (
     CUMULATIVE_COUNTS,
     RESAMPLERS,
@@ -132,10 +136,6 @@ class ParticleBelief:
             **self.motion.kernel_constants(),
             "bin_scale": DTYPE(config.entropy_bins / config.area_size),
         }
-        self._sum_programs = (
-            kernels.pairwise_program(n),
-            kernels.pairwise_program(config.entropy_bins**2),
-        )
         self._cached: dict[str, NDArray] = {}
         per_env = max(t * n, 1)
         # chunks of at least CHUNK_PARTICLES particles, and no more chunks than threads: each
@@ -287,7 +287,7 @@ class ParticleBelief:
         # compute): a particle e^87 less likely than the best keeps e^-87 (total < 1e-34)
         np.maximum(ll, LOG_FLOOR[ll.dtype.type], out=ll)  # type: ignore[call-overload]
         w = np.exp(ll, out=ll)
-        total = np.add.reduce(w, axis=-1, dtype=np.float64, keepdims=True)
+        total = sequential_sum(w, keepdims=True)
         np.divide(w, total, out=self._weights[lo:hi])
 
     def _log_weights_chunk(
@@ -591,8 +591,6 @@ class ParticleBelief:
             self._constants32["bin_scale"],
             grid.count_log_count(n),
             math.log(n),
-            self._sum_programs[0],
-            self._sum_programs[1],
             out["entropy"],
             out["mean"],
             out["mass"],
@@ -686,6 +684,7 @@ def _summaries_of(
 
 
 def _uniform_mean(state: NDArray[np.float32]) -> NDArray[np.float64]:
-    """Mean over the particles of component-major ``state (4, B, T, N)``: ``(4, B, T)``."""
-    total = np.add.reduce(state, axis=-1, dtype=np.float64)
+    """Mean over the particles of component-major ``state (4, B, T, N)``: ``(4, B, T)``
+    (float64 sums in particle order, ``sequential_sum``)."""
+    total = sequential_sum(state)
     return np.true_divide(total, state.shape[-1], out=total)
