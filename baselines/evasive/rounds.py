@@ -21,7 +21,7 @@ from baselines.evasive.target import (
     save_target,
     target_scenario,
 )
-from baselines.evasive.training import _sb3_overrides, train_target
+from baselines.evasive.training import sb3_overrides_for, train_target
 from multiseek.config import ScenarioConfig
 from multiseek.wrappers import Policy
 
@@ -109,7 +109,7 @@ def alternate(
             "reward": reward,
             "sb3": {
                 **learned.preset(algo, "tuned").kwargs,
-                **_sb3_overrides(learned.preset(algo, "tuned"), steps, sb3_overrides),
+                **sb3_overrides_for(learned.preset(algo, "tuned"), steps, sb3_overrides),
             },
             "config": target_scenario(who.config, algo).to_dict(),
             "eval_seeds": f"{eval_seed}..{eval_seed + episodes - 1}",

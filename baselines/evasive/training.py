@@ -14,7 +14,7 @@ from multiseek.wrappers import TargetEnv
 TARGET_SB3: dict[str, Any] = {"policy_kwargs": {"net_arch": [128, 128]}}
 
 
-def _sb3_overrides(p: learned.Preset, timesteps: int, extra: dict[str, Any] | None) -> dict:
+def sb3_overrides_for(p: learned.Preset, timesteps: int, extra: dict[str, Any] | None) -> dict:
     """The preset's warm-up shortened for short runs (at most a fifth of the run)."""
     out = dict(TARGET_SB3) if p.algo != "dqn" else {}
     starts = int(p.kwargs.get("learning_starts", 0))
@@ -47,7 +47,7 @@ def train_target(
     p = learned.preset(algo, "tuned")
     if model is None:
         model = learned.build_model(
-            p, env, timesteps, seed=seed, **_sb3_overrides(p, timesteps, sb3_overrides)
+            p, env, timesteps, seed=seed, **sb3_overrides_for(p, timesteps, sb3_overrides)
         )
         reset = True
     else:
