@@ -60,8 +60,9 @@ class SeekerBatch:
         self.action_space = action_space(config.action_mode)
         self.seekers = config.seeker_names
         self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
-        self._returns = np.zeros(self.num_envs)
-        self._started = np.full(self.num_envs, time.perf_counter())
+        #: each sub-env's return so far and the perf_counter time its episode started (s)
+        self.episode_returns = np.zeros(self.num_envs)
+        self.episode_started = np.full(self.num_envs, time.perf_counter())
 
     # ------------------------------------------------------------------ reset
     def reset(
@@ -84,8 +85,8 @@ class SeekerBatch:
             k: options[k] for k in ("seekers", "targets") if options and k in options
         }
         self.sim.reset(rngs, fixed, env_ids=ids)
-        self._returns[ids] = 0.0
-        self._started[ids] = time.perf_counter()
+        self.episode_returns[ids] = 0.0
+        self.episode_started[ids] = time.perf_counter()
         return [self.info(i, first=True) for i in ids]
 
     # ------------------------------------------------------------------- step
@@ -116,7 +117,7 @@ class SeekerBatch:
     ) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], list[dict[str, Any]]]:
         result = self.sim.step(self.velocities(actions))
         rewards = result.seeker_rewards[:, 0].copy()
-        self._returns += rewards
+        self.episode_returns += rewards
         truncated = result.truncated.copy()
         infos = [self.info(i, first=False) for i in range(self.num_envs)]
         return self.observations(), rewards, truncated, infos
@@ -320,9 +321,9 @@ if _SB3VecEnv is not None:
                 info = infos[i]
                 info["episode"] = {  # SB3's Monitor convention, read by its ep_info_buffer
                     **batch.sim.episode_metrics(i),
-                    "r": float(batch._returns[i]),
+                    "r": float(batch.episode_returns[i]),
                     "l": int(batch.sim.state.step[i]),
-                    "t": round(now - batch._started[i], 6),
+                    "t": round(now - batch.episode_started[i], 6),
                 }
                 info["terminal_observation"] = obs[i].copy()
             ended = np.nonzero(truncated)[0].tolist()
