@@ -19,6 +19,8 @@ ACTION_MODES = ("discrete", "continuous")
 OBS_MODES = ("paper", "rich", "grid")
 BELIEFS = ("particle", "ekf", "ukf")
 MOTION_MODELS = ("cv", "manoeuvre")
+#: the particle filter: regularised (the default, docs/belief.md) or the paper's bootstrap filter
+PARTICLE_FILTERS = ("regularised", "bootstrap")
 TARGET_REWARDS = ("entropy", "tracking_error")
 BACKENDS = ("numpy", "torch")
 #: resamplers of the torch backend (residual runs only on numpy)
@@ -58,6 +60,18 @@ class ScenarioConfig:
     manoeuvre_velocity_noise: float = 0.5
     resampler: str = "stratified"
     resample_ess: float = 1.0
+    #: "regularised": Musso's kernel jitter after resampling, an outlier floor in the bearing
+    #: likelihood and re-initialisation only after ``reset_after`` inconsistent steps;
+    #: "bootstrap": the paper's filter (no jitter, no floor, re-drawn at the first impossible
+    #: reading). docs/belief.md has the study behind the default.
+    particle_filter: str = "regularised"
+    #: the jitter's bandwidth as a fraction of Musso's optimal one for N particles in 4 dims
+    regularisation_bandwidth: float = 0.3
+    #: weight of the uniform outlier component mixed into each bearing reading's density
+    outlier_probability: float = 0.01
+    #: consecutive steps whose readings the whole belief finds inconsistent before it is
+    #: re-drawn from the prior
+    reset_after: int = 3
     entropy_bins: int = 50
     # reward (SPEC 4)
     safe_distance: float = 15.0
@@ -98,6 +112,7 @@ class ScenarioConfig:
             "settle_steps",
             "localize_threshold",
             "render_history",
+            "regularisation_bandwidth",
         )
         integers = (
             "max_steps",
@@ -107,6 +122,7 @@ class ScenarioConfig:
             "entropy_bins",
             "settle_steps",
             "render_history",
+            "reset_after",
         )
         for name in integers:
             value = getattr(self, name)
@@ -126,6 +142,7 @@ class ScenarioConfig:
             ("fov_alpha", 0.0, 1.0),
             ("manoeuvre_fraction", 0.0, 1.0),
             ("resample_ess", 0.0, 1.0),
+            ("outlier_probability", 0.0, 0.5),
         ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -151,6 +168,7 @@ class ScenarioConfig:
             ("obs_mode", OBS_MODES),
             ("belief", BELIEFS),
             ("motion_model", MOTION_MODELS),
+            ("particle_filter", PARTICLE_FILTERS),
             ("target_reward", TARGET_REWARDS),
             ("backend", BACKENDS),
         ):
@@ -165,6 +183,10 @@ class ScenarioConfig:
         if not isinstance(self.learned_target, bool):
             raise ValueError(
                 f"ScenarioConfig.learned_target must be a bool, got {self.learned_target!r}"
+            )
+        if self.reset_after < 1:
+            raise ValueError(
+                f"ScenarioConfig.reset_after must be at least 1, got {self.reset_after!r}"
             )
         self._check_backend()
         check_belief_memory(self, 1)

@@ -173,7 +173,7 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
     g["_next_word"] = _c_call(numba, "uint64")
     g["_next_double"] = _c_call(numba, "float64")
     # the kernels call these by their global names: make those names the compiled functions
-    for name in ("_block_sum", "_pairwise", "_store_word_halves"):
+    for name in ("_block_sum", "_pairwise", "_store_word_halves", "_jitter_factor", "_moments"):
         g[name] = jit(_PYTHON[name])
     names = (
         "predict",
@@ -184,6 +184,7 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
         "relative_log_weights",
         "bearing_log_weights",
         "resample",
+        "regularised_predict",
     )
     return {"pairwise": g["_pairwise"], **{n: jit(_PYTHON[f"_{n}"]) for n in names}}
 
@@ -416,6 +417,190 @@ def _predict(
                     east[row, s, j, i] = state[1, b, j, i] - se
 
 
+#: the particles a filter's jitter covariance is estimated from: every ``stride``-th slot,
+#: ``stride = max(1, N // MOMENT_SAMPLES)`` (a systematic subsample of the resampled set)
+MOMENT_SAMPLES = 256
+#: smallest pivot (m^2 or (m/s)^2) of the jitter's Cholesky factor (a collapsed belief)
+MIN_PIVOT = 1e-12
+
+
+def _jitter_factor(
+    c: NDArray[np.float64] | Any,
+    h2: float,
+    dt: float,
+    q_position: float,
+    q_velocity: float | NDArray[np.float64],
+) -> tuple[Any, ...]:
+    """The lower Cholesky factor ``L`` (its 10 entries row by row: ``l00, l10, l11, l20, l21,
+    l22, l30, l31, l32, l33``) of ``F h2 C F^T + Q`` for the particle covariance ``C`` given
+    as its 10 upper entries ``c = (nn, ne, n vn, n ve, ee, e vn, e ve, vn vn, vn ve, ve ve)``
+    (float64 numbers or arrays of one shape), the constant-velocity ``F`` over ``dt`` and
+    ``Q = diag(q_position, q_position, q_velocity, q_velocity)``: the covariance of the
+    jitter ``N(0, h2 C)`` added before one predict step plus the step's own noise. Plain
+    arithmetic, so the same function gives the numpy reference (arrays) and the kernel
+    (scalars) bit for bit; pivots are floored at ``MIN_PIVOT``."""
+    nn, ne, nvn, nve, ee = c[0], c[1], c[2], c[3], c[4]
+    evn, eve, vv_n, vv_ne, vv_e = c[5], c[6], c[7], c[8], c[9]
+    # F C F^T with F = [[I, dt I], [0, I]]: position block P + dt (X + X^T) + dt^2 V, cross
+    # block X + dt V, velocity block V
+    a00 = (nn + dt * (nvn + nvn)) + (dt * dt) * vv_n
+    a10 = (ne + dt * (nve + evn)) + (dt * dt) * vv_ne
+    a11 = (ee + dt * (eve + eve)) + (dt * dt) * vv_e
+    a20 = nvn + dt * vv_n
+    a21 = evn + dt * vv_ne
+    a30 = nve + dt * vv_ne
+    a31 = eve + dt * vv_e
+    a00 = h2 * a00 + q_position
+    a10 = h2 * a10
+    a11 = h2 * a11 + q_position
+    a20 = h2 * a20
+    a21 = h2 * a21
+    a22 = h2 * vv_n + q_velocity
+    a30 = h2 * a30
+    a31 = h2 * a31
+    a32 = h2 * vv_ne
+    a33 = h2 * vv_e + q_velocity
+    l00 = np.sqrt(np.maximum(a00, MIN_PIVOT))
+    l10 = a10 / l00
+    l20 = a20 / l00
+    l30 = a30 / l00
+    l11 = np.sqrt(np.maximum(a11 - l10 * l10, MIN_PIVOT))
+    l21 = (a21 - l20 * l10) / l11
+    l31 = (a31 - l30 * l10) / l11
+    l22 = np.sqrt(np.maximum((a22 - l20 * l20) - l21 * l21, MIN_PIVOT))
+    l32 = ((a32 - l30 * l20) - l31 * l21) / l22
+    l33 = np.sqrt(np.maximum(((a33 - l30 * l30) - l31 * l31) - l32 * l32, MIN_PIVOT))
+    return (l00, l10, l11, l20, l21, l22, l30, l31, l32, l33)
+
+
+def _regularised_predict(
+    state: NDArray[np.float32],
+    weights: NDArray[np.float64],
+    log_radius: NDArray[np.float32],
+    cosine: NDArray[np.float32],
+    sine: NDArray[np.float32],
+    lo: int,
+    hi: int,
+    dt: np.float32,
+    h2: float,
+    q_position: float,
+    q_velocity: NDArray[np.float64],
+    slot_class: NDArray[np.int64],
+    vmax: np.float32,
+    area: np.float32,
+    seekers: NDArray[np.float64],
+    north: NDArray[np.float32],
+    east: NDArray[np.float32],
+) -> None:
+    """``ParticleBelief._regularised_predict_numpy`` for environments ``lo:hi``: per filter
+    the (weighted, when ``weights (B, T, N)`` is not empty) mean and covariance of every
+    ``stride``-th particle in float64 (sequential sums), the jitter factor ``_jitter_factor``
+    of each velocity-noise class ``q_velocity (C,)`` ((m/s)^2; ``slot_class (N,)`` gives each
+    slot's class), cast to float32; then ``pos += vel dt + (L e)_pos``, ``vel += (L e)_vel``
+    with the standard normals ``e`` of ``_predict`` (the same draws), velocities clipped,
+    positions reflected; then the offsets from the seekers as ``_predict`` writes them."""
+    twice = np.float32(2.0) * area
+    zero = np.float32(0.0)
+    minus_two = np.float32(-2.0)
+    t_count = state.shape[2]
+    n = state.shape[3]
+    n_classes = q_velocity.shape[0]
+    stride = max(1, n // MOMENT_SAMPLES)
+    weighted = weights.shape[0] > 0
+    factors = np.empty((n_classes, 10), dtype=np.float32)
+    moments = np.empty(10)
+    for b in range(lo, hi):
+        row = b - lo
+        for j in range(t_count):
+            _moments(state, weights, b, j, stride, weighted, moments)
+            for k in range(n_classes):
+                entries = _jitter_factor(moments, h2, np.float64(dt), q_position, q_velocity[k])
+                for e in range(10):
+                    factors[k, e] = np.float32(entries[e])
+            north_base = j * n
+            east_base = (t_count + j) * n
+            for i in range(n):
+                fn = north_base + i
+                fe = east_base + i
+                rn = np.sqrt(minus_two * log_radius[row, fn])
+                re = np.sqrt(minus_two * log_radius[row, fe])
+                e0 = cosine[row, fn] * rn
+                e1 = cosine[row, fe] * re
+                e2 = sine[row, fn] * rn
+                e3 = sine[row, fe] * re
+                f = factors[slot_class[i]]
+                noise_n = f[0] * e0
+                noise_e = f[1] * e0 + f[2] * e1
+                noise_vn = (f[3] * e0 + f[4] * e1) + f[5] * e2
+                noise_ve = ((f[6] * e0 + f[7] * e1) + f[8] * e2) + f[9] * e3
+                for a in range(2):
+                    p = state[a, b, j, i]
+                    v = state[a + 2, b, j, i]
+                    p = p + v * dt
+                    p = p + (noise_n if a == 0 else noise_e)
+                    v = v + (noise_vn if a == 0 else noise_ve)
+                    v = min(v, vmax)
+                    v = max(v, -vmax)
+                    low = p < zero
+                    high = p > area
+                    p = -p if low else p
+                    p = twice - p if high else p
+                    v = -v if low or high else v
+                    p = min(p, area)
+                    p = max(p, zero)
+                    state[a, b, j, i] = p
+                    state[a + 2, b, j, i] = v
+        for s in range(seekers.shape[1]):
+            sn = np.float32(seekers[b, s, 0])
+            se = np.float32(seekers[b, s, 1])
+            for j in range(t_count):
+                for i in range(n):
+                    north[row, s, j, i] = state[0, b, j, i] - sn
+                    east[row, s, j, i] = state[1, b, j, i] - se
+
+
+def _moments(
+    state: NDArray[np.float32],
+    weights: NDArray[np.float64],
+    b: int,
+    j: int,
+    stride: int,
+    weighted: bool,
+    out: NDArray[np.float64],
+) -> None:
+    """Mean and covariance of every ``stride``-th particle of filter ``(b, j)`` (weights
+    renormalised over those when ``weighted``), float64, summed in slot order: the 10 upper
+    covariance entries in ``_jitter_factor``'s order into ``out``."""
+    n = state.shape[3]
+    mean = np.zeros(4)
+    total = 0.0
+    count = 0
+    for i in range(0, n, stride):
+        w = weights[b, j, i] if weighted else 1.0
+        total += w
+        count += 1
+        for k in range(4):
+            mean[k] += w * np.float64(state[k, b, j, i])
+    scale = total if weighted else np.float64(count)
+    for k in range(4):
+        mean[k] = mean[k] / scale
+    for e in range(10):
+        out[e] = 0.0
+    d = np.empty(4)
+    for i in range(0, n, stride):
+        w = weights[b, j, i] if weighted else 1.0
+        for k in range(4):
+            d[k] = np.float64(state[k, b, j, i]) - mean[k]
+        e = 0
+        for k in range(4):
+            wd = w * d[k]
+            for m in range(k, 4):
+                out[e] += wd * d[m]
+                e += 1
+    for e in range(10):
+        out[e] = out[e] / scale
+
+
 def _bearing_log_weights(
     bearing: NDArray[np.float32],
     z: NDArray[np.float64],
@@ -426,6 +611,7 @@ def _bearing_log_weights(
     scale: np.float32,
     log_norm: np.float32,
     gate: np.float32,
+    cap: np.float32,
     log_weights: NDArray[np.float32],
     peak: NDArray[np.float32],
     bad: NDArray[np.bool_],
@@ -437,7 +623,9 @@ def _bearing_log_weights(
     ``log_weights (c, T, N)``, summed over the seekers in order; then each row's maximum
     ``peak (c, T)`` (NaN if any entry is NaN, as ``ndarray.max``) and ``bad (c, T)``: the
     maximum is not finite or under ``gate`` (the reading is impossible under every
-    particle). Returns the number of such rows."""
+    particle). ``cap``: each seeker's squared scaled residual is capped there (the outlier
+    floor of ``BearingSensor.log_likelihood``; ``inf``: no floor). Returns the number of such
+    rows."""
     n_seekers = bearing.shape[1]
     absolute = np.empty(n_seekers, dtype=np.float32)
     impossible = 0
@@ -454,6 +642,8 @@ def _bearing_log_weights(
                     turns = turns - np.rint(turns)
                     turns = turns * scale
                     turns = turns * turns
+                    if turns > cap:  # the outlier floor (cap = inf: none)
+                        turns = cap
                     total = turns if s == 0 else total + turns
                 value = log_norm - total
                 log_weights[b, j, i] = value
@@ -605,6 +795,9 @@ _PYTHON: dict[str, Any] = {
         _pairwise,
         _store_word_halves,
         _predict,
+        _regularised_predict,
+        _jitter_factor,
+        _moments,
         _draw_words,
         _draw_doubles,
         _box_muller_inputs,

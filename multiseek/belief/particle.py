@@ -58,6 +58,7 @@ DTYPE = np.float32
 _NO_SEEKERS = np.empty((0, 0, 3))
 _NO_OFFSETS = np.empty((0, 0, 0, 0), dtype=np.float32)
 _NO_STATES = np.empty(0, dtype=np.uint64)
+_NO_WEIGHTS = np.empty((0, 0, 0))
 #: particles per chunk of environments (a chunk is at least one environment)
 CHUNK_PARTICLES = int(os.environ.get("MULTISEEK_CHUNK_PARTICLES", 32768))
 _threads = int(os.environ.get("MULTISEEK_THREADS", min(os.cpu_count() or 1, 8)))
@@ -113,6 +114,16 @@ class ParticleBelief:
         self._weights_stale = False  # True: uniform_weights holds but _weights is not 1/N yet
         self.uniform_weights = True
         self.reset_flags = np.zeros((b, t), dtype=bool)
+        regularised = config.particle_filter == "regularised"
+        #: consecutive inconsistent steps of each filter (re-drawn at ``reset_after``)
+        self._streak = np.zeros((b, t), dtype=np.int64)
+        self._reset_after = config.reset_after if regularised else 1
+        self._outlier_probability = config.outlier_probability if regularised else 0.0
+        # the jitter: Musso's kernel N(0, h^2 C) of the particle covariance C before predict,
+        # h = bandwidth h_opt(N, d = 4), folded into the predict noise (kernels._jitter_factor)
+        self._jitter_h2 = (
+            (config.regularisation_bandwidth * musso_bandwidth(n)) ** 2 if regularised else 0.0
+        )
         self._resample = RESAMPLERS[config.resampler]
         self._counts = CUMULATIVE_COUNTS.get(config.resampler)
         #: the target motion the filter assumes (transition, noise, prior, walls)
@@ -124,6 +135,12 @@ class ParticleBelief:
             DTYPE(sigma32[0]) if np.all(sigma32 == sigma32[0]) else sigma32
         )
         self._velocity_sigma_row = np.ascontiguousarray(sigma32)  # (N,), for the kernels
+        # the jitter's velocity-noise classes: variances (C,) (m/s)^2 and each slot's class (N,)
+        sigmas, slot_class = np.unique(self._velocity_sigma, return_inverse=True)
+        self._class_velocity_variance = np.ascontiguousarray(sigmas.astype(np.float64) ** 2)
+        self._slot_class = np.ascontiguousarray(slot_class.reshape(-1), dtype=np.int64)
+        self._position_variance = float(config.position_noise) ** 2
+        self._outlier_cache: tuple[Any, tuple[float, float]] = (None, (math.inf, 0.0))
         self._calls_cache: tuple[list[np.random.Generator], Any] = ([], None)
         self._chunk_buffers: dict[tuple[int, int], dict[str, NDArray]] = {}
         self._residual_cache: tuple[Any, tuple[np.floating, ...]] = (None, ())
@@ -186,6 +203,7 @@ class ParticleBelief:
                 self.state[:, b, j] = self.prior(rng, n).T
             weights[b] = 1.0 / n
             self.reset_flags[b] = False
+            self._streak[b] = 0
         self._cached.clear()
 
     # ------------------------------------------------------------ chunk kernels
@@ -197,7 +215,62 @@ class ParticleBelief:
             self._predict_compiled(lo, hi, rngs, dt, calls)
             return
         noise = standard_normal_f32(rngs, (4, *p.shape[2:])).transpose(1, 0, 2, 3)
+        if self._jitter_h2 > 0.0:
+            weights = None if self.uniform_weights else self.weights[lo:hi]
+            self.motion.predict_with_noise(p, self._jittered_noise(p, noise, dt, weights), dt)
+            return
         self.motion.predict(p, noise, dt, self._velocity_sigma32)
+
+    def _jittered_noise(
+        self,
+        p: NDArray[np.float32],
+        noise: NDArray[np.float32],
+        dt: float,
+        weights: NDArray[np.float64] | None,
+    ) -> NDArray[np.float32]:
+        """The regularised filter's additive noise ``L e (4, c, T, N)`` float32 of one predict
+        step of particles ``p (4, c, T, N)`` for standard normals ``noise`` (same shape):
+        ``L`` the Cholesky factor of ``F h^2 C F^T + Q`` per filter and velocity-noise class
+        (``kernels._jitter_factor``), ``C`` the (``weights``-weighted) covariance of every
+        ``stride``-th particle, sums in slot order (the numpy reference of
+        ``kernels._regularised_predict``)."""
+        stride = max(1, p.shape[-1] // kernels.MOMENT_SAMPLES)
+        x = p[..., ::stride].astype(np.float64)  # (4, c, T, K)
+        scale: NDArray[np.float64] | np.float64
+        if weights is None:
+            w = None
+            scale = np.float64(x.shape[-1])
+            mean = np.cumsum(x, axis=-1)[..., -1] / scale
+        else:
+            w = weights[..., ::stride]
+            scale = np.cumsum(w, axis=-1)[..., -1]
+            mean = np.cumsum(w * x, axis=-1)[..., -1] / scale
+        d = x - mean[..., None]
+        moments = []
+        for k in range(4):
+            wd = d[k] if w is None else w * d[k]
+            for m in range(k, 4):
+                moments.append((np.cumsum(wd * d[m], axis=-1)[..., -1] / scale)[..., None])
+        factor = kernels._jitter_factor(
+            moments,
+            self._jitter_h2,
+            float(DTYPE(dt)),
+            self._position_variance,
+            self._class_velocity_variance,
+        )  # 10 entries (c, T, C)
+        classes = len(self._class_velocity_variance)
+        shape = (*p.shape[1:-1], classes)
+        f = [
+            (l32[..., :1] if classes == 1 else l32[..., self._slot_class])
+            for l32 in (np.broadcast_to(np.asarray(e, dtype=DTYPE), shape) for e in factor)
+        ]
+        e0, e1, e2, e3 = noise
+        out = np.empty_like(noise)
+        out[0] = f[0] * e0
+        out[1] = f[1] * e0 + f[2] * e1
+        out[2] = (f[3] * e0 + f[4] * e1) + f[5] * e2
+        out[3] = ((f[6] * e0 + f[7] * e1) + f[8] * e2) + f[9] * e3
+        return out
 
     def _predict_compiled(
         self,
@@ -228,6 +301,27 @@ class ParticleBelief:
             seekers, north, east = _NO_SEEKERS, _NO_OFFSETS, _NO_OFFSETS
         else:
             north, east = buf["north"], buf["east"]
+        if self._jitter_h2 > 0.0:
+            k["regularised_predict"](
+                self.state,
+                _NO_WEIGHTS if self.uniform_weights else self.weights,
+                radius,
+                cosine,
+                sine,
+                lo,
+                hi,
+                DTYPE(dt),
+                self._jitter_h2,
+                self._position_variance,
+                self._class_velocity_variance,
+                self._slot_class,
+                self._constants32["prior_velocity"],
+                self._constants32["area_size"],
+                seekers,
+                north,
+                east,
+            )
+            return
         k["predict"](
             self.state,
             radius,
@@ -303,8 +397,8 @@ class ParticleBelief:
         (filters whose reading is impossible re-drawn from the prior, flagged)."""
         z, seekers = z[lo:hi], seekers[lo:hi]
         particles = self.particles[lo:hi]
-        gate = sensor.gate_log_likelihood * seekers.shape[1]
-        ll = sensor.log_likelihood(z, seekers, particles)
+        cap, gate = self._outlier_terms(sensor, seekers.shape[1])
+        ll = self._log_likelihood(sensor, z, seekers, particles, cap)
         peak = ll.max(axis=-1)
         bad = ~np.isfinite(peak) | (peak < gate)  # the reading is impossible under every particle
         if self._w() is not None:
@@ -312,10 +406,54 @@ class ParticleBelief:
                 ll = ll + np.log(self.weights[lo:hi])
             peak = ll.max(axis=-1)
             bad |= ~np.isfinite(peak)  # or under every particle that has weight
+        bad = self._confirmed(lo, hi, bad, peak)
         self.reset_flags[lo:hi] = bad
         if bad.any():
             peak = self._redraw_impossible(lo, rngs, z, seekers, sensor, ll, bad)
         return ll, peak
+
+    def _outlier_terms(self, sensor: Sensor, n_seekers: int) -> tuple[float, float]:
+        """``(cap, gate)`` of the likelihood for ``n_seekers`` readings of ``sensor``: the
+        outlier floor's cap on each bearing reading's squared scaled residual
+        (``BearingSensor.outlier_cap``; ``inf`` for the bootstrap filter and other sensors)
+        and the log-likelihood under which every particle finds the readings inconsistent."""
+        key, terms = self._outlier_cache
+        if key != (sensor, n_seekers):
+            if self._outlier_probability > 0.0 and isinstance(sensor, BearingSensor):
+                cap = sensor.outlier_cap(self._outlier_probability)
+                terms = (cap, float(sensor.outlier_gate(n_seekers, cap, DTYPE)))
+            else:
+                terms = (math.inf, sensor.gate_log_likelihood * n_seekers)
+            self._outlier_cache = ((sensor, n_seekers), terms)
+        return terms
+
+    @staticmethod
+    def _log_likelihood(
+        sensor: Sensor,
+        z: NDArray[np.floating],
+        seekers: NDArray[np.floating],
+        particles: NDArray[np.float32],
+        cap: float,
+    ) -> NDArray[np.floating]:
+        """``sensor.log_likelihood``, with the outlier floor's ``cap`` where it has one."""
+        if cap == math.inf:
+            return sensor.log_likelihood(z, seekers, particles)
+        assert isinstance(sensor, BearingSensor)
+        return sensor.log_likelihood(z, seekers, particles, outlier_cap=cap)
+
+    def _confirmed(
+        self, lo: int, hi: int, bad: NDArray[np.bool_], peak: NDArray[np.floating]
+    ) -> NDArray[np.bool_]:
+        """The filters of environments ``lo:hi`` to re-draw: inconsistent (``bad (c, T)``)
+        ``reset_after`` steps in a row, or whose log-weights are not finite; the bootstrap
+        filter re-draws at once (``bad`` itself)."""
+        if self._reset_after == 1:
+            return bad
+        streak = self._streak[lo:hi]
+        streak[...] = np.where(bad, streak + 1, 0)
+        redraw = bad & ((streak >= self._reset_after) | ~np.isfinite(peak))
+        streak[redraw] = 0
+        return redraw
 
     def _redraw_impossible(
         self,
@@ -333,10 +471,12 @@ class ParticleBelief:
         particles = self.particles[lo : lo + ll.shape[0]]
         for b, j in zip(*np.nonzero(bad), strict=True):
             self.state[:, lo + b, j] = self.prior(rngs[b], self.config.n_particles).T
-            row = sensor.log_likelihood(
+            row = self._log_likelihood(
+                sensor,
                 z[b : b + 1, :, j : j + 1],
                 seekers[b : b + 1],
                 particles[b : b + 1, j : j + 1],
+                self._outlier_terms(sensor, seekers.shape[1])[0],
             )[0, 0]
             ll[b, j] = row if np.isfinite(row).any() else 0.0
         return ll.max(axis=-1)
@@ -540,14 +680,36 @@ class ParticleBelief:
         key, constants = self._residual_cache
         if key != (sensor, seekers.shape[1]):
             key = (sensor, seekers.shape[1])
-            gate = DTYPE(sensor.gate_log_likelihood * seekers.shape[1])
-            constants = (*sensor.residual_constants(seekers.shape[1], DTYPE), gate)
+            cap, gate64 = self._outlier_terms(sensor, seekers.shape[1])
+            constants = (
+                *sensor.residual_constants(seekers.shape[1], DTYPE),
+                DTYPE(gate64),
+                DTYPE(cap),
+            )
             self._residual_cache = (key, constants)
-        minus_inv_turn, scale, log_norm, gate = constants
+        minus_inv_turn, scale, log_norm, gate, cap32 = constants
         ll, peak, bad = buf["log_weights"], buf["peak"], buf["bad"]
         impossible = k["bearing_log_weights"](
-            bearing, z, seekers, lo, minus_inv_turn, INV_TURN, scale, log_norm, gate, ll, peak, bad
+            bearing,
+            z,
+            seekers,
+            lo,
+            minus_inv_turn,
+            INV_TURN,
+            scale,
+            log_norm,
+            gate,
+            cap32,
+            ll,
+            peak,
+            bad,
         )
+        if self._reset_after > 1:
+            if impossible:
+                bad = self._confirmed(lo, hi, bad, peak)
+                impossible = int(bad.any())
+            else:
+                self._streak[lo:hi] = 0
         self.reset_flags[lo:hi] = bad
         if impossible:
             peak = self._redraw_impossible(lo, rngs, z[lo:hi], seekers[lo:hi], sensor, ll, bad)
@@ -665,6 +827,14 @@ class ParticleBelief:
         """The belief image ``(B, T, bins, bins)`` in ``[0, 1]``."""
         c = self.config
         return grid.belief_image(self.particles, self._w(), c.area_size, c.entropy_bins)
+
+
+def musso_bandwidth(n_particles: int, dimension: int = 4) -> float:
+    """Musso's optimal kernel bandwidth for ``n_particles`` in ``dimension`` dims (Gaussian
+    kernel): ``(4 / (d + 2))^(1 / (d + 4)) N^(-1 / (d + 4))``, in units of the particle
+    covariance's square root."""
+    d = dimension
+    return float((4 / (d + 2)) ** (1 / (d + 4)) * n_particles ** (-1 / (d + 4)))
 
 
 def _summaries_of(

@@ -180,15 +180,36 @@ class TargetMotionModel:
         if np.minimum.reduce(pos, axis=None) < 0 or np.maximum.reduce(pos, axis=None) > area:
             reflect_at_walls(pos, vel, self.area_size)
 
+    def predict_with_noise(
+        self, state: NDArray[np.float32], step: NDArray[np.float32], dt: float
+    ) -> None:
+        """``predict`` with the step's additive noise ``step (4, ..., N)`` float32 already
+        drawn and scaled (the regularised filter's correlated jitter plus process noise):
+        ``pos += vel dt + step_pos``, ``vel += step_vel``, clipped and reflected."""
+        pos, vel = state[:2], state[2:]
+        if dt == 1.0:
+            pos += vel  # vel * 1 is vel exactly
+        else:
+            pos += vel * DTYPE(dt)
+        pos += step[:2]
+        vel += step[2:]
+        vmax = DTYPE(self.prior_velocity)
+        np.minimum(vel, vmax, out=vel)
+        np.maximum(vel, -vmax, out=vel)
+        area = DTYPE(self.area_size)
+        if np.minimum.reduce(pos, axis=None) < 0 or np.maximum.reduce(pos, axis=None) > area:
+            reflect_at_walls(pos, vel, self.area_size)
+
     def predict_torch(
         self,
         state: torch.Tensor,
         noise: torch.Tensor,
         dt: float,
-        velocity_sigma: torch.Tensor | float,
+        velocity_sigma: torch.Tensor | float | None,
     ) -> None:
         """``predict`` on a float32 torch tensor ``state (4, ..., N)`` (the torch backend), in
-        place, with ``noise`` of the same shape (consumed)."""
+        place, with ``noise`` of the same shape (consumed); ``velocity_sigma=None``: ``noise``
+        is the step's additive noise, already scaled (``predict_with_noise``)."""
         import torch
 
         pos, vel = state[:2], state[2:]
@@ -196,12 +217,13 @@ class TargetMotionModel:
             pos.add_(vel)  # vel * 1 is vel exactly
         else:
             pos.add_(vel, alpha=dt)
-        if self.position_noise == 1.0:
+        if self.position_noise == 1.0 or velocity_sigma is None:
             pos.add_(noise[:2])
         else:
             pos.add_(noise[:2], alpha=self.position_noise)
         step = noise[2:]
-        step.mul_(velocity_sigma)
+        if velocity_sigma is not None:
+            step.mul_(velocity_sigma)
         vel.add_(step)
         vmax = float(DTYPE(self.prior_velocity))
         vel.clamp_(-vmax, vmax)

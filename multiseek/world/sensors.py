@@ -200,7 +200,11 @@ class BearingSensor(BearingGeometry):
         return np.asarray(wrap_2pi(beta - seekers[:, :, None, 2] + self.sigma * noise), np.float64)
 
     def log_likelihood(
-        self, z: NDArray[np.floating], seekers: NDArray[np.floating], particles: NDArray
+        self,
+        z: NDArray[np.floating],
+        seekers: NDArray[np.floating],
+        particles: NDArray,
+        outlier_cap: float = math.inf,
     ) -> NDArray[np.floating]:
         # residual in turns: t = (z + h - atan2(de, dn)) / 2 pi, wrapped by t - rint(t)
         dtype = particles.dtype.type
@@ -216,9 +220,32 @@ class BearingSensor(BearingGeometry):
         turns -= whole
         turns *= scale
         np.square(turns, out=turns)
+        if outlier_cap != math.inf:  # each reading's term capped: the outlier floor
+            np.minimum(turns, dtype(outlier_cap), out=turns)
         ll = turns.sum(axis=1) if turns.shape[1] > 1 else turns[:, 0]
         np.subtract(log_norm, ll, out=ll)
         return ll
+
+    def outlier_cap(self, probability: float) -> float:
+        """The squared scaled residual ``(r / sigma)^2 / 2`` at which the reading's Gaussian
+        density ``(1 - p) N(r; 0, sigma^2)`` falls to the uniform outlier density
+        ``p / 2 pi`` (``inf`` for ``p = 0``; at least 0). ``log_likelihood(..., outlier_cap=)``
+        caps each reading's term there: the mixture's log density approximated by the larger
+        of its two components (within log 2 of the exact mixture, up to a constant)."""
+        if not 0.0 <= probability < 1.0:
+            raise ValueError(f"outlier probability must lie in [0, 1), got {probability!r}")
+        if probability == 0.0:
+            return math.inf
+        cap = self._log_norm + math.log1p(-probability) - math.log(probability / TWO_PI)
+        return max(cap, 0.0)
+
+    def outlier_gate(self, n_seekers: int, cap: float, dtype: type) -> np.floating:
+        """The gate of a capped ``log_likelihood`` with ``n_seekers`` readings: a particle
+        is inconsistent with the step's readings when its log-likelihood is at most
+        ``S log_norm - cap`` (one reading capped, or their summed residual as large), in
+        ``dtype`` arithmetic; returned as the next value above, for a ``<`` test."""
+        edge = self.residual_constants(n_seekers, dtype)[2] - dtype(cap)
+        return np.nextafter(edge, dtype(np.inf))
 
     def residual_constants(
         self, n_seekers: int, dtype: type
@@ -233,7 +260,12 @@ class BearingSensor(BearingGeometry):
         )
 
     def log_likelihood_torch(
-        self, z: torch.Tensor, seekers: torch.Tensor, north: torch.Tensor, east: torch.Tensor
+        self,
+        z: torch.Tensor,
+        seekers: torch.Tensor,
+        north: torch.Tensor,
+        east: torch.Tensor,
+        outlier_cap: float = math.inf,
     ) -> torch.Tensor:
         """``log_likelihood`` in torch, the same float32 steps (see ``Sensor``)."""
         s = seekers.to(north.dtype)[:, :, None, None, :]  # (B, S, 1, 1, 3)
@@ -245,6 +277,8 @@ class BearingSensor(BearingGeometry):
         turns.sub_(turns.round())
         turns.mul_(TWO_PI * math.sqrt(0.5) / self.sigma)
         turns.square_()
+        if outlier_cap != math.inf:
+            turns.clamp_(max=float(np.float32(outlier_cap)))
         ll = turns.sum(dim=1) if turns.shape[1] > 1 else turns[:, 0]
         return ll.neg_().add_(self._log_norm * z.shape[1])
 
