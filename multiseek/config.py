@@ -66,7 +66,7 @@ class ScenarioConfig:
     #: reading). docs/belief.md has the study behind the default.
     particle_filter: str = "regularised"
     #: the jitter's bandwidth as a fraction of Musso's optimal one for N particles in 4 dims
-    regularisation_bandwidth: float = 0.3
+    regularisation_bandwidth: float = 0.4
     #: weight of the uniform outlier component mixed into each bearing reading's density
     outlier_probability: float = 0.01
     #: consecutive steps whose readings the whole belief finds inconsistent before it is

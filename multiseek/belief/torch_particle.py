@@ -28,7 +28,7 @@ import numpy as np
 import torch
 from numpy.typing import NDArray
 
-from multiseek.belief import grid
+from multiseek.belief import grid, kernels
 from multiseek.belief.particle import LOG_FLOOR, ParticleBelief, run_chunks
 from multiseek.config import ScenarioConfig
 from multiseek.rng import Generators, as_generators
@@ -220,6 +220,7 @@ class TorchParticleBelief(ParticleBelief):
                 prior[:, i, j] = self.prior(rng, n).T
             words[b] = int(rng.integers(0, 2**63))
             self.reset_flags[b] = False
+            self._streak[b] = 0
         index = torch.as_tensor(ids, device=self.device)
         self._t.index_copy_(1, index, torch.as_tensor(prior, device=self.device))
         if self._tweights is not None:
@@ -238,7 +239,56 @@ class TorchParticleBelief(ParticleBelief):
         p = self._t[:, lo:hi]
         g = self._generators[self._spans.index((lo, hi))]
         noise = torch.randn(p.shape, generator=g, out=self._buffer("noise", lo, p.shape))
+        if self._jitter_h2 > 0.0:
+            weights = None if self._tweights is None else self._tweights[lo:hi]
+            self.motion.predict_torch(
+                p, self._jittered_noise_torch(p, noise, dt, weights), dt, None
+            )
+            return
         self.motion.predict_torch(p, noise, dt, self._velocity_sigma_t)
+
+    def _jittered_noise_torch(
+        self, p: torch.Tensor, noise: torch.Tensor, dt: float, weights: torch.Tensor | None
+    ) -> torch.Tensor:
+        """``ParticleBelief._jittered_noise`` in torch: the regularised filter's additive noise
+        ``L e (4, c, T, N)`` for standard normals ``noise`` (the factors ``L`` from the
+        covariance of every ``stride``-th particle, computed on the host: ``(c, T, 10)``
+        numbers)."""
+        stride = max(1, p.shape[-1] // kernels.MOMENT_SAMPLES)
+        x = p[..., ::stride].to(torch.float64)  # (4, c, T, K)
+        if weights is None:
+            w = torch.full(x.shape[1:], 1.0 / x.shape[-1], dtype=torch.float64, device=x.device)
+        else:
+            w = weights[..., ::stride]
+            w = w / w.sum(dim=-1, keepdim=True)
+        mean = (w * x).sum(dim=-1, keepdim=True)
+        d = x - mean
+        moments = [
+            ((w * d[k] * d[m]).sum(dim=-1)).cpu().numpy()[..., None]
+            for k in range(4)
+            for m in range(k, 4)
+        ]
+        factor = kernels._jitter_factor(
+            moments,
+            self._jitter_h2,
+            float(np.float32(dt)),
+            self._position_variance,
+            self._class_velocity_variance,
+        )
+        shape = (*p.shape[1:-1], len(self._class_velocity_variance))
+        f = torch.as_tensor(
+            np.stack([np.broadcast_to(e, shape) for e in factor]).astype(np.float32),
+            device=p.device,
+        )[..., torch.as_tensor(self._slot_class, device=p.device)]  # (10, c, T, N)
+        e0, e1, e2, e3 = noise
+        return torch.stack(
+            (
+                f[0] * e0,
+                f[1] * e0 + f[2] * e1,
+                f[3] * e0 + f[4] * e1 + f[5] * e2,
+                f[6] * e0 + f[7] * e1 + f[8] * e2 + f[9] * e3,
+            )
+        )
 
     def _log_weights_span(
         self,
@@ -253,8 +303,11 @@ class TorchParticleBelief(ParticleBelief):
         impossible-reading re-initialisation of the numpy backend."""
         zc, sc = z[lo:hi], seekers[lo:hi]
         p = self._t[:, lo:hi]
-        ll = sensor.log_likelihood_torch(zc, sc, p[0], p[1])
-        gate = sensor.gate_log_likelihood * sc.shape[1]
+        cap, gate = self._outlier_terms(sensor, sc.shape[1])
+        if cap == math.inf:
+            ll = sensor.log_likelihood_torch(zc, sc, p[0], p[1])
+        else:
+            ll = sensor.log_likelihood_torch(zc, sc, p[0], p[1], outlier_cap=cap)
         peak = ll.amax(dim=-1)
         bad = ~torch.isfinite(peak) | (peak < gate)
         if self._tweights is not None and not self._equal_weight_shortcuts():
@@ -262,17 +315,23 @@ class TorchParticleBelief(ParticleBelief):
             peak = ll.amax(dim=-1)
             bad |= ~torch.isfinite(peak)
         bad_host = bad.cpu().numpy()
+        if self._reset_after > 1:
+            if bad_host.any():
+                bad_host = self._confirmed(lo, hi, bad_host, peak.cpu().numpy())
+            else:
+                self._streak[lo:hi] = 0
         self.reset_flags[lo:hi] = bad_host
         if bad_host.any():
             n = self.config.n_particles
             for b, j in zip(*np.nonzero(bad_host), strict=True):
                 fresh = torch.as_tensor(self.prior(rngs[b], n).T.copy(), device=self.device)
                 self._t[:, lo + b, j] = fresh
-                row = sensor.log_likelihood_torch(
-                    zc[b : b + 1, :, j : j + 1],
-                    sc[b : b + 1],
-                    fresh[0][None, None],
-                    fresh[1][None, None],
+                args = (zc[b : b + 1, :, j : j + 1], sc[b : b + 1])
+                positions = (fresh[0][None, None], fresh[1][None, None])
+                row = (
+                    sensor.log_likelihood_torch(*args, *positions)
+                    if cap == math.inf
+                    else sensor.log_likelihood_torch(*args, *positions, outlier_cap=cap)
                 )[0, 0]
                 ll[b, j] = row if bool(torch.isfinite(row).any()) else 0.0
             peak = ll.amax(dim=-1)
