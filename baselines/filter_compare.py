@@ -4,7 +4,8 @@ A controller (default ``circle``) flies on the env's particle filter; every epis
 readings (seeker poses and bearings) are then fed to every standalone filter of ``FILTERS``
 (name -> factory): ``particle`` (the config's particle filter, seeded with the env's belief
 seed: it reproduces the env's belief exactly, the deviation is reported), ``bootstrap`` (the
-paper's bootstrap filter: the same with ``resample_ess = 1``, resampling every step),
+paper's bootstrap filter: ``particle_filter="bootstrap"``, ``resample_ess = 1``, resampling
+every step, no jitter, no outlier floor),
 ``particle_50k`` (a 50,000-particle reference), ``ekf`` (``BearingEKF``) and ``ukf``
 (``BearingUKF``). Episode ``k`` uses seed ``seed + k``.
 
@@ -47,7 +48,7 @@ REFERENCE_PARTICLES = 50_000
 FILTERS: dict[str, Callable[[ScenarioConfig, int], StandaloneFilter]] = {
     "particle": lambda config, seed: ParticleFilter(config=config, seed=seed),
     "bootstrap": lambda config, seed: ParticleFilter(
-        config=config.replace(resample_ess=1.0), seed=seed
+        config=config.replace(particle_filter="bootstrap", resample_ess=1.0), seed=seed
     ),
     "particle_50k": lambda config, seed: ParticleFilter(
         config=config.replace(n_particles=REFERENCE_PARTICLES), seed=seed

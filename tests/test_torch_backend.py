@@ -201,8 +201,11 @@ def test_fused_step_and_separate_calls_keep_the_weights_normalised() -> None:
     assert abs(belief.entropy() - entropy_weighted).max() < 0.5
 
 
-def test_impossible_reading_reinitialises_like_numpy() -> None:
-    config = ScenarioConfig(backend="torch", n_particles=300)
+@pytest.mark.parametrize("particle_filter", ["bootstrap", "regularised"])
+def test_impossible_reading_reinitialises_like_numpy(particle_filter: str) -> None:
+    """The bootstrap filter re-draws at the first impossible reading, the regularised one
+    after ``reset_after`` of them in a row, as the numpy backend does."""
+    config = ScenarioConfig(backend="torch", n_particles=300, particle_filter=particle_filter)
     sim = Simulator(config, 2)
     sim.reset(spawn(0, 2))
     belief = sim.belief
@@ -210,8 +213,10 @@ def test_impossible_reading_reinitialises_like_numpy() -> None:
     belief.state[:2, 0, 0, :] = 1.0
     seekers = np.array([[[100.0, 100.0, 0.0]], [[100.0, 100.0, 0.0]]])
     z = np.array([[[math.pi / 4]], [[0.3]]])  # ... but the reading points away from it
-    flags = belief.update(sim.belief_rngs, z, seekers, sim.sensor)
-    assert flags.tolist() == [[True], [False]]
+    calls = 1 if particle_filter == "bootstrap" else config.reset_after
+    for k in range(calls):
+        flags = belief.update(sim.belief_rngs, z, seekers, sim.sensor)
+        assert flags.tolist() == ([[True], [False]] if k == calls - 1 else [[False], [False]])
     assert belief.particles[0, 0, :, :2].std() > 30  # drawn again from the prior
     np.testing.assert_allclose(belief.weights.sum(axis=-1), 1.0)
 

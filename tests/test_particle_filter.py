@@ -1,0 +1,184 @@
+"""The particle filters: ``particle_filter="bootstrap"`` is the paper's filter (bit for bit the
+filter before the regularised default), and the default survives a bad reading and finds a
+target that jumped."""
+
+from __future__ import annotations
+
+import hashlib
+import math
+
+import numpy as np
+import pytest
+
+from multiseek.belief import kernels
+from multiseek.belief.particle import ParticleBelief, musso_bandwidth
+from multiseek.config import ScenarioConfig
+from multiseek.sim import Simulator
+from multiseek.world.dynamics import discrete_velocity
+from multiseek.world.sensors import BearingSensor
+
+#: sha256 of 30 steps of 2 environments (seeds 123, 124; random actions of seed 5) of the
+#: particle filter as it was before the regularised default (commit 571caed), recorded then
+BOOTSTRAP_FINGERPRINT = "a986361b3e836d4e79f41c01fe7c7e2521aa5d7dc1ebdd509321d426b246e24b"
+
+
+def _fingerprint(config: ScenarioConfig) -> str:
+    batch, steps = 2, 30
+    sim = Simulator(config, batch)
+    sim.reset([np.random.default_rng(123 + b) for b in range(batch)])
+    actions = np.random.default_rng(5).integers(0, 13, size=(steps, batch, config.n_seekers))
+    digest = hashlib.sha256()
+    for k in range(steps):
+        sim.step(discrete_velocity(actions[k]))
+        snapshot = {
+            "collision": sim.collision,
+            "entropy": sim.entropy,
+            "estimate": sim.belief.estimate(),
+            "flags": sim.belief.reset_flags,
+            "particles": sim.belief.particles,
+            "reward": sim.seeker_reward,
+            "target_reward": sim.target_reward,
+            "weights": sim.belief.weights,
+            "z": sim.measurements,
+        }
+        for key in sorted(snapshot):
+            digest.update(np.ascontiguousarray(snapshot[key]).tobytes())
+    return digest.hexdigest()
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_bootstrap_is_the_papers_filter_bit_for_bit(compiled: bool) -> None:
+    """The bootstrap filter resamples every step with no jitter and no outlier floor, and
+    re-draws at the first impossible reading: the same bits as before the default changed
+    (both paths)."""
+    if compiled and not kernels.available():
+        pytest.skip("numba not installed")
+    before = kernels.enabled()
+    try:
+        kernels.set_enabled(compiled)
+        config = ScenarioConfig(max_steps=40, particle_filter="bootstrap")
+        assert _fingerprint(config) == BOOTSTRAP_FINGERPRINT
+    finally:
+        kernels.set_enabled(before)
+
+
+def test_bootstrap_ignores_the_regularised_settings() -> None:
+    config = ScenarioConfig(particle_filter="bootstrap", outlier_probability=0.3, reset_after=5)
+    belief = ParticleBelief(config, 1)
+    assert belief._jitter_h2 == 0.0
+    assert belief._reset_after == 1
+    assert belief._outlier_probability == 0.0
+    default = ParticleBelief(ScenarioConfig(), 1)
+    assert default.config.particle_filter == "regularised"
+    assert default._jitter_h2 == pytest.approx((0.4 * musso_bandwidth(2000)) ** 2)
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("particle_filter", "auxiliary"),
+        ("regularisation_bandwidth", -0.1),
+        ("outlier_probability", 0.6),
+        ("reset_after", 0),
+        ("reset_after", 2.5),
+    ],
+)
+def test_bad_filter_settings_name_the_field(field: str, value: object) -> None:
+    with pytest.raises(ValueError, match=field):
+        ScenarioConfig(**{field: value})
+
+
+def test_outlier_cap_is_where_the_gaussian_meets_the_floor() -> None:
+    sensor = BearingSensor(math.radians(5.0))
+    cap = sensor.outlier_cap(0.01)
+    r = math.sqrt(2 * cap) * sensor.sigma  # residual (radians) of the cap
+    gauss = (
+        0.99 * math.exp(-0.5 * (r / sensor.sigma) ** 2) / (sensor.sigma * math.sqrt(2 * math.pi))
+    )
+    assert gauss == pytest.approx(0.01 / (2 * math.pi))
+    assert sensor.outlier_cap(0.0) == math.inf
+    with pytest.raises(ValueError, match="outlier probability"):
+        sensor.outlier_cap(1.0)
+
+
+SEEKERS = np.array([[[20.0, 20.0, 0.0], [20.0, 180.0, 0.5]]])  # (1, S, 3): two static seekers
+
+
+def _track(
+    config: ScenarioConfig,
+    targets: list[np.ndarray],
+    corrupt: dict[int, float] | None = None,
+    seed: int = 3,
+) -> tuple[list[float], list[bool]]:
+    """Position errors (m) and reset flags of a filter fed the readings of ``SEEKERS`` of the
+    target positions ``targets[k]`` ``(2,)``; ``corrupt[k]``: radians added to both readings
+    of step ``k``."""
+    belief = ParticleBelief(config, 1)
+    rngs = [np.random.default_rng(seed)]
+    belief.initialize(rngs)
+    sensor = BearingSensor(config.bearing_sigma)
+    noise_rng = np.random.default_rng(seed + 1000)
+    errors, flags = [], []
+    for k, position in enumerate(targets):
+        truth = np.array([[[*position, 0.0, 0.0]]])  # (1, T, 4)
+        z = sensor.readings_from_noise(SEEKERS, truth, noise_rng.standard_normal((1, 2, 1)))
+        if corrupt and k in corrupt:
+            z = np.mod(z + corrupt[k], 2 * math.pi)
+        belief.advance(rngs, config.dt, z, SEEKERS, sensor, config.safe_distance)
+        errors.append(float(np.hypot(*(belief.estimate()[0, 0, :2] - position))))
+        flags.append(bool(belief.reset_flags[0, 0]))
+    return errors, flags
+
+
+def test_one_reading_180_degrees_off_does_not_wipe_the_belief() -> None:
+    """A converged filter fed one step of readings turned by 180 degrees is, three steps
+    later, within twice the error of the same run without them (the bootstrap filter re-draws
+    from the prior at that reading and is lost by over 50 m at that step)."""
+    config = ScenarioConfig(n_seekers=2)
+    targets = [np.array([110.0, 90.0])] * 45
+    bad_step = 40
+    clean, _ = _track(config, targets)
+    hit, flags = _track(config, targets, corrupt={bad_step: math.pi})
+    assert clean[bad_step - 1] < 5.0  # converged
+    assert not any(flags)
+    assert hit[bad_step + 3] <= 2 * clean[bad_step + 3]
+    paper, paper_flags = _track(
+        ScenarioConfig(n_seekers=2, particle_filter="bootstrap"),
+        targets,
+        corrupt={bad_step: math.pi},
+    )
+    assert paper_flags[bad_step]
+    assert paper[bad_step] > 50.0
+
+
+def test_a_target_that_jumps_80_m_is_found_again_within_15_steps() -> None:
+    """The belief truly wrong (the target jumped 80 m): inconsistent readings for
+    ``reset_after`` steps re-draw it, flagged, and the error is under 10 m within 15 steps."""
+    config = ScenarioConfig(n_seekers=2)
+    before, after = np.array([110.0, 90.0]), np.array([150.0, 158.0])
+    assert np.hypot(*(after - before)) == pytest.approx(79.0, abs=1.0)
+    jump = 40
+    errors, flags = _track(config, [before] * jump + [after] * 20)
+    assert errors[jump - 1] < 5.0
+    assert not any(flags[:jump])
+    assert any(flags[jump : jump + config.reset_after + 1])
+    assert min(errors[jump : jump + 15]) < 10.0
+    assert errors[jump + 14] < 10.0
+
+
+def test_regularised_filter_stays_finite_and_inside_under_wild_readings() -> None:
+    """Property-style: random readings (no target) every step keep the particles finite and
+    in the area, the weights normalised."""
+    config = ScenarioConfig(n_seekers=2, n_particles=300, motion_model="manoeuvre")
+    belief = ParticleBelief(config, 3)
+    rngs = [np.random.default_rng(s) for s in range(3)]
+    belief.initialize(rngs)
+    sensor = BearingSensor(config.bearing_sigma)
+    seekers = np.repeat(SEEKERS, 3, axis=0)
+    draws = np.random.default_rng(9)
+    for _ in range(30):
+        z = draws.uniform(0, 2 * math.pi, size=(3, 2, 1))
+        belief.advance(rngs, 1.0, z, seekers, sensor, 15.0)
+        assert np.all(np.isfinite(belief.state))
+        assert np.all((belief.state[:2] >= 0) & (belief.state[:2] <= config.area_size))
+        np.testing.assert_allclose(belief.weights.sum(axis=-1), 1.0)
