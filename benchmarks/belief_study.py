@@ -181,10 +181,11 @@ def motion_table(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def save(section: str, payload: dict[str, Any]) -> None:
-    data = json.loads(OUT.read_text()) if OUT.exists() else {}
+def save(section: str, payload: dict[str, Any], out: Path = OUT) -> None:
+    """Write ``payload`` as ``section`` of the JSON file ``out`` (other sections kept)."""
+    data = json.loads(out.read_text()) if out.exists() else {}
     data[section] = payload
-    OUT.write_text(json.dumps(data, indent=1) + "\n")
+    out.write_text(json.dumps(data, indent=1) + "\n")
 
 
 def main() -> None:
@@ -197,6 +198,7 @@ def main() -> None:
     parser.add_argument("--filters", nargs="+", default=list(FILTERS), help="names of FILTERS")
     parser.add_argument("--variants", default="{}", help="JSON {name: config overrides}")
     parser.add_argument("--section", default=None, help="JSON section (default: the study)")
+    parser.add_argument("--out", type=Path, default=OUT, help="the JSON file")
     args = parser.parse_args()
     start = 0 if args.study == "evaluation" else 10_000
     threshold = ScenarioConfig().localize_threshold
@@ -222,27 +224,26 @@ def main() -> None:
         )
         print(motion_table(result))
         return
+    seeds_of = {"circle": args.seeds, "greedy": args.greedy_seeds, "first": start}
     for controller in args.controllers:
         count = args.greedy_seeds if controller == "greedy" else args.seeds
         seeds = range(start, start + count)
         for target in args.targets:
-            runs = {}
+            runs: dict[str, Any] = {}
+            key = f"{controller}/{target}"
+            raw[key] = runs
             for name, kw in variants.items():
                 runs[name] = episodes(
                     controller, target, seeds, kw, label=f"{controller} {target} {name}"
                 )
-            key = f"{controller}/{target}"
-            raw[key] = runs
-            result[key] = summary(runs, threshold)
+                result[key] = summary(runs, threshold)
+                save(
+                    args.section or args.study,
+                    {"seeds": seeds_of, "summary": result, "runs": raw},
+                    args.out,
+                )
             print(filter_table({key: result[key]}), flush=True)
-    save(
-        args.section or args.study,
-        {
-            "seeds": {"circle": args.seeds, "greedy": args.greedy_seeds, "first": start},
-            "summary": result,
-            "runs": raw,
-        },
-    )
+    save(args.section or args.study, {"seeds": seeds_of, "summary": result, "runs": raw}, args.out)
     print(filter_table(result))
 
 

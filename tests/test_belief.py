@@ -140,8 +140,11 @@ def test_resamplers_use_only_the_given_generator() -> None:
         np.testing.assert_array_equal(legacy.get_state()[1], before)
 
 
-def test_impossible_measurement_reinitialises_without_nan() -> None:
-    cfg = ScenarioConfig()
+@pytest.mark.parametrize("particle_filter", ["bootstrap", "regularised"])
+def test_impossible_measurement_reinitialises_without_nan(particle_filter: str) -> None:
+    """The bootstrap filter re-draws at the first impossible reading, the regularised one after
+    ``reset_after`` in a row; a NaN reading re-draws either at once."""
+    cfg = ScenarioConfig(particle_filter=particle_filter)
     belief = ParticleBelief(cfg, 1)
     rngs = spawn(0, 1)
     belief.initialize(rngs)
@@ -152,8 +155,14 @@ def test_impossible_measurement_reinitialises_without_nan() -> None:
     seekers = np.array([[[100.0, 100.0, 0.0]]])
     sensor = BearingSensor(cfg.bearing_sigma)
     z = np.array([[[math.pi]]])  # a reading due south: impossible under every particle
-    flags = belief.update(rngs, z, seekers, sensor)
-    belief.resample(rngs)
+    for _ in range(1 if particle_filter == "bootstrap" else cfg.reset_after - 1):
+        flags = belief.update(rngs, z, seekers, sensor)
+        belief.resample(rngs)
+        if particle_filter == "regularised":
+            assert not flags[0, 0]  # inconsistent, not yet re-drawn
+    if particle_filter == "regularised":
+        flags = belief.update(rngs, z, seekers, sensor)
+        belief.resample(rngs)
     assert flags[0, 0]
     assert np.all(np.isfinite(belief.particles)) and np.all(np.isfinite(belief.weights))
     assert belief.estimate()[0, 0, 0] < 100  # the new belief lies south of the seeker
@@ -161,15 +170,18 @@ def test_impossible_measurement_reinitialises_without_nan() -> None:
     assert nan_flags[0, 0] and np.all(np.isfinite(belief.weights))
 
 
-def test_filter_reset_reported_in_infos() -> None:
-    env = multiseek.parallel_env(target_motion="stationary")
+@pytest.mark.parametrize("particle_filter", ["bootstrap", "regularised"])
+def test_filter_reset_reported_in_infos(particle_filter: str) -> None:
+    env = multiseek.parallel_env(target_motion="stationary", particle_filter=particle_filter)
     env.reset(seed=0)
     sim = env.simulator
-    sim.belief.state[0] = 150.0  # belief north of the seeker, target placed south
-    sim.belief.state[1] = 100.0
     sim.state.targets[0, 0] = [20.0, 100.0, 0.0, 0.0]
-    _, _, _, _, infos = env.step({"seeker_0": 12})
-    assert infos["seeker_0"]["filter_reset"] is True
+    steps = 1 if particle_filter == "bootstrap" else sim.config.reset_after
+    for k in range(steps):
+        sim.belief.state[0] = 150.0  # belief north of the seeker, target placed south
+        sim.belief.state[1] = 100.0
+        _, _, _, _, infos = env.step({"seeker_0": 12})
+        assert infos["seeker_0"]["filter_reset"] is (k == steps - 1)
     assert np.all(np.isfinite(infos["seeker_0"]["estimate"]))
 
 
