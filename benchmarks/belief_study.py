@@ -118,9 +118,11 @@ def mean_ci(x: np.ndarray) -> tuple[float, float]:
     return float(x.mean()), float(T95 * x.std(ddof=1) / math.sqrt(len(x)))
 
 
-def summary(runs: dict[str, dict[str, Any]], threshold: float) -> dict[str, dict[str, Any]]:
-    """Per filter: mean ± 95 % CI, the paired difference to the reference, lost episodes."""
-    ref = np.array(runs[REFERENCE]["per_episode"]) if REFERENCE in runs else None
+def summary(
+    runs: dict[str, dict[str, Any]], threshold: float, reference: str = REFERENCE
+) -> dict[str, dict[str, Any]]:
+    """Per filter: mean ± 95 % CI, the paired difference to ``reference``, lost episodes."""
+    ref = np.array(runs[reference]["per_episode"]) if reference in runs else None
     out = {}
     for name, run in runs.items():
         e = np.array(run["per_episode"])
@@ -143,8 +145,8 @@ def summary(runs: dict[str, dict[str, Any]], threshold: float) -> dict[str, dict
 
 def filter_table(result: dict[str, Any]) -> str:
     lines = [
-        "| controller | target | filter | settled error (m) | vs 50k bootstrap (paired) | "
-        "relative | lost (kept by 50k) |",
+        "| controller | target | filter | settled error (m) | paired diff to the reference | "
+        "relative | lost (kept by the reference) |",
         "|---|---|---|---|---|---|---|",
     ]
     for key, rows in result.items():
@@ -198,6 +200,7 @@ def main() -> None:
     parser.add_argument("--filters", nargs="+", default=list(FILTERS), help="names of FILTERS")
     parser.add_argument("--variants", default="{}", help="JSON {name: config overrides}")
     parser.add_argument("--section", default=None, help="JSON section (default: the study)")
+    parser.add_argument("--reference", default=REFERENCE, help="filter of the paired diffs")
     parser.add_argument("--out", type=Path, default=OUT, help="the JSON file")
     args = parser.parse_args()
     start = 0 if args.study == "evaluation" else 10_000
@@ -236,7 +239,7 @@ def main() -> None:
                 runs[name] = episodes(
                     controller, target, seeds, kw, label=f"{controller} {target} {name}"
                 )
-                result[key] = summary(runs, threshold)
+                result[key] = summary(runs, threshold, args.reference)
                 save(
                     args.section or args.study,
                     {"seeds": seeds_of, "summary": result, "runs": raw},
