@@ -59,6 +59,9 @@ Other assumptions, stated so that the figures can be judged:
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -340,3 +343,235 @@ def triangulation_covariance(
     p = np.asarray(target, dtype=np.float64)[:2]
     info = readings * BearingSensor(sigma).fisher_information(s, p[None], summed=True)
     return np.asarray(np.linalg.inv(info), dtype=np.float64)
+
+
+# --------------------------------------------------------------------------- a bound that holds
+# The scenario of ``target_motion="regular_prior"`` (``multiseek.world.dynamics``): the target
+# is drawn from a regular prior and obeys the linear model ``x' = F x + w``, ``w ~ N(0, Q)``
+# with the filter's ``Q`` (``process_noise``), so that Van Trees' inequality holds for every
+# estimator of the position from the readings, whatever the seekers' (closed-loop) path:
+#
+#     E[(x_hat_k - x_k)(x_hat_k - x_k)^T] >= J_k^-1,
+#     J_{k+1} = (Q + F J_k^-1 F^T)^-1 + E[sum_i H_i^T R^-1 H_i],   J_0 = the prior's information,
+#
+# the expectation over the joint distribution of target and seeker paths (the seekers move on
+# the readings only, so their positions add no term), estimated by the mean over closed-loop
+# episodes. The Gaussian bearing information bounds that of the wrapped reading (a function of
+# it), so the wrap only loosens the bound. A target that reaches a wall is reflected by the env
+# and leaves the model: ``wall_contacts`` counts those episodes (the bound-check scenario keeps
+# them near zero: positions start in the inner box, the velocities are small).
+
+
+def beta_prior_information(shape: float, width: float) -> float:
+    """Fisher information ``E[(d log p / dx)^2]`` (per unit^2) of ``Beta(a, a)`` scaled to an
+    interval of ``width``: ``4 (a - 1)(2a - 1) / ((a - 2) width^2)``, finite for ``a > 2``.
+
+    From ``d log p / du = (a - 1)(1 / u - 1 / (1 - u))`` on ``[0, 1]`` and the Beta moments
+    ``E[u^-2] = (2a - 1)(2a - 2) / ((a - 1)(a - 2))``, ``E[1 / (u (1 - u))] = (2a - 1)(2a - 2) /
+    (a - 1)^2``. The density vanishes at both ends (``a > 1``), as Van Trees' inequality needs."""
+    if not (math.isfinite(shape) and shape > 2):
+        raise ValueError(f"shape must be a finite number above 2, got {shape!r}")
+    if not (math.isfinite(width) and width > 0):
+        raise ValueError(f"width must be positive and finite, got {width!r}")
+    return 4.0 * (shape - 1) * (2 * shape - 1) / ((shape - 2) * width**2)
+
+
+def regular_prior_information(config: ScenarioConfig) -> FloatArray:
+    """``J_0 (4, 4)`` of the ``regular_prior`` target: ``Beta(a, a)`` per axis, independent, on
+    the inner box ``[patrol_margin, area - patrol_margin]`` (metres) for the positions and on
+    ``[-prior_velocity, prior_velocity]`` (m/s) for the velocities; ``a =
+    regular_prior_shape``. Per m^2 and per (m/s)^2, diagonal."""
+    a = config.regular_prior_shape
+    box = config.area_size - 2 * config.patrol_margin
+    pos = beta_prior_information(a, box)
+    vel = beta_prior_information(a, 2 * config.prior_velocity)
+    return np.diag([pos, pos, vel, vel])
+
+
+def _check_regular(config: ScenarioConfig) -> None:
+    if config.target_motion != "regular_prior" or config.learned_target:
+        raise ValueError(
+            "the Bayesian bound holds for target_motion='regular_prior' (a scripted target), "
+            f"got target_motion={config.target_motion!r}, learned_target={config.learned_target}"
+        )
+    if config.sensor != "bearing":
+        raise ValueError(f"the bound needs sensor='bearing', got {config.sensor!r}")
+    if config.position_noise <= 0 or config.velocity_noise <= 0:
+        raise ValueError(
+            "the bound needs a regular process noise: position_noise and velocity_noise must be "
+            f"positive, got {config.position_noise!r} and {config.velocity_noise!r}"
+        )
+
+
+def episode_information(
+    seekers: ArrayLike, targets: ArrayLike, config: ScenarioConfig
+) -> FloatArray:
+    """The readings' information ``sum_i H_i^T R^-1 H_i`` ``(E, K, 4, 4)`` per m^2 of ``E``
+    episodes: seekers ``(E, K, S, 3)`` and true targets ``(E, K, 2+)`` of steps ``1..K``."""
+    s, t, _ = _batched(seekers, targets)
+    return measurement_information(s[..., :2], t[..., :2], config.bearing_sigma)
+
+
+def bayesian_covariance(
+    information: ArrayLike, config: ScenarioConfig, weights: ArrayLike | None = None
+) -> FloatArray:
+    """Bayesian bound ``J_k^-1`` ``(K, 4, 4)`` (or ``(R, K, 4, 4)`` for ``weights (R, E)``) of the
+    ``regular_prior`` scenario: one recursion on the episodes' information ``(E, K, 4, 4)``
+    averaged over episodes (with ``weights``, rows summing to 1: a weighted mean per row, e.g.
+    bootstrap resamples), ``Q = process_noise``, ``J_0 = regular_prior_information``."""
+    _check_regular(config)
+    info = np.asarray(information, dtype=np.float64)
+    if info.ndim != 4 or info.shape[-2:] != (4, 4):
+        raise ValueError(f"information must be (E, K, 4, 4), got {info.shape}")
+    if weights is None:
+        mean = info.mean(axis=0, keepdims=True)
+    else:
+        w = np.asarray(weights, dtype=np.float64)
+        if w.ndim != 2 or w.shape[1] != info.shape[0]:
+            raise ValueError(f"weights must be (R, {info.shape[0]}), got {w.shape}")
+        mean = np.einsum("re,ekij->rkij", w, info)
+    out = _recursion(
+        mean, transition_matrix(config), process_noise(config), regular_prior_information(config)
+    )
+    return out[0] if weights is None else out
+
+
+def position_rms(cov: ArrayLike) -> FloatArray:
+    """``sqrt(trace)`` of the position block of covariances ``(..., 4, 4)``: metres."""
+    c = np.asarray(cov, dtype=np.float64)
+    return np.asarray(np.sqrt(c[..., 0, 0] + c[..., 1, 1]))
+
+
+def wall_contacts(targets: ArrayLike, config: ScenarioConfig) -> NDArray[np.bool_]:
+    """``(E,)``: episodes whose target left the linear model, reflected at a wall by the env
+    (a flown step ``p_{k+1} - p_k`` that differs from the recorded velocity ``v_{k+1} dt`` by
+    more than 1e-6 m): true targets ``(E, K + 1, 4)`` of steps ``0..K``."""
+    t = np.asarray(targets, dtype=np.float64)
+    if t.ndim != 3 or t.shape[-1] != 4:
+        raise ValueError(f"targets must be (E, K + 1, 4), got {t.shape}")
+    flown = np.diff(t[..., :2], axis=1)
+    return np.asarray((np.abs(flown - t[:, 1:, 2:] * config.dt) > 1e-6).any(axis=(1, 2)))
+
+
+@dataclass(frozen=True)
+class BoundCheck:
+    """One controller's errors against the Bayesian bound (metres): ``rms_error`` and
+    ``bound_rms`` are the means over the settled steps ``settle_steps + 1 .. K`` of the
+    per-step RMS position error over episodes and of ``sqrt(trace J_k^-1)``; ``efficiency =
+    rms_error / bound_rms`` (at least 1 up to sampling error) and its 95 % bootstrap interval;
+    ``per_step_rms`` and ``per_step_bound`` ``(K,)``."""
+
+    rms_error: float
+    bound_rms: float
+    efficiency: float
+    efficiency_ci95: tuple[float, float]
+    per_step_rms: FloatArray
+    per_step_bound: FloatArray
+
+
+def bound_check(
+    errors: ArrayLike,
+    information: ArrayLike,
+    config: ScenarioConfig,
+    *,
+    resamples: int = 1000,
+    seed: int = 0,
+) -> BoundCheck:
+    """Per-step position errors ``(E, K)`` (metres, norm of true minus estimated position) of
+    ``E`` episodes against the Bayesian bound of their readings' information ``(E, K, 4,
+    4)`` (``episode_information``). The interval resamples the episodes ``resamples`` times
+    (a generator seeded with ``seed``): each resample recomputes the per-step RMS, the bound
+    from its averaged information, and the ratio of their settled means; the 2.5 and 97.5 %
+    percentiles."""
+    err = np.asarray(errors, dtype=np.float64)
+    info = np.asarray(information, dtype=np.float64)
+    if err.ndim != 2 or info.shape[:2] != err.shape:
+        raise ValueError(
+            f"errors (E, K) and information (E, K, 4, 4) differ: {err.shape}, {info.shape}"
+        )
+    if isinstance(resamples, bool) or not isinstance(resamples, int) or resamples < 1:
+        raise ValueError(f"resamples must be a positive integer, got {resamples!r}")
+    episodes = err.shape[0]
+    squared = err**2
+    per_step_rms = np.sqrt(squared.mean(axis=0))
+    per_step_bound = position_rms(bayesian_covariance(info, config))
+    rms = float(settled_mean(per_step_rms, config.settle_steps))
+    bound = float(settled_mean(per_step_bound, config.settle_steps))
+    rng = np.random.default_rng(seed)
+    picks = rng.integers(0, episodes, size=(resamples, episodes))
+    weights = np.zeros((resamples, episodes))
+    np.add.at(weights, (np.arange(resamples)[:, None], picks), 1.0 / episodes)
+    boot_rms = settled_mean(np.sqrt(weights @ squared), config.settle_steps)
+    boot_bound = settled_mean(
+        position_rms(bayesian_covariance(info, config, weights)), config.settle_steps
+    )
+    ratio = boot_rms / boot_bound
+    low, high = np.percentile(ratio, [2.5, 97.5])
+    return BoundCheck(
+        rms, bound, rms / bound, (float(low), float(high)), per_step_rms, per_step_bound
+    )
+
+
+def oracle_errors(
+    seekers: ArrayLike,
+    readings: ArrayLike,
+    truth: ArrayLike,
+    config: ScenarioConfig,
+    *,
+    particles: int = 20_000,
+    seed: int = 0,
+) -> FloatArray:
+    """Per-step position errors ``(E, K)`` (metres) of a reference particle filter that knows
+    the ``regular_prior`` scenario exactly: its prior (``Beta(a, a)`` on the inner box and the
+    velocity box), its linear motion (no clipping, no walls) and its Gaussian bearing noise,
+    run on the recorded readings ``(E, K, S)`` (relative bearings, radians) of seekers ``(E, K,
+    S, 3)`` against true targets ``(E, K, 2+)`` of steps ``1..K``. All episodes at once,
+    float64, ``particles`` per episode, systematic resampling when the effective sample size
+    falls under half; the estimate is the weighted mean. 'The best a filter could do on these
+    readings', up to its Monte Carlo error."""
+    _check_regular(config)
+    s = np.asarray(seekers, dtype=np.float64)
+    z = np.asarray(readings, dtype=np.float64)
+    t = np.asarray(truth, dtype=np.float64)
+    if s.ndim != 4 or z.shape != s.shape[:3] or t.shape[:2] != s.shape[:2]:
+        raise ValueError(
+            f"oracle_errors needs seekers (E, K, S, 3), readings (E, K, S), truth (E, K, 2+), "
+            f"got {s.shape}, {z.shape}, {t.shape}"
+        )
+    if isinstance(particles, bool) or not isinstance(particles, int) or particles < 1:
+        raise ValueError(f"particles must be a positive integer, got {particles!r}")
+    episodes, steps = s.shape[:2]
+    rng = np.random.default_rng(seed)
+    a = config.regular_prior_shape
+    low, high = config.patrol_margin, config.area_size - config.patrol_margin
+    x = np.empty((episodes, particles, 4))
+    x[..., :2] = low + (high - low) * rng.beta(a, a, size=(episodes, particles, 2))
+    x[..., 2:] = config.prior_velocity * (2 * rng.beta(a, a, size=(episodes, particles, 2)) - 1)
+    log_w = np.zeros((episodes, particles))
+    qp, qv, sigma = config.position_noise, config.velocity_noise, config.bearing_sigma
+    sensor = BearingSensor(sigma)
+    errors = np.empty((episodes, steps))
+    rows = np.arange(episodes)[:, None]
+    for k in range(steps):
+        noise = rng.standard_normal((episodes, particles, 4))
+        x[..., :2] += x[..., 2:] * config.dt + qp * noise[..., :2]
+        x[..., 2:] += qv * noise[..., 2:]
+        seeker = s[:, k, None, :, :]  # (E, 1, S, 3)
+        predicted = sensor.relative_bearing(seeker, x[:, :, None, :])  # (E, N, S)
+        residual = sensor.residual(z[:, k, None, :], predicted)
+        log_w += -0.5 * (residual**2).sum(axis=-1) / sigma**2
+        log_w -= log_w.max(axis=1, keepdims=True)
+        w = np.exp(log_w)
+        w /= w.sum(axis=1, keepdims=True)
+        estimate = np.einsum("en,enj->ej", w, x[..., :2])
+        errors[:, k] = np.hypot(*(t[:, k, :2] - estimate).T)
+        ess = 1.0 / (w**2).sum(axis=1)
+        low_ess = ess < 0.5 * particles
+        if low_ess.any():
+            cdf = np.cumsum(w, axis=1)
+            cdf[:, -1] = 1.0
+            u = (rng.uniform(size=(episodes, 1)) + np.arange(particles)) / particles
+            picks = np.array([np.searchsorted(cdf[e], u[e]) for e in range(episodes)])
+            x = np.where(low_ess[:, None, None], x[rows, picks], x)
+            log_w = np.where(low_ess[:, None], 0.0, log_w)
+    return errors

@@ -14,6 +14,7 @@ COMMANDS = (
     "render",
     "compare",
     "compare_filters",
+    "bound_check",
     "track",
     "train",
     "train_target",

@@ -12,7 +12,16 @@ import os
 from dataclasses import dataclass
 from typing import Any
 
-TARGET_MOTIONS = ("patrol", "constant_velocity", "stationary", "waypoints", "flee", "zigzag")
+TARGET_MOTIONS = (
+    "patrol",
+    "constant_velocity",
+    "stationary",
+    "waypoints",
+    "flee",
+    "zigzag",
+    "patrol_random",
+    "regular_prior",
+)
 SENSORS = ("bearing", "fov")
 RESAMPLERS = ("stratified", "systematic", "multinomial", "residual")
 ACTION_MODES = ("discrete", "continuous")
@@ -42,6 +51,9 @@ class ScenarioConfig:
     target_motion: str = "patrol"
     patrol_margin: float = 10.0
     learned_target: bool = False
+    #: shape ``a`` of the ``regular_prior`` target's Beta(a, a) prior (``a > 2``: finite
+    #: Fisher information, see ``multiseek.bounds.beta_prior_information``)
+    regular_prior_shape: float = 4.0
     # sensor (SPEC 2)
     sensor: str = "bearing"
     bearing_sigma_deg: float = 5.0
@@ -162,6 +174,13 @@ class ScenarioConfig:
                 f"ScenarioConfig.target_action_mode must be None or one of {ACTION_MODES}, "
                 f"got {self.target_action_mode!r}"
             )
+        shape = self.regular_prior_shape
+        if isinstance(shape, bool) or not isinstance(shape, (int, float)) or not shape > 2:
+            raise ValueError(
+                f"ScenarioConfig.regular_prior_shape must be a number above 2, got {shape!r}"
+            )
+        if not math.isfinite(shape):
+            raise ValueError(f"ScenarioConfig.regular_prior_shape must be finite, got {shape!r}")
         if not isinstance(self.learned_target, bool):
             raise ValueError(
                 f"ScenarioConfig.learned_target must be a bool, got {self.learned_target!r}"

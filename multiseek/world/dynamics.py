@@ -100,6 +100,13 @@ def initial_targets(
     start uniformly in the inner box: ``constant_velocity`` and ``flee`` on a random heading,
     ``stationary`` at rest, ``waypoints`` toward a first random waypoint; ``zigzag`` on a
     random heading with waypoint slots ``[0, +-1]`` (step counter, sign of the first turn).
+
+    ``patrol_random``: a point drawn uniformly (continuous) on the perimeter of the inner box,
+    flying at ``target_speed`` along that edge in a random sense; waypoint slots ``[s, +-1]``
+    (arc length along the perimeter, metres, and the sense, see ``perimeter_point``).
+    ``regular_prior``: positions ``low + (high - low) Beta(a, a)`` per axis and velocities
+    ``prior_velocity (2 Beta(a, a) - 1)`` per axis (``a = regular_prior_shape``); the waypoint
+    slots hold the velocity of the target's linear model (``regular_prior_velocity``).
     """
     t = config.n_targets
     low, high = config.patrol_margin, config.area_size - config.patrol_margin
@@ -117,6 +124,18 @@ def initial_targets(
         targets[:, 0], targets[:, 1] = corner_n, corner_e
         targets[:, 2] = np.where(along_north, sign_n * speed, 0.0)
         targets[:, 3] = np.where(along_north, 0.0, sign_e * speed)
+    elif motion == "patrol_random":
+        side = high - low
+        arc = rng.uniform(0.0, 4 * side, size=t)
+        sense = rng.choice([-1.0, 1.0], size=t)
+        targets[:, :2], tangent = perimeter_point(arc, low, high)
+        targets[:, 2:] = (speed * sense)[:, None] * tangent
+        waypoints = np.stack([arc, sense], axis=1)
+    elif motion == "regular_prior":
+        a = config.regular_prior_shape
+        targets[:, :2] = low + (high - low) * rng.beta(a, a, size=(t, 2))
+        targets[:, 2:] = config.prior_velocity * (2 * rng.beta(a, a, size=(t, 2)) - 1)
+        waypoints = targets[:, 2:].copy()
     else:
         targets[:, :2] = rng.uniform(low, high, size=(t, 2))
         if motion in ("constant_velocity", "flee", "zigzag"):
@@ -127,6 +146,24 @@ def initial_targets(
         if motion == "zigzag":
             waypoints = np.stack([np.zeros(t), rng.choice([-1.0, 1.0], size=t)], axis=1)
     return targets, waypoints
+
+
+def perimeter_point(
+    arc: NDArray[np.floating], low: float, high: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Points ``(..., 2)`` ``[n, e]`` (metres) at arc length ``arc (...)`` (metres, taken modulo
+    the perimeter ``4 (high - low)``) along the square ``[low, high]^2``, and the unit tangents
+    ``(..., 2)`` of the sense of increasing arc. The arc starts at corner ``(low, low)`` and runs
+    east along ``n = low``, north along ``e = high``, west along ``n = high``, south along
+    ``e = low``."""
+    side = high - low
+    s = np.mod(np.asarray(arc, dtype=np.float64), 4 * side)
+    edge = np.minimum((s // side).astype(np.int64), 3)
+    along = s - edge * side
+    start = np.array([[low, low], [low, high], [high, high], [high, low]])
+    tangents = np.array([[0.0, 1.0], [1.0, 0.0], [0.0, -1.0], [-1.0, 0.0]])
+    tangent = tangents[edge]
+    return start[edge] + along[..., None] * tangent, tangent
 
 
 def _toward(
@@ -150,7 +187,9 @@ def scripted_target_velocity(
     ``waypoints``: toward the waypoint at full speed, a new random waypoint (drawn from
     ``rngs[b]``) once within one step of it; ``flee``: away from the nearest seeker at full
     speed, steered off the walls; ``zigzag``: keep the velocity, turned by +-60 deg (left and
-    right alternately) every 10 steps.
+    right alternately) every 10 steps; ``patrol_random``: along the perimeter of the inner box
+    at ``target_speed``, turning at its corners (the velocity is the chord of the step, a little
+    shorter across a corner); ``regular_prior``: ``regular_prior_velocity``.
     """
     motion = config.target_motion
     speed = config.target_speed
@@ -180,6 +219,14 @@ def scripted_target_velocity(
         fallback = np.broadcast_to(np.array([1.0, 0.0]), direction.shape)
         direction = np.where(norm > 1e-9, direction / np.maximum(norm, 1e-9), fallback)
         return speed * direction, waypoints
+    if motion == "patrol_random":
+        low, high = config.patrol_margin, config.area_size - config.patrol_margin
+        arc = waypoints[..., 0] + waypoints[..., 1] * speed * config.dt
+        point, _ = perimeter_point(arc, low, high)
+        waypoints = np.stack([np.mod(arc, 4 * (high - low)), waypoints[..., 1]], axis=-1)
+        return (point - state_targets[..., :2]) / config.dt, waypoints
+    if motion == "regular_prior":
+        return regular_prior_velocity(waypoints, rngs, config)
     if motion == "zigzag":
         count = waypoints[..., 0] + 1.0
         sign = waypoints[..., 1]
@@ -190,3 +237,26 @@ def scripted_target_velocity(
         waypoints = np.stack([np.where(turn, 1.0, count), np.where(turn, -sign, sign)], axis=-1)
         return vel, waypoints
     return vel, waypoints
+
+
+def regular_prior_velocity(
+    model_velocity: NDArray[np.float64],
+    rngs: list[np.random.Generator],
+    config: ScenarioConfig,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The ``regular_prior`` target's velocity ``(B, T, 2)`` (m/s) for the coming step, and its
+    model velocity after it ``(B, T, 2)``.
+
+    The target obeys the belief's linear model exactly (``TargetMotionModel`` without clipping
+    or walls): with ``u_k`` the model velocity (kept in the waypoint slots),
+
+        p_{k+1} = p_k + u_k dt + w_p,   u_{k+1} = u_k + w_v,
+
+    ``w_p ~ N(0, position_noise^2)`` m and ``w_v ~ N(0, velocity_noise^2)`` m/s per axis, drawn
+    from ``rngs[b]`` (``(T, 4)`` standard normals per environment). The flown velocity is
+    ``u_k + w_p / dt``; ``move_targets`` still reflects a target at a wall, where the truth
+    leaves the model (``multiseek.bounds`` counts those episodes)."""
+    b, t = model_velocity.shape[:2]
+    noise = np.stack([rng.standard_normal((t, 4)) for rng in rngs[:b]])
+    flown = model_velocity + noise[..., :2] * (config.position_noise / config.dt)
+    return flown, model_velocity + noise[..., 2:] * config.velocity_noise
