@@ -2,10 +2,23 @@
 
 Episode ``k`` uses seed ``seed + k`` for every controller (common random numbers), so the
 controllers meet the same targets, the same sensor noise and the same filter noise. Episodes are
-spread over worker processes. Beside the SPEC 4 metrics each controller gets the posterior
-Cramér-Rao bound of its flown trajectories (``multiseek.bounds``) and its efficiency (settled
-error over settled bound); for the patrol target the optimised floor of the scenario
-(``multiseek.floor``) is the first row.
+spread over worker processes.
+
+Statistics: every metric is reported as the mean over episodes with its normal-approximation
+95 % interval (``<metric>_ci95``, ``multiseek.metrics.summarize_episodes``), the share of
+episodes that localised beside ``time_to_localize`` (which averages only those), and a
+``per_episode`` record of each episode; ``paired_differences`` (``--vs NAME``) gives each
+controller's mean per-episode difference against one controller, with the normal-approximation
+95 % interval of that mean (paired by seed: the common random numbers make it tight).
+
+``path_information``: ``sqrt(trace)`` of the position block of the *conditional* PCRB along
+the flown seeker path and the true target path (``multiseek.bounds``), averaged over the
+settled steps, metres. A figure of the path's geometry, **not a lower bound** on the error
+(it ignores the walls and the velocity box the filter knows, and conditions on the true path);
+the bound that holds by construction is ``multiseek bound-check`` (``baselines.bound_check``).
+For the patrol target, the ``optimised_path_geometry`` row is the same figure for the seeker
+path that an offline optimiser that knows the true target path finds (``multiseek.floor``, a
+local optimum): a geometry reference, not the best any seeker can reach.
 """
 
 from __future__ import annotations
@@ -25,25 +38,37 @@ from tqdm.auto import tqdm
 
 from baselines.base import Controller, available, make
 from baselines.render_episode import scenario, target_policies
-from multiseek.bounds import episode_bound_settled, episode_bound_validity
+from multiseek.bounds import episode_bound_settled
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
-from multiseek.metrics import summarize_episodes
+from multiseek.metrics import METRIC_NAMES, Z_95, summarize_episodes
 from multiseek.rollout import rollout
 
-MEAN_METRICS = ("tracking_error", "tracking_error_settled", "collision_rate", "average_cost")
+MEAN_METRICS = (
+    "tracking_error",
+    "tracking_error_settled",
+    "paper_settled_error",
+    "collision_rate",
+    "average_cost",
+)
+#: the metrics of each ``per_episode`` record (with ``seed``, ``localized`` and ``decision_ms``)
+EPISODE_METRICS = (*MEAN_METRICS, "time_to_localize")
+#: the metrics of ``paired_differences``
+PAIRED_METRICS = EPISODE_METRICS
+#: the JSON and table name of the optimised-path row (patrol only)
+GEOMETRY_ROW = "optimised-path geometry (knows the true path)"
 CHUNK = 10  # episodes per task: a controller (an MPC's solver) is built once per chunk
 
 
 @dataclass
 class EpisodeRecord:
-    """One episode of one controller: its metrics, decision times and bound."""
+    """One episode of one controller: its metrics, decision times (ms) and the path
+    information (m, see the module docstring)."""
 
     seed: int
     metrics: dict[str, Any]
     decision_ms: list[float]
-    bound_settled: float | None
-    bound_validity: float | None
+    path_information: float | None
     trajectory: dict[str, np.ndarray] | None = None  # the first episode only, for the plot
     #: CPU time of the deciding thread per decision (ms): what the controller itself costs,
     #: without the waits a loaded machine adds to the wall-clock ``decision_ms``
@@ -65,18 +90,22 @@ class ComparisonResult:
     floor: float | None = None
 
     def summary(self) -> dict[str, dict[str, Any]]:
-        """Per controller: the mean of each metric over episodes (and its standard error),
-        ``time_to_localize`` over the episodes that localised (null if none),
-        ``localized_fraction``, median ``decision_ms``, ``bound_settled`` and ``efficiency``."""
+        """Per controller: the mean of each metric over episodes, its standard error and
+        95 % interval (``<metric>_se``, ``<metric>_ci95``), ``time_to_localize`` over the
+        episodes that localised (null if none) and ``localized_fraction``, median
+        ``decision_ms``, ``path_information`` and the ``per_episode`` records."""
         out: dict[str, dict[str, Any]] = {}
         for name, recs in self.records.items():
             row: dict[str, Any] = {}
-            episodes = summarize_episodes([r.metrics for r in recs])
-            for m in MEAN_METRICS:
-                row[m] = episodes.metrics[m].mean
-                row[f"{m}_se"] = episodes.metrics[m].se or 0.0  # 0 for a single episode
-            row["time_to_localize"] = episodes.metrics["time_to_localize"].mean
-            row["time_to_localize_se"] = episodes.metrics["time_to_localize"].se
+            episodes = summarize_episodes([r.metrics for r in recs], METRIC_NAMES)
+            for m in (*MEAN_METRICS, "time_to_localize"):
+                metric = episodes.metrics[m]
+                row[m] = metric.mean
+                se = metric.se
+                if m in MEAN_METRICS:
+                    se = se or 0.0  # 0 for a single episode
+                row[f"{m}_se"] = se
+                row[f"{m}_ci95"] = None if metric.ci95 is None else list(metric.ci95)
             row["localized_fraction"] = episodes.localized_fraction
             times = [t for r in recs for t in r.decision_ms]
             row["decision_ms"] = float(np.median(times)) if times else None
@@ -86,26 +115,88 @@ class ComparisonResult:
             fallbacks = [r.fallbacks for r in recs if r.fallbacks is not None]
             if fallbacks:
                 row["fallbacks"] = int(sum(fallbacks))
-            bounds = [r.bound_settled for r in recs if r.bound_settled is not None]
-            if bounds:
-                row["bound_settled"] = float(np.mean(bounds))
-                row["efficiency"] = row["tracking_error_settled"] / row["bound_settled"]
-                validity = [r.bound_validity for r in recs if r.bound_validity is not None]
-                row["bound_validity"] = float(np.mean(validity)) if validity else None
+            info = [r.path_information for r in recs if r.path_information is not None]
+            if info:
+                row["path_information"] = float(np.mean(info))
             row.update(self.extras.get(name, {}))
+            row["per_episode"] = [episode_record(r) for r in recs]
             out[name] = row
         return out
 
-    def to_json(self) -> dict[str, Any]:
-        """SPEC 7's JSON: ``{"episodes", "target", "config", "results", "floor"}``."""
+    def to_json(self, vs: str | None = None) -> dict[str, Any]:
+        """SPEC 7's JSON: ``{"episodes", "target", "seed", "config", "results",
+        "optimised_path_geometry"}``; with ``vs``, each other controller's row gains
+        ``"paired": {"vs": vs, <metric>: mean difference, <metric>_ci95: [low, high], ...}``
+        (``paired_differences``)."""
+        results = self.summary()
+        if vs is not None:
+            for name, paired in paired_differences(self, vs).items():
+                results[name]["paired"] = paired
+        geometry = None
+        if self.floor is not None:
+            geometry = {
+                "name": GEOMETRY_ROW,
+                "path_information": self.floor,
+                "note": "sqrt(trace) of the conditional PCRB along an offline-optimised seeker "
+                "path that knows the true target path (a local optimum); not a lower bound",
+            }
         return {
             "episodes": self.episodes,
             "target": self.target,
             "seed": self.seed,
             "config": self.config.to_dict(),
-            "floor": None if self.floor is None else {"bound_settled": self.floor},
-            "results": self.summary(),
+            "optimised_path_geometry": geometry,
+            "results": results,
         }
+
+
+def episode_record(record: EpisodeRecord) -> dict[str, Any]:
+    """The ``per_episode`` entry of one episode: ``seed``, the metrics of ``EPISODE_METRICS``
+    (``time_to_localize`` null where it never localised), ``localized`` and ``decision_ms``
+    (the median of the episode's decisions, null without any)."""
+    out: dict[str, Any] = {"seed": record.seed}
+    out.update({m: record.metrics[m] for m in EPISODE_METRICS})
+    out["localized"] = record.metrics["time_to_localize"] is not None
+    out["decision_ms"] = float(np.median(record.decision_ms)) if record.decision_ms else None
+    return out
+
+
+def paired_differences(result: ComparisonResult, vs: str) -> dict[str, dict[str, Any]]:
+    """Each controller's paired differences against controller ``vs`` (not itself): per
+    metric of ``PAIRED_METRICS``, the mean over seeds of ``metric(controller) - metric(vs)``
+    and the normal-approximation 95 % interval of that mean (``mean +- 1.96 sd / sqrt(n)``,
+    null for one pair), over the seeds where both values are defined; ``<metric>_n`` pairs."""
+    if vs not in result.records:
+        raise ValueError(
+            f"--vs {vs!r} is not one of the compared controllers {list(result.records)}"
+        )
+    reference = {r.seed: r.metrics for r in result.records[vs]}
+    out: dict[str, dict[str, Any]] = {}
+    for name, recs in result.records.items():
+        if name == vs:
+            continue
+        row: dict[str, Any] = {"vs": vs}
+        for m in PAIRED_METRICS:
+            diffs = np.array(
+                [
+                    r.metrics[m] - reference[r.seed][m]
+                    for r in recs
+                    if r.seed in reference
+                    and r.metrics[m] is not None
+                    and reference[r.seed][m] is not None
+                ],
+                dtype=np.float64,
+            )
+            mean = float(diffs.mean()) if len(diffs) else None
+            ci = None
+            if len(diffs) > 1:
+                half = Z_95 * float(diffs.std(ddof=1)) / math.sqrt(len(diffs))
+                ci = [float(diffs.mean()) - half, float(diffs.mean()) + half]
+            row[m] = mean
+            row[f"{m}_ci95"] = ci
+            row[f"{m}_n"] = len(diffs)
+        out[name] = row
+    return out
 
 
 #: the order of the table when every available controller runs
@@ -177,14 +268,11 @@ class _TimedPolicy:
         return action
 
 
-def _episode_bound(ep: Any, config: ScenarioConfig) -> tuple[float, float]:
-    """The settled bound (m) and its validity over the flown trajectories of episode ``ep``."""
+def _path_information(ep: Any, config: ScenarioConfig) -> float:
+    """The path information (m, see the module docstring) of the flown episode ``ep``."""
     seekers = np.stack(ep.seekers[1:])  # skip the state at reset
     targets = np.stack(ep.targets[1:])
-    return (
-        float(episode_bound_settled(seekers, targets, config)),
-        float(episode_bound_validity(seekers, targets, config)),
-    )
+    return float(episode_bound_settled(seekers, targets, config))
 
 
 def run_chunk(
@@ -208,7 +296,7 @@ def run_chunk(
         ep = rollout(env, policies, seed=seed, record=True)
         counter = getattr(controller, "fallbacks", None)
         fallbacks = int(counter) if counter is not None else None  # reset by each episode
-        bound, validity = _episode_bound(ep, config)
+        information = _path_information(ep, config)
         trajectory = None
         if seed == first_seed:
             trajectory = {
@@ -222,8 +310,7 @@ def run_chunk(
                 seed,
                 ep.metrics,
                 ep.decision_ms,
-                bound,
-                validity,
+                information,
                 trajectory,
                 decision_cpu_ms=timed.cpu_ms,
                 fallbacks=fallbacks,
@@ -292,31 +379,70 @@ def _merge(into: dict[str, Any], extras: dict[str, Any]) -> None:
 TABLE_COLUMNS = (
     ("tracking_error", "error (m)"),
     ("tracking_error_settled", "settled (m)"),
+    ("paper_settled_error", "paper T2 (m)"),
     ("collision_rate", "collisions"),
     ("average_cost", "avg cost"),
+    ("localized_fraction", "localised"),
     ("time_to_localize", "localise (steps)"),
     ("decision_ms", "decision (ms)"),
     ("decision_cpu_ms", "CPU (ms)"),
-    ("bound_settled", "bound (m)"),
-    ("efficiency", "efficiency"),
+    ("path_information", "path info (m)"),
     ("fallbacks", "fallbacks"),
+)
+#: the columns shown as mean [95 % interval]
+INTERVAL_COLUMNS = (*MEAN_METRICS, "time_to_localize")
+#: printed under the table
+TABLE_NOTE = (
+    "mean [95 % CI] over episodes; 'localise' averages the localised episodes only "
+    "('localised' is their share); 'paper T2' = error summed over steps 26-100 / 100 (the "
+    "paper's Table 2); 'path info' = sqrt(trace) of the conditional PCRB along the flown path, "
+    "a geometry figure, not a lower bound (see multiseek bound-check)"
 )
 
 
+def _with_interval(value: Any, ci: Any, scale: float = 1.0, unit: str = "") -> Any:
+    if value is None:
+        return None
+    if ci is None:
+        return f"{scale * value:.3g}{unit}"
+    return f"{scale * value:.3g} [{scale * ci[0]:.3g}, {scale * ci[1]:.3g}]{unit}"
+
+
 def table_rows(result: ComparisonResult) -> tuple[list[str], list[list[Any]]]:
-    """The columns and rows of the comparison table (the floor first, when there is one)."""
+    """The columns and rows of the comparison table (the optimised-path geometry first, when
+    there is one): means with their 95 % intervals."""
     columns = ["controller", *(label for _, label in TABLE_COLUMNS)]
     rows: list[list[Any]] = []
     if result.floor is not None:
-        floor_cells = [result.floor if key == "bound_settled" else None for key, _ in TABLE_COLUMNS]
-        rows.append(["floor (optimised)", *floor_cells])
+        cells = [result.floor if key == "path_information" else None for key, _ in TABLE_COLUMNS]
+        rows.append([GEOMETRY_ROW, *cells])
     for name, row in result.summary().items():
-        cells: list[Any] = []
+        cells = []
         for key, _ in TABLE_COLUMNS:
             value = row.get(key)
-            if key == "collision_rate" and value is not None:
-                value = f"{100 * value:.1f} %"
+            if key == "collision_rate":
+                value = _with_interval(value, row.get(f"{key}_ci95"), 100.0, " %")
+            elif key == "localized_fraction" and value is not None:
+                value = f"{100 * value:.0f} %"
+            elif key in INTERVAL_COLUMNS:
+                value = _with_interval(value, row.get(f"{key}_ci95"))
             cells.append(value)
+        rows.append([name, *cells])
+    return columns, rows
+
+
+def paired_table_rows(result: ComparisonResult, vs: str) -> tuple[list[str], list[list[Any]]]:
+    """Columns and rows of the paired differences against ``vs`` (mean [95 % interval])."""
+    labels = dict(TABLE_COLUMNS)
+    columns = ["controller", *(f"{labels[m]} - {vs}" for m in PAIRED_METRICS)]
+    rows = []
+    for name, row in paired_differences(result, vs).items():
+        cells = []
+        for m in PAIRED_METRICS:
+            if m == "collision_rate":
+                cells.append(_with_interval(row[m], row[f"{m}_ci95"], 100.0, " %"))
+            else:
+                cells.append(_with_interval(row[m], row[f"{m}_ci95"]))
         rows.append([name, *cells])
     return columns, rows
 
@@ -331,11 +457,10 @@ BAR_PANELS = (
 
 
 def plot(result: ComparisonResult, path: Path) -> None:
-    """Bars of each SPEC 4 metric (mean over episodes, standard-error bars; the settled error
-    with the optimised floor when there is one) above one trajectory panel per controller in
-    the style of the paper's Figure 1: the first episode (seed ``seed``), the seekers' paths,
-    their last poses as chevrons, the true target's path (red dots) and last position (red x),
-    the final estimate (blue +) and particles."""
+    """Bars of each SPEC 4 metric (mean over episodes, standard-error bars) above one
+    trajectory panel per controller in the style of the paper's Figure 1: the first episode
+    (seed ``seed``), the seekers' paths, their last poses as chevrons, the true target's path
+    (red dots) and last position (red x), the final estimate (blue +) and particles."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -355,9 +480,6 @@ def plot(result: ComparisonResult, path: Path) -> None:
         values = [summary[n][key] if summary[n][key] is not None else np.nan for n in names]
         errors = [summary[n].get(f"{key}_se") or 0.0 for n in names]
         ax.bar(range(len(names)), values, yerr=errors, color=colours, capsize=3)
-        if key == "tracking_error_settled" and result.floor is not None:
-            ax.axhline(result.floor, color="k", ls="--", lw=1, label="floor")
-            ax.legend(fontsize=7)
         ax.set_xticks(range(len(names)), names, rotation=45, fontsize=8)
         ax.set_title(label, fontsize=9)
         ax.tick_params(axis="y", labelsize=7)

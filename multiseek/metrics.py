@@ -4,7 +4,10 @@
 target positions (averaged over targets); ``tracking_error_settled``: the same over steps
 ``settle_steps + 1 .. max_steps``; ``collision_rate``: fraction of steps on which some seeker
 is within ``safe_distance`` of a true target; ``average_cost``: mean seeker reward;
-``time_to_localize``: first step after which the error stays under ``localize_threshold``.
+``time_to_localize``: first step after which the error stays under ``localize_threshold``;
+``paper_settled_error``: the paper's Table 2 figure, the error summed over steps
+``settle_steps + 1 .. max_steps`` and divided by the number of steps (100), metres: ``(K -
+settle_steps) / K`` (0.75) times ``tracking_error_settled``.
 
 ``summarize_episode`` turns one episode's per-step records into these metrics;
 ``summarize_episodes`` turns the metric dicts of many episodes into means, standard errors and
@@ -29,6 +32,8 @@ METRIC_NAMES = (
     "collision_rate",
     "average_cost",
     "time_to_localize",
+    # the paper's Table 2 figure (see summarize_episode)
+    "paper_settled_error",
 )
 
 
@@ -105,6 +110,7 @@ def summarize_episode(
         "collision_rate": float(np.mean(collided)),
         "average_cost": float(np.mean(reward)),
         "time_to_localize": ttl,
+        "paper_settled_error": float(np.sum(settled) / steps),
     }
 
 

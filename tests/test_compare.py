@@ -34,8 +34,11 @@ def test_compare_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture) -> No
             "average_cost",
             "time_to_localize",
             "decision_ms",
-            "bound_settled",
-            "efficiency",
+            "path_information",
+            "paper_settled_error",
+            "tracking_error_settled_ci95",
+            "localized_fraction",
+            "per_episode",
         ):
             assert key in row, (name, key)
         assert 0 <= row["collision_rate"] <= 1

@@ -22,7 +22,9 @@ from multiseek.commands.common import (
     write_json,
 )
 
-TARGETS_HELP = "patrol|constant_velocity|stationary|waypoints|flee|evasive"
+TARGETS_HELP = (
+    "patrol|patrol_random|constant_velocity|stationary|waypoints|flee|zigzag|regular_prior|evasive"
+)
 
 
 def add_parser(new_parser: NewParser) -> None:
@@ -46,7 +48,17 @@ def add_parser(new_parser: NewParser) -> None:
     p.add_argument("--target", default="patrol", help=TARGETS_HELP)
     p.add_argument("--n-seekers", type=int, default=1)
     p.add_argument("--workers", type=int, default=None, help="processes (default min(2, cores))")
-    p.add_argument("--no-floor", action="store_true", help="skip the optimised floor row")
+    p.add_argument(
+        "--no-floor",
+        action="store_true",
+        help="skip the optimised-path geometry row (patrol; knows the true target path)",
+    )
+    p.add_argument(
+        "--vs",
+        default=None,
+        metavar="NAME",
+        help="add each controller's paired differences against controller NAME (95 %% CIs)",
+    )
     p.set_defaults(func=run)
 
 
@@ -56,7 +68,14 @@ def _positive(value: int | None, flag: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from baselines.evaluate import buildable_controllers, compare, plot, table_rows
+    from baselines.evaluate import (
+        TABLE_NOTE,
+        buildable_controllers,
+        compare,
+        paired_table_rows,
+        plot,
+        table_rows,
+    )
     from baselines.render_episode import scenario
     from multiseek.config import TARGET_MOTIONS
 
@@ -74,6 +93,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"skipping: {reason}")
     else:
         names = [n.strip() for n in args.controllers.split(",") if n.strip()]
+    if args.vs is not None and args.vs not in names:
+        raise ValueError(f"--vs {args.vs!r} is not one of the controllers {names}")
     result = compare(  # checks every controller and the target before the first episode
         names,
         episodes=args.episodes,
@@ -91,7 +112,15 @@ def run(args: argparse.Namespace) -> int:
         columns,
         rows,
     )
-    write_json(json_path, result.to_json())
+    print(TABLE_NOTE)
+    if args.vs is not None and len(names) > 1:
+        columns, rows = paired_table_rows(result, args.vs)
+        print_table(
+            f"paired differences against {args.vs} (mean over seeds [95 % CI, normal approx.])",
+            columns,
+            rows,
+        )
+    write_json(json_path, result.to_json(vs=args.vs))
     if json_path is not None:
         print(f"wrote {json_path}")
     if plot_path is not None:
