@@ -1,4 +1,19 @@
-"""The posterior Cramér-Rao bound (PCRB) of the target state along a flown seeker path.
+"""The posterior Cramér-Rao bound (PCRB) of the target state: along a flown seeker path (a
+geometry figure), and the Bayesian bound that holds by construction (``bound_check``).
+
+Two uses, kept apart:
+
+- ``pcrb``, ``position_bound``, ``episode_bound_settled`` (``multiseek compare``'s
+  ``path_information``): the recursion along one episode's true target path with a Gaussian
+  stand-in for the uniform prior. **Not a lower bound**: a conditional bound holds only for
+  unbiased estimators, the filter knows the walls and velocity box the Gaussian prior ignores
+  (hover 0.36, random 0.44 of it were measured), and the metrics' mean error norm is not a root
+  mean square. It describes the information a path's geometry gives.
+- ``regular_prior_information``, ``bayesian_covariance``, ``bound_check``, ``oracle_errors``
+  (``multiseek bound-check``): the ``regular_prior`` scenario, whose target is drawn from a
+  regular prior and obeys the linear model, so that Van Trees' inequality holds for every
+  estimator; the readings' information averaged over closed-loop episodes (one recursion), set
+  against the per-step RMS error. See the section "a bound that holds" below.
 
 Tichavský, Muravchik and Nehorai's recursion for the information matrix ``J_k`` of the target
 state ``x = [n, e, vn, ve]`` (metres, m/s), with additive Gaussian process noise and a bearing

@@ -1,4 +1,12 @@
-"""The scenario's own limit: the seeker path that minimises the settled Cramér-Rao bound.
+"""The optimised-path geometry figure: the seeker path that minimises the settled conditional
+Cramér-Rao figure along a *known* target path.
+
+Not a floor and not a lower bound on any seeker's error: the optimiser knows the true target
+trajectory in advance, the result is a local optimum, and the conditional figure it minimises
+is no bound on the patrol (see ``multiseek.bounds``: it ignores the walls and velocity box the
+filter knows). ``multiseek compare`` shows it as the row "optimised-path geometry (knows the
+true path)" beside the controllers' ``path_information``, the same figure along their flown
+paths. The module keeps its historical name (``patrol_floor``, ``cached_patrol_floor``).
 
 An offline trajectory optimisation (CasADi ``Opti`` + Ipopt, ``expand=True``) over the whole
 episode with the true target trajectory known in advance. Decision variables: the seekers'
@@ -21,10 +29,9 @@ Ipopt runs with a limited-memory (L-BFGS) Hessian: the exact Hessian of the 100-
 recursion is dense in every position, about 30 s per solve against 1-2 s, and it found worse
 optima. The problem is non-convex; each start is a pursuit of an orbit around the target
 trajectory (radius ``1.2 d`` to ``3 d``, both senses; ``DEFAULT_STARTS``), and the best local
-optimum is kept. The floor is
-therefore the best path found, a local optimum: an upper estimate of the true minimum, and a
-figure no seeker that keeps the stand-off at every step and knows nothing in advance can beat
-by more than the optimiser's sub-optimality. A seeker that breaks the stand-off can go lower.
+optimum is kept. The value is
+therefore that of the best path found, a local optimum of the figure: an upper estimate of its
+true minimum over stand-off-keeping paths, for a planner that knows the target's path.
 
 For the patrol scenario the eight initial conditions (four corners, two edges each) are the
 images of one another under the symmetries of the square, which fix the centre start, the
