@@ -88,6 +88,8 @@ class ComparisonResult:
     records: dict[str, list[EpisodeRecord]] = field(default_factory=dict)
     extras: dict[str, dict[str, Any]] = field(default_factory=dict)
     floor: float | None = None
+    #: the collision weight each controller was trained with (learned ones; None otherwise)
+    trained_collision_weight: dict[str, float | None] = field(default_factory=dict)
 
     def summary(self) -> dict[str, dict[str, Any]]:
         """Per controller: the mean of each metric over episodes, its standard error and
@@ -119,6 +121,8 @@ class ComparisonResult:
             if info:
                 row["path_information"] = float(np.mean(info))
             row.update(self.extras.get(name, {}))
+            row["trained_collision_weight"] = self.trained_collision_weight.get(name)
+            row["collision_weight"] = self.config.collision_weight  # of avg cost
             row["per_episode"] = [episode_record(r) for r in recs]
             out[name] = row
         return out
@@ -217,6 +221,14 @@ def build_controller(name: str, config: ScenarioConfig, seed: int | None = None)
         return make(name, config, seed=seed)
     except Exception as err:
         raise ValueError(f"controller {name!r} is unavailable: {_one_line(err)}") from err
+
+
+def trained_collision_weight(controller: Controller) -> float | None:
+    """The ``collision_weight`` of the scenario a learned controller was trained on (its
+    sidecar's ``config``); None for a controller that was not trained."""
+    train_config = getattr(controller, "train_config", None)
+    weight = getattr(train_config, "collision_weight", None)
+    return None if weight is None else float(weight)
 
 
 def buildable_controllers(config: ScenarioConfig) -> tuple[list[str], dict[str, str]]:
@@ -363,6 +375,9 @@ def compare(
     bar.close()
     for name in controllers:
         result.records[name] = sorted(collected[name], key=lambda r: r.seed)
+        result.trained_collision_weight[name] = trained_collision_weight(
+            build_controller(name, config)
+        )
     if floor and target == "patrol":
         from multiseek.floor import cached_patrol_floor
 
@@ -387,6 +402,7 @@ TABLE_COLUMNS = (
     ("decision_ms", "decision (ms)"),
     ("decision_cpu_ms", "CPU (ms)"),
     ("path_information", "path info (m)"),
+    ("trained_collision_weight", "trained w_c"),
     ("fallbacks", "fallbacks"),
 )
 #: the columns shown as mean [95 % interval]
@@ -396,7 +412,8 @@ TABLE_NOTE = (
     "mean [95 % CI] over episodes; 'localise' averages the localised episodes only "
     "('localised' is their share); 'paper T2' = error summed over steps 26-100 / 100 (the "
     "paper's Table 2); 'path info' = sqrt(trace) of the conditional PCRB along the flown path, "
-    "a geometry figure, not a lower bound (see multiseek bound-check)"
+    "a geometry figure, not a lower bound (see multiseek bound-check); 'trained w_c' = the "
+    "collision weight a learned row was trained with ('avg cost' uses the scenario's)"
 )
 
 
