@@ -132,3 +132,18 @@ def test_patrol_random_episode_runs() -> None:
     controller = build_controller("circle", env.config)
     ep = rollout(env, dict.fromkeys(env.seekers, controller), seed=4)
     assert math.isfinite(ep.metrics["tracking_error_settled"])
+
+
+def test_compare_states_the_collision_weight_each_row_was_trained_with(
+    result: ComparisonResult,
+) -> None:
+    from baselines.evaluate import trained_collision_weight
+    from baselines.model_io import read_sidecar
+
+    summary = result.summary()
+    assert summary["hover"]["trained_collision_weight"] is None
+    assert summary["circle"]["collision_weight"] == result.config.collision_weight
+    models = Path(__file__).resolve().parent.parent / "multiseek" / "models"
+    controller = build_controller("td3", scenario("patrol", 1))
+    expected = read_sidecar(models / "td3.zip")["config"]["collision_weight"]
+    assert trained_collision_weight(controller) == expected
