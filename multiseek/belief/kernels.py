@@ -179,7 +179,13 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
     g["_next_word"] = _c_call(numba, "uint64")
     g["_next_double"] = _c_call(numba, "float64")
     # the kernels call these by their global names: make those names the compiled functions
-    for name in ("_store_word_halves", "_jitter_factor", "_moments"):
+    for name in (
+        "_store_word_halves",
+        "_jitter_factor",
+        "_moments",
+        "_step_axis",
+        "_seeker_offsets",
+    ):
         g[name] = jit(_PYTHON[name])
     names = (
         "predict",
@@ -314,8 +320,6 @@ def _predict(
     offset from each seeker ``(B, S, 2+)`` (float64, cast to float32 as
     ``BearingSensor.log_likelihood`` casts them) into ``north``/``east (hi - lo, S, T, N)``
     (no seekers: ``seekers`` of shape ``(B, 0, 3)``)."""
-    twice = np.float32(2.0) * area
-    zero = np.float32(0.0)
     minus_two = np.float32(-2.0)
     t_count = state.shape[2]
     n = state.shape[3]
@@ -327,29 +331,68 @@ def _predict(
                 for i in range(n):
                     f = base + i
                     r = np.sqrt(minus_two * log_radius[row, f])
-                    p = state[a, b, j, i]
-                    v = state[a + 2, b, j, i]
-                    p = p + v * dt
-                    p = p + (cosine[row, f] * r) * position_noise
-                    v = v + (sine[row, f] * r) * velocity_sigma[i]
-                    v = min(v, vmax)
-                    v = max(v, -vmax)
-                    low = p < zero
-                    high = p > area
-                    p = -p if low else p
-                    p = twice - p if high else p
-                    v = -v if low or high else v
-                    p = min(p, area)
-                    p = max(p, zero)
+                    p, v = _step_axis(
+                        state[a, b, j, i],
+                        state[a + 2, b, j, i],
+                        (cosine[row, f] * r) * position_noise,
+                        (sine[row, f] * r) * velocity_sigma[i],
+                        dt,
+                        vmax,
+                        area,
+                    )
                     state[a, b, j, i] = p
                     state[a + 2, b, j, i] = v
-        for s in range(seekers.shape[1]):
-            sn = np.float32(seekers[b, s, 0])
-            se = np.float32(seekers[b, s, 1])
-            for j in range(t_count):
-                for i in range(n):
-                    north[row, s, j, i] = state[0, b, j, i] - sn
-                    east[row, s, j, i] = state[1, b, j, i] - se
+        _seeker_offsets(state, b, row, seekers, north, east)
+
+
+def _step_axis(
+    p: np.float32,
+    v: np.float32,
+    noise_p: np.float32,
+    noise_v: np.float32,
+    dt: np.float32,
+    vmax: np.float32,
+    area: np.float32,
+) -> tuple[np.float32, np.float32]:
+    """One axis of one particle's predict step (float32): ``p += v dt``, ``p += noise_p``,
+    ``v += noise_v`` clipped to ``[-vmax, vmax]``, ``p`` reflected at the walls ``[0, area]``
+    (velocity flipped there) and clipped into them."""
+    zero = np.float32(0.0)
+    p = p + v * dt
+    p = p + noise_p
+    v = v + noise_v
+    v = min(v, vmax)
+    v = max(v, -vmax)
+    low = p < zero
+    high = p > area
+    p = -p if low else p
+    p = np.float32(2.0) * area - p if high else p
+    v = -v if low or high else v
+    p = min(p, area)
+    p = max(p, zero)
+    return p, v
+
+
+def _seeker_offsets(
+    state: NDArray[np.float32],
+    b: int,
+    row: int,
+    seekers: NDArray[np.float64],
+    north: NDArray[np.float32],
+    east: NDArray[np.float32],
+) -> None:
+    """Each particle's offset of environment ``b`` from each of its seekers ``(B, S, 2+)``
+    (cast to float32 as ``BearingSensor.log_likelihood`` casts them) into row ``row`` of
+    ``north``/``east (c, S, T, N)``."""
+    t_count = state.shape[2]
+    n = state.shape[3]
+    for s in range(seekers.shape[1]):
+        sn = np.float32(seekers[b, s, 0])
+        se = np.float32(seekers[b, s, 1])
+        for j in range(t_count):
+            for i in range(n):
+                north[row, s, j, i] = state[0, b, j, i] - sn
+                east[row, s, j, i] = state[1, b, j, i] - se
 
 
 #: the particles a filter's jitter covariance is estimated from: every ``stride``-th slot,
@@ -434,8 +477,6 @@ def _regularised_predict(
     slot's class), cast to float32; then ``pos += vel dt + (L e)_pos``, ``vel += (L e)_vel``
     with the standard normals ``e`` of ``_predict`` (the same draws), velocities clipped,
     positions reflected; then the offsets from the seekers as ``_predict`` writes them."""
-    twice = np.float32(2.0) * area
-    zero = np.float32(0.0)
     minus_two = np.float32(-2.0)
     t_count = state.shape[2]
     n = state.shape[3]
@@ -469,29 +510,18 @@ def _regularised_predict(
                 noise_vn = (f[3] * e0 + f[4] * e1) + f[5] * e2
                 noise_ve = ((f[6] * e0 + f[7] * e1) + f[8] * e2) + f[9] * e3
                 for a in range(2):
-                    p = state[a, b, j, i]
-                    v = state[a + 2, b, j, i]
-                    p = p + v * dt
-                    p = p + (noise_n if a == 0 else noise_e)
-                    v = v + (noise_vn if a == 0 else noise_ve)
-                    v = min(v, vmax)
-                    v = max(v, -vmax)
-                    low = p < zero
-                    high = p > area
-                    p = -p if low else p
-                    p = twice - p if high else p
-                    v = -v if low or high else v
-                    p = min(p, area)
-                    p = max(p, zero)
+                    p, v = _step_axis(
+                        state[a, b, j, i],
+                        state[a + 2, b, j, i],
+                        noise_n if a == 0 else noise_e,
+                        noise_vn if a == 0 else noise_ve,
+                        dt,
+                        vmax,
+                        area,
+                    )
                     state[a, b, j, i] = p
                     state[a + 2, b, j, i] = v
-        for s in range(seekers.shape[1]):
-            sn = np.float32(seekers[b, s, 0])
-            se = np.float32(seekers[b, s, 1])
-            for j in range(t_count):
-                for i in range(n):
-                    north[row, s, j, i] = state[0, b, j, i] - sn
-                    east[row, s, j, i] = state[1, b, j, i] - se
+        _seeker_offsets(state, b, row, seekers, north, east)
 
 
 def _moments(
@@ -737,6 +767,8 @@ _PYTHON: dict[str, Any] = {
     f.__name__: f
     for f in (
         _store_word_halves,
+        _step_axis,
+        _seeker_offsets,
         _predict,
         _regularised_predict,
         _jitter_factor,
