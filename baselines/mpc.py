@@ -1,36 +1,37 @@
-"""``mpc``: a receding-horizon seeker on CasADi ``Opti`` + Ipopt (SPEC 6).
+"""``mpc``: a receding-horizon team planner on CasADi ``Opti`` + Ipopt (SPEC 6).
 
-Each decision plans ``horizon`` velocities ``u_1 .. u_H`` (m/s, ``[north, east]``, norm at
-most ``seeker_speed``) for the asking seeker, flies the first and re-plans at the next step.
-Positions follow ``x_k = x_0 + dt * (u_1 + ... + u_k)`` and must stay inside the area. Target
-``j`` is predicted from the filter's estimate with constant velocity, ``p_jk = n_j + k dt v_j``.
+Each decision plans ``horizon`` velocities ``u_i1 .. u_iH`` (m/s, ``[north, east]``, norm at
+most ``seeker_speed``) for every seeker ``i`` in one joint problem, flies the first and
+re-plans at the next step: the first seeker to ask at a step solves for the team and the
+others are served their part of that plan. Positions follow
+``x_ik = x_i0 + dt * (u_i1 + ... + u_ik)`` and must stay inside the area. Target ``j`` is
+predicted from the filter's estimate with constant velocity, ``p_jk = n_j + k dt v_j``.
 
-The objective is the D-optimal design of the bearings the plan will take:
+The objective is the D-optimal design of the bearings the team will take:
 
-    maximise  sum_j log det( J_j + sum_k H_jk^T H_jk / sigma^2 ),
-    H_jk = d beta / d [n, e] = [-de, dn] / r^2   at  (dn, de) = p_jk - x_k,  r = |p_jk - x_k|,
+    maximise  sum_j log det( J_j + sum_i sum_k H_ijk^T H_ijk / sigma^2 ),
+    H_ijk = d beta / d [n, e] = [-de, dn] / r^2   at  (dn, de) = p_jk - x_ik,  r = |p_jk - x_ik|,
 
 with ``H^T H / sigma^2`` the sensor's ``BearingSensor.information_terms``, the one formula
-evaluated here on CasADi symbols,
-
-``J_j`` the prior information of target ``j``: the inverse of the filter's position covariance
-(m^-2) plus the information the other seekers gather over the horizon if they hold their
-positions (so that several seekers spread their lines of sight). A stand-off constraint keeps
-``r_jk >= safe_distance + margin + uncertainty_scale * sigma_j`` (``sigma_j`` the largest
-position standard deviation of the belief, metres). It is written with a penalised slack (an
-exact L1 penalty) so that a start inside the stand-off circle is still feasible and the plan
-leaves it as fast as it can; away from such starts the slack is zero and the constraint holds
-exactly.
+evaluated here on CasADi symbols, and ``J_j`` the filter's information of target ``j`` (the
+inverse of its position covariance, m^-2). A stand-off constraint keeps
+``r_ijk >= safe_distance + margin + uncertainty_scale * sigma_j`` (``sigma_j`` the largest
+position standard deviation of the belief, metres), and a separation constraint keeps every
+pair of seekers ``min_separation`` metres apart. Both are written with penalised slacks (an
+exact L1 penalty) so that a start inside the stand-off circle (or seekers starting at one
+point) is still feasible and the plan leaves it as fast as it can; away from such starts the
+slacks are zero and the constraints hold exactly.
 
 The problem is built once (``Opti`` with parameters for the state, turned into CasADi functions
 with ``expand=True``) and re-solved every step, warm-started from the previous plan and its
 multipliers shifted by one step. The objective has a local optimum per direction of travel
 around the target, so on the first step, every ``restart_every`` steps and whenever the warm
 solve fails it is also solved from an orbit in the other direction (both directions on the
-first step), and the cheaper plan wins. Ipopt stops at a loose tolerance (``tol`` 1e-3): the
-plan is re-made every step, and tighter solves measured no better tracking. When every solve fails
-(Ipopt not converging within ``max_iter`` / ``max_cpu_time``, or a solver error) the seeker
-flies the shifted previous plan; ``fallbacks`` counts these per episode.
+first step), and the cheaper plan wins. Ipopt stops at a loose tolerance (``tol`` 1e-3) or at
+``max_iter`` iterations; no CPU-time cap by default (``max_cpu_time`` None), so that the
+decisions do not depend on how busy the machine is: the same state gives the same plan. When
+every solve fails (Ipopt not converging within ``max_iter``, or a solver error) the team flies
+the shifted previous plan; ``fallbacks`` counts these decisions per episode.
 """
 
 from __future__ import annotations
@@ -53,8 +54,8 @@ MIN_RANGE_SQ = 1e-6
 
 @dataclass
 class Plan:
-    """A solution: velocities ``u (2, H)`` m/s, slacks ``slack (T, H)``, the constraint
-    multipliers ``lam_g`` and the cost."""
+    """A joint solution: velocities ``u (S, 2, H)`` m/s, slacks ``slack (S T + P, H)``, the
+    constraint multipliers ``lam_g`` and the cost."""
 
     u: NDArray[np.float64]
     slack: NDArray[np.float64]
@@ -75,7 +76,8 @@ class MPC(Controller):
         uncertainty_scale: float = 1.0,
         max_standoff: float = 40.0,
         max_iter: int = 60,
-        max_cpu_time: float = 0.1,
+        max_cpu_time: float | None = None,
+        min_separation: float = 10.0,
         restart_every: int = 3,
         slack_weight: float = 100.0,
         effort_weight: float = 1e-3,
@@ -95,8 +97,10 @@ class MPC(Controller):
         for name, number in numbers.items():
             if not (np.isfinite(number) and number >= 0):
                 raise ValueError(f"mpc {name} must be finite and >= 0, got {number!r}")
-        if not max_cpu_time > 0:
-            raise ValueError(f"mpc max_cpu_time must be positive, got {max_cpu_time!r}")
+        if max_cpu_time is not None and not max_cpu_time > 0:
+            raise ValueError(f"mpc max_cpu_time must be positive or None, got {max_cpu_time!r}")
+        if not (np.isfinite(min_separation) and min_separation > 0):
+            raise ValueError(f"mpc min_separation must be positive, got {min_separation!r}")
         if not max_standoff >= config.safe_distance + margin:
             raise ValueError(
                 f"mpc max_standoff must be at least safe_distance + margin, got {max_standoff!r}"
@@ -106,7 +110,8 @@ class MPC(Controller):
         self.uncertainty_scale = float(uncertainty_scale)
         self.max_standoff = float(max_standoff)
         self.max_iter = int(max_iter)
-        self.max_cpu_time = float(max_cpu_time)
+        self.max_cpu_time = None if max_cpu_time is None else float(max_cpu_time)
+        self.min_separation = float(min_separation)
         self.restart_every = restart_every
         self.slack_weight = float(slack_weight)
         self.effort_weight = float(effort_weight)
@@ -120,47 +125,62 @@ class MPC(Controller):
         self.solves = 0
         #: the return status of the last Ipopt call (or why it failed)
         self.last_status = ""
-        self._plans: dict[int, Plan] = {}  # by seeker index
-        self._counts: dict[int, int] = {}  # decisions per seeker index in this episode
+        #: the team's last joint plan, the state it was solved for, and decisions this episode
+        self._plan: Plan | None = None
+        self._key: tuple[int, bytes, bytes] | None = None
+        self._count = 0
         #: the bearing sensor whose information the plan maximises
         self.sensor = BearingSensor(config.bearing_sigma)
         self._cold, self._warm = self._build()
 
     # ----------------------------------------------------------------- the problem
     def _build(self) -> tuple[ca.Function, ca.Function]:
-        """The parametric NLP as two functions (cold start, primal-dual warm start)
-        ``(x0, p, v, J, R, U, S, lam_g) -> (U, S, cost, lam_g)``: seeker position ``x0 (2,)``,
-        target estimates ``p (2, T)`` and velocities ``v (2, T)`` (m, m/s), prior information
-        ``J (3, T)`` as ``[J_nn, J_ne, J_ee]`` (m^-2), stand-off radii ``R (1, T)`` (m), and the
-        initial guesses of the velocities ``U (2, H)``, slacks ``S (T, H)`` and multipliers."""
+        """The parametric joint NLP of the ``S`` seekers as two functions (cold start,
+        primal-dual warm start) ``(x0, p, v, J, R, U, S, lam_g) -> (U, S, cost, lam_g)``:
+        seeker positions ``x0 (2, S)``, target estimates ``p (2, T)`` and velocities
+        ``v (2, T)`` (m, m/s), prior information ``J (3, T)`` as ``[J_nn, J_ne, J_ee]``
+        (m^-2), stand-off radii ``R (1, T)`` (m), and the initial guesses of the velocities
+        ``U (2, S H)`` (seeker by seeker, step by step), slacks ``S (S T + P, H)`` (the
+        stand-off slack of seeker ``i`` and target ``j`` in row ``i T + j``, then one row per
+        pair of seekers) and multipliers."""
         c = self.config
-        h, t = self.horizon, c.n_targets
+        h, t, n_s = self.horizon, c.n_targets, c.n_seekers
+        pairs = [(a, b) for a in range(n_s) for b in range(a + 1, n_s)]
         dt, speed, area = c.dt, c.seeker_speed, c.area_size
         opti = ca.Opti()
-        u = opti.variable(2, h)
-        slack = opti.variable(t, h)
-        x0 = opti.parameter(2)
+        u = opti.variable(2, n_s * h)
+        slack = opti.variable(n_s * t + len(pairs), h)
+        x0 = opti.parameter(2, n_s)
         p = opti.parameter(2, t)
         v = opti.parameter(2, t)
         prior = opti.parameter(3, t)
         standoff = opti.parameter(1, t)
         info = [[prior[0, j], prior[1, j], prior[2, j]] for j in range(t)]
-        pos = x0
-        # constraint rows, step by step: speed, 2 area bounds, T stand-offs, T slack signs
+        pos = [x0[:, i] for i in range(n_s)]
+        # constraint rows, step by step: per seeker speed and 2 area bounds; S T stand-offs;
+        # S T slack signs; per pair of seekers a separation and its slack sign
         for k in range(h):
-            pos = pos + dt * u[:, k]
-            opti.subject_to(ca.sumsqr(u[:, k]) <= speed**2)
-            opti.subject_to(opti.bounded(0.0, pos, area))
-            for j in range(t):
-                d = p[:, j] + (k + 1) * dt * v[:, j] - pos
-                r2 = ca.sumsqr(d) + MIN_RANGE_SQ
-                i_nn, i_ne, i_ee = self.sensor.information_terms(d[0], d[1], r2)
-                info[j][0] = info[j][0] + i_nn
-                info[j][1] = info[j][1] + i_ne
-                info[j][2] = info[j][2] + i_ee
-                opti.subject_to(r2 / standoff[0, j] ** 2 >= 1.0 - slack[j, k])
-            opti.subject_to(slack[:, k] >= 0.0)
-        self._rows_per_step = 3 + 2 * t
+            for i in range(n_s):
+                step_u = u[:, i * h + k]
+                pos[i] = pos[i] + dt * step_u
+                opti.subject_to(ca.sumsqr(step_u) <= speed**2)
+                opti.subject_to(opti.bounded(0.0, pos[i], area))
+            for i in range(n_s):
+                for j in range(t):
+                    d = p[:, j] + (k + 1) * dt * v[:, j] - pos[i]
+                    r2 = ca.sumsqr(d) + MIN_RANGE_SQ
+                    i_nn, i_ne, i_ee = self.sensor.information_terms(d[0], d[1], r2)
+                    info[j][0] = info[j][0] + i_nn
+                    info[j][1] = info[j][1] + i_ne
+                    info[j][2] = info[j][2] + i_ee
+                    opti.subject_to(r2 / standoff[0, j] ** 2 >= 1.0 - slack[i * t + j, k])
+            opti.subject_to(slack[: n_s * t, k] >= 0.0)
+            for row, (a, b) in enumerate(pairs):
+                gap_sq = ca.sumsqr(pos[a] - pos[b])
+                pair_slack = slack[n_s * t + row, k]
+                opti.subject_to(gap_sq / self.min_separation**2 >= 1.0 - pair_slack)
+                opti.subject_to(pair_slack >= 0.0)
+        self._rows_per_step = 3 * n_s + 2 * n_s * t + 2 * len(pairs)
         logdet = sum(ca.log(a * e - b**2) for a, b, e in info)
         cost = (
             -logdet
@@ -172,11 +192,12 @@ class MPC(Controller):
             "print_level": 0,
             "sb": "yes",
             "max_iter": self.max_iter,
-            "max_cpu_time": self.max_cpu_time,
             "tol": 1e-3,
             "acceptable_tol": 1e-2,
             "acceptable_iter": 1,
         }
+        if self.max_cpu_time is not None:
+            options["max_cpu_time"] = self.max_cpu_time
         warm_options: dict[str, Any] = {
             "warm_start_init_point": "yes",
             "warm_start_bound_push": 1e-6,
@@ -196,30 +217,19 @@ class MPC(Controller):
     # ----------------------------------------------------------------- episodes
     def reset(self, seed: int | None = None) -> None:
         super().reset(seed)
-        self._plans.clear()
-        self._counts.clear()
+        self._plan = None
+        self._key = None
+        self._count = 0
         self.fallbacks = 0
         self.decisions = 0
         self.solves = 0
 
-    def prior_information(self, view: BeliefView) -> NDArray[np.float64]:
-        """``J (T, 2, 2)`` m^-2: the inverse position covariance of each target's filter plus
-        the bearing information the other seekers collect over the horizon if they hold."""
-        c = self.config
+    @staticmethod
+    def prior_information(view: BeliefView) -> NDArray[np.float64]:
+        """``J (T, 2, 2)`` m^-2: the inverse position covariance of each target's filter (the
+        seekers' coming readings are the plan's own, all in one problem)."""
         cov = np.asarray(view.covariance[:, :2, :2], dtype=np.float64)
-        info = np.asarray(np.linalg.inv(cov + 1e-6 * np.eye(2)), dtype=np.float64)
-        others = [s for s in range(len(view.seekers)) if s != max(view.seeker_index, 0)]
-        if others:
-            steps = np.arange(1, self.horizon + 1)[:, None, None] * c.dt
-            targets = view.estimate[None, :, :2] + steps * view.estimate[None, :, 2:]  # (H,T,2)
-            seekers = view.seekers[None, None, others]  # (1, 1, O, 3)
-            # (T, H O) readings: the sensor's Fisher information summed over them
-            points = np.moveaxis(targets, 1, 0)[:, :, None, :]  # (T, H, 1, 2)
-            seen = np.broadcast_shapes(points.shape[:-1], seekers.shape[1:-1])  # (T, H, O)
-            flat_points = np.broadcast_to(points, (*seen, 2)).reshape(seen[0], -1, 2)
-            flat_seekers = np.broadcast_to(seekers[0], (*seen, 3)).reshape(seen[0], -1, 3)
-            info += self.sensor.fisher_information(flat_seekers, flat_points, summed=True)
-        return info
+        return np.asarray(np.linalg.inv(cov + 1e-6 * np.eye(2)), dtype=np.float64)
 
     def standoff_radius(self, view: BeliefView) -> NDArray[np.float64]:
         """Stand-off radius ``(T,)`` metres: ``safe_distance + margin`` plus
@@ -232,17 +242,37 @@ class MPC(Controller):
         return np.asarray(np.minimum(radius, self.max_standoff), dtype=np.float64)
 
     # ----------------------------------------------------------------- planning
+    def _zeros(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Zero slacks ``(S T + P, H)`` and multipliers ``(rows,)`` of a cold start."""
+        n_slack = self._n_slack_rows
+        return np.zeros((n_slack, self.horizon)), np.zeros(self._rows_per_step * self.horizon)
+
+    @property
+    def _n_slack_rows(self) -> int:
+        s = self.config.n_seekers
+        return s * self.config.n_targets + s * (s - 1) // 2
+
     def plan(self, view: BeliefView) -> NDArray[np.float64]:
-        """Solve for the asking seeker and return its plan ``(2, H)`` of velocities (m/s)."""
-        c = self.config
+        """The asking seeker's plan ``(2, H)`` of velocities (m/s) from the team's joint plan,
+        solved once per step (the first seeker to ask at a step solves for all)."""
         i = max(view.seeker_index, 0)
-        x0 = np.asarray(view.seekers[i, :2], dtype=np.float64)
+        seekers = np.asarray(view.seekers[:, :2], dtype=np.float64)
         est = np.asarray(view.estimate, dtype=np.float64)
+        key = (view.step, seekers.tobytes(), est.tobytes())
+        if self._plan is None or key != self._key:
+            self._plan = self._plan_team(seekers, est, view)
+            self._key = key
+        return self._plan.u[i]
+
+    def _plan_team(
+        self, seekers: NDArray[np.float64], est: NDArray[np.float64], view: BeliefView
+    ) -> Plan:
+        """Solve the joint problem for the seekers at ``seekers (S, 2)``: the chosen plan."""
         info = self.prior_information(view)
         prior = np.stack([info[:, 0, 0], info[:, 0, 1], info[:, 1, 1]])  # (3, T)
         self.standoff = self.standoff_radius(view)
-        args = (x0, est[:, :2].T, est[:, 2:].T, prior, self.standoff[None])
-        previous = self._plans.get(i)
+        args = (seekers.T, est[:, :2].T, est[:, 2:].T, prior, self.standoff[None])
+        previous = self._plan
         shifted = self.shifted(previous) if previous is not None else None
         statuses: list[str] = []
         best: Plan | None = None
@@ -250,15 +280,14 @@ class MPC(Controller):
         if shifted is not None:
             best = self._solve(self._warm, args, shifted)
             statuses.append(self.last_status)
-            # restart in the other direction around the target than the warm plan's
-            signs = (-self.orbit_direction(x0, est, shifted.u[:, 0]),)
-        count = self._counts.get(i, 0)
-        self._counts[i] = count + 1
+            # restart in the other direction around the target than the warm plan's (seeker 0)
+            signs = (-self.orbit_direction(seekers[0], est, shifted.u[0, :, 0]),)
+        count = self._count
+        self._count += 1
         if best is None or shifted is None or count % self.restart_every == 0:
-            n_g = self._rows_per_step * self.horizon
-            zeros_s, zeros_g = np.zeros((c.n_targets, self.horizon)), np.zeros(n_g)
+            zeros_s, zeros_g = self._zeros()
             for sign in signs:
-                guess = Plan(self.cold_start(x0, est, sign), zeros_s, zeros_g)
+                guess = Plan(self.cold_start(seekers, est, sign), zeros_s, zeros_g)
                 result = self._solve(self._cold, args, guess)
                 statuses.append(self.last_status)
                 if result is not None and (best is None or result.cost < best.cost):
@@ -268,12 +297,10 @@ class MPC(Controller):
             self.fallbacks += 1
             self.last_status = "failed: " + "; ".join(statuses)
             if shifted is None:
-                zeros_s = np.zeros((c.n_targets, self.horizon))
-                n_g = self._rows_per_step * self.horizon
-                shifted = Plan(self.cold_start(x0, est), zeros_s, np.zeros(n_g))
+                zeros_s, zeros_g = self._zeros()
+                shifted = Plan(self.cold_start(seekers, est), zeros_s, zeros_g)
             best = shifted
-        self._plans[i] = best
-        return best.u
+        return best
 
     @staticmethod
     def orbit_direction(
@@ -292,7 +319,7 @@ class MPC(Controller):
         rows = self._rows_per_step
         lam = plan.lam_g.reshape(self.horizon, rows)
         return Plan(
-            np.concatenate([plan.u[:, 1:], plan.u[:, -1:]], axis=1),
+            np.concatenate([plan.u[..., 1:], plan.u[..., -1:]], axis=-1),
             np.concatenate([plan.slack[:, 1:], plan.slack[:, -1:]], axis=1),
             np.concatenate([lam[1:], lam[-1:]], axis=0).reshape(-1),
         )
@@ -301,16 +328,18 @@ class MPC(Controller):
         """One Ipopt call from ``guess``: the solution, or None on failure (``last_status``
         says why)."""
         self.solves += 1
+        n_s, h = self.config.n_seekers, self.horizon
+        u_guess = guess.u.transpose(1, 0, 2).reshape(2, n_s * h)
         try:
-            u, s, cost, lam = solver(*args, guess.u, guess.slack, guess.lam_g)
+            u, s, cost, lam = solver(*args, u_guess, guess.slack, guess.lam_g)
             stats = solver.stats()
         except RuntimeError as err:
             self.last_status = f"error: {str(err).splitlines()[0][:120]}"
             return None
         self.last_status = str(stats.get("return_status", ""))
         plan = Plan(
-            np.asarray(u, dtype=np.float64).reshape(2, self.horizon),
-            np.asarray(s, dtype=np.float64).reshape(self.config.n_targets, self.horizon),
+            np.asarray(u, dtype=np.float64).reshape(2, n_s, h).transpose(1, 0, 2),
+            np.asarray(s, dtype=np.float64).reshape(self._n_slack_rows, h),
             np.asarray(lam, dtype=np.float64).reshape(-1),
             float(cost),
         )
@@ -320,24 +349,39 @@ class MPC(Controller):
         return plan
 
     def cold_start(
-        self, x0: NDArray[np.float64], est: NDArray[np.float64], sign: float = 1.0
+        self, seekers: NDArray[np.float64], est: NDArray[np.float64], sign: float = 1.0
     ) -> NDArray[np.float64]:
-        """An initial guess ``(2, H)`` of velocities (m/s) at 80 % speed: away from the nearest
-        estimate when inside its stand-off circle, else tangential around it (``sign`` +1
-        counter-clockwise on the map, -1 clockwise)."""
+        """An initial guess ``(S, 2, H)`` of velocities (m/s) at 80 % speed for the seekers at
+        ``seekers (S, 2)`` (or one seeker ``(2,)``: ``(1, 2, H)``): away from the nearest
+        estimate when inside its stand-off circle (seeker ``i`` turned by ``2 pi i / S``, so
+        that seekers at one point leave in different directions), else tangential around it
+        (``sign`` +1 counter-clockwise on the map, -1 clockwise)."""
         c = self.config
-        away = x0 - est[:, :2]
-        nearest = int(np.argmin(np.linalg.norm(away, axis=-1)))
-        radial = away[nearest]
-        dist = float(np.linalg.norm(radial))
-        radial = radial / dist if dist > 1e-6 else np.array([1.0, 0.0])
-        tangent = sign * np.array([-radial[1], radial[0]])
-        direction = radial if dist < self.standoff[nearest] else tangent
-        return np.tile((0.8 * c.seeker_speed * direction)[:, None], (1, self.horizon))
+        points = np.atleast_2d(np.asarray(seekers, dtype=np.float64))
+        n_s = len(points)
+        guess = np.empty((n_s, 2, self.horizon))
+        for i, x0 in enumerate(points):
+            away = x0 - est[:, :2]
+            nearest = int(np.argmin(np.linalg.norm(away, axis=-1)))
+            radial = away[nearest]
+            dist = float(np.linalg.norm(radial))
+            radial = radial / dist if dist > 1e-6 else np.array([1.0, 0.0])
+            if dist < self.standoff[nearest]:
+                turn = 2.0 * np.pi * i / n_s
+                cos, sin = np.cos(turn), np.sin(turn)
+                direction = np.array(
+                    [cos * radial[0] - sin * radial[1], sin * radial[0] + cos * radial[1]]
+                )
+            else:
+                direction = sign * np.array([-radial[1], radial[0]])
+            guess[i] = (0.8 * c.seeker_speed * direction)[:, None]
+        return guess
 
     def planned_positions(self, seeker_index: int, start: NDArray[np.floating]) -> NDArray:
         """Positions ``(H, 2)`` [n, e] of the last plan of ``seeker_index`` from ``start``."""
-        u = self._plans[seeker_index].u
+        if self._plan is None:
+            raise ValueError("mpc planned_positions needs a plan: call plan(view) first")
+        u = self._plan.u[seeker_index]
         return np.asarray(start, dtype=np.float64)[:2] + self.config.dt * np.cumsum(u.T, axis=0)
 
     def act(self, observation: NDArray[np.float32], view: BeliefView) -> Any:

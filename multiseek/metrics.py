@@ -4,7 +4,9 @@
 target positions (averaged over targets); ``tracking_error_settled``: the same over steps
 ``settle_steps + 1 .. max_steps``; ``collision_rate``: fraction of steps on which some seeker
 is within ``safe_distance`` of a true target; ``average_cost``: mean seeker reward;
-``time_to_localize``: first step after which the error stays under ``localize_threshold``.
+``time_to_localize``: first step after which the error stays under ``localize_threshold``;
+``seeker_separation_violations``: fraction of steps on which two seekers are under
+``SEPARATION_DISTANCE`` (5 m) apart (0.0 with one seeker: no pair can be too close).
 
 ``summarize_episode`` turns one episode's per-step records into these metrics;
 ``summarize_episodes`` turns the metric dicts of many episodes into means, standard errors and
@@ -29,7 +31,25 @@ METRIC_NAMES = (
     "collision_rate",
     "average_cost",
     "time_to_localize",
+    "seeker_separation_violations",
 )
+
+#: seekers closer than this (metres) on a step count as a separation violation (SPEC 4)
+SEPARATION_DISTANCE = 5.0
+
+
+def seekers_too_close(seekers: NDArray[np.floating]) -> NDArray[np.bool_]:
+    """Whether some pair of seekers ``(B, S, 3)`` ``[n, e, h]`` is under
+    ``SEPARATION_DISTANCE`` metres apart: ``(B,)`` (all False for one seeker)."""
+    pos = np.asarray(seekers, dtype=np.float64)[..., :2]
+    n_seekers = pos.shape[1]
+    if n_seekers < 2:
+        return np.zeros(pos.shape[0], dtype=bool)
+    first, second = np.triu_indices(n_seekers, k=1)
+    gap = pos[:, first] - pos[:, second]  # (B, pairs, 2)
+    return np.asarray(
+        np.any(np.hypot(gap[..., 0], gap[..., 1]) < SEPARATION_DISTANCE, axis=1), dtype=bool
+    )
 
 
 class EpisodeMetrics:
@@ -41,6 +61,7 @@ class EpisodeMetrics:
         self.error = np.zeros(shape)
         self.collided = np.zeros(shape, dtype=bool)
         self.reward = np.zeros(shape)
+        self.too_close = np.zeros(shape, dtype=bool)
         self._rows = np.arange(batch_size)
 
     def reset(self, env_ids: Sequence[int] | None = None) -> None:
@@ -48,6 +69,7 @@ class EpisodeMetrics:
         self.error[ids] = 0.0
         self.collided[ids] = False
         self.reward[ids] = 0.0
+        self.too_close[ids] = False
 
     def record(
         self,
@@ -55,18 +77,23 @@ class EpisodeMetrics:
         error: NDArray[np.floating],
         collided: NDArray[np.bool_],
         reward: NDArray[np.floating],
+        seekers: NDArray[np.floating] | None = None,
     ) -> None:
-        """Record step ``step (B,)`` (1-based) of each environment."""
+        """Record step ``step (B,)`` (1-based) of each environment; ``seekers (B, S, 3)`` the
+        seekers' poses after the step (None: no separation violation recorded)."""
         col = np.asarray(step) - 1
+        close = np.zeros(len(col), dtype=bool) if seekers is None else seekers_too_close(seekers)
         if col.max() < self.error.shape[1]:  # every environment within its max_steps
             rows: NDArray[np.intp] = self._rows
         else:  # steps past max_steps are not kept
             rows = np.nonzero(col < self.error.shape[1])[0]
             col = col[rows]
             error, collided, reward = (np.asarray(x)[rows] for x in (error, collided, reward))
+            close = close[rows]
         self.error[rows, col] = error
         self.collided[rows, col] = collided
         self.reward[rows, col] = reward
+        self.too_close[rows, col] = close
 
     def summary(self, env: int, steps: int | None = None) -> dict[str, Any]:
         """The metrics of environment ``env`` over its first ``steps`` steps."""
@@ -77,6 +104,7 @@ class EpisodeMetrics:
             self.reward[env, :steps],
             self.config.settle_steps,
             self.config.localize_threshold,
+            self.too_close[env, :steps],
         )
 
 
@@ -86,8 +114,10 @@ def summarize_episode(
     reward: NDArray[np.floating],
     settle_steps: int,
     localize_threshold: float,
+    too_close: NDArray[np.bool_] | None = None,
 ) -> dict[str, Any]:
-    """SPEC 4 metrics of one episode from its per-step error, collision and reward."""
+    """SPEC 4 metrics of one episode from its per-step error, collision and reward;
+    ``too_close`` whether two seekers were under 5 m apart on each step (None: never)."""
     steps = len(error)
     if steps == 0:
         raise ValueError("summarize_episode needs at least one step, got 0")
@@ -105,6 +135,7 @@ def summarize_episode(
         "collision_rate": float(np.mean(collided)),
         "average_cost": float(np.mean(reward)),
         "time_to_localize": ttl,
+        "seeker_separation_violations": 0.0 if too_close is None else float(np.mean(too_close)),
     }
 
 

@@ -204,6 +204,7 @@ class Simulator:
             np.add.reduce(error, axis=1) / error.shape[1],
             collided,
             np.add.reduce(reward, axis=1) / reward.shape[1],
+            st.seekers,
         )
         return StepResult(self.seeker_reward, self.target_reward, st.step >= c.max_steps)
 

@@ -200,7 +200,7 @@ def test_mpc_fallback_is_the_shifted_plan(monkeypatch: pytest.MonkeyPatch) -> No
     assert mpc.fallbacks == 0
 
     monkeypatch.setattr(mpc, "_solve", lambda solver, args, guess: None)  # every solve fails
-    second = mpc.plan(view)
+    second = mpc.plan(dataclasses.replace(view, step=view.step + 1))  # the next decision
     assert mpc.fallbacks == 1
     np.testing.assert_allclose(second[:, :-1], first[:, 1:])
     np.testing.assert_allclose(second[:, -1], first[:, -1])
@@ -222,14 +222,19 @@ def test_mpc_solver_error_is_a_fallback(monkeypatch: pytest.MonkeyPatch) -> None
 
     monkeypatch.setattr(mpc, "_warm", Raising())
     monkeypatch.setattr(mpc, "_cold", Raising())
-    plan = mpc.plan(view)
+    plan = mpc.plan(dataclasses.replace(view, step=view.step + 1))
     assert mpc.fallbacks == 1 and np.all(np.isfinite(plan))
     assert "Error in Function::call" in mpc.last_status
 
 
 def test_mpc_rejects_bad_settings() -> None:
     config = ScenarioConfig()
-    for kwargs in ({"horizon": 0}, {"margin": -1.0}, {"max_cpu_time": 0.0}):
+    for kwargs in (
+        {"horizon": 0},
+        {"margin": -1.0},
+        {"max_cpu_time": 0.0},
+        {"min_separation": 0.0},
+    ):
         with pytest.raises(ValueError):
             MPC(config, **kwargs)  # type: ignore[arg-type]
 
