@@ -290,8 +290,8 @@ class Greedy(Controller):
         The candidates share the particle positions and so their bins. With ``starts`` (from
         ``_bins``) the particles are already sorted by bin and ``starts[j]`` marks target
         ``j``'s bins; with None they are sorted here. Only the occupied bins are summed (one
-        ``np.add.reduceat`` in ``post``'s dtype), and ``grid.entropy_of_mass`` of those masses is the
-        same figure as ``grid.entropy`` on each row: empty bins add nothing to
+        ``np.add.reduceat`` in ``post``'s dtype), and ``grid.entropy_of_mass`` of those
+        masses is the same figure as ``grid.entropy`` on each row: empty bins add nothing to
         ``-sum p log p``."""
         if starts is None:
             order, starts = self._bins(predicted)

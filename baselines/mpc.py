@@ -355,7 +355,8 @@ class MPC(Controller):
         ``seekers (S, 2)`` (or one seeker ``(2,)``: ``(1, 2, H)``): away from the nearest
         estimate when inside its stand-off circle (seeker ``i`` turned by ``2 pi i / S``, so
         that seekers at one point leave in different directions), else tangential around it
-        (``sign`` +1 counter-clockwise on the map, -1 clockwise)."""
+        (``sign`` +1 counter-clockwise on the map, -1 clockwise; seeker ``i`` at
+        ``1 - 0.5 i / (S - 1)`` of that speed, so that seekers at one point draw apart)."""
         c = self.config
         points = np.atleast_2d(np.asarray(seekers, dtype=np.float64))
         n_s = len(points)
@@ -372,9 +373,11 @@ class MPC(Controller):
                 direction = np.array(
                     [cos * radial[0] - sin * radial[1], sin * radial[0] + cos * radial[1]]
                 )
-            else:
+                speed = 0.8 * c.seeker_speed
+            else:  # slower down the team, so that seekers at one point draw apart
                 direction = sign * np.array([-radial[1], radial[0]])
-            guess[i] = (0.8 * c.seeker_speed * direction)[:, None]
+                speed = 0.8 * c.seeker_speed * (1.0 - 0.5 * i / max(n_s - 1, 1))
+            guess[i] = (speed * direction)[:, None]
         return guess
 
     def planned_positions(self, seeker_index: int, start: NDArray[np.floating]) -> NDArray:

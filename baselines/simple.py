@@ -36,8 +36,8 @@ class RandomController(Controller):
 
 @register("circle")
 class Circle(Controller):
-    """Orbit the estimated target position at ``radius`` metres, flying tangentially at full
-    speed with a radial correction ``gain * (distance - radius) / radius`` toward the orbit.
+    """Orbit the estimated target position at ``radius`` metres, flying tangentially with a
+    radial correction ``gain * (distance - radius) / radius`` toward the orbit.
 
     The orbit centre is the estimate ``[n, e]`` predicted ``lead`` steps ahead with the
     estimated velocity. Where the orbit would leave the area (a target patrolling near a wall)
@@ -45,6 +45,14 @@ class Circle(Controller):
     wall, sweeping the arc that lies inside the area instead of sliding along the wall past
     the target. Seeker ``i`` orbits target ``i mod T``; ``clockwise`` picks the initial
     direction.
+
+    A team spreads in phase: the ``m`` seekers orbiting one target keep ``90`` degrees apart
+    for two (crossing lines of sight) and ``360 / m`` degrees for more (120 for three). The
+    first of them leads at ``team_speed`` (a fraction of full speed) and each other seeker
+    ``r`` trails it by ``r`` spacings in its direction of travel, flying faster or slower by
+    ``phase_gain`` per radian of phase error (between 0.2 and full speed). A lone seeker flies
+    at full speed. Seekers leaving one point (they all start at the centre) leave it in
+    directions ``360 / m`` degrees apart.
     """
 
     def __init__(
@@ -56,6 +64,8 @@ class Circle(Controller):
         clockwise: bool = True,
         lead: float = 1.0,
         wall_margin: float = 5.0,
+        team_speed: float = 0.8,
+        phase_gain: float = 0.5,
     ) -> None:
         super().__init__(config, seed)
         if not radius > 0:
@@ -64,10 +74,16 @@ class Circle(Controller):
             raise ValueError(
                 f"circle lead and wall_margin must be >= 0, got {lead!r}, {wall_margin!r}"
             )
+        if not 0 < team_speed <= 1:
+            raise ValueError(f"circle team_speed must be in (0, 1], got {team_speed!r}")
+        if not (np.isfinite(phase_gain) and phase_gain >= 0):
+            raise ValueError(f"circle phase_gain must be finite and >= 0, got {phase_gain!r}")
         self.radius = float(radius)
         self.gain = float(gain)
         self.lead = float(lead)
         self.wall_margin = float(wall_margin)
+        self.team_speed = float(team_speed)
+        self.phase_gain = float(phase_gain)
         self.initial_sign = -1.0 if clockwise else 1.0
         self.signs = np.full(config.n_seekers, self.initial_sign)
 
@@ -75,29 +91,69 @@ class Circle(Controller):
         super().reset(seed)
         self.signs = np.full(self.config.n_seekers, self.initial_sign)
 
+    @staticmethod
+    def phase_spacing(team_size: int) -> float:
+        """The phase (radians) between neighbouring seekers of a team of ``team_size`` on one
+        orbit: 90 degrees for two, ``360 / m`` degrees for ``m >= 3`` (0 for one)."""
+        if team_size < 2:
+            return 0.0
+        return 0.5 * np.pi if team_size == 2 else 2.0 * np.pi / team_size
+
     def act(self, observation: NDArray[np.float32], view: BeliefView) -> Any:
         i = max(view.seeker_index, 0)
         c = self.config
-        est = view.estimate[i % len(view.estimate)]
+        n_targets = len(view.estimate)
+        target = i % n_targets
+        team = [s for s in range(len(view.seekers)) if s % n_targets == target]
+        rank = team.index(i) if i in team else 0
+        est = view.estimate[target]
         centre = est[:2] + self.lead * c.dt * est[2:]
         me = view.seekers[i, :2]
-        u = self._orbit(me, centre, self.signs[i])
+        spread = 2.0 * np.pi * rank / len(team)  # the exit direction from the centre itself
+        speed = self._speed(view.seekers, team, rank, centre)
+        u = self._orbit(me, centre, self.signs[i], spread) * speed
         step = me + u * c.seeker_speed * c.dt
         low, high = self.wall_margin, c.area_size - self.wall_margin
         if np.any(((step < low) & (u < 0)) | ((step > high) & (u > 0))):
             self.signs[i] = -self.signs[i]
-            u = self._orbit(me, centre, self.signs[i])
+            speed = self._speed(view.seekers, team, rank, centre)
+            u = self._orbit(me, centre, self.signs[i], spread) * speed
         return self.velocity_action(u)
 
+    def _speed(
+        self,
+        seekers: NDArray[np.floating],
+        team: list[int],
+        rank: int,
+        centre: NDArray[np.floating],
+    ) -> float:
+        """The speed (fraction of full) of the team's seeker ``rank``: full alone, else
+        ``team_speed`` for the leader and a phase-keeping speed behind it for the others."""
+        if len(team) < 2:
+            return 1.0
+        if rank == 0:
+            return self.team_speed
+        me, leader = (np.asarray(seekers[team[r], :2] - centre, np.float64) for r in (rank, 0))
+        sign = self.signs[team[rank]]
+        phase = np.arctan2(me[1], me[0])  # counter-clockwise on the [n, e] map is +
+        wanted = np.arctan2(leader[1], leader[0]) - sign * rank * self.phase_spacing(len(team))
+        ahead = sign * float(np.angle(np.exp(1j * (phase - wanted))))  # rad, + ahead
+        return float(np.clip(self.team_speed - self.phase_gain * ahead, 0.2, 1.0))
+
     def _orbit(
-        self, me: NDArray[np.floating], centre: NDArray[np.floating], sign: float
+        self,
+        me: NDArray[np.floating],
+        centre: NDArray[np.floating],
+        sign: float,
+        spread: float = 0.0,
     ) -> NDArray[np.float64]:
         """Unit velocity ``[north, east]``: tangent (``sign`` -1 clockwise on the map) plus
-        the radial correction toward the orbit."""
+        the radial correction toward the orbit (from the centre itself: north turned by
+        ``spread`` radians)."""
         away = np.asarray(me - centre, dtype=np.float64)
         dist = float(np.linalg.norm(away))
         if dist < 1e-6:
-            away, dist = np.array([1.0, 0.0]), 1e-6
+            away, dist = np.array([np.cos(spread), np.sin(spread)]), 1e-6
         radial = away / dist
         tangent = sign * np.array([-radial[1], radial[0]])
         u = tangent - self.gain * (dist - self.radius) / self.radius * radial

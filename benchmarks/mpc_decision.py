@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from baselines.base import make
-from baselines.render_episode import target_policies
+from baselines.render_episode import scenario, target_policies
 from multiseek.env import MultiSeekEnv
 from multiseek.rollout import rollout
 
@@ -25,7 +25,7 @@ from multiseek.rollout import rollout
 def decision_ms(n_seekers: int, seeds: list[int], target: str = "constant_velocity") -> dict:
     """Median and 90th percentile (ms per seeker per decision), solver fallbacks and Ipopt
     calls of the MPC over episodes ``seeds``."""
-    env = MultiSeekEnv(n_seekers=n_seekers)
+    env = MultiSeekEnv(config=scenario(target, n_seekers))
     mpc = make("mpc", env.config, seed=0)
     per_step: dict[int, float] = {}
 

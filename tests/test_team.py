@@ -1,0 +1,234 @@
+"""Teams of seekers (issue 16): joint greedy planning, the joint MPC, the circle's phase
+spread, safety from a start inside the safe distance for every model-based controller, the
+deterministic MPC and the ``seeker_separation_violations`` metric."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+import pytest
+
+from baselines.base import make
+from baselines.greedy import Greedy
+from baselines.mpc import MPC
+from baselines.simple import Circle
+from multiseek.belief import grid
+from multiseek.config import ScenarioConfig
+from multiseek.env import MultiSeekEnv
+from multiseek.metrics import EpisodeMetrics, seekers_too_close, summarize_episode
+from multiseek.rollout import rollout
+from multiseek.views import BeliefView
+from multiseek.world.dynamics import DISCRETE_VELOCITIES
+
+
+def team_view(
+    config: ScenarioConfig, seekers: list[list[float]], particles: np.ndarray
+) -> BeliefView:
+    """A view of the team at ``seekers (S, 3)`` holding the belief ``particles (N, 4)`` (one
+    target, equal weights), its other fields computed from them."""
+    env = MultiSeekEnv(config=config)
+    env.reset(seed=0, options={"seekers": seekers})
+    view = env.belief_view("seeker_0")
+    p = np.asarray(particles, dtype=np.float32)[None]  # (1, N, 4)
+    mean = p.mean(axis=1, dtype=np.float64)
+    d = p - mean[:, None]
+    cov = np.einsum("tni,tnj->tij", d, d) / p.shape[1]
+    return dataclasses.replace(
+        view,
+        particles=p,
+        weights=np.full(p.shape[:2], 1.0 / p.shape[1]),
+        estimate=mean,
+        covariance=cov,
+        spread=np.sqrt(np.diagonal(cov, axis1=1, axis2=2)[:, :2]),
+        entropy=grid.entropy(p[..., :2], None, config.area_size, config.entropy_bins),
+    )
+
+
+def range_unknown_north(config: ScenarioConfig) -> np.ndarray:
+    """Particles due north of (100, 100): bearing known, range 30-90 m unknown."""
+    rng = np.random.default_rng(0)
+    n = config.n_particles
+    particles = np.zeros((n, 4))
+    particles[:, 0] = rng.uniform(130.0, 190.0, n)
+    particles[:, 1] = rng.normal(100.0, 0.3, n)
+    return particles
+
+
+def heading_east(action: int) -> float:
+    """The east component of a discrete action's velocity (fraction of full speed)."""
+    return float(DISCRETE_VELOCITIES[action][1])
+
+
+# ------------------------------------------------------------------------------- greedy
+@pytest.mark.parametrize("exact_rows", [4096, 1])  # exact over 169 joint actions; coordinate
+def test_joint_greedy_spreads_the_bearings(exact_rows: int) -> None:
+    """Two seekers at one point south of a belief whose range is unknown: one reading across
+    the line of sight from each side tells the range best, so the pair steps across it in
+    opposite directions (east and west), with no separation cost pushing them apart."""
+    config = ScenarioConfig(n_seekers=2)
+    view = team_view(config, [[100.0, 100.0, 0.0]] * 2, range_unknown_north(config))
+    greedy = Greedy(config, seed=0, separation_weight=0.0, exact_rows=exact_rows)
+    first, second = (int(a) for a in greedy.plan(view))
+    assert heading_east(first) * heading_east(second) < 0, (first, second)
+    # the served actions are the plan's, and each is the least cost against the other's
+    assert greedy.act(np.zeros(7, np.float32), dataclasses.replace(view, seeker_index=1)) == second
+    assert int(np.argmin(greedy.team_costs[0])) == first
+    assert int(np.argmin(greedy.team_costs[1])) == second
+
+
+def test_joint_greedy_is_the_least_joint_cost() -> None:
+    """The exact plan's cost is the least over all 169 joint actions, recomputed one seeker
+    at a time against each fixed action of the other on the same random numbers."""
+    config = ScenarioConfig(n_seekers=2, n_particles=500)
+    rng = np.random.default_rng(5)
+    particles = np.zeros((500, 4))
+    particles[:, :2] = rng.normal([150.0, 80.0], [12.0, 4.0], (500, 2))
+    view = team_view(config, [[100.0, 100.0, 0.0], [104.0, 96.0, 1.0]], particles)
+    exact = Greedy(config, seed=3)
+    chosen = exact.plan(view)
+    best = exact.team_costs[0, chosen[0]]
+    assert best == pytest.approx(exact.team_costs[1, chosen[1]])
+    table = np.empty((13, 13))
+    for action in range(13):  # seeker 1's costs with seeker 0 fixed at each action in turn
+        probe = Greedy(config, seed=3, exact_rows=1, sweeps=1)
+        probe.plan(view)  # the same draws as `exact` (same seed, same order)
+        table[action] = probe.team_costs[1] if probe.joint_action[0] == action else np.nan
+    finite = table[np.isfinite(table)]
+    assert finite.size >= 13 and best <= finite.min() + 1e-9
+
+
+# ------------------------------------------------------------------------------- circle
+def test_circle_spreads_the_team_in_phase() -> None:
+    """Two seekers orbiting one estimate settle 90 degrees apart, three 120 degrees."""
+    for n_seekers, spacing in ((2, 90.0), (3, 120.0)):
+        config = ScenarioConfig(action_mode="continuous", n_seekers=n_seekers)
+        rng = np.random.default_rng(4)
+        particles = np.zeros((config.n_particles, 4))
+        particles[:, :2] = rng.normal([100.0, 100.0], 1.0, (config.n_particles, 2))
+        circle = make("circle", config, seed=0)
+        assert isinstance(circle, Circle)
+        seekers = np.tile([[100.0, 100.0, 0.0]], (n_seekers, 1))  # all start at one point
+        for step in range(150):
+            view = team_view(config, seekers.tolist(), particles)
+            moves = [
+                np.asarray(
+                    circle(
+                        np.zeros(7, np.float32),
+                        dataclasses.replace(view, seeker_index=i, step=step),
+                    )
+                )
+                for i in range(n_seekers)
+            ]
+            for i, u in enumerate(moves):
+                seekers[i, :2] += u * config.seeker_speed * config.dt
+        angles = np.degrees(np.arctan2(seekers[:, 1] - 100.0, seekers[:, 0] - 100.0))
+        gaps = np.sort(np.mod(angles - angles[0], 360.0))[1:]
+        nearest = min(gaps.min(), 360.0 - gaps.max())
+        assert nearest == pytest.approx(spacing, abs=10.0), angles
+        radii = np.hypot(seekers[:, 0] - 100.0, seekers[:, 1] - 100.0)
+        np.testing.assert_allclose(radii, circle.radius, atol=3.0)
+
+
+# ------------------------------------------------------------------------------- safety
+@pytest.mark.parametrize("n_seekers", [1, 2])
+@pytest.mark.parametrize("name", ["greedy", "mpc", "circle"])
+def test_a_seeker_inside_the_safe_distance_leaves_it(name: str, n_seekers: int) -> None:
+    """A target at the centre of the area (where the prior's estimate is) and every seeker
+    starting 4 m from it: within 6 steps each is outside the safe distance, and it is back
+    inside it on at most 2 of the other 14 steps (the belief still settling)."""
+    config = ScenarioConfig(
+        n_seekers=n_seekers, target_motion="stationary", n_particles=500, max_steps=20
+    )
+    env = MultiSeekEnv(config=config)
+    controller = make(name, config, seed=0)
+    starts = [[104.0, 100.0, 0.0], [100.0, 96.0, 0.0]][:n_seekers]
+    options: dict[str, Any] = {"seekers": starts, "targets": [[100.0, 100.0, 0.0, 0.0]]}
+    distances = []
+
+    def on_step(env: MultiSeekEnv) -> None:
+        distances.append(env.simulator.true_distance[0, :, 0].copy())
+
+    rollout(env, dict.fromkeys(env.seekers, controller), seed=1, options=options, on_step=on_step)
+    distances_array = np.array(distances[1:])  # (steps, S), after each step
+    inside = distances_array < config.safe_distance
+    first_outside = np.argmin(inside, axis=0)  # per seeker
+    assert np.all(~inside.all(axis=0)) and np.all(first_outside < 6), distances_array.T
+    assert np.all(inside[6:].sum(axis=0) <= 2), distances_array.round(1).T
+
+
+# ------------------------------------------------------------------------------- mpc
+def test_mpc_with_an_iteration_cap_is_deterministic() -> None:
+    """No CPU-time cap: the same episode twice gives the same decisions, bit for bit, and the
+    fallbacks are counted (none here; all with no iterations allowed)."""
+    env = MultiSeekEnv(n_seekers=2, n_particles=500, max_steps=15)
+    runs = []
+    for _ in range(2):
+        mpc = make("mpc", env.config, seed=0)
+        assert isinstance(mpc, MPC) and mpc.max_cpu_time is None
+        actions: list[np.ndarray] = []
+
+        def policy(
+            obs: np.ndarray, view: BeliefView, mpc: MPC = mpc, actions: list = actions
+        ) -> Any:
+            action = mpc(obs, view)
+            actions.append(np.asarray(action))
+            return action
+
+        rollout(env, dict.fromkeys(env.seekers, policy), seed=2)
+        assert mpc.fallbacks == 0 and mpc.decisions == env.config.max_steps
+        runs.append(np.array(actions))
+    np.testing.assert_array_equal(runs[0], runs[1])
+    failing = make("mpc", env.config, seed=0, max_iter=0)
+    assert isinstance(failing, MPC)
+    rollout(env, dict.fromkeys(env.seekers, failing), seed=2)
+    assert failing.fallbacks == failing.decisions == env.config.max_steps
+
+
+def test_mpc_keeps_the_seekers_apart() -> None:
+    """Two seekers starting at one point: the joint plan separates them by min_separation."""
+    config = ScenarioConfig(n_seekers=2)
+    rng = np.random.default_rng(3)
+    particles = np.zeros((config.n_particles, 4))
+    particles[:, :2] = rng.normal([140.0, 100.0], 2.0, (config.n_particles, 2))
+    view = team_view(config, [[100.0, 100.0, 0.0]] * 2, particles)
+    mpc = MPC(config, seed=0)
+    mpc.plan(view)
+    assert mpc.fallbacks == 0, mpc.last_status
+    first, second = (mpc.planned_positions(i, view.seekers[i]) for i in range(2))
+    gaps = np.linalg.norm(first - second, axis=1)
+    assert gaps[-1] >= mpc.min_separation - 0.05, gaps
+
+
+# ------------------------------------------------------------------------------- metric
+def test_seeker_separation_violations_known_answers() -> None:
+    pair = np.array(
+        [
+            [[0.0, 0.0, 0.0], [3.0, 4.0, 0.0]],  # exactly 5 m: not under
+            [[0.0, 0.0, 0.0], [3.0, 3.9, 0.0]],  # under 5 m
+            [[10.0, 10.0, 0.0], [10.0, 10.0, 2.0]],  # one point
+        ]
+    )
+    np.testing.assert_array_equal(seekers_too_close(pair), [False, True, True])
+    three = np.array([[[0.0, 0.0, 0.0], [50.0, 0.0, 0.0], [52.0, 1.0, 0.0]]])
+    assert seekers_too_close(three).tolist() == [True]  # any pair counts
+    assert seekers_too_close(np.zeros((4, 1, 3))).tolist() == [False] * 4  # one seeker
+
+    config = ScenarioConfig(n_seekers=2, max_steps=4)
+    records = EpisodeMetrics(config, batch_size=1)
+    for step, gap in enumerate([1.0, 6.0, 2.0, 9.0], start=1):
+        seekers = np.array([[[0.0, 0.0, 0.0], [gap, 0.0, 0.0]]])
+        records.record(np.array([step]), np.ones(1), np.zeros(1, bool), np.zeros(1), seekers)
+    assert records.summary(0)["seeker_separation_violations"] == 0.5
+    lone = summarize_episode(np.ones(3), np.zeros(3, bool), np.zeros(3), 1, 10.0)
+    assert lone["seeker_separation_violations"] == 0.0
+
+
+def test_the_env_reports_separation_violations() -> None:
+    """Two hovering seekers at one point violate on every step; the info key carries it."""
+    env = MultiSeekEnv(n_seekers=2, n_particles=200, max_steps=5)
+    hover = make("hover", env.config)
+    start = {"seekers": [[50.0, 50.0, 0.0], [52.0, 50.0, 0.0]]}
+    episode = rollout(env, dict.fromkeys(env.seekers, hover), seed=0, options=start)
+    assert episode.metrics["seeker_separation_violations"] == 1.0
