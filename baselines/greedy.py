@@ -28,10 +28,10 @@ the same noise per seeker) serve all actions, so that they are compared on commo
 numbers. The log-likelihood of each seeker's reading is computed once per (action, sample) in
 one batched ``sensor.log_likelihood`` call (``(13 K)`` rows per seeker); a joint action's
 posterior adds the seekers' terms. With ``13^S K <= exact_rows`` the joint actions are all
-scored (exact: two seekers at the default ``K`` = 16); beyond, by coordinate descent (each
-seeker's 13 actions against the others' current choice, from each seeker's best alone, until
-no seeker changes, at most ``sweeps`` rounds). Positions are ``[n, e]`` metres, headings
-radians east of north.
+scored (exact: two seekers at the default ``K`` = 16); beyond, by coordinate descent (seeker by
+seeker against the choices before it, then rounds of each seeker's 13 actions against all the
+others' current choice, until no seeker changes, at most ``sweeps`` rounds). Positions are
+``[n, e]`` metres, headings radians east of north.
 """
 
 from __future__ import annotations
@@ -70,7 +70,7 @@ class Greedy(Controller):
         separation_weight: float = 1.0,
         min_separation: float = 10.0,
         exact_rows: int = 4096,
-        sweeps: int = 3,
+        sweeps: int = 2,
     ) -> None:
         super().__init__(config, seed)
         for name, value in (("samples", samples), ("sweeps", sweeps), ("exact_rows", exact_rows)):
@@ -230,9 +230,12 @@ class Greedy(Controller):
     def _coordinate_descent(
         self, n_seekers: int, costs_of: Any
     ) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
-        """Each seeker's best alone, then each in turn best against the others' choice until
-        none changes (at most ``sweeps`` rounds): the joint action and its team costs."""
-        actions = np.array([int(np.argmin(costs_of(i, {}))) for i in range(n_seekers)])
+        """Seeker by seeker, each best against the choices made before it (the first alone),
+        then rounds in which each in turn is best against all the others' choice, until none
+        changes (at most ``sweeps`` rounds): the joint action and its team costs."""
+        actions = np.zeros(n_seekers, dtype=np.intp)
+        for i in range(n_seekers):
+            actions[i] = int(np.argmin(costs_of(i, {o: int(actions[o]) for o in range(i)})))
         costs = np.zeros((n_seekers, N_DISCRETE_ACTIONS))
         for _ in range(self.sweeps):
             changed = False
@@ -244,7 +247,7 @@ class Greedy(Controller):
                 actions[i] = best
             if not changed:
                 break
-        return actions.astype(np.intp), costs
+        return actions, costs
 
     def _expected_entropy(
         self,
