@@ -50,8 +50,9 @@ class Circle(Controller):
     for two (crossing lines of sight) and ``360 / m`` degrees for more (120 for three). The
     first of them leads at ``team_speed`` (a fraction of full speed) and each other seeker
     ``r`` trails it by ``r`` spacings in its direction of travel, flying faster or slower by
-    ``phase_gain`` per radian of phase error (between 0.2 and full speed). A lone seeker flies
-    at full speed. Seekers leaving one point (they all start at the centre) leave it in
+    ``phase_gain`` per radian of phase error (between 0.2 and full speed; with discrete
+    actions, all at full speed, a seeker too close behind holds). A lone seeker flies at full
+    speed. Seekers leaving one point (they all start at the centre) leave it in
     directions ``360 / m`` degrees apart.
     """
 
@@ -65,7 +66,7 @@ class Circle(Controller):
         lead: float = 1.0,
         wall_margin: float = 5.0,
         team_speed: float = 0.8,
-        phase_gain: float = 0.5,
+        phase_gain: float = 3.0,
     ) -> None:
         super().__init__(config, seed)
         if not radius > 0:
@@ -135,10 +136,13 @@ class Circle(Controller):
             return self.team_speed
         me, leader = (np.asarray(seekers[team[r], :2] - centre, np.float64) for r in (rank, 0))
         sign = self.signs[team[rank]]
-        phase = np.arctan2(me[1], me[0])  # counter-clockwise on the [n, e] map is +
-        wanted = np.arctan2(leader[1], leader[0]) - sign * rank * self.phase_spacing(len(team))
-        ahead = sign * float(np.angle(np.exp(1j * (phase - wanted))))  # rad, + ahead
-        return float(np.clip(self.team_speed - self.phase_gain * ahead, 0.2, 1.0))
+        # the phase (rad) by which this seeker trails the leader in its direction of travel,
+        # in [0, 2 pi): a seeker too close behind slows down (holds, with discrete actions,
+        # where every move is at full speed), one too far behind speeds up
+        phase_gap = np.arctan2(leader[1], leader[0]) - np.arctan2(me[1], me[0])
+        lag = float(np.mod(sign * phase_gap, 2.0 * np.pi))
+        error = lag - rank * self.phase_spacing(len(team))
+        return float(np.clip(self.team_speed + self.phase_gain * error, 0.2, 1.0))
 
     def _orbit(
         self,

@@ -5,7 +5,8 @@ Every info has the same keys, shapes and dtypes at reset and at every step (numb
 arrays only), so that libraries that build their specs from ``reset`` (TorchRL's
 ``PettingZooWrapper``) can drive the env: ``measurement`` is NaN at reset, and the SPEC 4
 metrics appear as ``episode_<metric>`` floats, NaN until the episode's last step
-(``episode_time_to_localize`` stays NaN where the episode never localised).
+(``episode_time_to_localize`` stays NaN where the episode never localised;
+``episode_seeker_separation_violations`` is 0.0 with one seeker).
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ from multiseek.sim import Simulator
 
 AgentID = str
 
-#: the ``infos`` keys of the SPEC 4 metrics, ``episode_<metric>``
+#: the ``infos`` keys of the SPEC 4 metrics, ``episode_<metric>`` (every name of
+#: ``METRIC_NAMES``, ``seeker_separation_violations`` included)
 EPISODE_KEYS = tuple(f"episode_{name}" for name in METRIC_NAMES)
 _NO_EPISODE = dict.fromkeys(EPISODE_KEYS, math.nan)
 

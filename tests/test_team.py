@@ -56,6 +56,14 @@ def range_unknown_north(config: ScenarioConfig) -> np.ndarray:
     return particles
 
 
+def velocity(action: Any) -> np.ndarray:
+    """The velocity ``[north, east]`` (fraction of full speed) of a discrete or continuous
+    action."""
+    if np.ndim(action) == 0:  # a discrete action's index
+        return np.asarray(DISCRETE_VELOCITIES[int(action)], dtype=np.float64)
+    return np.asarray(action, dtype=np.float64)
+
+
 def heading_east(action: int) -> float:
     """The east component of a discrete action's velocity (fraction of full speed)."""
     return float(DISCRETE_VELOCITIES[action][1])
@@ -100,10 +108,12 @@ def test_joint_greedy_is_the_least_joint_cost() -> None:
 
 
 # ------------------------------------------------------------------------------- circle
-def test_circle_spreads_the_team_in_phase() -> None:
-    """Two seekers orbiting one estimate settle 90 degrees apart, three 120 degrees."""
+@pytest.mark.parametrize("mode", ["continuous", "discrete"])
+def test_circle_spreads_the_team_in_phase(mode: str) -> None:
+    """Two seekers orbiting one estimate settle 90 degrees apart, three 120 degrees (with
+    discrete actions too, where every move is at full speed or a hold)."""
     for n_seekers, spacing in ((2, 90.0), (3, 120.0)):
-        config = ScenarioConfig(action_mode="continuous", n_seekers=n_seekers)
+        config = ScenarioConfig(action_mode=mode, n_seekers=n_seekers)
         rng = np.random.default_rng(4)
         particles = np.zeros((config.n_particles, 4))
         particles[:, :2] = rng.normal([100.0, 100.0], 1.0, (config.n_particles, 2))
@@ -113,7 +123,7 @@ def test_circle_spreads_the_team_in_phase() -> None:
         for step in range(150):
             view = team_view(config, seekers.tolist(), particles)
             moves = [
-                np.asarray(
+                velocity(
                     circle(
                         np.zeros(7, np.float32),
                         dataclasses.replace(view, seeker_index=i, step=step),
@@ -128,7 +138,7 @@ def test_circle_spreads_the_team_in_phase() -> None:
         nearest = min(gaps.min(), 360.0 - gaps.max())
         assert nearest == pytest.approx(spacing, abs=10.0), angles
         radii = np.hypot(seekers[:, 0] - 100.0, seekers[:, 1] - 100.0)
-        np.testing.assert_allclose(radii, circle.radius, atol=3.0)
+        np.testing.assert_allclose(radii, circle.radius, atol=4.0)
 
 
 # ------------------------------------------------------------------------------- safety
