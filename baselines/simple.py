@@ -48,12 +48,13 @@ class Circle(Controller):
 
     A team spreads in phase: the ``m`` seekers orbiting one target keep ``90`` degrees apart
     for two (crossing lines of sight) and ``360 / m`` degrees for more (120 for three). The
-    first of them leads at ``team_speed`` (a fraction of full speed) and each other seeker
+    first of them leads at ``team_speed`` (a fraction of full speed, slower while a follower
+    is too far behind) and each other seeker
     ``r`` trails it by ``r`` spacings in its direction of travel, flying faster or slower by
     ``phase_gain`` per radian of phase error (between 0.2 and full speed; with discrete
-    actions, all at full speed, a seeker too close behind holds). A lone seeker flies at full
-    speed. Seekers leaving one point (they all start at the centre) leave it in
-    directions ``360 / m`` degrees apart.
+    actions, where a move is at full speed or a hold, one too close behind holds). A
+    follower inside ``exit_fraction`` of the radius flies out to its slot on the orbit (they
+    all start at the centre), never across the centre. A lone seeker flies at full speed.
     """
 
     def __init__(
@@ -67,6 +68,7 @@ class Circle(Controller):
         wall_margin: float = 5.0,
         team_speed: float = 0.8,
         phase_gain: float = 3.0,
+        exit_fraction: float = 0.8,
     ) -> None:
         super().__init__(config, seed)
         if not radius > 0:
@@ -79,12 +81,15 @@ class Circle(Controller):
             raise ValueError(f"circle team_speed must be in (0, 1], got {team_speed!r}")
         if not (np.isfinite(phase_gain) and phase_gain >= 0):
             raise ValueError(f"circle phase_gain must be finite and >= 0, got {phase_gain!r}")
+        if not 0 <= exit_fraction <= 1:
+            raise ValueError(f"circle exit_fraction must be in [0, 1], got {exit_fraction!r}")
         self.radius = float(radius)
         self.gain = float(gain)
         self.lead = float(lead)
         self.wall_margin = float(wall_margin)
         self.team_speed = float(team_speed)
         self.phase_gain = float(phase_gain)
+        self.exit_fraction = float(exit_fraction)
         self.initial_sign = -1.0 if clockwise else 1.0
         self.signs = np.full(config.n_seekers, self.initial_sign)
 
@@ -111,6 +116,9 @@ class Circle(Controller):
         centre = est[:2] + self.lead * c.dt * est[2:]
         me = view.seekers[i, :2]
         spread = 2.0 * np.pi * rank / len(team)  # the exit direction from the centre itself
+        if rank > 0 and np.linalg.norm(me - centre) < self.exit_fraction * self.radius:
+            # inside the orbit: straight out to this seeker's slot behind the leader
+            return self.velocity_action(self._to_slot(view.seekers, team, rank, centre))
         speed = self._speed(view.seekers, team, rank, centre)
         u = self._orbit(me, centre, self.signs[i], spread) * speed
         step = me + u * c.seeker_speed * c.dt
@@ -120,6 +128,29 @@ class Circle(Controller):
             speed = self._speed(view.seekers, team, rank, centre)
             u = self._orbit(me, centre, self.signs[i], spread) * speed
         return self.velocity_action(u)
+
+    def _to_slot(
+        self,
+        seekers: NDArray[np.floating],
+        team: list[int],
+        rank: int,
+        centre: NDArray[np.floating],
+    ) -> NDArray[np.float64]:
+        """Unit velocity ``[north, east]`` of the team's seeker ``rank`` toward its slot (the
+        point of the orbit ``rank`` spacings behind the leader's phase), averaged with the
+        direction straight away from the centre so that the way out never crosses it."""
+        leader = np.asarray(seekers[team[0], :2] - centre, np.float64)
+        phase = float(np.arctan2(leader[1], leader[0])) if np.hypot(*leader) > 1e-6 else 0.0
+        slot_phase = phase - self.signs[team[rank]] * rank * self.phase_spacing(len(team))
+        slot = centre + self.radius * np.array([np.cos(slot_phase), np.sin(slot_phase)])
+        me = np.asarray(seekers[team[rank], :2], np.float64)
+        way = slot - me
+        way = way / max(float(np.linalg.norm(way)), 1e-9)
+        away = me - centre  # never through the target on the way: plus the way straight out
+        dist = float(np.linalg.norm(away))
+        if dist > 1e-6:
+            way = way + away / dist
+        return way / max(float(np.linalg.norm(way)), 1e-9)
 
     def _speed(
         self,
@@ -132,17 +163,36 @@ class Circle(Controller):
         ``team_speed`` for the leader and a phase-keeping speed behind it for the others."""
         if len(team) < 2:
             return 1.0
-        if rank == 0:
-            return self.team_speed
+        if rank == 0:  # slows down for a follower too far behind (it cannot be caught up
+            # with discrete actions, all at full speed), once it and the follower are out
+            reach = self.exit_fraction * self.radius
+            out = [
+                r for r in range(len(team)) if np.hypot(*(seekers[team[r], :2] - centre)) >= reach
+            ]
+            if 0 not in out:
+                return self.team_speed
+            behind = [self._phase_error(seekers, team, r, centre) for r in out if r > 0]
+            slower = self.phase_gain * max([0.0, *behind])
+            return float(np.clip(self.team_speed - slower, 0.2, 1.0))
+        error = self._phase_error(seekers, team, rank, centre)
+        return float(np.clip(self.team_speed + self.phase_gain * error, 0.2, 1.0))
+
+    def _phase_error(
+        self,
+        seekers: NDArray[np.floating],
+        team: list[int],
+        rank: int,
+        centre: NDArray[np.floating],
+    ) -> float:
+        """How much further (rad) the team's seeker ``rank`` trails the leader in its
+        direction of travel than its ``rank`` spacings: + too far behind, - too close."""
         me, leader = (np.asarray(seekers[team[r], :2] - centre, np.float64) for r in (rank, 0))
         sign = self.signs[team[rank]]
-        # the phase (rad) by which this seeker trails the leader in its direction of travel,
-        # in [0, 2 pi): a seeker too close behind slows down (holds, with discrete actions,
-        # where every move is at full speed), one too far behind speeds up
+        # the trailing phase in [0, 2 pi): a seeker too close behind slows down (holds, with
+        # discrete actions, where every move is at full speed), one too far behind speeds up
         phase_gap = np.arctan2(leader[1], leader[0]) - np.arctan2(me[1], me[0])
         lag = float(np.mod(sign * phase_gap, 2.0 * np.pi))
-        error = lag - rank * self.phase_spacing(len(team))
-        return float(np.clip(self.team_speed + self.phase_gain * error, 0.2, 1.0))
+        return lag - rank * self.phase_spacing(len(team))
 
     def _orbit(
         self,
