@@ -213,6 +213,7 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
             ax.errorbar(sizes, means, yerr=[means - low, high - means], marker="o", label=name)
         for size, limit in TARGETS.items():
             ax.plot([size], [limit], marker="*", color="k", markersize=10, linestyle="none")
+        ax.set_xticks(sorted({r["n_seekers"] for r in rows}))
         ax.set_xlabel("seekers S")
         ax.set_ylabel("settled tracking error (m)")
         ax.set_yscale("log")
