@@ -93,7 +93,7 @@ def make(name: str, config: ScenarioConfig, seed: int | None = None, **kwargs: A
 def _load_builtin() -> None:
     import importlib
 
-    builtin = ("simple", "greedy", "mpc", "learned", "rllib_seeker")
+    builtin = ("simple", "greedy", "mpc", "learned", "rllib_seeker", "mappo")
     for module in (f"baselines.{name}" for name in builtin):
         try:
             importlib.import_module(module)

@@ -18,6 +18,7 @@ COMMANDS = (
     "train",
     "train_target",
     "train_rllib",
+    "train_team",
 )
 
 

@@ -1,0 +1,80 @@
+"""``MappoSeeker`` (registry name ``mappo``): a seeker of the team trained by ``multiseek
+train-team`` (MAPPO on TorchRL), acting with torch alone.
+
+The team's actor is shared by its seekers, so each seeker runs the same MLP on its own
+observation. The policy file (``multiseek.integrations.torchrl_mappo.export_team_policy``,
+format ``multiseek-rllib-mlp-v1`` of ``multiseek.policies``, ``module_id`` ``mappo_seeker``)
+holds the MLP's ``(W, b)`` layers mapping a ``rich`` observation to the ``TanhNormal``'s
+``[loc_north, loc_east, scale parameters]``; the deterministic action is the velocity fraction
+``tanh(loc)`` (``[north, east]``, norm clipped to 1 by the env), or its nearest heading in a
+``discrete`` env. The shipped team is ``multiseek/models/mappo_team.pt`` (``MAPPO.md``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from baselines.base import Controller, register_factory
+from baselines.learned import observation_from_view
+from multiseek import models
+from multiseek.actions import velocity_to_action
+from multiseek.config import ScenarioConfig
+from multiseek.policies import load_policy, mlp_forward
+from multiseek.views import BeliefView
+
+#: ``module_id`` of a team policy (``multiseek.integrations.torchrl_mappo.MODULE_ID``)
+MODULE_ID = "mappo_seeker"
+#: config fields that shape a seeker's observation
+OBS_FIELDS = ("obs_mode", "n_seekers", "n_targets", "area_size", "prior_velocity", "entropy_bins")
+#: the shipped two-seeker team (multiseek/models/MAPPO.md); ``path=`` loads another
+DEFAULT_PATH = models.path("mappo_team.pt")
+
+
+class MappoSeeker(Controller):
+    """One seeker of a ``train-team`` team. The env must have the team's numbers of seekers
+    and targets; its ``obs_mode`` may differ (the observation is rebuilt from the view)."""
+
+    def __init__(
+        self, config: ScenarioConfig, seed: int | None = None, path: str | Path = DEFAULT_PATH
+    ) -> None:
+        super().__init__(config, seed)
+        payload = load_policy(path)
+        if payload.get("module_id") != MODULE_ID:
+            raise ValueError(
+                f"{str(path)!r} holds the {payload.get('module_id')!r} policy, "
+                f"not a train-team policy ({MODULE_ID!r})"
+            )
+        if payload["action"].get("type") != "tanh_box":
+            raise ValueError(f"{str(path)!r}: unknown team action {payload['action']!r}")
+        self.payload = payload
+        self.train_config = ScenarioConfig(**payload["env_config"])
+        train = self.train_config
+        if (config.n_seekers, config.n_targets) != (train.n_seekers, train.n_targets):
+            raise ValueError(
+                f"team policy {str(path)!r} was trained with {train.n_seekers} seeker(s) and "
+                f"{train.n_targets} target(s); the env has {config.n_seekers} and "
+                f"{config.n_targets}"
+            )
+        self.rebuild = any(getattr(config, f) != getattr(train, f) for f in OBS_FIELDS)
+
+    def velocity(self, observation: NDArray[np.float32]) -> NDArray[np.float64]:
+        """The deterministic velocity fraction ``[north, east]`` in ``[-1, 1]`` for one
+        observation of the team's ``obs_mode``."""
+        import torch
+
+        with torch.no_grad():
+            obs = torch.as_tensor(observation, dtype=torch.float32)[None]
+            out = mlp_forward(self.payload, obs)[0]
+        dim = int(self.payload["action"]["dim"])
+        return torch.tanh(out[:dim]).numpy().astype(np.float64)
+
+    def act(self, observation: NDArray[np.float32], view: BeliefView) -> Any:
+        obs = observation_from_view(view, self.train_config) if self.rebuild else observation
+        return velocity_to_action(self.velocity(obs), self.config.action_mode)
+
+
+register_factory("mappo", MappoSeeker)

@@ -1,0 +1,143 @@
+"""``multiseek train-team``: a seeker team trained with MAPPO on the batched TorchRL env; the
+training is ``multiseek.integrations.torchrl_mappo.train_team``."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from multiseek.commands.common import (
+    NewParser,
+    figure_path,
+    json_flag,
+    n_particles_flag,
+    no_progress_flag,
+    out_flag,
+    plot_flag,
+    positive_int,
+    print_table,
+    seed_flag,
+    writable_path,
+    write_json,
+)
+
+
+def add_parser(new_parser: NewParser) -> None:
+    p = new_parser(
+        "train-team",
+        help="train a seeker team with MAPPO on TorchRL (needs the marl extra)",
+        description="MAPPO (TorchRL's ClipPPOLoss): one actor shared by the seekers, acting on "
+        "its own rich observation with continuous velocity actions, and a centralised critic, "
+        "trained on the batched env. Every --eval-every iterations the deterministic actor is "
+        "evaluated on the default scenario (seeds 10,000+); the best goes to --out as a policy "
+        "for the controller mappo (torch only). Prints a table of the iterations.",
+        parents=[
+            seed_flag(0),
+            n_particles_flag(),
+            out_flag("the exported team policy (.pt)", default="mappo_team.pt", metavar="PT"),
+            json_flag("per-iteration figures as JSON (each iteration)"),
+            plot_flag("training curves (return, settled error, collisions)", metavar="PNG"),
+            no_progress_flag(),
+        ],
+    )
+    p.add_argument("--n-seekers", type=positive_int, default=2)
+    p.add_argument("--minutes", type=float, default=None, help="wall-clock budget of the whole run")
+    p.add_argument("--iterations", type=positive_int, default=None, help="at most this many")
+    p.add_argument("--num-envs", type=positive_int, default=128, help="batched envs")
+    p.add_argument(
+        "--steps-per-env", type=positive_int, default=100, help="steps of each env per iteration"
+    )
+    p.add_argument("--epochs", type=positive_int, default=4, help="PPO epochs per batch")
+    p.add_argument("--minibatch", type=positive_int, default=1600, help="env steps per minibatch")
+    p.add_argument("--lr", type=float, default=3e-4)
+    p.add_argument("--gamma", type=float, default=0.98)
+    p.add_argument("--gae-lambda", type=float, default=0.95)
+    p.add_argument("--entropy-coeff", type=float, default=1e-3)
+    p.add_argument("--reward-scale", type=float, default=0.1)
+    p.add_argument("--hidden", type=positive_int, default=128, help="MLP width (both nets)")
+    p.add_argument("--collision-weight", type=float, default=10.0)
+    p.add_argument("--max-steps", type=positive_int, default=None, help="training episode length")
+    p.add_argument("--eval-every", type=int, default=10, help="iterations (0: never)")
+    p.add_argument("--eval-envs", type=int, default=64, help="evaluation episodes")
+    p.add_argument(
+        "--checkpoint",
+        metavar="PATH",
+        default=None,
+        help="the run's state after every iteration (default: --out with .ckpt)",
+    )
+    p.add_argument("--resume", action="store_true", help="continue from --checkpoint")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    out = writable_path(args.out, "--out")
+    assert out is not None
+    checkpoint = writable_path(args.checkpoint or str(out.with_suffix(".ckpt")), "--checkpoint")
+    json_path = writable_path(args.json, "--json")
+    plot_path = figure_path(args.plot)
+    try:
+        from multiseek.integrations import torchrl_mappo as mappo
+    except ModuleNotFoundError as err:
+        if err.name is not None and err.name.split(".")[0] in ("torchrl", "tensordict"):
+            raise ValueError("train-team needs TorchRL: pip install 'multiseek[marl]'") from err
+        raise
+    scenario: dict[str, object] = {"collision_weight": args.collision_weight}
+    if args.n_particles is not None:
+        scenario["n_particles"] = args.n_particles
+    if args.max_steps is not None:
+        scenario["max_steps"] = args.max_steps
+    cfg = mappo.TeamConfig(
+        n_seekers=args.n_seekers,
+        scenario=scenario,
+        num_envs=args.num_envs,
+        steps_per_env=args.steps_per_env,
+        minutes=args.minutes,
+        iterations=args.iterations,
+        epochs=args.epochs,
+        minibatch=args.minibatch,
+        lr=args.lr,
+        gamma=args.gamma,
+        gae_lambda=args.gae_lambda,
+        entropy_coeff=args.entropy_coeff,
+        reward_scale=args.reward_scale,
+        hidden=args.hidden,
+        seed=args.seed,
+        eval_every=args.eval_every,
+        eval_envs=args.eval_envs,
+    )
+
+    def save(run: mappo.TeamTrainingRun) -> None:
+        write_json(json_path, run.to_json())
+
+    run = mappo.train_team(
+        cfg,
+        out=out,
+        checkpoint=checkpoint,
+        resume=args.resume,
+        progress=not args.no_progress,
+        on_iteration=save,
+    )
+    save(run)
+    if plot_path is not None:
+        mappo.plot_curves(
+            run.iterations, plot_path, title=f"train-team: MAPPO, {args.n_seekers} seekers"
+        )
+    rows = run.iterations
+    if len(rows) > 20:  # the evaluated iterations and the last one
+        rows = [f for f in rows if "eval_collision_rate" in f or f is rows[-1]]
+    print_table(
+        f"multiseek train-team: {len(run.iterations)} iterations, {run.env_steps} env steps, "
+        f"{run.wall_s:.0f} s",
+        mappo.ITERATION_COLUMNS,
+        [mappo.iteration_row(f) for f in rows],
+    )
+    if run.best is not None:
+        print(
+            f"best evaluated actor: iteration {run.best['iteration']}, settled error "
+            f"{run.best['eval_tracking_error_settled']:.3g} m, collisions "
+            f"{run.best['eval_collision_rate']:.3g} (seeds 10,000+)"
+        )
+    if run.model is not None:
+        print(f"team policy {Path(run.model)} (controller: mappo, path=...)")
+    print(f"checkpoint {checkpoint} (--resume continues)")
+    return 0

@@ -1,0 +1,571 @@
+"""MAPPO on ``MultiSeekTorchEnv``: a team of seekers trained with TorchRL (``train_team``).
+
+Follows TorchRL's multi-agent PPO tutorial (``tutorials/sphinx-tutorials/multiagent_ppo.py``):
+
+- actor: one ``MultiAgentMLP`` shared by every seeker (``share_params=True``,
+  ``centralised=False``: each seeker sees its own observation) giving a ``TanhNormal`` over
+  the continuous action ``[north, east]`` velocity fraction in ``[-1, 1]`` (``ProbabilisticActor``);
+- critic: a centralised ``MultiAgentMLP`` (``centralised=True``, ``share_params=True``: the
+  value of each seeker from every seeker's observation);
+- ``GAE`` advantages, ``ClipPPOLoss``, a ``Collector`` of ``num_envs * steps_per_env`` env
+  steps per iteration, a replay buffer with ``SamplerWithoutReplacement`` for the minibatches.
+
+Every ``eval_every`` iterations the deterministic actor (the ``TanhNormal``'s ``tanh(loc)``)
+flies ``eval_envs`` episodes of the evaluation scenario (the default scenario with the team's
+seekers, observation and action modes: ``collision_weight`` and the particle count of the
+training config do not apply) from seeds ``eval_seed + i`` (default 10,000+, never the
+comparison seeds 0-99); the best evaluated actor (lowest settled tracking error among those
+with at most ``max_collision`` collision steps, else the lowest collision rate) is exported
+to ``out`` in the ``multiseek.policies`` format (``module_id`` ``mappo_seeker``, action
+``tanh_box``) for ``baselines.mappo``. A checkpoint (networks, optimiser, history) is written
+after every iteration so that ``resume=True`` continues a killed run.
+
+Needs the ``marl`` extra (TorchRL).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import NormalParamExtractor, TensorDictModule
+from torch import nn
+from torchrl.collectors import Collector
+from torchrl.data import LazyTensorStorage, ReplayBuffer
+from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
+from torchrl.modules import MultiAgentMLP, ProbabilisticActor, TanhNormal
+from torchrl.objectives import ClipPPOLoss, ValueEstimators
+
+from multiseek.config import ScenarioConfig
+from multiseek.integrations.torchrl import SEEKER_GROUP, MultiSeekTorchEnv
+from multiseek.policies import FORMAT
+
+__all__ = [
+    "ITERATION_COLUMNS",
+    "MODULE_ID",
+    "TeamConfig",
+    "TeamTrainingRun",
+    "evaluate_actor",
+    "export_team_policy",
+    "iteration_row",
+    "plot_curves",
+    "train_team",
+]
+
+#: ``module_id`` of an exported team policy (``baselines.mappo`` checks it)
+MODULE_ID = "mappo_seeker"
+#: the columns of the per-iteration table (``iteration_row``)
+ITERATION_COLUMNS = (
+    "iteration",
+    "env steps",
+    "return",
+    "settled err (m)",
+    "collisions",
+    "eval settled (m)",
+    "eval collisions",
+    "steps/s",
+    "wall (s)",
+)
+_OBS = (SEEKER_GROUP, "observation")
+_ACTION = (SEEKER_GROUP, "action")
+
+
+@dataclass(frozen=True)
+class TeamConfig:
+    """A MAPPO run: the training scenario, the sampling, the PPO and the evaluation settings.
+
+    ``scenario``: ``ScenarioConfig`` fields of the training env (``n_seekers``,
+    ``collision_weight``, ``n_particles``, ...; ``obs_mode`` and ``action_mode`` are fixed to
+    ``rich`` and ``continuous``). ``minutes``/``iterations``: stop at the first iteration that
+    passes either (both None: 10 iterations); minutes count the whole run across resumes.
+    ``reward_scale`` multiplies the seeker reward the loss sees (figures stay in env units)."""
+
+    n_seekers: int = 2
+    scenario: dict[str, Any] = field(default_factory=lambda: {"collision_weight": 10.0})
+    num_envs: int = 128
+    steps_per_env: int = 100
+    minutes: float | None = None
+    iterations: int | None = None
+    epochs: int = 4
+    minibatch: int = 1600
+    lr: float = 3e-4
+    gamma: float = 0.98
+    gae_lambda: float = 0.95
+    clip_epsilon: float = 0.2
+    entropy_coeff: float = 1e-3
+    max_grad_norm: float = 1.0
+    reward_scale: float = 0.1
+    hidden: int = 128
+    depth: int = 2
+    seed: int = 0
+    eval_every: int = 10
+    eval_envs: int = 64
+    eval_seed: int = 10_000
+    max_collision: float = 0.01
+    #: torch's intra-op threads (1: small MLPs on a shared machine run far faster)
+    torch_threads: int = 1
+
+    def __post_init__(self) -> None:
+        positive = ("n_seekers", "num_envs", "steps_per_env", "epochs", "minibatch", "hidden")
+        for name in (*positive, "torch_threads"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"TeamConfig.{name} must be a positive integer, got {value!r}")
+        for name in ("depth", "eval_every", "eval_envs"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ValueError(f"TeamConfig.{name} must be a non-negative integer, got {value!r}")
+        for name in ("lr", "reward_scale", "clip_epsilon"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"TeamConfig.{name} must be positive, got {getattr(self, name)}")
+        for name in ("gamma", "gae_lambda"):
+            if not 0 < getattr(self, name) <= 1:
+                raise ValueError(f"TeamConfig.{name} must be in (0, 1], got {getattr(self, name)}")
+        if self.minutes is not None and not self.minutes > 0:
+            raise ValueError(f"TeamConfig.minutes must be positive, got {self.minutes}")
+        if self.iterations is not None and self.iterations < 1:
+            raise ValueError(f"TeamConfig.iterations must be positive, got {self.iterations}")
+        for fixed in ("n_seekers", "obs_mode", "action_mode", "learned_target"):
+            if fixed in self.scenario:
+                raise ValueError(f"TeamConfig.scenario must not set {fixed!r}")
+        self.train_config()  # a bad scenario field fails here
+
+    def train_config(self) -> ScenarioConfig:
+        """The training scenario."""
+        return ScenarioConfig(**self._team_fields(), **self.scenario)
+
+    def eval_config(self) -> ScenarioConfig:
+        """The evaluation scenario: the default one with the team's modes."""
+        return ScenarioConfig(**self._team_fields())
+
+    def _team_fields(self) -> dict[str, Any]:
+        return {"n_seekers": self.n_seekers, "obs_mode": "rich", "action_mode": "continuous"}
+
+    @property
+    def frames_per_batch(self) -> int:
+        """Env steps (of ``num_envs`` envs) per iteration."""
+        return self.num_envs * self.steps_per_env
+
+    def to_json(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+@dataclass
+class TeamTrainingRun:
+    """What ``train_team`` did: per-iteration figures, env steps, the exported model."""
+
+    config: TeamConfig
+    iterations: list[dict[str, Any]]
+    env_steps: int
+    wall_s: float
+    model: Path | None
+    best: dict[str, Any] | None
+    checkpoint: Path | None
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "config": self.config.to_json(),
+            "env_steps": self.env_steps,
+            "wall_s": self.wall_s,
+            "model": None if self.model is None else str(self.model),
+            "checkpoint": None if self.checkpoint is None else str(self.checkpoint),
+            "best": self.best,
+            "iterations": self.iterations,
+        }
+
+
+# ------------------------------------------------------------------ networks
+def _actor_net(obs_dim: int, n_seekers: int, cfg: TeamConfig) -> MultiAgentMLP:
+    return MultiAgentMLP(
+        n_agent_inputs=obs_dim,
+        n_agent_outputs=4,  # loc and scale of the 2-D action
+        n_agents=n_seekers,
+        centralised=False,
+        share_params=True,
+        depth=cfg.depth,
+        num_cells=cfg.hidden,
+        activation_class=nn.Tanh,
+    )
+
+
+def build_actor(env: MultiSeekTorchEnv, cfg: TeamConfig) -> ProbabilisticActor:
+    """The shared decentralised actor: observation ``(B, S, obs)`` -> ``TanhNormal`` action
+    ``(B, S, 2)`` in ``[-1, 1]`` with its log-probability."""
+    obs_dim = env.observation_spec[_OBS].shape[-1]
+    net = nn.Sequential(_actor_net(obs_dim, env.config.n_seekers, cfg), NormalParamExtractor())
+    module = TensorDictModule(
+        net, in_keys=[_OBS], out_keys=[(SEEKER_GROUP, "loc"), (SEEKER_GROUP, "scale")]
+    )
+    return ProbabilisticActor(
+        module,
+        spec=env.full_action_spec_unbatched[_ACTION],
+        in_keys=[(SEEKER_GROUP, "loc"), (SEEKER_GROUP, "scale")],
+        out_keys=[_ACTION],
+        distribution_class=TanhNormal,
+        distribution_kwargs={"low": -1.0, "high": 1.0},
+        return_log_prob=True,
+        log_prob_key=(SEEKER_GROUP, "action_log_prob"),
+    )
+
+
+def build_critic(env: MultiSeekTorchEnv, cfg: TeamConfig) -> TensorDictModule:
+    """The centralised critic: every seeker's observation -> each seeker's value ``(B, S, 1)``."""
+    net = MultiAgentMLP(
+        n_agent_inputs=env.observation_spec[_OBS].shape[-1],
+        n_agent_outputs=1,
+        n_agents=env.config.n_seekers,
+        centralised=True,
+        share_params=True,
+        depth=cfg.depth,
+        num_cells=cfg.hidden,
+        activation_class=nn.Tanh,
+    )
+    return TensorDictModule(net, in_keys=[_OBS], out_keys=[(SEEKER_GROUP, "state_value")])
+
+
+def _shared_mlp(actor: ProbabilisticActor) -> MultiAgentMLP:
+    for module in actor.modules():
+        if isinstance(module, MultiAgentMLP):
+            return module
+    raise ValueError("the actor has no MultiAgentMLP")
+
+
+def actor_layers(actor: ProbabilisticActor) -> list[tuple[torch.Tensor, torch.Tensor]]:
+    """The shared actor MLP's ``(W, b)`` per linear layer, input first (detached copies)."""
+    params = _shared_mlp(actor).params
+    indices = sorted({int(k[0]) for k in params.keys(include_nested=True, leaves_only=True)})
+    return [
+        (
+            params[str(i), "weight"].detach().clone().cpu(),
+            params[str(i), "bias"].detach().clone().cpu(),
+        )
+        for i in indices
+    ]
+
+
+def deterministic_action(loc: torch.Tensor) -> torch.Tensor:
+    """The team policy's deterministic action from the ``TanhNormal``'s ``loc``: ``tanh``."""
+    return torch.tanh(loc)
+
+
+def export_team_policy(
+    actor: ProbabilisticActor, train_config: ScenarioConfig, path: Path, extra: dict[str, Any]
+) -> None:
+    """Write the actor's MLP in the ``multiseek.policies`` format: ``layers`` map an
+    observation to ``[loc (2), scale parameter (2)]``, the action is ``tanh(loc)``."""
+    payload = {
+        "format": FORMAT,
+        "module_id": MODULE_ID,
+        "layers": actor_layers(actor),
+        "activation": "tanh",
+        "action": {"type": "tanh_box", "dim": 2},
+        "env_config": train_config.to_dict(),
+        "training": extra,
+    }
+    torch.save(payload, path)
+
+
+# ---------------------------------------------------------------- evaluation
+def evaluate_actor(
+    actor: ProbabilisticActor, config: ScenarioConfig, n_envs: int, seed: int
+) -> dict[str, float]:
+    """One episode in each of ``n_envs`` envs of ``config`` (seeds ``seed + i``) with the
+    deterministic actor: the means of the SPEC 4 ``tracking_error_settled`` (metres) and
+    ``collision_rate`` (fraction of steps) over the episodes."""
+    env = MultiSeekTorchEnv(n_envs, config=config, seed=seed)
+    module = actor.module[0] if hasattr(actor, "module") else actor
+    td = env.reset()
+    finals: dict[str, list[float]] = {"tracking_error_settled": [], "collision_rate": []}
+    with torch.no_grad():
+        for _ in range(config.max_steps):
+            out = module(td.select(_OBS).clone())
+            td.set(_ACTION, deterministic_action(out.get((SEEKER_GROUP, "loc"))))
+            td = env.step(td)["next"]
+        for key in finals:
+            values = td.get((SEEKER_GROUP, "info", f"episode_{key}"))[:, 0].numpy()
+            finals[key] = [float(v) for v in values if np.isfinite(v)]
+    return {k: float(np.mean(v)) if v else math.nan for k, v in finals.items()}
+
+
+def _score(figures: dict[str, float], max_collision: float) -> tuple[int, float]:
+    """Order of evaluated actors (lower is better): within the collision limit by settled
+    error, then the others by collision rate."""
+    err, coll = figures["tracking_error_settled"], figures["collision_rate"]
+    if not math.isfinite(err):
+        return (2, math.inf)
+    return (0, err) if coll <= max_collision else (1, coll)
+
+
+# ------------------------------------------------------------------ training
+def _episode_figures(data: TensorDictBase) -> dict[str, float]:
+    """Means over the episodes that ended in a batch: seeker return (env units, the first
+    seeker's), settled tracking error (m) and collision rate."""
+    done = data.get(("next", "done"))[..., 0]
+    out: dict[str, float] = {}
+    for key in ("tracking_error_settled", "collision_rate"):
+        values = data.get(("next", SEEKER_GROUP, "info", f"episode_{key}"))[..., 0][done]
+        values = values[torch.isfinite(values)]
+        out[key] = float(values.mean()) if values.numel() else math.nan
+    reward = data.get(("next", SEEKER_GROUP, "reward"))[..., 0, 0]  # (B, T) first seeker
+    steps = data.shape[-1]
+    n_done = int(done.sum())
+    out["return"] = float(reward.sum()) / max(n_done, 1) if n_done else float(reward.mean()) * steps
+    return out
+
+
+def iteration_row(f: dict[str, Any]) -> list[Any]:
+    """A row of ``ITERATION_COLUMNS`` for one iteration's figures."""
+    return [
+        f["iteration"],
+        f["env_steps"],
+        f["return"],
+        f["tracking_error_settled"],
+        f["collision_rate"],
+        f.get("eval_tracking_error_settled"),
+        f.get("eval_collision_rate"),
+        f["steps_per_s"],
+        f["wall_s"],
+    ]
+
+
+def train_team(
+    cfg: TeamConfig,
+    out: Path | None,
+    checkpoint: Path | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    on_iteration: Callable[[TeamTrainingRun], None] | None = None,
+) -> TeamTrainingRun:
+    """Train a seeker team with MAPPO; the best evaluated actor goes to ``out`` (the last one
+    when ``eval_every`` is 0), the run's state to ``checkpoint`` after every iteration
+    (``resume=True`` continues from it: the figures, the networks, the optimiser)."""
+    if resume and (checkpoint is None or not checkpoint.is_file()):
+        raise ValueError(f"--resume: no checkpoint at {str(checkpoint)!r}")
+    threads_before = torch.get_num_threads()
+    torch.set_num_threads(cfg.torch_threads)
+    try:
+        return _train(cfg, out, checkpoint, resume, progress, on_iteration)
+    finally:
+        torch.set_num_threads(threads_before)
+
+
+def _train(
+    cfg: TeamConfig,
+    out: Path | None,
+    checkpoint: Path | None,
+    resume: bool,
+    progress: bool,
+    on_iteration: Callable[[TeamTrainingRun], None] | None,
+) -> TeamTrainingRun:
+    torch.manual_seed(cfg.seed)
+    train_config = cfg.train_config()
+    history: list[dict[str, Any]] = []
+    env_steps, wall_before, best = 0, 0.0, None
+    state = None
+    if resume and checkpoint is not None:
+        state = torch.load(checkpoint, weights_only=False)
+        saved = TeamConfig(**state["config"])
+        if {**saved.to_json(), "minutes": None, "iterations": None} != {
+            **cfg.to_json(),
+            "minutes": None,
+            "iterations": None,
+        }:
+            raise ValueError(f"--resume: {str(checkpoint)!r} was written by another setup")
+        history, env_steps, wall_before, best = (
+            state["history"],
+            state["env_steps"],
+            state["wall_s"],
+            state["best"],
+        )
+        torch.manual_seed(cfg.seed + len(history))
+    start_iteration = len(history)
+    env = MultiSeekTorchEnv(
+        cfg.num_envs, config=train_config, seed=cfg.seed + start_iteration * cfg.num_envs
+    )
+    actor = build_actor(env, cfg)
+    critic = build_critic(env, cfg)
+    loss = ClipPPOLoss(
+        actor_network=actor,
+        critic_network=critic,
+        clip_epsilon=cfg.clip_epsilon,
+        entropy_coeff=cfg.entropy_coeff,
+        normalize_advantage=True,
+    )
+    loss.set_keys(
+        reward=(SEEKER_GROUP, "reward"),
+        action=_ACTION,
+        sample_log_prob=(SEEKER_GROUP, "action_log_prob"),
+        value=(SEEKER_GROUP, "state_value"),
+        done=(SEEKER_GROUP, "done"),
+        terminated=(SEEKER_GROUP, "terminated"),
+    )
+    loss.make_value_estimator(ValueEstimators.GAE, gamma=cfg.gamma, lmbda=cfg.gae_lambda)
+    optimiser = torch.optim.Adam(loss.parameters(), lr=cfg.lr)
+    if state is not None:
+        loss.load_state_dict(state["loss"])
+        optimiser.load_state_dict(state["optimiser"])
+    collector = Collector(
+        env,
+        actor,
+        frames_per_batch=cfg.frames_per_batch,
+        total_frames=-1,
+        auto_register_policy_transforms=False,
+    )
+    buffer = ReplayBuffer(
+        storage=LazyTensorStorage(cfg.frames_per_batch),
+        sampler=SamplerWithoutReplacement(),
+        batch_size=cfg.minibatch,
+    )
+    max_iterations = cfg.iterations
+    if max_iterations is None and cfg.minutes is None:
+        max_iterations = 10
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=max_iterations, initial=start_iteration, desc="train-team", unit="it")
+    t_start = time.perf_counter()
+    run = TeamTrainingRun(cfg, history, env_steps, wall_before, None, best, checkpoint)
+    model_written = False
+    try:
+        iterator = iter(collector)
+        while True:
+            iteration = len(history) + 1
+            t0 = time.perf_counter()
+            data = next(iterator)
+            sample_s = time.perf_counter() - t0
+            figures = _episode_figures(data)
+            data.set(
+                ("next", SEEKER_GROUP, "reward"),
+                data.get(("next", SEEKER_GROUP, "reward")) * cfg.reward_scale,
+            )
+            with torch.no_grad():
+                loss.value_estimator(
+                    data,
+                    params=loss.critic_network_params,
+                    target_params=loss.target_critic_network_params,
+                )
+            buffer.extend(data.reshape(-1))
+            losses: list[float] = []
+            for _ in range(cfg.epochs):
+                for _ in range(max(cfg.frames_per_batch // cfg.minibatch, 1)):
+                    terms = loss(buffer.sample())
+                    total = terms["loss_objective"] + terms["loss_critic"] + terms["loss_entropy"]
+                    total.backward()
+                    torch.nn.utils.clip_grad_norm_(loss.parameters(), cfg.max_grad_norm)
+                    optimiser.step()
+                    optimiser.zero_grad()
+                    losses.append(float(total.detach()))
+            collector.update_policy_weights_()
+            env_steps += cfg.frames_per_batch
+            wall = wall_before + time.perf_counter() - t_start
+            row: dict[str, Any] = {
+                "iteration": iteration,
+                "env_steps": env_steps,
+                **figures,
+                "loss": float(np.mean(losses)),
+                "sample_s": sample_s,
+                "update_s": time.perf_counter() - t0 - sample_s,
+                "steps_per_s": cfg.frames_per_batch / sample_s,
+                "wall_s": wall,
+            }
+            finished = (max_iterations is not None and iteration >= max_iterations) or (
+                cfg.minutes is not None and wall >= cfg.minutes * 60
+            )
+            if cfg.eval_every and (iteration % cfg.eval_every == 0 or finished):
+                ev = evaluate_actor(actor, cfg.eval_config(), cfg.eval_envs, cfg.eval_seed)
+                row["eval_tracking_error_settled"] = ev["tracking_error_settled"]
+                row["eval_collision_rate"] = ev["collision_rate"]
+                if best is None or _score(ev, cfg.max_collision) < _score(
+                    {
+                        "tracking_error_settled": best["eval_tracking_error_settled"],
+                        "collision_rate": best["eval_collision_rate"],
+                    },
+                    cfg.max_collision,
+                ):
+                    best = {k: row[k] for k in ("iteration", "env_steps", "wall_s")}
+                    best["eval_tracking_error_settled"] = ev["tracking_error_settled"]
+                    best["eval_collision_rate"] = ev["collision_rate"]
+                    if out is not None:
+                        export_team_policy(actor, train_config, out, best)
+                        model_written = True
+            elif not cfg.eval_every and out is not None:
+                export_team_policy(actor, train_config, out, {"iteration": iteration})
+                model_written = True
+            history.append(row)
+            run.env_steps, run.wall_s, run.best = env_steps, wall, best
+            run.model = out if (model_written or (out is not None and out.is_file())) else None
+            if checkpoint is not None:
+                torch.save(
+                    {
+                        "config": cfg.to_json(),
+                        "history": history,
+                        "env_steps": env_steps,
+                        "wall_s": wall,
+                        "best": best,
+                        "loss": loss.state_dict(),
+                        "optimiser": optimiser.state_dict(),
+                    },
+                    checkpoint,
+                )
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(
+                    steps=env_steps,
+                    err=f"{figures['tracking_error_settled']:.2f}",
+                    coll=f"{figures['collision_rate']:.3f}",
+                    sps=f"{row['steps_per_s']:.0f}",
+                )
+            if on_iteration is not None:
+                on_iteration(run)
+            if finished:
+                break
+    finally:
+        collector.shutdown()
+        if bar is not None:
+            bar.close()
+    return run
+
+
+def plot_curves(iterations: list[dict[str, Any]], path: Path, title: str) -> None:
+    """Training curves against env steps: return, settled tracking error (training episodes
+    and evaluations), collision rate; a PNG (or any matplotlib format) at ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    curves = (
+        (0, "return", "training", "seeker episode return (training reward)"),
+        (1, "tracking_error_settled", "training", "settled tracking error (m)"),
+        (1, "eval_tracking_error_settled", "evaluation (seeds 10,000+)", ""),
+        (2, "collision_rate", "training", "collision rate (fraction of steps)"),
+        (2, "eval_collision_rate", "evaluation (seeds 10,000+)", ""),
+    )
+    for ax_index, key, label, ylabel in curves:
+        pts = [(f["env_steps"], f[key]) for f in iterations if f.get(key) is not None]
+        if pts:
+            xs, ys = zip(*pts, strict=True)
+            style = "o-" if key.startswith("eval") else "-"
+            axes[ax_index].plot(xs, ys, style, ms=3, label=label)
+        if ylabel:
+            axes[ax_index].set_ylabel(ylabel)
+    axes[1].set_yscale("log")
+    axes[1].legend()
+    axes[2].legend()
+    for ax in axes:
+        ax.set_xlabel("env steps")
+        ax.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
