@@ -5,6 +5,7 @@ against the TorchRL actor, and the shipped two-seeker team in a PettingZoo episo
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +25,7 @@ from multiseek.integrations.torchrl import SEEKER_GROUP, MultiSeekTorchEnv
 from multiseek.integrations.torchrl_mappo import (
     TeamConfig,
     build_actor,
+    evaluate_actor,
     export_team_policy,
     train_team,
 )
@@ -96,6 +98,12 @@ def test_exported_policy_acts_like_the_torchrl_actor(tmp_path: Path) -> None:
     obs = td.get((SEEKER_GROUP, "observation")).numpy()
     got = np.array([[seeker.velocity(obs[b, s]) for s in range(2)] for b in range(3)])
     np.testing.assert_allclose(got, expected.numpy(), atol=1e-5)
+    # the batched evaluation flies the same episodes with the actor and with its file
+    small = ScenarioConfig(**{**cfg.eval_config().to_dict(), "n_particles": 100, "max_steps": 30})
+    from_actor = evaluate_actor(actor, small, 2, seed=7)
+    from_file = evaluate_actor(tmp_path / "p.pt", small, 2, seed=7)
+    assert from_actor == pytest.approx(from_file, nan_ok=True)
+    assert math.isfinite(from_actor["tracking_error_settled"])
 
 
 @pytest.mark.parametrize("action_mode", ["continuous", "discrete"])

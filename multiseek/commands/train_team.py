@@ -66,6 +66,9 @@ def add_parser(new_parser: NewParser) -> None:
         help="the run's state after every iteration (default: --out with .ckpt)",
     )
     p.add_argument("--resume", action="store_true", help="continue from --checkpoint")
+    p.add_argument(
+        "--snapshots", metavar="DIR", default=None, help="keep every evaluated actor here"
+    )
     p.set_defaults(func=run)
 
 
@@ -116,6 +119,7 @@ def run(args: argparse.Namespace) -> int:
         resume=args.resume,
         progress=not args.no_progress,
         on_iteration=save,
+        snapshots=None if args.snapshots is None else Path(args.snapshots),
     )
     save(run)
     if plot_path is not None:

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 import torch
-from tensordict import TensorDictBase
+from tensordict import TensorDict, TensorDictBase
 from tensordict.nn import NormalParamExtractor, TensorDictModule
 from torch import nn
 from torchrl.collectors import Collector
@@ -46,7 +46,7 @@ from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
 from multiseek.config import ScenarioConfig
 from multiseek.integrations.torchrl import SEEKER_GROUP, MultiSeekTorchEnv
-from multiseek.policies import FORMAT
+from multiseek.policies import FORMAT, load_policy, mlp_forward
 
 __all__ = [
     "ITERATION_COLUMNS",
@@ -275,33 +275,58 @@ def export_team_policy(
 
 # ---------------------------------------------------------------- evaluation
 def evaluate_actor(
-    actor: ProbabilisticActor, config: ScenarioConfig, n_envs: int, seed: int
+    actor: ProbabilisticActor | Path, config: ScenarioConfig, n_envs: int, seed: int
 ) -> dict[str, float]:
     """One episode in each of ``n_envs`` envs of ``config`` (seeds ``seed + i``) with the
-    deterministic actor: the means of the SPEC 4 ``tracking_error_settled`` (metres) and
-    ``collision_rate`` (fraction of steps) over the episodes."""
+    deterministic actor (or an exported team policy file): the means of the SPEC 4
+    ``tracking_error_settled`` (metres) and ``collision_rate`` (fraction of steps) over the
+    episodes, and their standard errors (``*_se``)."""
+    if isinstance(actor, Path):
+        payload = load_policy(actor)
+        if payload.get("module_id") != MODULE_ID:
+            raise ValueError(f"{str(actor)!r} is not a team policy ({MODULE_ID!r})")
+
+        def loc_of(obs: torch.Tensor) -> torch.Tensor:
+            return mlp_forward(payload, obs)[..., :2]
+
+    else:
+        module = actor.module[0]
+
+        def loc_of(obs: torch.Tensor) -> torch.Tensor:
+            return module(TensorDict({_OBS: obs}, batch_size=obs.shape[:1])).get(
+                (SEEKER_GROUP, "loc")
+            )
+
     env = MultiSeekTorchEnv(n_envs, config=config, seed=seed)
-    module = actor.module[0] if hasattr(actor, "module") else actor
     td = env.reset()
-    finals: dict[str, list[float]] = {"tracking_error_settled": [], "collision_rate": []}
+    out: dict[str, float] = {}
     with torch.no_grad():
         for _ in range(config.max_steps):
-            out = module(td.select(_OBS).clone())
-            td.set(_ACTION, deterministic_action(out.get((SEEKER_GROUP, "loc"))))
+            td.set(_ACTION, deterministic_action(loc_of(td.get(_OBS))))
             td = env.step(td)["next"]
-        for key in finals:
+        for key in ("tracking_error_settled", "collision_rate"):
             values = td.get((SEEKER_GROUP, "info", f"episode_{key}"))[:, 0].numpy()
-            finals[key] = [float(v) for v in values if np.isfinite(v)]
-    return {k: float(np.mean(v)) if v else math.nan for k, v in finals.items()}
+            values = values[np.isfinite(values)].astype(np.float64)
+            out[key] = float(values.mean()) if values.size else math.nan
+            se = values.std(ddof=1) / math.sqrt(values.size) if values.size > 1 else math.nan
+            out[f"{key}_se"] = float(se)
+    return out
+
+
+#: metres of settled error one unit of collision rate above the limit costs in ``_score``
+COLLISION_PENALTY_M = 100.0
 
 
 def _score(figures: dict[str, float], max_collision: float) -> tuple[int, float]:
-    """Order of evaluated actors (lower is better): within the collision limit by settled
-    error, then the others by collision rate."""
+    """Order of evaluated actors (lower is better): those within the collision limit by
+    settled error (m); then the others by settled error plus ``COLLISION_PENALTY_M`` per unit
+    of collision rate above the limit (1 % over costs 1 m)."""
     err, coll = figures["tracking_error_settled"], figures["collision_rate"]
     if not math.isfinite(err):
         return (2, math.inf)
-    return (0, err) if coll <= max_collision else (1, coll)
+    if coll <= max_collision:
+        return (0, err)
+    return (1, err + COLLISION_PENALTY_M * (coll - max_collision))
 
 
 # ------------------------------------------------------------------ training
@@ -343,16 +368,20 @@ def train_team(
     resume: bool = False,
     progress: bool = True,
     on_iteration: Callable[[TeamTrainingRun], None] | None = None,
+    snapshots: Path | None = None,
 ) -> TeamTrainingRun:
     """Train a seeker team with MAPPO; the best evaluated actor goes to ``out`` (the last one
     when ``eval_every`` is 0), the run's state to ``checkpoint`` after every iteration
-    (``resume=True`` continues from it: the figures, the networks, the optimiser)."""
+    (``resume=True`` continues from it: the figures, the networks, the optimiser);
+    ``snapshots``: a folder that keeps every evaluated actor as ``iter<N>.pt``."""
+    if snapshots is not None and not snapshots.is_dir():
+        raise ValueError(f"snapshots folder {str(snapshots)!r} does not exist")
     if resume and (checkpoint is None or not checkpoint.is_file()):
         raise ValueError(f"--resume: no checkpoint at {str(checkpoint)!r}")
     threads_before = torch.get_num_threads()
     torch.set_num_threads(cfg.torch_threads)
     try:
-        return _train(cfg, out, checkpoint, resume, progress, on_iteration)
+        return _train(cfg, out, checkpoint, resume, progress, on_iteration, snapshots)
     finally:
         torch.set_num_threads(threads_before)
 
@@ -364,6 +393,7 @@ def _train(
     resume: bool,
     progress: bool,
     on_iteration: Callable[[TeamTrainingRun], None] | None,
+    snapshots: Path | None,
 ) -> TeamTrainingRun:
     torch.manual_seed(cfg.seed)
     train_config = cfg.train_config()
@@ -484,6 +514,9 @@ def _train(
                 ev = evaluate_actor(actor, cfg.eval_config(), cfg.eval_envs, cfg.eval_seed)
                 row["eval_tracking_error_settled"] = ev["tracking_error_settled"]
                 row["eval_collision_rate"] = ev["collision_rate"]
+                if snapshots is not None:
+                    info = {"iteration": iteration, "env_steps": env_steps, **ev}
+                    export_team_policy(actor, train_config, snapshots / f"iter{iteration}.pt", info)
                 if best is None or _score(ev, cfg.max_collision) < _score(
                     {
                         "tracking_error_settled": best["eval_tracking_error_settled"],
