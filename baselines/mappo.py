@@ -5,9 +5,13 @@ The team's actor is shared by its seekers, so each seeker runs the same MLP on i
 observation. The policy file (``multiseek.integrations.torchrl_mappo.export_team_policy``,
 format ``multiseek-rllib-mlp-v1`` of ``multiseek.policies``, ``module_id`` ``mappo_seeker``)
 holds the MLP's ``(W, b)`` layers mapping a ``rich`` observation to the ``TanhNormal``'s
-``[loc_north, loc_east, scale parameters]``; the deterministic action is the velocity fraction
-``tanh(loc)`` (``[north, east]``, norm clipped to 1 by the env), or its nearest heading in a
-``discrete`` env. The shipped team is ``multiseek/models/mappo_team.pt`` (``MAPPO.md``).
+``[loc_north, loc_east, scale parameters]``. The seeker samples that distribution, as in
+training: the velocity fraction ``tanh(loc + scale * z)`` (``[north, east]``, norm clipped to 1
+by the env; its nearest heading in a ``discrete`` env) with ``z`` standard normal from the
+controller's generator, re-seeded by ``reset(seed)``, so episodes stay deterministic from the
+seed. ``sample=False`` flies the mean ``tanh(loc)`` instead, which tracks far worse (the
+trained team relies on its own jitter: see ``multiseek/models/MAPPO.md``). The shipped team is
+``multiseek/models/mappo_team.pt``.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ from baselines.learned import observation_from_view
 from multiseek import models
 from multiseek.actions import velocity_to_action
 from multiseek.config import ScenarioConfig
-from multiseek.policies import load_policy, mlp_forward
+from multiseek.policies import load_policy, mlp_forward, tanh_normal_action
 from multiseek.views import BeliefView
 
 #: ``module_id`` of a team policy (``multiseek.integrations.torchrl_mappo.MODULE_ID``)
@@ -39,16 +43,21 @@ class MappoSeeker(Controller):
     and targets; its ``obs_mode`` may differ (the observation is rebuilt from the view)."""
 
     def __init__(
-        self, config: ScenarioConfig, seed: int | None = None, path: str | Path = DEFAULT_PATH
+        self,
+        config: ScenarioConfig,
+        seed: int | None = None,
+        path: str | Path = DEFAULT_PATH,
+        sample: bool = True,
     ) -> None:
         super().__init__(config, seed)
+        self.sample = bool(sample)
         payload = load_policy(path)
         if payload.get("module_id") != MODULE_ID:
             raise ValueError(
                 f"{str(path)!r} holds the {payload.get('module_id')!r} policy, "
                 f"not a train-team policy ({MODULE_ID!r})"
             )
-        if payload["action"].get("type") != "tanh_box":
+        if payload["action"].get("type") != "tanh_box" or "scale" not in payload["action"]:
             raise ValueError(f"{str(path)!r}: unknown team action {payload['action']!r}")
         self.payload = payload
         self.train_config = ScenarioConfig(**payload["env_config"])
@@ -62,15 +71,18 @@ class MappoSeeker(Controller):
         self.rebuild = any(getattr(config, f) != getattr(train, f) for f in OBS_FIELDS)
 
     def velocity(self, observation: NDArray[np.float32]) -> NDArray[np.float64]:
-        """The deterministic velocity fraction ``[north, east]`` in ``[-1, 1]`` for one
-        observation of the team's ``obs_mode``."""
+        """The velocity fraction ``[north, east]`` in ``[-1, 1]`` for one observation of the
+        team's ``obs_mode``: a sample of the policy (one draw of the controller's generator)
+        or, with ``sample=False``, its mean action."""
         import torch
 
+        dim = int(self.payload["action"]["dim"])
+        noise = self.rng.standard_normal(dim) if self.sample else None
         with torch.no_grad():
             obs = torch.as_tensor(observation, dtype=torch.float32)[None]
             out = mlp_forward(self.payload, obs)[0]
-        dim = int(self.payload["action"]["dim"])
-        return torch.tanh(out[:dim]).numpy().astype(np.float64)
+            action = tanh_normal_action(self.payload, out, noise)
+        return action.numpy().astype(np.float64)
 
     def act(self, observation: NDArray[np.float32], view: BeliefView) -> Any:
         obs = observation_from_view(view, self.train_config) if self.rebuild else observation

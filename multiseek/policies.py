@@ -4,6 +4,11 @@ payload's forward pass and its format-checked loader.
 ``multiseek.integrations.rllib.export_policy`` writes the payload (``{"format", "module_id",
 "layers": [(W, b), ...], "activation", "action", "env_config"}``) and ``baselines.rllib_seeker``
 acts with it; both import this module, which needs only torch (the ``rl`` extra), not Ray.
+
+A ``train-team`` policy (``multiseek.integrations.torchrl_mappo``, ``module_id``
+``mappo_seeker``) has the action ``{"type": "tanh_box", "dim": 2, "scale": {...}}``: its
+outputs are a ``TanhNormal``'s ``loc`` and scale parameters, turned into actions by
+``tanh_normal_action``.
 """
 
 from __future__ import annotations
@@ -28,6 +33,27 @@ def mlp_forward(payload: Mapping[str, Any], obs: Any) -> Any:
         if i < len(layers) - 1:
             x = act(x)
     return x
+
+
+def tanh_normal_action(payload: Mapping[str, Any], out: Any, noise: Any | None) -> Any:
+    """The action in ``[-1, 1]`` of a ``tanh_box`` policy from its outputs ``out (..., 2 *
+    dim)`` (``loc`` then scale parameters, TensorDict's ``NormalParamExtractor`` layout):
+    ``tanh(loc + scale * noise)`` for a standard normal ``noise (..., dim)`` (a sample of the
+    ``TanhNormal``), ``tanh(loc)`` for None (its deterministic action)."""
+    import math
+
+    import torch
+
+    spec = payload["action"]
+    dim = int(spec["dim"])
+    loc = out[..., :dim]
+    if noise is None:
+        return torch.tanh(loc)
+    s = spec["scale"]  # softplus(x + inv_softplus(bias - min_val)) + min_val, floored
+    shift = math.log(math.expm1(s["bias"] - s["min_val"]))
+    scale = torch.nn.functional.softplus(out[..., dim : 2 * dim] + shift) + s["min_val"]
+    scale = scale.clamp_min(s["lower_bound"])
+    return torch.tanh(loc + scale * torch.as_tensor(noise, dtype=loc.dtype))
 
 
 def load_policy(path: str | Path) -> dict[str, Any]:

@@ -90,14 +90,22 @@ def test_exported_policy_acts_like_the_torchrl_actor(tmp_path: Path) -> None:
     torch.manual_seed(0)
     actor = build_actor(env, cfg)
     export_team_policy(actor, cfg.train_config(), tmp_path / "p.pt", {})
-    seeker = MappoSeeker(cfg.eval_config(), path=tmp_path / "p.pt")
     td = env.reset()
     with torch.no_grad():
         dist = actor.get_dist(td)
-        expected = dist.deterministic_sample  # TanhNormal: tanh(loc) in [-1, 1]
+        mean = dist.deterministic_sample.numpy()  # TanhNormal: tanh(loc) in [-1, 1]
+        params = actor.module[0](td.clone())
+    loc = params.get((SEEKER_GROUP, "loc")).numpy()
+    scale = params.get((SEEKER_GROUP, "scale")).numpy()
     obs = td.get((SEEKER_GROUP, "observation")).numpy()
-    got = np.array([[seeker.velocity(obs[b, s]) for s in range(2)] for b in range(3)])
-    np.testing.assert_allclose(got, expected.numpy(), atol=1e-5)
+    by_mean = MappoSeeker(cfg.eval_config(), path=tmp_path / "p.pt", sample=False)
+    got = np.array([[by_mean.velocity(obs[b, s]) for s in range(2)] for b in range(3)])
+    np.testing.assert_allclose(got, mean, atol=1e-5)
+    # a sample: tanh(loc + scale * z) with z from the controller's generator
+    sampler = MappoSeeker(cfg.eval_config(), seed=11, path=tmp_path / "p.pt")
+    z = np.random.default_rng(11).standard_normal((3, 2, 2))
+    got = np.array([[sampler.velocity(obs[b, s]) for s in range(2)] for b in range(3)])
+    np.testing.assert_allclose(got, np.tanh(loc + scale * z), atol=1e-5)
     # the batched evaluation flies the same episodes with the actor and with its file
     small = ScenarioConfig(**{**cfg.eval_config().to_dict(), "n_particles": 100, "max_steps": 30})
     from_actor = evaluate_actor(actor, small, 2, seed=7)

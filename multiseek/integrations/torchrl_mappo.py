@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 import torch
-from tensordict import TensorDict, TensorDictBase
+from tensordict import TensorDictBase
 from tensordict.nn import NormalParamExtractor, TensorDictModule
 from torch import nn
 from torchrl.collectors import Collector
@@ -46,7 +46,7 @@ from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
 from multiseek.config import ScenarioConfig
 from multiseek.integrations.torchrl import SEEKER_GROUP, MultiSeekTorchEnv
-from multiseek.policies import FORMAT, load_policy, mlp_forward
+from multiseek.policies import FORMAT, load_policy, mlp_forward, tanh_normal_action
 
 __all__ = [
     "ITERATION_COLUMNS",
@@ -74,6 +74,13 @@ ITERATION_COLUMNS = (
     "steps/s",
     "wall (s)",
 )
+#: the actor's ``NormalParamExtractor`` scale mapping (its defaults), stored in the payload
+SCALE_MAPPING: dict[str, Any] = {
+    "mapping": "biased_softplus",
+    "bias": 1.0,
+    "min_val": 0.01,
+    "lower_bound": 1e-4,
+}
 _OBS = (SEEKER_GROUP, "observation")
 _ACTION = (SEEKER_GROUP, "action")
 
@@ -200,7 +207,11 @@ def build_actor(env: MultiSeekTorchEnv, cfg: TeamConfig) -> ProbabilisticActor:
     """The shared decentralised actor: observation ``(B, S, obs)`` -> ``TanhNormal`` action
     ``(B, S, 2)`` in ``[-1, 1]`` with its log-probability."""
     obs_dim = env.observation_spec[_OBS].shape[-1]
-    net = nn.Sequential(_actor_net(obs_dim, env.config.n_seekers, cfg), NormalParamExtractor())
+    extractor = NormalParamExtractor(
+        scale_mapping=f"biased_softplus_{SCALE_MAPPING['bias']}_{SCALE_MAPPING['min_val']}",
+        scale_lb=SCALE_MAPPING["lower_bound"],
+    )
+    net = nn.Sequential(_actor_net(obs_dim, env.config.n_seekers, cfg), extractor)
     module = TensorDictModule(
         net, in_keys=[_OBS], out_keys=[(SEEKER_GROUP, "loc"), (SEEKER_GROUP, "scale")]
     )
@@ -251,58 +262,58 @@ def actor_layers(actor: ProbabilisticActor) -> list[tuple[torch.Tensor, torch.Te
     ]
 
 
-def deterministic_action(loc: torch.Tensor) -> torch.Tensor:
-    """The team policy's deterministic action from the ``TanhNormal``'s ``loc``: ``tanh``."""
-    return torch.tanh(loc)
+def team_payload(
+    actor: ProbabilisticActor, train_config: ScenarioConfig, extra: dict[str, Any]
+) -> dict[str, Any]:
+    """The actor as a ``multiseek.policies`` payload: ``layers`` map an observation to
+    ``[loc (2), scale parameters (2)]``, ``multiseek.policies.tanh_normal_action`` acts."""
+    return {
+        "format": FORMAT,
+        "module_id": MODULE_ID,
+        "layers": actor_layers(actor),
+        "activation": "tanh",
+        "action": {"type": "tanh_box", "dim": 2, "scale": SCALE_MAPPING},
+        "env_config": train_config.to_dict(),
+        "training": extra,
+    }
 
 
 def export_team_policy(
     actor: ProbabilisticActor, train_config: ScenarioConfig, path: Path, extra: dict[str, Any]
 ) -> None:
-    """Write the actor's MLP in the ``multiseek.policies`` format: ``layers`` map an
-    observation to ``[loc (2), scale parameter (2)]``, the action is ``tanh(loc)``."""
-    payload = {
-        "format": FORMAT,
-        "module_id": MODULE_ID,
-        "layers": actor_layers(actor),
-        "activation": "tanh",
-        "action": {"type": "tanh_box", "dim": 2},
-        "env_config": train_config.to_dict(),
-        "training": extra,
-    }
-    torch.save(payload, path)
+    """Write ``team_payload`` of the actor to ``path`` (``torch.save``)."""
+    torch.save(team_payload(actor, train_config, extra), path)
 
 
 # ---------------------------------------------------------------- evaluation
 def evaluate_actor(
-    actor: ProbabilisticActor | Path, config: ScenarioConfig, n_envs: int, seed: int
+    actor: ProbabilisticActor | Path,
+    config: ScenarioConfig,
+    n_envs: int,
+    seed: int,
+    sample: bool = True,
 ) -> dict[str, float]:
     """One episode in each of ``n_envs`` envs of ``config`` (seeds ``seed + i``) with the
-    deterministic actor (or an exported team policy file): the means of the SPEC 4
-    ``tracking_error_settled`` (metres) and ``collision_rate`` (fraction of steps) over the
-    episodes, and their standard errors (``*_se``)."""
+    actor (or an exported team policy file) acting as the controller ``mappo`` does: sampling
+    its ``TanhNormal`` (noise from ``numpy.random.default_rng(seed)``), or ``tanh(loc)`` with
+    ``sample=False``. Returns the means of the SPEC 4 ``tracking_error_settled`` (metres) and
+    ``collision_rate`` (fraction of steps) over the episodes and their standard errors
+    (``*_se``)."""
     if isinstance(actor, Path):
         payload = load_policy(actor)
         if payload.get("module_id") != MODULE_ID:
             raise ValueError(f"{str(actor)!r} is not a team policy ({MODULE_ID!r})")
-
-        def loc_of(obs: torch.Tensor) -> torch.Tensor:
-            return mlp_forward(payload, obs)[..., :2]
-
     else:
-        module = actor.module[0]
-
-        def loc_of(obs: torch.Tensor) -> torch.Tensor:
-            return module(TensorDict({_OBS: obs}, batch_size=obs.shape[:1])).get(
-                (SEEKER_GROUP, "loc")
-            )
-
+        payload = team_payload(actor, config, {})
+    rng = np.random.default_rng(seed)
     env = MultiSeekTorchEnv(n_envs, config=config, seed=seed)
     td = env.reset()
     out: dict[str, float] = {}
     with torch.no_grad():
         for _ in range(config.max_steps):
-            td.set(_ACTION, deterministic_action(loc_of(td.get(_OBS))))
+            net_out = mlp_forward(payload, td.get(_OBS))
+            noise = rng.standard_normal((n_envs, config.n_seekers, 2)) if sample else None
+            td.set(_ACTION, tanh_normal_action(payload, net_out, noise).float())
             td = env.step(td)["next"]
         for key in ("tracking_error_settled", "collision_rate"):
             values = td.get((SEEKER_GROUP, "info", f"episode_{key}"))[:, 0].numpy()
