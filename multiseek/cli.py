@@ -19,6 +19,7 @@ COMMANDS = (
     "train",
     "train_target",
     "train_rllib",
+    "train_team",
 )
 
 
