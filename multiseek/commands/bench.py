@@ -7,7 +7,7 @@ import argparse
 from multiseek import benchmark
 from multiseek.belief import kernels
 from multiseek.commands import common
-from multiseek.config import BACKENDS, ScenarioConfig
+from multiseek.config import BACKENDS, PARTICLE_FILTERS, ScenarioConfig
 
 
 def add_parser(new_parser: common.NewParser) -> None:
@@ -34,6 +34,12 @@ def add_parser(new_parser: common.NewParser) -> None:
         "--device", default="cpu", help="torch device for --backend torch (cpu, cuda, cuda:1)"
     )
     p.add_argument(
+        "--particle-filter",
+        choices=PARTICLE_FILTERS,
+        default=ScenarioConfig.particle_filter,
+        help="the particle filter (ScenarioConfig.particle_filter; bootstrap: the paper's)",
+    )
+    p.add_argument(
         "--no-kernels",
         action="store_true",
         help="run the numpy passes instead of the compiled kernels (the same numbers, slower)",
@@ -43,7 +49,9 @@ def add_parser(new_parser: common.NewParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     out = common.writable_path(args.json, "--json")
-    config = ScenarioConfig(backend=args.backend, device=args.device)  # ValueError if unusable
+    config = ScenarioConfig(  # ValueError if unusable
+        backend=args.backend, device=args.device, particle_filter=args.particle_filter
+    )
     if args.no_kernels:
         kernels.set_enabled(False)
     result = benchmark.run(
