@@ -70,9 +70,7 @@ def filters_table(path: Path) -> str:
     ]
     lines = ["| figure | " + " | ".join(names) + " |", "|---|" + "---:|" * len(names)]
     for label, key, fmt in rows:
-        cells = [
-            "-" if results[n].get(key) is None else fmt.format(results[n][key]) for n in names
-        ]
+        cells = ["-" if results[n].get(key) is None else fmt.format(results[n][key]) for n in names]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
