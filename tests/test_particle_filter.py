@@ -183,3 +183,13 @@ def test_regularised_filter_stays_finite_and_inside_under_wild_readings() -> Non
         assert np.all(np.isfinite(belief.state))
         assert np.all((belief.state[:2] >= 0) & (belief.state[:2] <= config.area_size))
         np.testing.assert_allclose(belief.weights.sum(axis=-1), 1.0)
+
+
+def test_the_outlier_cap_is_finite_for_a_subnormal_probability() -> None:
+    """Found by the kernels' property test: ``p / 2 pi`` underflows to 0 for the smallest
+    positive float, so the cap takes ``log p - log 2 pi``."""
+    sensor = BearingSensor(math.radians(5.0))
+    cap = sensor.outlier_cap(5e-324)
+    assert math.isfinite(cap) and cap > 700
+    log_norm = -math.log(math.radians(5.0) * math.sqrt(2 * math.pi))
+    assert sensor.outlier_cap(0.01) == log_norm + math.log1p(-0.01) - math.log(0.01 / (2 * math.pi))

@@ -236,7 +236,12 @@ class BearingSensor(BearingGeometry):
             raise ValueError(f"outlier probability must lie in [0, 1), got {probability!r}")
         if probability == 0.0:
             return math.inf
-        cap = self._log_norm + math.log1p(-probability) - math.log(probability / TWO_PI)
+        uniform = probability / TWO_PI
+        # a subnormal p divides to 0: take log p - log 2 pi there
+        log_uniform = (
+            math.log(uniform) if uniform > 0.0 else math.log(probability) - math.log(TWO_PI)
+        )
+        cap = self._log_norm + math.log1p(-probability) - log_uniform
         return max(cap, 0.0)
 
     def outlier_gate(self, n_seekers: int, cap: float, dtype: type) -> np.floating:
