@@ -11,6 +11,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 from hypothesis import settings
 
-settings.register_profile("ci", max_examples=25, deadline=None)
+# CI draws the same examples on every run (derandomized); a developer's runs explore new ones
+settings.register_profile("ci", max_examples=25, deadline=None, derandomize=True)
 settings.register_profile("dev", max_examples=25, deadline=None)
 settings.load_profile("ci" if os.environ.get("CI") else "dev")
