@@ -107,36 +107,23 @@ def test_bad_inputs_raise_value_error_naming_the_argument() -> None:
 
 
 # ------------------------------------------------------------------ the batched belief
-def test_ekf_belief_has_the_particle_belief_shapes() -> None:
-    from multiseek.belief.particle import ParticleBelief
-
+def test_ekf_belief_image_and_samples_carry_the_gaussian() -> None:
     c = ScenarioConfig(n_seekers=2, n_targets=2, n_particles=300)
     b = 3
     rngs = [np.random.default_rng(i) for i in range(b)]
     seekers = np.tile(np.array([[40.0, 50.0, 0.0], [150.0, 160.0, 1.0]]), (b, 1, 1))
     targets = np.tile(np.array([[100.0, 120.0, 1.0, 0.0], [30.0, 170.0, 0.0, -1.0]]), (b, 1, 1))
     sensor = BearingSensor(c.bearing_sigma)
-    ekf, pf = EKFBelief(c, b), ParticleBelief(c, b)
-    beliefs: list[EKFBelief | ParticleBelief] = [ekf, pf]
-    for belief in beliefs:
-        belief.initialize(rngs)
-        z = sensor.sample(rngs, seekers, targets)
-        belief.predict(rngs, 1.0)
-        flags = belief.update(rngs, z, seekers, sensor)
-        belief.resample(rngs)
-        assert flags.shape == (b, 2) and flags.dtype == bool
-    for name in ("estimate", "covariance", "spread", "entropy", "image"):
-        assert getattr(ekf, name)().shape == getattr(pf, name)().shape, name
-    assert ekf.mass_within(seekers, 15.0).shape == pf.mass_within(seekers, 15.0).shape
-    assert ekf.particles.shape == pf.particles.shape == (b, 2, 300, 4)
-    assert ekf.particles.dtype == pf.particles.dtype
+    ekf = EKFBelief(c, b)
+    ekf.initialize(rngs)
+    ekf.predict(rngs, 1.0)
+    ekf.update(rngs, sensor.sample(rngs, seekers, targets), seekers, sensor)
     assert ekf.weights.shape == (b, 2, 300)
     img = ekf.image()
     assert img.min() >= 0 and img.max() == pytest.approx(1.0)
     # the samples carry the Gaussian's moments (before the walls fold them)
     mean = ekf.particles[0, 0].astype(float).mean(axis=0)
     assert np.allclose(mean[:2], ekf.estimate()[0, 0, :2], atol=1.0)
-    assert np.all(ekf.entropy() > 0) and np.all(ekf.entropy() <= np.log(2500) + 1e-9)
 
 
 def test_ekf_belief_collision_mass_is_the_gaussian_mass_within_the_radius() -> None:

@@ -8,8 +8,10 @@ from filter_helpers import SIGMA, bearings, is_spd
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from multiseek.belief import BearingEKF, BearingUKF
+from multiseek.belief import BearingEKF, BearingUKF, EKFBelief, ParticleBelief, UKFBelief
 from multiseek.belief.gaussian import GaussianBearingFilter
+from multiseek.config import ScenarioConfig
+from multiseek.world.sensors import BearingSensor
 
 FILTERS = [BearingEKF, BearingUKF]
 
@@ -87,3 +89,30 @@ def test_the_env_on_a_gaussian_belief_passes_pettingzoo_aec_api_and_render_tests
 
     api_test(multiseek.env(belief=belief), num_cycles=30)
     render_test(lambda render_mode=None: multiseek.env(render_mode=render_mode, belief=belief))
+
+
+@pytest.mark.parametrize(("belief_class", "name"), [(EKFBelief, "ekf"), (UKFBelief, "ukf")])
+def test_a_gaussian_belief_has_the_particle_belief_shapes(
+    belief_class: type[EKFBelief], name: str
+) -> None:
+    c = ScenarioConfig(n_seekers=2, n_targets=2, n_particles=300, belief=name)
+    b = 3
+    rngs = [np.random.default_rng(i) for i in range(b)]
+    seekers = np.tile(np.array([[40.0, 50.0, 0.0], [150.0, 160.0, 1.0]]), (b, 1, 1))
+    targets = np.tile(np.array([[100.0, 120.0, 1.0, 0.0], [30.0, 170.0, 0.0, -1.0]]), (b, 1, 1))
+    sensor = BearingSensor(c.bearing_sigma)
+    gaussian, pf = belief_class(c, b), ParticleBelief(c.replace(belief="particle"), b)
+    for belief in (gaussian, pf):
+        belief.initialize(rngs)
+        z = sensor.sample(rngs, seekers, targets)
+        belief.predict(rngs, 1.0)
+        flags = belief.update(rngs, z, seekers, sensor)
+        belief.resample(rngs)
+        assert flags.shape == (b, 2) and flags.dtype == bool
+    for summary in ("estimate", "covariance", "spread", "entropy", "image"):
+        assert getattr(gaussian, summary)().shape == getattr(pf, summary)().shape, summary
+    assert gaussian.mass_within(seekers, 15.0).shape == pf.mass_within(seekers, 15.0).shape
+    assert gaussian.particles.shape == pf.particles.shape == (b, 2, 300, 4)
+    assert gaussian.particles.dtype == pf.particles.dtype
+    entropy = gaussian.entropy()
+    assert np.all(entropy > 0) and np.all(entropy <= np.log(2500) + 1e-9)

@@ -12,7 +12,7 @@ from filter_helpers import bearings, is_spd
 from multiseek.belief import BearingEKF, BearingUKF, UKFBelief
 from multiseek.belief.ukf import angle_mean
 from multiseek.config import ScenarioConfig
-from multiseek.world.sensors import BearingSensor, wrap_pi
+from multiseek.world.sensors import wrap_pi
 
 
 # ------------------------------------------------------------------ the standalone filter
@@ -136,30 +136,9 @@ def test_ukf_bad_inputs_raise_value_error_naming_the_argument() -> None:
 
 
 # ------------------------------------------------------------------ the batched belief
-def test_ukf_belief_has_the_particle_belief_shapes() -> None:
-    from multiseek.belief.particle import ParticleBelief
-
-    c = ScenarioConfig(n_seekers=2, n_targets=2, n_particles=300, belief="ukf")
-    b = 3
-    rngs = [np.random.default_rng(i) for i in range(b)]
-    seekers = np.tile(np.array([[40.0, 50.0, 0.0], [150.0, 160.0, 1.0]]), (b, 1, 1))
-    targets = np.tile(np.array([[100.0, 120.0, 1.0, 0.0], [30.0, 170.0, 0.0, -1.0]]), (b, 1, 1))
-    sensor = BearingSensor(c.bearing_sigma)
-    ukf, pf = UKFBelief(c, b), ParticleBelief(c.replace(belief="particle"), b)
+def test_ukf_belief_holds_ukfs_and_rejects_the_fov_sensor() -> None:
+    ukf = UKFBelief(ScenarioConfig(n_targets=2, belief="ukf"), 2)
     assert all(isinstance(f, BearingUKF) for row in ukf.filters for f in row)
-    for belief in (ukf, pf):
-        belief.initialize(rngs)
-        z = sensor.sample(rngs, seekers, targets)
-        belief.predict(rngs, 1.0)
-        flags = belief.update(rngs, z, seekers, sensor)
-        belief.resample(rngs)
-        assert flags.shape == (b, 2) and flags.dtype == bool
-    for name in ("estimate", "covariance", "spread", "entropy", "image"):
-        assert getattr(ukf, name)().shape == getattr(pf, name)().shape, name
-    assert ukf.mass_within(seekers, 15.0).shape == pf.mass_within(seekers, 15.0).shape
-    assert ukf.particles.shape == pf.particles.shape == (b, 2, 300, 4)
-    assert ukf.particles.dtype == pf.particles.dtype
-    assert np.all(ukf.entropy() > 0) and np.all(ukf.entropy() <= np.log(2500) + 1e-9)
     with pytest.raises(ValueError, match="bearing"):
         UKFBelief(ScenarioConfig(sensor="fov", belief="ukf"), 1)
 
