@@ -5,27 +5,18 @@ from __future__ import annotations
 
 import argparse
 
-from multiseek.commands.common import (
-    NewParser,
-    episodes_flag,
-    json_flag,
-    no_progress_flag,
-    print_table,
-    seed_flag,
-    writable_path,
-    write_json,
-)
+from multiseek.commands import common
 
 
-def add_parser(new_parser: NewParser) -> None:
+def add_parser(new_parser: common.NewParser) -> None:
     p = new_parser(
         "bound-check",
         help="controllers against a Bayesian tracking bound that holds by construction",
         parents=[
-            episodes_flag(100, "episodes per controller", type=int),
-            seed_flag(0, "episode k uses seed + k"),
-            json_flag("write the figures as JSON"),
-            no_progress_flag(),
+            common.episodes_flag(100, "episodes per controller", type=int),
+            common.seed_flag(0, "episode k uses seed + k"),
+            common.json_flag("write the figures as JSON"),
+            common.no_progress_flag(),
         ],
     )
     p.add_argument(
@@ -49,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--episodes must be an integer of at least 2, got {args.episodes}")
     if args.oracle_particles < 0:
         raise ValueError(f"--oracle-particles must be >= 0, got {args.oracle_particles}")
-    json_path = writable_path(args.json, "--json")
+    json_path = common.writable_path(args.json, "--json")
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
     result = run_bound_check(
         names,
@@ -59,13 +50,13 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
     )
     columns, rows = table_rows(result)
-    print_table(
+    common.print_table(
         f"multiseek bound-check: {args.episodes} episodes, regular_prior target, seed {args.seed}"
         " (efficiency = RMS error / Bayesian bound; >= 1 up to sampling error)",
         columns,
         rows,
     )
-    write_json(json_path, result.to_json())
+    common.write_json(json_path, result.to_json())
     if json_path is not None:
         print(f"wrote {json_path}")
     return 0

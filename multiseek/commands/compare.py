@@ -9,34 +9,23 @@ from __future__ import annotations
 
 import argparse
 
-from multiseek.commands.common import (
-    NewParser,
-    episodes_flag,
-    figure_path,
-    json_flag,
-    no_progress_flag,
-    plot_flag,
-    print_table,
-    seed_flag,
-    writable_path,
-    write_json,
-)
+from multiseek.commands import common
 
 TARGETS_HELP = (
     "patrol|patrol_random|constant_velocity|stationary|waypoints|flee|zigzag|regular_prior|evasive"
 )
 
 
-def add_parser(new_parser: NewParser) -> None:
+def add_parser(new_parser: common.NewParser) -> None:
     p = new_parser(
         "compare",
         help="compare seekers on common episodes",
         parents=[
-            episodes_flag(100, "episodes per controller", type=int),
-            seed_flag(0, "episode k uses seed + k"),
-            json_flag("write the comparison as JSON"),
-            plot_flag("a figure file (.png, .pdf, .svg, ...)"),
-            no_progress_flag(),
+            common.episodes_flag(100, "episodes per controller", type=int),
+            common.seed_flag(0, "episode k uses seed + k"),
+            common.json_flag("write the comparison as JSON"),
+            common.plot_flag("a figure file (.png, .pdf, .svg, ...)"),
+            common.no_progress_flag(),
         ],
     )
     p.add_argument(
@@ -84,8 +73,8 @@ def run(args: argparse.Namespace) -> int:
     _positive(args.workers, "--workers")
     if args.target not in (*TARGET_MOTIONS, "evasive"):
         raise ValueError(f"--target must be one of {TARGETS_HELP}, got {args.target!r}")
-    json_path = writable_path(args.json, "--json")
-    plot_path = figure_path(args.plot)
+    json_path = common.writable_path(args.json, "--json")
+    plot_path = common.figure_path(args.plot)
     config = scenario(args.target, args.n_seekers)
     if args.controllers is None:
         names, skipped = buildable_controllers(config)
@@ -107,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
         config=config,
     )
     columns, rows = table_rows(result)
-    print_table(
+    common.print_table(
         f"multiseek compare: {args.episodes} episodes, {args.target} target, seed {args.seed}",
         columns,
         rows,
@@ -115,12 +104,12 @@ def run(args: argparse.Namespace) -> int:
     print(TABLE_NOTE)
     if args.vs is not None and len(names) > 1:
         columns, rows = paired_table_rows(result, args.vs)
-        print_table(
+        common.print_table(
             f"paired differences against {args.vs} (mean over seeds [95 % CI, normal approx.])",
             columns,
             rows,
         )
-    write_json(json_path, result.to_json(vs=args.vs))
+    common.write_json(json_path, result.to_json(vs=args.vs))
     if json_path is not None:
         print(f"wrote {json_path}")
     if plot_path is not None:

@@ -6,23 +6,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from multiseek.commands.common import (
-    NewParser,
-    figure_path,
-    json_flag,
-    n_particles_flag,
-    no_progress_flag,
-    out_flag,
-    plot_flag,
-    positive_int,
-    print_table,
-    seed_flag,
-    writable_path,
-    write_json,
-)
+from multiseek.commands import common
 
 
-def add_parser(new_parser: NewParser) -> None:
+def add_parser(new_parser: common.NewParser) -> None:
     p = new_parser(
         "train-team",
         help="train a seeker team with MAPPO on TorchRL (needs the marl extra)",
@@ -32,31 +19,40 @@ def add_parser(new_parser: NewParser) -> None:
         "evaluated on the default scenario (seeds 10,000+); the best goes to --out as a policy "
         "for the controller mappo (torch only). Prints a table of the iterations.",
         parents=[
-            seed_flag(0),
-            n_particles_flag(),
-            out_flag("the exported team policy (.pt)", default="mappo_team.pt", metavar="PT"),
-            json_flag("per-iteration figures as JSON (each iteration)"),
-            plot_flag("training curves (return, settled error, collisions)", metavar="PNG"),
-            no_progress_flag(),
+            common.seed_flag(0),
+            common.n_particles_flag(),
+            common.out_flag(
+                "the exported team policy (.pt)", default="mappo_team.pt", metavar="PT"
+            ),
+            common.json_flag("per-iteration figures as JSON (each iteration)"),
+            common.plot_flag("training curves (return, settled error, collisions)", metavar="PNG"),
+            common.no_progress_flag(),
         ],
     )
-    p.add_argument("--n-seekers", type=positive_int, default=2)
+    p.add_argument("--n-seekers", type=common.positive_int, default=2)
     p.add_argument("--minutes", type=float, default=None, help="wall-clock budget of the whole run")
-    p.add_argument("--iterations", type=positive_int, default=None, help="at most this many")
-    p.add_argument("--num-envs", type=positive_int, default=128, help="batched envs")
+    p.add_argument("--iterations", type=common.positive_int, default=None, help="at most this many")
+    p.add_argument("--num-envs", type=common.positive_int, default=128, help="batched envs")
     p.add_argument(
-        "--steps-per-env", type=positive_int, default=100, help="steps of each env per iteration"
+        "--steps-per-env",
+        type=common.positive_int,
+        default=100,
+        help="steps of each env per iteration",
     )
-    p.add_argument("--epochs", type=positive_int, default=4, help="PPO epochs per batch")
-    p.add_argument("--minibatch", type=positive_int, default=1600, help="env steps per minibatch")
+    p.add_argument("--epochs", type=common.positive_int, default=4, help="PPO epochs per batch")
+    p.add_argument(
+        "--minibatch", type=common.positive_int, default=1600, help="env steps per minibatch"
+    )
     p.add_argument("--lr", type=float, default=3e-4)
     p.add_argument("--gamma", type=float, default=0.98)
     p.add_argument("--gae-lambda", type=float, default=0.95)
     p.add_argument("--entropy-coeff", type=float, default=1e-3)
     p.add_argument("--reward-scale", type=float, default=0.1)
-    p.add_argument("--hidden", type=positive_int, default=128, help="MLP width (both nets)")
+    p.add_argument("--hidden", type=common.positive_int, default=128, help="MLP width (both nets)")
     p.add_argument("--collision-weight", type=float, default=10.0)
-    p.add_argument("--max-steps", type=positive_int, default=None, help="training episode length")
+    p.add_argument(
+        "--max-steps", type=common.positive_int, default=None, help="training episode length"
+    )
     p.add_argument("--eval-every", type=int, default=10, help="iterations (0: never)")
     p.add_argument("--eval-envs", type=int, default=64, help="evaluation episodes")
     p.add_argument(
@@ -73,11 +69,13 @@ def add_parser(new_parser: NewParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    out = writable_path(args.out, "--out")
+    out = common.writable_path(args.out, "--out")
     assert out is not None
-    checkpoint = writable_path(args.checkpoint or str(out.with_suffix(".ckpt")), "--checkpoint")
-    json_path = writable_path(args.json, "--json")
-    plot_path = figure_path(args.plot)
+    checkpoint = common.writable_path(
+        args.checkpoint or str(out.with_suffix(".ckpt")), "--checkpoint"
+    )
+    json_path = common.writable_path(args.json, "--json")
+    plot_path = common.figure_path(args.plot)
     try:
         from multiseek.integrations import torchrl_mappo as mappo
     except ModuleNotFoundError as err:
@@ -110,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
     )
 
     def save(run: mappo.TeamTrainingRun) -> None:
-        write_json(json_path, run.to_json())
+        common.write_json(json_path, run.to_json())
 
     run = mappo.train_team(
         cfg,
@@ -129,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
     rows = run.iterations
     if len(rows) > 20:  # the evaluated iterations and the last one
         rows = [f for f in rows if "eval_collision_rate" in f or f is rows[-1]]
-    print_table(
+    common.print_table(
         f"multiseek train-team: {len(run.iterations)} iterations, {run.env_steps} env steps, "
         f"{run.wall_s:.0f} s",
         mappo.ITERATION_COLUMNS,
