@@ -12,6 +12,7 @@ from baselines.base import Controller, register
 from multiseek.config import ScenarioConfig
 from multiseek.views import BeliefView
 from multiseek.world.dynamics import HOLD_ACTION, N_DISCRETE_ACTIONS
+from multiseek.world.sensors import bearing_of
 
 
 @register("hover")
@@ -140,7 +141,7 @@ class Circle(Controller):
         point of the orbit ``rank`` spacings behind the leader's phase), averaged with the
         direction straight away from the centre so that the way out never crosses it."""
         leader = np.asarray(seekers[team[0], :2] - centre, np.float64)
-        phase = float(np.arctan2(leader[1], leader[0])) if np.hypot(*leader) > 1e-6 else 0.0
+        phase = float(bearing_of(leader[0], leader[1])) if np.hypot(*leader) > 1e-6 else 0.0
         slot_phase = phase - self.signs[team[rank]] * rank * self.phase_spacing(len(team))
         slot = centre + self.radius * np.array([np.cos(slot_phase), np.sin(slot_phase)])
         me = np.asarray(seekers[team[rank], :2], np.float64)
@@ -190,7 +191,7 @@ class Circle(Controller):
         sign = self.signs[team[rank]]
         # the trailing phase in [0, 2 pi): a seeker too close behind slows down (holds, with
         # discrete actions, where every move is at full speed), one too far behind speeds up
-        phase_gap = np.arctan2(leader[1], leader[0]) - np.arctan2(me[1], me[0])
+        phase_gap = bearing_of(leader[0], leader[1]) - bearing_of(me[0], me[1])
         lag = float(np.mod(sign * phase_gap, 2.0 * np.pi))
         return lag - rank * self.phase_spacing(len(team))
 
