@@ -86,19 +86,8 @@ def test_ekf_jacobian_matches_bearing_sensor_and_finite_differences() -> None:
         assert np.allclose(jac[:, i], (ahead - behind) / (2 * eps), atol=1e-7)
 
 
-def test_bad_inputs_raise_value_error_naming_the_argument() -> None:
-    f = BearingEKF()
+def test_particle_filter_bad_inputs_raise_value_error_naming_the_argument() -> None:
     pose = np.array([[50.0, 50.0, 0.0]])
-    with pytest.raises(ValueError, match="z must be finite"):
-        f.update([np.nan], pose)
-    with pytest.raises(ValueError, match="seeker_poses must have shape"):
-        f.update([0.1, 0.2], pose)
-    with pytest.raises(ValueError, match="seeker_poses must be finite"):
-        f.update([0.1], [[np.inf, 0.0, 0.0]])
-    with pytest.raises(ValueError, match="z must be an array"):
-        f.update("north", pose)
-    with pytest.raises(ValueError, match="dt"):
-        f.predict(-1.0)
     pf = ParticleFilter(n_particles=100, seed=0)
     with pytest.raises(ValueError, match="z must be finite"):
         pf.update([np.nan], pose)

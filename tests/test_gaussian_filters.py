@@ -116,3 +116,25 @@ def test_a_gaussian_belief_has_the_particle_belief_shapes(
     assert gaussian.particles.dtype == pf.particles.dtype
     entropy = gaussian.entropy()
     assert np.all(entropy > 0) and np.all(entropy <= np.log(2500) + 1e-9)
+
+
+@pytest.mark.parametrize("filter_class", FILTERS)
+def test_bad_inputs_raise_value_error_naming_the_argument(
+    filter_class: type[GaussianBearingFilter],
+) -> None:
+    f = filter_class()
+    pose = np.array([[50.0, 50.0, 0.0]])
+    with pytest.raises(ValueError, match="z must be finite"):
+        f.update([np.nan], pose)
+    with pytest.raises(ValueError, match="seeker_poses must have shape"):
+        f.update([0.1, 0.2], pose)
+    with pytest.raises(ValueError, match="seeker_poses must be finite"):
+        f.update([0.1], [[np.inf, 0.0, 0.0]])
+    with pytest.raises(ValueError, match="z must be an array"):
+        f.update("north", pose)
+    with pytest.raises(ValueError, match="dt"):
+        f.predict(-1.0)
+    with pytest.raises(ValueError, match="area_size"):
+        filter_class(area_size=-1.0)
+    with pytest.raises(ValueError, match="config must be a ScenarioConfig"):
+        filter_class(config="default")  # type: ignore[arg-type]

@@ -120,21 +120,6 @@ def test_ukf_predict_moves_the_mean_at_its_velocity_and_grows_the_covariance() -
     np.testing.assert_allclose(f.cov, expected, rtol=1e-9, atol=1e-9)
 
 
-def test_ukf_bad_inputs_raise_value_error_naming_the_argument() -> None:
-    f = BearingUKF()
-    pose = np.array([[50.0, 50.0, 0.0]])
-    with pytest.raises(ValueError, match="z must be finite"):
-        f.update([np.nan], pose)
-    with pytest.raises(ValueError, match="seeker_poses must have shape"):
-        f.update([0.1, 0.2], pose)
-    with pytest.raises(ValueError, match="dt"):
-        f.predict(-1.0)
-    with pytest.raises(ValueError, match="area_size"):
-        BearingUKF(area_size=-1.0)
-    with pytest.raises(ValueError, match="config must be a ScenarioConfig"):
-        BearingUKF(config="default")  # type: ignore[arg-type]
-
-
 # ------------------------------------------------------------------ the batched belief
 def test_ukf_belief_holds_ukfs_and_rejects_the_fov_sensor() -> None:
     ukf = UKFBelief(ScenarioConfig(n_targets=2, belief="ukf"), 2)
