@@ -26,6 +26,15 @@ from multiseek.wrappers import Policy, hold_policy, keep_velocity_policy
 
 #: evaluation seeds used while training (never the compare seeds 0..99)
 EVAL_SEED_BASE = 10_000
+#: training episodes of training seed ``s`` start from episode seed ``TRAIN_SEED_BASE + 1000 s``
+#: (sub-env ``i`` from ``+ i``), apart from the compare seeds 0..99 and the selection seeds
+#: 10000 and up
+TRAIN_SEED_BASE = 1_000_000
+
+
+def training_episode_seed(seed: int) -> int:
+    """The first episode seed of the training envs for training seed ``seed``."""
+    return TRAIN_SEED_BASE + 1000 * seed
 
 
 def evaluate_policy(
@@ -152,7 +161,8 @@ def train(
     Writes ``out`` (the best checkpoint by evaluation ``average_cost``, or the last when no
     evaluation ran) with its sidecar JSON, ``<out stem>.last.zip`` plus its replay buffer
     ``<out stem>.last_replay.pkl`` (to resume from), and ``<out stem>.history.json`` (the
-    evaluation history, for learning curves). Evaluation uses seeds 10000 + k. With
+    evaluation history, for learning curves). Training episodes start from seed
+    ``training_episode_seed(seed)``; evaluation uses seeds 10000 + k. With
     ``max_minutes`` training stops (after one last evaluation) once that wall time is spent.
     """
     import torch
@@ -173,7 +183,7 @@ def train(
     last_path = Path(f"{stem}.last.zip")
     replay_path = Path(f"{stem}.last_replay.pkl")
     history_path = Path(f"{stem}.history.json")
-    env = _make_env(cfg, n_envs, seed)
+    env = _make_env(cfg, n_envs, training_episode_seed(seed))
     history: list[dict[str, Any]] = []
     t0 = time.time()
     done_before = 0
@@ -217,6 +227,7 @@ def train(
         "algo": algo,
         "preset": preset_name,
         "seed": seed,
+        "train_episode_seed": training_episode_seed(seed),
         "timesteps": int(model.num_timesteps),
         "n_envs": n_envs,
         "wall_time_s": round(wall, 1),
