@@ -81,7 +81,8 @@ def _make_callback(
             self.eval_s = 0.0  # wall seconds spent evaluating so far
 
         def _on_training_start(self) -> None:
-            self.next_eval = (self.num_timesteps // eval_every + 1) * eval_every
+            if eval_every > 0:
+                self.next_eval = (self.num_timesteps // eval_every + 1) * eval_every
             if history:
                 self.best = max(h["average_cost"] for h in history)
 
