@@ -3,7 +3,9 @@
 ``python benchmarks/readme_tables.py compare docs/compare_patrol.json`` prints the seekers'
 table (mean [95 % interval] over the episodes, the localised share, the paired difference of
 the settled error against the ``--vs`` controller); ``filters docs/filters.json`` the filter
-table. Nothing here computes a figure: it formats what the commands measured.
+table; ``bound docs/bound_check.json`` the bound check; ``results docs/results.md`` writes the
+results page from every JSON that ``docs/make_results.sh`` regenerated (a section whose JSON is
+missing fails). Nothing here computes a figure: it formats what the commands measured.
 """
 
 from __future__ import annotations
@@ -75,12 +77,116 @@ def filters_table(path: Path) -> str:
     return "\n".join(lines)
 
 
+def bound_table(path: Path) -> str:
+    """The table of a ``multiseek bound-check --json`` file: efficiency = RMS error over the
+    posterior CRB's RMS, with its 95 % interval, beside the oracle filter on the same readings."""
+    data = json.loads(path.read_text())
+    lines = [
+        "| controller | RMS error (m) | bound RMS (m) | efficiency [95 % CI] | oracle filter RMS "
+        "(m) | oracle efficiency | wall contacts |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for name, row in data["results"].items():
+        low, high = row["efficiency_ci95"]
+        oracle = row.get("oracle_rms")
+        oracle_eff = row.get("oracle_efficiency")
+        lines.append(
+            f"| {name} | {row['rms_error']:.2f} | {row['bound_rms']:.2f} | "
+            f"{row['efficiency']:.2f} [{low:.2f}, {high:.2f}] | "
+            f"{'-' if oracle is None else f'{oracle:.2f}'} | "
+            f"{'-' if oracle_eff is None else f'{oracle_eff:.2f}'} | {row['wall_contacts']} |"
+        )
+    return "\n".join(lines)
+
+
+#: the sections of docs/results.md: title, the command that wrote the JSON, the formatter
+RESULTS_SECTIONS: tuple[tuple[str, str, str], ...] = (
+    (
+        "Seekers on the paper's scenario (patrol target, 1 seeker)",
+        "multiseek compare --episodes 100 --seed 0 --target patrol --vs circle "
+        "--json docs/compare_patrol.json",
+        "compare:docs/compare_patrol.json",
+    ),
+    (
+        "Learned seekers over three training seeds",
+        "python benchmarks/learned_seeds.py evaluate --root runs/learned_seeds --episodes 100 "
+        "--json docs/learned_seeds.json --md docs/learned_seeds.md",
+        "text:docs/learned_seeds.md",
+    ),
+    (
+        "The target suite",
+        "python benchmarks/suite_table.py --episodes 100 --seed 0 --json docs/suite.json",
+        "suite:docs/suite.json",
+    ),
+    (
+        "The bound that holds by construction (regular prior, recursive PCRB)",
+        "multiseek bound-check --controllers hover,random,circle,greedy,mpc,dqn,ddpg,td3 "
+        "--episodes 100 --seed 0 --json docs/bound_check.json",
+        "bound:docs/bound_check.json",
+    ),
+    (
+        "Filters on the same readings (circle seeker)",
+        "multiseek compare-filters --controller circle --episodes 50 --seed 0 "
+        "--json docs/filters.json",
+        "filters:docs/filters.json",
+    ),
+    (
+        "Two seekers",
+        "multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo --episodes 100 "
+        "--seed 0 --vs circle --json docs/compare_team2.json",
+        "compare:docs/compare_team2.json",
+    ),
+)
+
+
+def results_page(root: Path) -> str:
+    """docs/results.md: every section's table, each under the command that measured it."""
+    sys.path.insert(0, str(root / "benchmarks"))
+    from suite_table import markdown as suite_markdown
+
+    out = [
+        "# Results",
+        "",
+        "Written by `python benchmarks/readme_tables.py results docs/results.md` at the end of "
+        "`docs/make_results.sh`, from the JSON that script regenerated (evaluation seeds 0-99; "
+        "tuning and checkpoint selection on seeds 10,000 and up; training episodes from seed "
+        "1,000,000 up). Every figure is a mean with its 95 % interval unless a column says "
+        "otherwise. Do not edit by hand.",
+    ]
+    for title, command, source in RESULTS_SECTIONS:
+        kind, name = source.split(":", 1)
+        path = root / name
+        if kind == "compare":
+            body = compare_table(path)
+        elif kind == "filters":
+            body = filters_table(path)
+        elif kind == "bound":
+            body = bound_table(path)
+        elif kind == "suite":
+            data = json.loads(path.read_text())
+            body = (
+                suite_markdown(data, "tracking_error_settled", "Settled error (m)")
+                + "\n\n"
+                + suite_markdown(data, "collision_rate", "Collision steps (%)", 100.0)
+            )
+        else:
+            body = path.read_text().strip()
+        out += ["", f"## {title}", "", f"    {command}", "", body]
+    return "\n".join(out) + "\n"
+
+
+TABLES = {"compare": compare_table, "filters": filters_table, "bound": bound_table}
+
+
 def main(argv: list[str]) -> int:
-    if len(argv) != 2 or argv[0] not in ("compare", "filters"):
+    if len(argv) != 2 or argv[0] not in (*TABLES, "results"):
         print(__doc__)
         return 2
-    table = compare_table if argv[0] == "compare" else filters_table
-    print(table(Path(argv[1])))
+    if argv[0] == "results":
+        root = Path(__file__).resolve().parent.parent
+        Path(argv[1]).write_text(results_page(root))
+        return 0
+    print(TABLES[argv[0]](Path(argv[1])))
     return 0
 
 

@@ -1,39 +1,76 @@
 #!/usr/bin/env bash
 # Regenerate every table and figure of the README and docs/ from the shipped defaults and
 # models (evaluation seeds 0-99; tuning seeds 10,000 and up are used only by the tuning
-# sections, run with `benchmarks/belief_study.py tuning`). Run from a fresh install:
+# scripts: benchmarks/belief_study.py tuning, benchmarks/tune_controllers.py). Run from a
+# fresh install:
 #     pip install torch==2.13.0 && pip install -e ".[all]" && bash docs/make_results.sh
-# Slow parts take an argument: FAST=1 runs everything on 10 episodes (a smoke test of the
-# script, not figures to quote).
+# FAST=1 runs everything on a few episodes (a smoke test of the script, not figures to quote).
+# ONLY="compare learned ..." runs those sections only (names below); the default is all of them.
+# docs/results.md is rewritten at the end from whatever JSON is there.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export MPLBACKEND=Agg
 episodes=100
 filter_episodes=50
 [ "${FAST:-0}" = 1 ] && episodes=10 && filter_episodes=5
+all="bench compare learned bound suite filters team2 belief team sampling"
+only="${ONLY:-$all}"
+want() { [[ " $only " == *" $1 "* ]]; }
+for name in $only; do
+    [[ " $all " == *" $name "* ]] || { echo "unknown section '$name' (sections: $all)" >&2; exit 2; }
+done
 
+# speed first, on a quiet machine, beside the paper's own simulator (pip install pyfebol==0.5.4)
+if want bench; then
+    multiseek bench --repeats 5 --peer --json benchmarks/results/bench.json
+fi
 # README: the seekers on the paper's scenario (CIs, localised share, paired differences vs circle)
-multiseek compare --episodes "$episodes" --seed 0 --target patrol --vs circle --workers 2 \
-    --json docs/compare_patrol.json --plot docs/compare_patrol.png
-# README: the filters on the same readings (default, bootstrap, 50k reference, EKF, UKF)
-multiseek compare-filters --controller circle --episodes "$filter_episodes" --seed 0 \
-    --json docs/filters.json --plot docs/filters.png
-# docs/belief.md: the default filter against the bootstrap and the 50,000-particle filter
-python benchmarks/belief_study.py evaluation --seeds "$episodes" --greedy-seeds "$episodes"
-python benchmarks/belief_study.py motion --seeds 50
-# docs/team.md and README: teams of 1-3 seekers, and the two-seeker comparison with mappo
-python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo \
-    --targets patrol,constant_velocity --seekers 1,2,3 --seeds "0-$((episodes - 1))" --workers 2 \
-    --json docs/team.json --png docs/team.png
-multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo --episodes "$episodes" \
-    --seed 0 --vs circle --workers 2 --json docs/compare_team2.json --plot docs/compare_team2.png
-python benchmarks/mpc_decision.py --n-seekers 2 --seeds 0-4
+if want compare; then
+    multiseek compare --episodes "$episodes" --seed 0 --target patrol --vs circle --workers 2 \
+        --json docs/compare_patrol.json --plot docs/compare_patrol.png
+fi
+# README and docs/results.md: the learned seekers over three training seeds at one budget
+# (trains the runs missing from runs/learned_seeds first: about 40 minutes on 2 cores)
+if want learned; then
+    python benchmarks/learned_seeds.py train --root runs/learned_seeds --timesteps 300000 \
+        --n-envs 8 --max-minutes 30
+    python benchmarks/learned_seeds.py evaluate --root runs/learned_seeds --episodes "$episodes" \
+        --json docs/learned_seeds.json --md docs/learned_seeds.md --png docs/learned_seeds.png
+fi
 # the bound that holds by construction (docs/bound_check.json)
-multiseek bound-check --controllers hover,random,circle,greedy,mpc,td3 --episodes "$episodes" \
-    --seed 0 --json docs/bound_check.json
+if want bound; then
+    multiseek bound-check --controllers hover,random,circle,greedy,mpc,dqn,ddpg,td3 \
+        --episodes "$episodes" --seed 0 --json docs/bound_check.json
+fi
 # the target suite (patrol, patrol_random, constant_velocity, waypoints, zigzag, evasive)
-python benchmarks/suite_table.py --episodes "$episodes" --seed 0 --workers 2 --json docs/suite.json
-# speed: on a quiet machine, beside the paper's own simulator (pip install pyfebol==0.5.4)
-multiseek bench --repeats 5 --peer --json benchmarks/results/bench.json
-python benchmarks/torchrl_sampling.py --num-envs 256 --steps 100 --repeats 3 \
-    > benchmarks/results/torchrl_sampling.json
+if want suite; then
+    python benchmarks/suite_table.py --episodes "$episodes" --seed 0 --workers 2 --json docs/suite.json
+fi
+# README: the filters on the same readings (default, bootstrap, 50k reference, EKF, UKF)
+if want filters; then
+    multiseek compare-filters --controller circle --episodes "$filter_episodes" --seed 0 \
+        --json docs/filters.json --plot docs/filters.png
+fi
+# README: the two-seeker comparison with mappo, and the MPC's decision time at S = 2
+if want team2; then
+    multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo --episodes "$episodes" \
+        --seed 0 --vs circle --workers 2 --json docs/compare_team2.json --plot docs/compare_team2.png
+    python benchmarks/mpc_decision.py --n-seekers 2 --seeds 0-4
+fi
+# docs/belief.md: the default filter against the bootstrap and the 50,000-particle filter
+if want belief; then
+    python benchmarks/belief_study.py evaluation --seeds "$episodes" --greedy-seeds "$episodes"
+    python benchmarks/belief_study.py motion --seeds 50
+fi
+# docs/team.md and README: teams of 1-3 seekers (about an hour on 2 cores)
+if want team; then
+    python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo \
+        --targets patrol,constant_velocity --seekers 1,2,3 --seeds "0-$((episodes - 1))" \
+        --workers 2 --json docs/team.json --png docs/team.png
+fi
+# the TorchRL face's sampling throughput with a MAPPO-size policy in the loop
+if want sampling; then
+    python benchmarks/torchrl_sampling.py --num-envs 256 --steps 100 --repeats 3 \
+        > benchmarks/results/torchrl_sampling.json
+fi
+python benchmarks/readme_tables.py results docs/results.md
