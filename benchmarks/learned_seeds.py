@@ -4,7 +4,7 @@ Trains (``train``) or evaluates (``evaluate``) ``<root>/<algo>_s<seed>/<algo>.zi
 algorithm and training seed, every run at the same budget of env steps through the vector env:
 
     python benchmarks/learned_seeds.py train --root runs/learned_seeds --algos td3,ddpg,dqn \\
-        --seeds 0,1,2 --timesteps 300000 --n-envs 8 --max-minutes 30
+        --seeds 0,1,2 --timesteps 150000 --n-envs 8 --max-minutes 40
     python benchmarks/learned_seeds.py evaluate --root runs/learned_seeds --episodes 100 \\
         --json docs/learned_seeds.json --md docs/learned_seeds.md --png docs/learned_seeds.png \\
         [--ship multiseek/models]
@@ -281,10 +281,10 @@ def main() -> None:
     p.add_argument("--root", default="runs/learned_seeds")
     p.add_argument("--algos", default="td3,ddpg,dqn")
     p.add_argument("--seeds", default="0,1,2", help="training seeds")
-    p.add_argument("--timesteps", type=int, default=300_000, help="env steps per run")
+    p.add_argument("--timesteps", type=int, default=150_000, help="env steps per run")
     p.add_argument("--n-envs", type=int, default=8)
     p.add_argument("--eval-every", type=int, default=25_000)
-    p.add_argument("--max-minutes", type=float, default=30, help="wall-time cap per run")
+    p.add_argument("--max-minutes", type=float, default=40, help="wall-time cap per run")
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed", type=int, default=0, help="first evaluation seed")
     p.add_argument("--json")

@@ -32,8 +32,8 @@ fi
 # README and docs/results.md: the learned seekers over three training seeds at one budget
 # (trains the runs missing from runs/learned_seeds first: about 40 minutes on 2 cores)
 if want learned; then
-    python benchmarks/learned_seeds.py train --root runs/learned_seeds --timesteps 300000 \
-        --n-envs 8 --max-minutes 30
+    python benchmarks/learned_seeds.py train --root runs/learned_seeds --timesteps 150000 \
+        --n-envs 8 --max-minutes 40
     python benchmarks/learned_seeds.py evaluate --root runs/learned_seeds --episodes "$episodes" \
         --json docs/learned_seeds.json --md docs/learned_seeds.md --png docs/learned_seeds.png
 fi
