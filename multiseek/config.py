@@ -39,173 +39,188 @@ MEMORY_CHECK_FLOOR = 256 * 2**20
 
 
 @dataclass(frozen=True)
+class NumberRule:
+    """What a number field of a settings dataclass must be: an ``int`` (``integer``) or any
+    ``int``/``float`` (never a ``bool``), finite, above ``above`` (strictly), at least
+    ``minimum``, at most ``maximum``; ``optional``: None is allowed too."""
+
+    integer: bool = False
+    above: float | None = None
+    minimum: float | None = None
+    maximum: float | None = None
+    optional: bool = False
+
+    def problem(self, value: Any) -> str | None:
+        """What ``value`` must be and is not (``"be positive"``), or None when it obeys."""
+        if value is None and self.optional:
+            return None
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or (self.integer and not isinstance(value, int))
+        ):
+            return "be an integer" if self.integer else "be a number"
+        if not math.isfinite(value):
+            return "be finite"
+        if (
+            (self.above is not None and not value > self.above)
+            or (self.minimum is not None and not value >= self.minimum)
+            or (self.maximum is not None and not value <= self.maximum)
+        ):
+            return self._range()
+        return None
+
+    def _range(self) -> str:
+        """The allowed range in words: ``be positive``, ``be at least 1``, ``lie in (0, 1]``."""
+        low = self.minimum if self.above is None else self.above
+        if low is not None and self.maximum is not None:
+            return f"lie in {'(' if self.above is not None else '['}{low}, {self.maximum}]"
+        if self.above is not None:
+            return "be positive" if self.above == 0 else f"be above {self.above}"
+        if self.minimum is not None:
+            return "be non-negative" if self.minimum == 0 else f"be at least {self.minimum}"
+        return f"be at most {self.maximum}"
+
+
+@dataclass(frozen=True)
+class ChoiceRule:
+    """What a name field must be: one of ``choices`` (or None when ``optional``)."""
+
+    choices: tuple[str, ...]
+    optional: bool = False
+
+    def problem(self, value: Any) -> str | None:
+        """What ``value`` must be and is not, or None when it is one of the choices."""
+        if value in self.choices or (value is None and self.optional):
+            return None
+        return f"be {'None or ' if self.optional else ''}one of {self.choices}"
+
+
+#: the ``dataclasses.field`` metadata key of a field's rule (``check_fields``)
+RULE = "rule"
+
+
+def number(
+    default: float | None,
+    *,
+    integer: bool = False,
+    above: float | None = None,
+    minimum: float | None = None,
+    maximum: float | None = None,
+    optional: bool = False,
+) -> Any:
+    """A dataclass field of default ``default`` that ``check_fields`` holds to a
+    ``NumberRule``."""
+    rule = NumberRule(integer, above, minimum, maximum, optional)
+    return dataclasses.field(default=default, metadata={RULE: rule})
+
+
+def positive(default: float | None, *, integer: bool = False, optional: bool = False) -> Any:
+    """A field that must be above 0 (an ``int`` with ``integer``; None too with ``optional``)."""
+    return number(default, integer=integer, above=0, optional=optional)
+
+
+def non_negative(default: float, *, integer: bool = False) -> Any:
+    """A field that must be at least 0 (an ``int`` with ``integer``)."""
+    return number(default, integer=integer, minimum=0)
+
+
+def within(default: float, low: float, high: float) -> Any:
+    """A number field that must lie in ``[low, high]``."""
+    return number(default, minimum=low, maximum=high)
+
+
+def one_of(default: str | None, choices: tuple[str, ...], *, optional: bool = False) -> Any:
+    """A name field that must be one of ``choices`` (or None with ``optional``)."""
+    return dataclasses.field(default=default, metadata={RULE: ChoiceRule(choices, optional)})
+
+
+def check_fields(settings: Any) -> None:
+    """A ValueError naming the field and its value for the first field of the dataclass
+    instance ``settings`` that breaks its rule (declared with ``number``, ``positive``,
+    ``non_negative``, ``within`` or ``one_of``); fields without a rule are not checked."""
+    for f in dataclasses.fields(settings):
+        rule = f.metadata.get(RULE)
+        if rule is None:
+            continue
+        value = getattr(settings, f.name)
+        problem = rule.problem(value)
+        if problem is not None:
+            raise ValueError(f"{type(settings).__name__}.{f.name} must {problem}, got {value!r}")
+
+
+@dataclass(frozen=True)
 class ScenarioConfig:
     """The scenario, its sensor, belief, reward and agent interface (SPEC.md)."""
 
     # world (SPEC 1)
-    area_size: float = 200.0
-    dt: float = 1.0
-    max_steps: int = 100
-    n_seekers: int = 1
-    n_targets: int = 1
-    seeker_speed: float = 5.0
-    target_speed: float = 1.7
-    target_motion: str = "patrol"
-    patrol_margin: float = 10.0
+    area_size: float = positive(200.0)
+    dt: float = positive(1.0)
+    max_steps: int = positive(100, integer=True)
+    n_seekers: int = positive(1, integer=True)
+    n_targets: int = positive(1, integer=True)
+    seeker_speed: float = positive(5.0)
+    target_speed: float = non_negative(1.7)
+    target_motion: str = one_of("patrol", TARGET_MOTIONS)
+    #: metres; under half of ``area_size``
+    patrol_margin: float = non_negative(10.0)
     learned_target: bool = False
     #: shape ``a`` of the ``regular_prior`` target's Beta(a, a) prior (``a > 2``: finite
     #: Fisher information, see ``multiseek.bounds.beta_prior_information``)
-    regular_prior_shape: float = 4.0
+    regular_prior_shape: float = number(4.0, above=2)
     # sensor (SPEC 2)
-    sensor: str = "bearing"
-    bearing_sigma_deg: float = 5.0
-    fov_cone_deg: float = 120.0
-    fov_alpha: float = 0.1
+    sensor: str = one_of("bearing", SENSORS)
+    bearing_sigma_deg: float = positive(5.0)
+    fov_cone_deg: float = number(120.0, above=0, maximum=180)
+    fov_alpha: float = within(0.1, 0.0, 1.0)
     # belief (SPEC 3)
-    belief: str = "particle"
-    n_particles: int = 2000
-    prior_velocity: float = 2.0
-    position_noise: float = 1.0
-    velocity_noise: float = 0.05
-    motion_model: str = "cv"
-    manoeuvre_fraction: float = 0.2
-    manoeuvre_velocity_noise: float = 0.5
-    resampler: str = "stratified"
-    resample_ess: float = 1.0
+    belief: str = one_of("particle", BELIEFS)
+    n_particles: int = positive(2000, integer=True)
+    prior_velocity: float = positive(2.0)
+    position_noise: float = non_negative(1.0)
+    velocity_noise: float = non_negative(0.05)
+    motion_model: str = one_of("cv", MOTION_MODELS)
+    manoeuvre_fraction: float = within(0.2, 0.0, 1.0)
+    manoeuvre_velocity_noise: float = non_negative(0.5)
+    resampler: str = one_of("stratified", RESAMPLERS)
+    resample_ess: float = within(1.0, 0.0, 1.0)
     #: "regularised": Musso's kernel jitter after resampling, an outlier floor in the bearing
     #: likelihood and re-initialisation only after ``reset_after`` inconsistent steps;
     #: "bootstrap": the paper's filter (no jitter, no floor, re-drawn at the first impossible
     #: reading). docs/belief.md has the study behind the default.
-    particle_filter: str = "regularised"
+    particle_filter: str = one_of("regularised", PARTICLE_FILTERS)
     #: the jitter's bandwidth as a fraction of Musso's optimal one for N particles in 4 dims
-    regularisation_bandwidth: float = 0.4
+    regularisation_bandwidth: float = non_negative(0.4)
     #: weight of the uniform outlier component mixed into each bearing reading's density
-    outlier_probability: float = 0.01
+    outlier_probability: float = within(0.01, 0.0, 0.5)
     #: consecutive steps whose readings the whole belief finds inconsistent before it is
     #: re-drawn from the prior
-    reset_after: int = 3
-    entropy_bins: int = 50
+    reset_after: int = number(3, integer=True, minimum=1)
+    entropy_bins: int = positive(50, integer=True)
     # reward (SPEC 4)
-    safe_distance: float = 15.0
-    collision_weight: float = 1.0
-    target_reward: str = "entropy"
-    settle_steps: int = 25
-    localize_threshold: float = 10.0
+    safe_distance: float = positive(15.0)
+    collision_weight: float = non_negative(1.0)
+    target_reward: str = one_of("entropy", TARGET_REWARDS)
+    settle_steps: int = non_negative(25, integer=True)
+    localize_threshold: float = non_negative(10.0)
     # agent interface (SPEC 5)
-    action_mode: str = "discrete"
-    target_action_mode: str | None = None
-    obs_mode: str = "paper"
-    render_history: int = 12
-    backend: str = "numpy"
+    action_mode: str = one_of("discrete", ACTION_MODES)
+    target_action_mode: str | None = one_of(None, ACTION_MODES, optional=True)
+    obs_mode: str = one_of("paper", OBS_MODES)
+    render_history: int = non_negative(12, integer=True)
+    backend: str = one_of("numpy", BACKENDS)
     device: str = "cpu"
 
     def __post_init__(self) -> None:
-        positive = (
-            "area_size",
-            "dt",
-            "max_steps",
-            "n_seekers",
-            "n_targets",
-            "seeker_speed",
-            "bearing_sigma_deg",
-            "fov_cone_deg",
-            "n_particles",
-            "prior_velocity",
-            "entropy_bins",
-            "safe_distance",
-        )
-        non_negative = (
-            "target_speed",
-            "patrol_margin",
-            "position_noise",
-            "velocity_noise",
-            "manoeuvre_velocity_noise",
-            "collision_weight",
-            "settle_steps",
-            "localize_threshold",
-            "render_history",
-            "regularisation_bandwidth",
-        )
-        integers = (
-            "max_steps",
-            "n_seekers",
-            "n_targets",
-            "n_particles",
-            "entropy_bins",
-            "settle_steps",
-            "render_history",
-            "reset_after",
-        )
-        for name in integers:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise ValueError(f"ScenarioConfig.{name} must be an integer, got {value!r}")
-        for name in positive + non_negative:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"ScenarioConfig.{name} must be a number, got {value!r}")
-            if not math.isfinite(value):
-                raise ValueError(f"ScenarioConfig.{name} must be finite, got {value!r}")
-            if name in positive and value <= 0:
-                raise ValueError(f"ScenarioConfig.{name} must be positive, got {value!r}")
-            if value < 0:
-                raise ValueError(f"ScenarioConfig.{name} must be non-negative, got {value!r}")
-        for name, low, high in (
-            ("fov_alpha", 0.0, 1.0),
-            ("manoeuvre_fraction", 0.0, 1.0),
-            ("resample_ess", 0.0, 1.0),
-            ("outlier_probability", 0.0, 0.5),
-        ):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"ScenarioConfig.{name} must be a number, got {value!r}")
-            if not (low <= value <= high):
-                raise ValueError(
-                    f"ScenarioConfig.{name} must lie in [{low}, {high}], got {value!r}"
-                )
-        if self.fov_cone_deg > 180:
+        check_fields(self)
+        if not isinstance(self.learned_target, bool):
             raise ValueError(
-                f"ScenarioConfig.fov_cone_deg must be at most 180, got {self.fov_cone_deg!r}"
+                f"ScenarioConfig.learned_target must be a bool, got {self.learned_target!r}"
             )
         if 2 * self.patrol_margin >= self.area_size:
             raise ValueError(
                 f"ScenarioConfig.patrol_margin must be under half of area_size, "
                 f"got {self.patrol_margin!r}"
-            )
-        for name, choices in (
-            ("target_motion", TARGET_MOTIONS),
-            ("sensor", SENSORS),
-            ("resampler", RESAMPLERS),
-            ("action_mode", ACTION_MODES),
-            ("obs_mode", OBS_MODES),
-            ("belief", BELIEFS),
-            ("motion_model", MOTION_MODELS),
-            ("particle_filter", PARTICLE_FILTERS),
-            ("target_reward", TARGET_REWARDS),
-            ("backend", BACKENDS),
-        ):
-            value = getattr(self, name)
-            if value not in choices:
-                raise ValueError(f"ScenarioConfig.{name} must be one of {choices}, got {value!r}")
-        if self.target_action_mode is not None and self.target_action_mode not in ACTION_MODES:
-            raise ValueError(
-                f"ScenarioConfig.target_action_mode must be None or one of {ACTION_MODES}, "
-                f"got {self.target_action_mode!r}"
-            )
-        shape = self.regular_prior_shape
-        if isinstance(shape, bool) or not isinstance(shape, (int, float)) or not shape > 2:
-            raise ValueError(
-                f"ScenarioConfig.regular_prior_shape must be a number above 2, got {shape!r}"
-            )
-        if not math.isfinite(shape):
-            raise ValueError(f"ScenarioConfig.regular_prior_shape must be finite, got {shape!r}")
-        if not isinstance(self.learned_target, bool):
-            raise ValueError(
-                f"ScenarioConfig.learned_target must be a bool, got {self.learned_target!r}"
-            )
-        if self.reset_after < 1:
-            raise ValueError(
-                f"ScenarioConfig.reset_after must be at least 1, got {self.reset_after!r}"
             )
         self._check_backend()
         check_belief_memory(self, 1)

@@ -35,8 +35,16 @@ from ray.rllib.utils.metrics.metrics_logger import MetricsLogger
 from ray.rllib.utils.typing import AgentID, MultiAgentDict
 from ray.tune.registry import register_env as _tune_register_env
 
-from multiseek.config import ScenarioConfig
+from multiseek.config import (
+    ScenarioConfig,
+    check_fields,
+    non_negative,
+    number,
+    positive,
+    within,
+)
 from multiseek.env import MultiSeekEnv
+from multiseek.integrations.curves import curve_panels, table_row
 
 ENV_NAME = "multiseek"
 SEEKER_POLICY = "seeker"
@@ -55,6 +63,17 @@ ITERATION_COLUMNS = (
     "env steps",
     "sampling steps/s",
     "iter s",
+)
+#: the ``iteration_figures`` key of each column of ``ITERATION_COLUMNS``
+ITERATION_KEYS = (
+    "iteration",
+    "seeker_return",
+    "target_return",
+    "tracking_error_settled",
+    "collision_rate",
+    "env_steps",
+    "env_steps_per_s",
+    "iteration_s",
 )
 
 
@@ -199,16 +218,19 @@ class PPOSettings:
     the widths of the tanh MLPs of both policies."""
 
     algo: str = "ppo"
-    num_env_runners: int = 1
-    num_envs_per_env_runner: int = 1
-    train_batch_size: int = 2000
-    minibatch_size: int = 250
-    num_epochs: int = 6
-    lr: float = 3e-4
-    gamma: float = 0.98
-    gae_lambda: float = 0.95
+    num_env_runners: int = non_negative(1, integer=True)
+    num_envs_per_env_runner: int = positive(1, integer=True)
+    train_batch_size: int = positive(2000, integer=True)
+    minibatch_size: int = positive(250, integer=True)
+    num_epochs: int = positive(6, integer=True)
+    lr: float = positive(3e-4)
+    gamma: float = number(0.98, above=0, maximum=1)
+    gae_lambda: float = within(0.95, 0.0, 1.0)
     hiddens: tuple[int, ...] = (64, 64)
     seed: int | None = 0
+
+    def __post_init__(self) -> None:
+        check_fields(self)
 
 
 def build_config(
@@ -426,16 +448,7 @@ class TrainingRun:
 
 def iteration_row(fig: Mapping[str, Any]) -> list[Any]:
     """One iteration's figures in the order of ``ITERATION_COLUMNS``."""
-    return [
-        fig["iteration"],
-        fig["seeker_return"],
-        fig["target_return"],
-        fig["tracking_error_settled"],
-        fig["collision_rate"],
-        fig["env_steps"],
-        fig["env_steps_per_s"],
-        fig["iteration_s"],
-    ]
+    return table_row(fig, ITERATION_KEYS)
 
 
 def _cell(value: Any) -> str:
@@ -541,38 +554,27 @@ def plot_curves(history: list[dict[str, Any]], path: Path, title: str = "") -> N
     """Per-iteration curves of ``TrainingRun.iterations`` against env steps: both sides'
     returns, the seekers' settled tracking error (metres) and collision rate, and the
     throughput of whole iterations (sampling and learning), as a figure file at ``path``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     def series(key: str) -> Any:
         return np.array([np.nan if f[key] is None else f[key] for f in history], dtype=float)
 
     steps = np.cumsum([f["env_steps"] for f in history]) / 1e3
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
-    axes[0].plot(steps, series("seeker_return"), label="seeker")
-    axes[0].plot(steps, series("target_return"), label="target")
-    axes[0].set_ylabel("mean episode return")
-    axes[0].legend()
-    err = series("tracking_error_settled")
-    axes[1].plot(steps, err, color="tab:red", alpha=0.35, label="per iteration")
-    k = min(5, len(err))
-    if k > 1:
-        smooth = np.convolve(err, np.ones(k) / k, mode="valid")
-        axes[1].plot(steps[k - 1 :], smooth, color="tab:red", label=f"mean of {k}")
-    axes[1].set_ylabel("settled tracking error (m)")
-    ax2 = axes[1].twinx()
-    ax2.plot(steps, 100 * series("collision_rate"), color="tab:gray", lw=0.8)
-    ax2.set_ylabel("collision steps (%)", color="tab:gray")
-    axes[1].legend(loc="upper right")
-    wall = [f["env_steps"] / f["iteration_s"] for f in history]
-    axes[2].plot(steps, wall, color="tab:green")
-    axes[2].set_ylabel("env steps/s, whole iteration")
-    for ax in axes:
-        ax.set_xlabel("env steps (thousands)")
-        ax.grid(alpha=0.3)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    with curve_panels(path, title, 3, (13, 3.6), "env steps (thousands)") as axes:
+        axes[0].plot(steps, series("seeker_return"), label="seeker")
+        axes[0].plot(steps, series("target_return"), label="target")
+        axes[0].set_ylabel("mean episode return")
+        axes[0].legend()
+        err = series("tracking_error_settled")
+        axes[1].plot(steps, err, color="tab:red", alpha=0.35, label="per iteration")
+        k = min(5, len(err))
+        if k > 1:
+            smooth = np.convolve(err, np.ones(k) / k, mode="valid")
+            axes[1].plot(steps[k - 1 :], smooth, color="tab:red", label=f"mean of {k}")
+        axes[1].set_ylabel("settled tracking error (m)")
+        ax2 = axes[1].twinx()
+        ax2.plot(steps, 100 * series("collision_rate"), color="tab:gray", lw=0.8)
+        ax2.set_ylabel("collision steps (%)", color="tab:gray")
+        axes[1].legend(loc="upper right")
+        wall = [f["env_steps"] / f["iteration_s"] for f in history]
+        axes[2].plot(steps, wall, color="tab:green")
+        axes[2].set_ylabel("env steps/s, whole iteration")

@@ -44,7 +44,8 @@ from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
 from torchrl.modules import MultiAgentMLP, ProbabilisticActor, TanhNormal
 from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
-from multiseek.config import ScenarioConfig
+from multiseek.config import ScenarioConfig, check_fields, non_negative, number, positive
+from multiseek.integrations.curves import curve_panels, table_row
 from multiseek.integrations.torchrl import SEEKER_GROUP, MultiSeekTorchEnv
 from multiseek.policies import FORMAT, load_policy, mlp_forward, tanh_normal_action
 
@@ -74,6 +75,18 @@ ITERATION_COLUMNS = (
     "steps/s",
     "wall (s)",
 )
+#: the figure key of each column of ``ITERATION_COLUMNS``
+ITERATION_KEYS = (
+    "iteration",
+    "env_steps",
+    "return",
+    "tracking_error_settled",
+    "collision_rate",
+    "eval_tracking_error_settled",
+    "eval_collision_rate",
+    "steps_per_s",
+    "wall_s",
+)
 #: the actor's ``NormalParamExtractor`` scale mapping (its defaults), stored in the payload
 SCALE_MAPPING: dict[str, Any] = {
     "mapping": "biased_softplus",
@@ -95,51 +108,33 @@ class TeamConfig:
     passes either (both None: 10 iterations); minutes count the whole run across resumes.
     ``reward_scale`` multiplies the seeker reward the loss sees (figures stay in env units)."""
 
-    n_seekers: int = 2
+    n_seekers: int = positive(2, integer=True)
     scenario: dict[str, Any] = field(default_factory=lambda: {"collision_weight": 10.0})
-    num_envs: int = 128
-    steps_per_env: int = 100
-    minutes: float | None = None
-    iterations: int | None = None
-    epochs: int = 4
-    minibatch: int = 1600
-    lr: float = 3e-4
-    gamma: float = 0.98
-    gae_lambda: float = 0.95
-    clip_epsilon: float = 0.2
+    num_envs: int = positive(128, integer=True)
+    steps_per_env: int = positive(100, integer=True)
+    minutes: float | None = positive(None, optional=True)
+    iterations: int | None = positive(None, integer=True, optional=True)
+    epochs: int = positive(4, integer=True)
+    minibatch: int = positive(1600, integer=True)
+    lr: float = positive(3e-4)
+    gamma: float = number(0.98, above=0, maximum=1)
+    gae_lambda: float = number(0.95, above=0, maximum=1)
+    clip_epsilon: float = positive(0.2)
     entropy_coeff: float = 1e-3
     max_grad_norm: float = 1.0
-    reward_scale: float = 0.1
-    hidden: int = 128
-    depth: int = 2
+    reward_scale: float = positive(0.1)
+    hidden: int = positive(128, integer=True)
+    depth: int = non_negative(2, integer=True)
     seed: int = 0
-    eval_every: int = 10
-    eval_envs: int = 64
+    eval_every: int = non_negative(10, integer=True)
+    eval_envs: int = non_negative(64, integer=True)
     eval_seed: int = 10_000
     max_collision: float = 0.01
     #: torch's intra-op threads (1: small MLPs on a shared machine run far faster)
-    torch_threads: int = 1
+    torch_threads: int = positive(1, integer=True)
 
     def __post_init__(self) -> None:
-        positive = ("n_seekers", "num_envs", "steps_per_env", "epochs", "minibatch", "hidden")
-        for name in (*positive, "torch_threads"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"TeamConfig.{name} must be a positive integer, got {value!r}")
-        for name in ("depth", "eval_every", "eval_envs"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                raise ValueError(f"TeamConfig.{name} must be a non-negative integer, got {value!r}")
-        for name in ("lr", "reward_scale", "clip_epsilon"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"TeamConfig.{name} must be positive, got {getattr(self, name)}")
-        for name in ("gamma", "gae_lambda"):
-            if not 0 < getattr(self, name) <= 1:
-                raise ValueError(f"TeamConfig.{name} must be in (0, 1], got {getattr(self, name)}")
-        if self.minutes is not None and not self.minutes > 0:
-            raise ValueError(f"TeamConfig.minutes must be positive, got {self.minutes}")
-        if self.iterations is not None and self.iterations < 1:
-            raise ValueError(f"TeamConfig.iterations must be positive, got {self.iterations}")
+        check_fields(self)
         for fixed in ("n_seekers", "obs_mode", "action_mode", "learned_target"):
             if fixed in self.scenario:
                 raise ValueError(f"TeamConfig.scenario must not set {fixed!r}")
@@ -358,18 +353,9 @@ def _episode_figures(data: TensorDictBase) -> dict[str, float]:
 
 
 def iteration_row(f: dict[str, Any]) -> list[Any]:
-    """A row of ``ITERATION_COLUMNS`` for one iteration's figures."""
-    return [
-        f["iteration"],
-        f["env_steps"],
-        f["return"],
-        f["tracking_error_settled"],
-        f["collision_rate"],
-        f.get("eval_tracking_error_settled"),
-        f.get("eval_collision_rate"),
-        f["steps_per_s"],
-        f["wall_s"],
-    ]
+    """A row of ``ITERATION_COLUMNS`` for one iteration's figures (None where there was no
+    evaluation)."""
+    return table_row(f, ITERATION_KEYS)
 
 
 def train_team(
@@ -582,12 +568,6 @@ def _train(
 def plot_curves(iterations: list[dict[str, Any]], path: Path, title: str) -> None:
     """Training curves against env steps: return, settled tracking error (training episodes
     and evaluations), collision rate; a PNG (or any matplotlib format) at ``path``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
     curves = (
         (0, "return", "training", "seeker episode return (training reward)"),
         (1, "tracking_error_settled", "training", "settled tracking error (m)"),
@@ -595,21 +575,15 @@ def plot_curves(iterations: list[dict[str, Any]], path: Path, title: str) -> Non
         (2, "collision_rate", "training", "collision rate (fraction of steps)"),
         (2, "eval_collision_rate", "evaluation (seeds 10,000+)", ""),
     )
-    for ax_index, key, label, ylabel in curves:
-        pts = [(f["env_steps"], f[key]) for f in iterations if f.get(key) is not None]
-        if pts:
-            xs, ys = zip(*pts, strict=True)
-            style = "o-" if key.startswith("eval") else "-"
-            axes[ax_index].plot(xs, ys, style, ms=3, label=label)
-        if ylabel:
-            axes[ax_index].set_ylabel(ylabel)
-    axes[1].set_yscale("log")
-    axes[1].legend()
-    axes[2].legend()
-    for ax in axes:
-        ax.set_xlabel("env steps")
-        ax.grid(alpha=0.3)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    with curve_panels(path, title, 3, (14, 4), "env steps") as axes:
+        for ax_index, key, label, ylabel in curves:
+            pts = [(f["env_steps"], f[key]) for f in iterations if f.get(key) is not None]
+            if pts:
+                xs, ys = zip(*pts, strict=True)
+                style = "o-" if key.startswith("eval") else "-"
+                axes[ax_index].plot(xs, ys, style, ms=3, label=label)
+            if ylabel:
+                axes[ax_index].set_ylabel(ylabel)
+        axes[1].set_yscale("log")
+        axes[1].legend()
+        axes[2].legend()
