@@ -16,8 +16,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multiseek.actions import velocity_to_action
-from multiseek.config import ScenarioConfig
+from multiseek.config import NumberRule, ScenarioConfig
 from multiseek.views import BeliefView
+
+#: rules of controller parameters (``Controller.check_parameters``)
+POSITIVE_INTEGER = NumberRule(integer=True, above=0)
+POSITIVE = NumberRule(above=0)
+NON_NEGATIVE = NumberRule(minimum=0)
+#: a fraction in ``(0, 1]`` and in ``[0, 1]``
+FRACTION = NumberRule(above=0, maximum=1)
+UNIT_INTERVAL = NumberRule(minimum=0, maximum=1)
 
 
 class Controller(ABC):
@@ -35,6 +43,14 @@ class Controller(ABC):
             )
         self.config = config
         self.rng = np.random.default_rng(seed)
+
+    def check_parameters(self, rule: NumberRule, **values: float | None) -> None:
+        """A ValueError ``"<controller> <parameter> must ..., got <value>"`` for the first of
+        the constructor's ``values`` (parameter name to value) that breaks ``rule``."""
+        for parameter, value in values.items():
+            problem = rule.problem(value)
+            if problem is not None:
+                raise ValueError(f"{self.name} {parameter} must {problem}, got {value!r}")
 
     def reset(self, seed: int | None = None) -> None:
         """Start a new episode; ``seed`` re-seeds the controller's own randomness."""

@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from baselines.base import Controller, register
+from baselines.base import NON_NEGATIVE, POSITIVE, POSITIVE_INTEGER, Controller, register
 from multiseek.belief import grid
 from multiseek.config import ScenarioConfig
 from multiseek.views import BeliefView
@@ -73,19 +73,16 @@ class Greedy(Controller):
         sweeps: int = 2,
     ) -> None:
         super().__init__(config, seed)
-        for name, value in (("samples", samples), ("sweeps", sweeps), ("exact_rows", exact_rows)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"greedy {name} must be a positive integer, got {value!r}")
-        numbers = {
-            "standoff_weight": standoff_weight,
-            "standoff_margin": standoff_margin,
-            "separation_weight": separation_weight,
-        }
-        for name, number in numbers.items():
-            if not (np.isfinite(number) and number >= 0):
-                raise ValueError(f"greedy {name} must be finite and >= 0, got {number!r}")
-        if not (np.isfinite(min_separation) and min_separation > 0):
-            raise ValueError(f"greedy min_separation must be positive, got {min_separation!r}")
+        self.check_parameters(
+            POSITIVE_INTEGER, samples=samples, sweeps=sweeps, exact_rows=exact_rows
+        )
+        self.check_parameters(
+            NON_NEGATIVE,
+            standoff_weight=standoff_weight,
+            standoff_margin=standoff_margin,
+            separation_weight=separation_weight,
+        )
+        self.check_parameters(POSITIVE, min_separation=min_separation)
         self.samples = samples
         self.standoff_weight = float(standoff_weight)
         self.standoff_radius = config.safe_distance + float(standoff_margin)

@@ -23,17 +23,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from baselines.base import Controller, register_factory
+from baselines.exported import load_seeker_policy
 from baselines.learned import observation_from_view
 from multiseek import models
 from multiseek.actions import velocity_to_action
 from multiseek.config import ScenarioConfig
-from multiseek.policies import load_policy, mlp_forward, tanh_normal_action
+from multiseek.policies import mlp_forward, tanh_normal_action
 from multiseek.views import BeliefView
 
 #: ``module_id`` of a team policy (``multiseek.integrations.torchrl_mappo.MODULE_ID``)
 MODULE_ID = "mappo_seeker"
-#: config fields that shape a seeker's observation
-OBS_FIELDS = ("obs_mode", "n_seekers", "n_targets", "area_size", "prior_velocity", "entropy_bins")
 #: the shipped two-seeker team (multiseek/models/MAPPO.md); ``path=`` loads another
 DEFAULT_PATH = models.path("mappo_team.pt")
 
@@ -51,24 +50,13 @@ class MappoSeeker(Controller):
     ) -> None:
         super().__init__(config, seed)
         self.sample = bool(sample)
-        payload = load_policy(path)
-        if payload.get("module_id") != MODULE_ID:
-            raise ValueError(
-                f"{str(path)!r} holds the {payload.get('module_id')!r} policy, "
-                f"not a train-team policy ({MODULE_ID!r})"
-            )
-        if payload["action"].get("type") != "tanh_box" or "scale" not in payload["action"]:
-            raise ValueError(f"{str(path)!r}: unknown team action {payload['action']!r}")
-        self.payload = payload
-        self.train_config = ScenarioConfig(**payload["env_config"])
-        train = self.train_config
-        if (config.n_seekers, config.n_targets) != (train.n_seekers, train.n_targets):
-            raise ValueError(
-                f"team policy {str(path)!r} was trained with {train.n_seekers} seeker(s) and "
-                f"{train.n_targets} target(s); the env has {config.n_seekers} and "
-                f"{config.n_targets}"
-            )
-        self.rebuild = any(getattr(config, f) != getattr(train, f) for f in OBS_FIELDS)
+        policy = load_seeker_policy(path, MODULE_ID, config, label="team policy")
+        action = policy.payload["action"]
+        if action.get("type") != "tanh_box" or "scale" not in action:
+            raise ValueError(f"{str(path)!r}: unknown team action {action!r}")
+        self.payload = policy.payload
+        self.train_config = policy.train_config
+        self.rebuild = policy.rebuild
 
     def velocity(self, observation: NDArray[np.float32]) -> NDArray[np.float64]:
         """The velocity fraction ``[north, east]`` in ``[-1, 1]`` for one observation of the

@@ -43,8 +43,8 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from baselines.base import Controller, register
-from multiseek.config import ScenarioConfig
+from baselines.base import NON_NEGATIVE, POSITIVE, POSITIVE_INTEGER, Controller, register
+from multiseek.config import NumberRule, ScenarioConfig
 from multiseek.views import BeliefView
 from multiseek.world.sensors import BearingSensor
 
@@ -84,23 +84,17 @@ class MPC(Controller):
         ipopt_options: dict[str, Any] | None = None,
     ) -> None:
         super().__init__(config, seed)
-        for name, value in (("horizon", horizon), ("restart_every", restart_every)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"mpc {name} must be a positive integer, got {value!r}")
-        numbers: dict[str, float] = {
-            "margin": margin,
-            "uncertainty_scale": uncertainty_scale,
-            "max_iter": max_iter,
-            "slack_weight": slack_weight,
-            "effort_weight": effort_weight,
-        }
-        for name, number in numbers.items():
-            if not (np.isfinite(number) and number >= 0):
-                raise ValueError(f"mpc {name} must be finite and >= 0, got {number!r}")
-        if max_cpu_time is not None and not max_cpu_time > 0:
-            raise ValueError(f"mpc max_cpu_time must be positive or None, got {max_cpu_time!r}")
-        if not (np.isfinite(min_separation) and min_separation > 0):
-            raise ValueError(f"mpc min_separation must be positive, got {min_separation!r}")
+        self.check_parameters(POSITIVE_INTEGER, horizon=horizon, restart_every=restart_every)
+        self.check_parameters(
+            NON_NEGATIVE,
+            margin=margin,
+            uncertainty_scale=uncertainty_scale,
+            max_iter=max_iter,
+            slack_weight=slack_weight,
+            effort_weight=effort_weight,
+        )
+        self.check_parameters(NumberRule(above=0, optional=True), max_cpu_time=max_cpu_time)
+        self.check_parameters(POSITIVE, min_separation=min_separation)
         if not max_standoff >= config.safe_distance + margin:
             raise ValueError(
                 f"mpc max_standoff must be at least safe_distance + margin, got {max_standoff!r}"

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from baselines.base import Controller, register_factory
+from baselines.exported import load_seeker_policy
 from multiseek import models
 from multiseek.actions import velocity_to_action
 from multiseek.config import ScenarioConfig
@@ -25,8 +26,6 @@ from multiseek.policies import load_policy, mlp_forward
 from multiseek.views import BeliefView
 from multiseek.world.dynamics import DISCRETE_VELOCITIES
 
-#: config fields that shape a seeker's observation
-OBS_FIELDS = ("obs_mode", "n_seekers", "n_targets", "area_size", "prior_velocity", "entropy_bins")
 #: the shipped seeker policy (multiseek/models/RLLIB.md); ``path=`` loads another
 DEFAULT_PATH = models.path("rllib_seeker.pt")
 
@@ -68,18 +67,9 @@ class RLlibSeeker(Controller):
         self, config: ScenarioConfig, seed: int | None = None, path: str | Path = DEFAULT_PATH
     ) -> None:
         super().__init__(config, seed)
-        payload = load_policy(path)
-        if payload.get("module_id") != "seeker":
-            raise ValueError(f"{str(path)!r} holds the {payload.get('module_id')!r} policy")
-        self.policy = _MLPPolicy(payload)
-        train = self.policy.train_config
-        if (config.n_seekers, config.n_targets) != (train.n_seekers, train.n_targets):
-            raise ValueError(
-                f"policy {str(path)!r} was trained with {train.n_seekers} seeker(s) and "
-                f"{train.n_targets} target(s); the env has {config.n_seekers} and "
-                f"{config.n_targets}"
-            )
-        self.rebuild = any(getattr(config, f) != getattr(train, f) for f in OBS_FIELDS)
+        policy = load_seeker_policy(path, "seeker", config)
+        self.policy = _MLPPolicy(policy.payload)
+        self.rebuild = policy.rebuild
 
     def act(self, observation: NDArray[np.float32], view: BeliefView) -> Any:
         obs = observation

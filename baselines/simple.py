@@ -3,12 +3,20 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from baselines.base import Controller, register
+from baselines.base import (
+    FRACTION,
+    NON_NEGATIVE,
+    POSITIVE,
+    UNIT_INTERVAL,
+    Controller,
+    register,
+)
 from multiseek.config import ScenarioConfig
 from multiseek.views import BeliefView
 from multiseek.world.dynamics import HOLD_ACTION, N_DISCRETE_ACTIONS
@@ -33,6 +41,29 @@ class RandomController(Controller):
         if self.config.action_mode == "discrete":
             return int(self.rng.integers(0, N_DISCRETE_ACTIONS))
         return self.rng.uniform(-1.0, 1.0, size=2).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class _OrbitTeam:
+    """The seekers orbiting one target: the seeker poses ``seekers`` ``(S, 3)`` (``[n, e]``
+    metres, heading), the team's seeker indices ``members`` (leader first) and the orbit
+    centre ``[n, e]`` (m)."""
+
+    seekers: NDArray[np.floating]
+    members: list[int]
+    centre: NDArray[np.floating]
+
+    @property
+    def size(self) -> int:
+        return len(self.members)
+
+    def offset(self, rank: int) -> NDArray[np.float64]:
+        """Seeker ``rank``'s ``[n, e]`` offset (m) from the centre."""
+        return np.asarray(self.seekers[self.members[rank], :2] - self.centre, np.float64)
+
+    def distance(self, rank: int) -> np.floating[Any]:
+        """Seeker ``rank``'s distance (m) from the centre, in the poses' precision."""
+        return np.hypot(*(self.seekers[self.members[rank], :2] - self.centre))
 
 
 @register("circle")
@@ -72,18 +103,12 @@ class Circle(Controller):
         exit_fraction: float = 0.8,
     ) -> None:
         super().__init__(config, seed)
-        if not radius > 0:
-            raise ValueError(f"circle radius must be positive, got {radius!r}")
-        if not (lead >= 0 and wall_margin >= 0):
-            raise ValueError(
-                f"circle lead and wall_margin must be >= 0, got {lead!r}, {wall_margin!r}"
-            )
-        if not 0 < team_speed <= 1:
-            raise ValueError(f"circle team_speed must be in (0, 1], got {team_speed!r}")
-        if not (np.isfinite(phase_gain) and phase_gain >= 0):
-            raise ValueError(f"circle phase_gain must be finite and >= 0, got {phase_gain!r}")
-        if not 0 <= exit_fraction <= 1:
-            raise ValueError(f"circle exit_fraction must be in [0, 1], got {exit_fraction!r}")
+        self.check_parameters(POSITIVE, radius=radius)
+        self.check_parameters(
+            NON_NEGATIVE, lead=lead, wall_margin=wall_margin, phase_gain=phase_gain
+        )
+        self.check_parameters(FRACTION, team_speed=team_speed)
+        self.check_parameters(UNIT_INTERVAL, exit_fraction=exit_fraction)
         self.radius = float(radius)
         self.gain = float(gain)
         self.lead = float(lead)
@@ -115,85 +140,66 @@ class Circle(Controller):
         rank = team.index(i) if i in team else 0
         est = view.estimate[target]
         centre = est[:2] + self.lead * c.dt * est[2:]
+        orbit_team = _OrbitTeam(view.seekers, team, centre)
         me = view.seekers[i, :2]
         spread = 2.0 * np.pi * rank / len(team)  # the exit direction from the centre itself
         if rank > 0 and np.linalg.norm(me - centre) < self.exit_fraction * self.radius:
             # inside the orbit: straight out to this seeker's slot behind the leader
-            return self.velocity_action(self._to_slot(view.seekers, team, rank, centre))
-        speed = self._speed(view.seekers, team, rank, centre)
+            return self.velocity_action(self._to_slot(orbit_team, rank))
+        speed = self._speed(orbit_team, rank)
         u = self._orbit(me, centre, self.signs[i], spread) * speed
         step = me + u * c.seeker_speed * c.dt
         low, high = self.wall_margin, c.area_size - self.wall_margin
         if np.any(((step < low) & (u < 0)) | ((step > high) & (u > 0))):
             self.signs[i] = -self.signs[i]
-            speed = self._speed(view.seekers, team, rank, centre)
+            speed = self._speed(orbit_team, rank)
             u = self._orbit(me, centre, self.signs[i], spread) * speed
         return self.velocity_action(u)
 
-    def _to_slot(
-        self,
-        seekers: NDArray[np.floating],
-        team: list[int],
-        rank: int,
-        centre: NDArray[np.floating],
-    ) -> NDArray[np.float64]:
+    def _to_slot(self, team: _OrbitTeam, rank: int) -> NDArray[np.float64]:
         """Unit velocity ``[north, east]`` of the team's seeker ``rank`` toward its slot (the
         point of the orbit ``rank`` spacings behind the leader's phase), averaged with the
         direction straight away from the centre so that the way out never crosses it."""
-        leader = np.asarray(seekers[team[0], :2] - centre, np.float64)
+        leader = team.offset(0)
         phase = float(bearing_of(leader[0], leader[1])) if np.hypot(*leader) > 1e-6 else 0.0
-        slot_phase = phase - self.signs[team[rank]] * rank * self.phase_spacing(len(team))
-        slot = centre + self.radius * np.array([np.cos(slot_phase), np.sin(slot_phase)])
-        me = np.asarray(seekers[team[rank], :2], np.float64)
+        slot_phase = phase - self.signs[team.members[rank]] * rank * self.phase_spacing(team.size)
+        slot = team.centre + self.radius * np.array([np.cos(slot_phase), np.sin(slot_phase)])
+        me = np.asarray(team.seekers[team.members[rank], :2], np.float64)
         way = slot - me
         way = way / max(float(np.linalg.norm(way)), 1e-9)
-        away = me - centre  # never through the target on the way: plus the way straight out
+        away = me - team.centre  # never through the target on the way: plus the way straight out
         dist = float(np.linalg.norm(away))
         if dist > 1e-6:
             way = way + away / dist
         return way / max(float(np.linalg.norm(way)), 1e-9)
 
-    def _speed(
-        self,
-        seekers: NDArray[np.floating],
-        team: list[int],
-        rank: int,
-        centre: NDArray[np.floating],
-    ) -> float:
+    def _speed(self, team: _OrbitTeam, rank: int) -> float:
         """The speed (fraction of full) of the team's seeker ``rank``: full alone, else
         ``team_speed`` for the leader and a phase-keeping speed behind it for the others."""
-        if len(team) < 2:
+        if team.size < 2:
             return 1.0
         if rank == 0:  # slows down for a follower too far behind (it cannot be caught up
             # with discrete actions, all at full speed), once it and the follower are out
             reach = self.exit_fraction * self.radius
-            out = [
-                r for r in range(len(team)) if np.hypot(*(seekers[team[r], :2] - centre)) >= reach
-            ]
+            out = [r for r in range(team.size) if team.distance(r) >= reach]
             if 0 not in out:
                 return self.team_speed
-            behind = [self._phase_error(seekers, team, r, centre) for r in out if r > 0]
+            behind = [self._phase_error(team, r) for r in out if r > 0]
             slower = self.phase_gain * max([0.0, *behind])
             return float(np.clip(self.team_speed - slower, 0.2, 1.0))
-        error = self._phase_error(seekers, team, rank, centre)
+        error = self._phase_error(team, rank)
         return float(np.clip(self.team_speed + self.phase_gain * error, 0.2, 1.0))
 
-    def _phase_error(
-        self,
-        seekers: NDArray[np.floating],
-        team: list[int],
-        rank: int,
-        centre: NDArray[np.floating],
-    ) -> float:
+    def _phase_error(self, team: _OrbitTeam, rank: int) -> float:
         """How much further (rad) the team's seeker ``rank`` trails the leader in its
         direction of travel than its ``rank`` spacings: + too far behind, - too close."""
-        me, leader = (np.asarray(seekers[team[r], :2] - centre, np.float64) for r in (rank, 0))
-        sign = self.signs[team[rank]]
+        me, leader = team.offset(rank), team.offset(0)
+        sign = self.signs[team.members[rank]]
         # the trailing phase in [0, 2 pi): a seeker too close behind slows down (holds, with
         # discrete actions, where every move is at full speed), one too far behind speeds up
         phase_gap = bearing_of(leader[0], leader[1]) - bearing_of(me[0], me[1])
         lag = float(np.mod(sign * phase_gap, 2.0 * np.pi))
-        return lag - rank * self.phase_spacing(len(team))
+        return lag - rank * self.phase_spacing(team.size)
 
     def _orbit(
         self,
