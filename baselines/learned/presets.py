@@ -87,6 +87,16 @@ class Preset:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
+def _preset(
+    algo: str, name: str, config: dict[str, Any], kwargs: dict[str, Any], **exploration: Any
+) -> Preset:
+    """The preset ``name`` of ``algo``: ``config`` in ``algo``'s action mode (``discrete`` for
+    DQN, else ``continuous``), the SB3 ``kwargs`` and the ``exploration`` fields of ``Preset``
+    (its noise or epsilon schedule, notes)."""
+    mode = "discrete" if algo == "dqn" else "continuous"
+    return Preset(algo, name, {**config, "action_mode": mode}, kwargs, **exploration)
+
+
 def _paper(algo: str) -> Preset:
     lr = 5e-4 if algo == "dqn" else 1e-3
     tau = 5e-4 if algo == "dqn" else 1e-3
@@ -108,18 +118,11 @@ def _paper(algo: str) -> Preset:
             target_update_interval=1,  # soft update every step, as the paper's tau implies
             train_freq=1,
         )
-        return Preset(
-            algo,
-            "paper",
-            {**config, "action_mode": "discrete"},
-            kwargs,
-            eps_steps=PAPER_EPS_STEPS,
-            notes="Table 1",
-        )
-    return Preset(
+        return _preset(algo, "paper", config, kwargs, eps_steps=PAPER_EPS_STEPS, notes="Table 1")
+    return _preset(
         algo,
         "paper",
-        {**config, "action_mode": "continuous"},
+        config,
         kwargs,
         noise=(0.9, 0.1),
         noise_steps=PAPER_EPS_STEPS,
@@ -149,18 +152,11 @@ def _tuned(algo: str) -> Preset:
             exploration_fraction=0.3,
             n_steps=3,
         )
-        return Preset(algo, "tuned", {**config, "action_mode": "discrete"}, kwargs)
+        return _preset(algo, "tuned", config, kwargs)
     kwargs = dict(
         common, learning_rate=1e-3, learning_starts=2000, tau=5e-3, train_freq=1, gradient_steps=1
     )
-    return Preset(
-        algo,
-        "tuned",
-        {**config, "action_mode": "continuous"},
-        kwargs,
-        noise=(0.5, 0.1),
-        noise_fraction=0.5,
-    )
+    return _preset(algo, "tuned", config, kwargs, noise=(0.5, 0.1), noise_fraction=0.5)
 
 
 def preset(algo: str, name: str = "tuned") -> Preset:
