@@ -76,6 +76,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, TypedDict
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -83,6 +84,9 @@ from numpy.typing import ArrayLike, NDArray
 from multiseek.config import ScenarioConfig
 from multiseek.world.motion import TargetMotionModel
 from multiseek.world.sensors import BearingSensor
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
 
 FloatArray = NDArray[np.float64]
 #: the motion models of the bound: the filter's noisy constant velocity, or no process noise
@@ -160,13 +164,28 @@ def _symmetric(m: NDArray[np.floating]) -> FloatArray:
     return np.asarray(0.5 * (m + np.swapaxes(m, -1, -2)), dtype=np.float64)
 
 
+class Model(TypedDict, total=False):
+    """The bound's model, the keyword options of ``pcrb`` and the bounds built on it (each
+    optional). ``motion`` picks ``Q`` (``"filter"``: the particle filter's process noise;
+    ``"deterministic"``: none; None: the truth's, see ``resolve_motion``); ``q`` (process noise
+    per step, ``(4, 4)``, may be zero) overrides it. ``j0`` (prior information, ``(4, 4)``,
+    invertible) and ``sigma`` (bearing noise, radians) default to the prior of SPEC 3 and the
+    config's sensor."""
+
+    q: ArrayLike | None
+    j0: ArrayLike | None
+    sigma: float | None
+    motion: str | None
+
+
 def _model(
     config: ScenarioConfig,
-    q: ArrayLike | None,
-    j0: ArrayLike | None,
-    sigma: float | None,
-    motion: str | None,
+    q: ArrayLike | None = None,
+    j0: ArrayLike | None = None,
+    sigma: float | None = None,
+    motion: str | None = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray, float]:
+    """``F``, ``Q``, ``J_0`` and ``sigma`` of the options of a ``Model``."""
     f = transition_matrix(config)
     if q is not None:
         qm = np.asarray(q, dtype=np.float64)
@@ -196,42 +215,41 @@ def _recursion(info: FloatArray, f: FloatArray, q: FloatArray, j0: FloatArray) -
     return out
 
 
-def pcrb(
+def _bound(
     seeker_poses: ArrayLike,
     target_states: ArrayLike,
     config: ScenarioConfig,
+    opts: Model,
     *,
-    q: ArrayLike | None = None,
-    j0: ArrayLike | None = None,
-    sigma: float | None = None,
-    motion: str | None = None,
+    expected: bool,
+) -> FloatArray:
+    """The recursion along each trajectory (``pcrb``), or with ``expected`` once on the
+    measurement information averaged over the batch (``expected_pcrb``)."""
+    s, t, single = _batched(seeker_poses, target_states)
+    f, qm, jm, sig = _model(config, **opts)
+    info = measurement_information(s[..., :2], t[..., :2], sig)
+    if expected:
+        return _recursion(info.mean(axis=0, keepdims=True), f, qm, jm)[0]
+    out = _recursion(info, f, qm, jm)
+    return out[0] if single else out
+
+
+def pcrb(
+    seeker_poses: ArrayLike, target_states: ArrayLike, config: ScenarioConfig, **opts: Unpack[Model]
 ) -> FloatArray:
     """Bound covariances ``J_k^-1`` along each trajectory: ``(B, K, 4, 4)`` (or ``(K, 4, 4)`` for
     unbatched input; m^2, m^2/s, (m/s)^2).
 
     ``seeker_poses (B, K, S, 3)`` ``[n, e, h]`` and ``target_states (B, K, 4)`` ``[n, e, vn, ve]``
-    are the states of steps ``1..K`` (metres, radians east of north). ``motion`` picks ``Q``
-    (``"filter"``: the particle filter's process noise; ``"deterministic"``: none; None: the
-    truth's, see ``resolve_motion``); ``q``
-    (process noise per step, ``(4, 4)``, may be zero) overrides it. ``j0`` (prior information,
-    ``(4, 4)``, invertible) and ``sigma`` (bearing noise, radians) default to the prior of
-    SPEC 3 and the config's sensor.
+    are the states of steps ``1..K`` (metres, radians east of north); ``opts`` the bound's
+    ``Model`` (``motion``, ``q``, ``j0``, ``sigma``; by default the truth's motion, the prior of
+    SPEC 3 and the config's sensor).
     """
-    s, t, single = _batched(seeker_poses, target_states)
-    f, qm, jm, sig = _model(config, q, j0, sigma, motion)
-    out = _recursion(measurement_information(s[..., :2], t[..., :2], sig), f, qm, jm)
-    return out[0] if single else out
+    return _bound(seeker_poses, target_states, config, opts, expected=False)
 
 
 def expected_pcrb(
-    seeker_poses: ArrayLike,
-    target_states: ArrayLike,
-    config: ScenarioConfig,
-    *,
-    q: ArrayLike | None = None,
-    j0: ArrayLike | None = None,
-    sigma: float | None = None,
-    motion: str | None = None,
+    seeker_poses: ArrayLike, target_states: ArrayLike, config: ScenarioConfig, **opts: Unpack[Model]
 ) -> FloatArray:
     """The unconditional (Bayesian) PCRB ``(K, 4, 4)`` of a batch of trajectories drawn from the
     model: the same recursion with the measurement information averaged over the batch (a
@@ -239,25 +257,15 @@ def expected_pcrb(
     the recursion being concave in the information, it is never above the mean of the
     per-trajectory ``pcrb``.
     Arguments as ``pcrb`` (batched)."""
-    s, t, _ = _batched(seeker_poses, target_states)
-    f, qm, jm, sig = _model(config, q, j0, sigma, motion)
-    info = measurement_information(s[..., :2], t[..., :2], sig).mean(axis=0, keepdims=True)
-    return _recursion(info, f, qm, jm)[0]
+    return _bound(seeker_poses, target_states, config, opts, expected=True)
 
 
 def position_bound(
-    seeker_poses: ArrayLike,
-    target_states: ArrayLike,
-    config: ScenarioConfig,
-    *,
-    motion: str | None = None,
-    q: ArrayLike | None = None,
-    j0: ArrayLike | None = None,
+    seeker_poses: ArrayLike, target_states: ArrayLike, config: ScenarioConfig, **opts: Unpack[Model]
 ) -> FloatArray:
     """``sqrt(trace)`` of the position block of the bound: ``(B, K)`` (or ``(K,)``) metres, a
     lower bound on the root mean squared position error at each step. Arguments as ``pcrb``."""
-    cov = pcrb(seeker_poses, target_states, config, motion=motion, q=q, j0=j0)
-    return np.sqrt(cov[..., 0, 0] + cov[..., 1, 1])
+    return position_rms(pcrb(seeker_poses, target_states, config, **opts))
 
 
 def settled_mean(per_step: ArrayLike, settle_steps: int) -> FloatArray:
@@ -269,17 +277,11 @@ def settled_mean(per_step: ArrayLike, settle_steps: int) -> FloatArray:
 
 
 def bound_settled(
-    seeker_poses: ArrayLike,
-    target_states: ArrayLike,
-    config: ScenarioConfig,
-    *,
-    motion: str | None = None,
-    q: ArrayLike | None = None,
-    j0: ArrayLike | None = None,
+    seeker_poses: ArrayLike, target_states: ArrayLike, config: ScenarioConfig, **opts: Unpack[Model]
 ) -> FloatArray | float:
     """The position bound averaged over steps ``settle_steps + 1 .. K`` (26-100 by default):
     ``(B,)`` metres, or a float for unbatched input. Arguments as ``pcrb``."""
-    per_step = position_bound(seeker_poses, target_states, config, motion=motion, q=q, j0=j0)
+    per_step = position_bound(seeker_poses, target_states, config, **opts)
     out = settled_mean(per_step, config.settle_steps)
     return float(out) if out.ndim == 0 else out
 
