@@ -160,25 +160,12 @@ class TargetMotionModel:
     ) -> None:
         """One predict step in place on component-major float32 particles ``state (4, ...,
         N)`` with standard-normal ``noise`` of the same shape (consumed: scaled in place).
-        ``velocity_sigma`` is a float32 or the ``(N,)`` float32 ``velocity_noise_per_slot``."""
-        pos, vel = state[:2], state[2:]
-        if dt == 1.0:
-            pos += vel  # vel * 1 is vel exactly
-        else:
-            pos += vel * DTYPE(dt)
-        step = noise[:2]
+        ``velocity_sigma`` is a float32 or the ``(N,)`` float32 ``velocity_noise_per_slot``:
+        the noise scaled to the step's, then ``predict_with_noise``."""
         if self.position_noise != 1.0:
-            step *= DTYPE(self.position_noise)
-        pos += step
-        step = noise[2:]
-        step *= velocity_sigma
-        vel += step
-        vmax = DTYPE(self.prior_velocity)
-        np.minimum(vel, vmax, out=vel)
-        np.maximum(vel, -vmax, out=vel)
-        area = DTYPE(self.area_size)
-        if np.minimum.reduce(pos, axis=None) < 0 or np.maximum.reduce(pos, axis=None) > area:
-            reflect_at_walls(pos, vel, self.area_size)
+            noise[:2] *= DTYPE(self.position_noise)
+        noise[2:] *= velocity_sigma
+        self.predict_with_noise(state, noise, dt)
 
     def predict_with_noise(
         self, state: NDArray[np.float32], step: NDArray[np.float32], dt: float

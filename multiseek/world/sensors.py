@@ -16,7 +16,8 @@ radians; for ``fov`` 0.0 or 1.0.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any, Protocol, TypeVar
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, Protocol, TypeAlias, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,6 +35,8 @@ INV_TURN = 1.0 / TWO_PI
 MIN_RANGE_SQ = 1e-9
 #: numbers of any array module: floats, numpy arrays, CasADi SX/MX
 Expr = TypeVar("Expr")
+#: the random source of ``sample``: one generator per environment (a single one for B = 1)
+RandomSource: TypeAlias = np.random.Generator | Generators
 
 
 def wrap_pi(angle: NDArray[np.floating]) -> NDArray[np.floating]:
@@ -105,6 +108,19 @@ def relative_bearing_to_particles(
     return out
 
 
+def reading_draws(
+    draw: Callable[[Generators, tuple[int, ...]], NDArray[np.floating]],
+    rng: RandomSource,
+    seekers: NDArray[np.floating],
+    targets: NDArray[np.floating],
+) -> NDArray[np.floating]:
+    """The draws behind ``sample``: ``draw`` (``multiseek.rng.standard_normal`` or
+    ``uniform``) of one number per seeker per target, ``(B, S, T)`` for seekers ``(B, S, 3)``
+    and targets ``(B, T, 4)``, row ``b`` from environment ``b``'s generator."""
+    rngs = as_generators(rng, seekers.shape[0])
+    return draw(rngs, (seekers.shape[1], targets.shape[1]))
+
+
 class Sensor(Protocol):
     """One reading per seeker per target; log-likelihoods vectorised over batch and particles."""
 
@@ -113,10 +129,7 @@ class Sensor(Protocol):
     gate_log_likelihood: float
 
     def sample(
-        self,
-        rng: np.random.Generator | Generators,
-        seekers: NDArray[np.floating],
-        targets: NDArray[np.floating],
+        self, rng: RandomSource, seekers: NDArray[np.floating], targets: NDArray[np.floating]
     ) -> NDArray[np.float64]:
         """Readings ``(B, S, T)`` for seekers ``(B, S, 3)`` and targets ``(B, T, 4)``."""
         ...
@@ -178,13 +191,9 @@ class BearingSensor(BearingGeometry):
         self.gate_log_likelihood = self._log_norm - 0.5 * 6.0**2
 
     def sample(
-        self,
-        rng: np.random.Generator | Generators,
-        seekers: NDArray[np.floating],
-        targets: NDArray[np.floating],
+        self, rng: RandomSource, seekers: NDArray[np.floating], targets: NDArray[np.floating]
     ) -> NDArray[np.float64]:
-        rngs = as_generators(rng, seekers.shape[0])
-        noise = standard_normal(rngs, (seekers.shape[1], targets.shape[1]))
+        noise = reading_draws(standard_normal, rng, seekers, targets)
         return self.readings_from_noise(seekers, targets, noise)
 
     def readings_from_noise(
@@ -347,13 +356,9 @@ class FovSensor(BearingGeometry):
         return np.where(front, dtype(1 - self.alpha), np.where(back, dtype(self.alpha), dtype(0.5)))
 
     def sample(
-        self,
-        rng: np.random.Generator | Generators,
-        seekers: NDArray[np.floating],
-        targets: NDArray[np.floating],
+        self, rng: RandomSource, seekers: NDArray[np.floating], targets: NDArray[np.floating]
     ) -> NDArray[np.float64]:
-        rngs = as_generators(rng, seekers.shape[0])
-        u = uniform(rngs, (seekers.shape[1], targets.shape[1]))
+        u = reading_draws(uniform, rng, seekers, targets)
         relative = true_bearing(seekers, targets) - seekers[:, :, None, 2]
         return (u < self.probability_one(relative)).astype(np.float64)
 
