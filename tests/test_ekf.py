@@ -1,29 +1,15 @@
-"""The EKF (standalone and as the env's belief) and the standalone particle filter (issue 5)."""
+"""The EKF (standalone and as the env's belief) and the standalone particle filter (issue 5);
+what the EKF shares with the UKF is tested in ``test_gaussian_filters``."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from filter_helpers import SIGMA, bearings, is_spd
+from filter_helpers import SIGMA, localise
 
 from multiseek.belief import BearingEKF, EKFBelief, ParticleFilter
 from multiseek.config import ScenarioConfig
 from multiseek.world.sensors import BearingSensor
-
-RIGHT_ANGLE_POSES = np.array([[60.0, 100.0, 0.0], [100.0, 60.0, np.pi / 2]])
-CENTRE = np.array([100.0, 100.0])
-
-
-def localise(make_filter, seeds: range, steps: int = 10) -> np.ndarray:
-    errors = []
-    for seed in seeds:
-        rng = np.random.default_rng(1000 + seed)
-        f = make_filter(seed)
-        for _ in range(steps):
-            f.predict(1.0)
-            f.update(bearings(rng, CENTRE, RIGHT_ANGLE_POSES), RIGHT_ANGLE_POSES)
-        errors.append(np.linalg.norm(f.estimate[:2] - CENTRE))
-    return np.array(errors)
 
 
 def test_ekf_localises_stationary_target_from_two_seekers_at_right_angles() -> None:
@@ -34,24 +20,6 @@ def test_ekf_localises_stationary_target_from_two_seekers_at_right_angles() -> N
 def test_particle_filter_standalone_localises_stationary_target() -> None:
     errors = localise(lambda seed: ParticleFilter(seed=seed), range(20))
     assert np.median(errors) < 5.0, errors
-
-
-def test_due_north_readings_near_zero_and_two_pi_do_not_blow_up() -> None:
-    pose = np.array([[100.0, 100.0, 0.0]])
-    for z_first in (1e-4, 2 * np.pi - 1e-4):
-        f = BearingEKF()
-        f.update([z_first], pose)
-        start = f.estimate
-        # the target is due north: alternate readings just above 0 and just below 2 pi
-        for k in range(20):
-            f.predict(1.0)
-            z = 0.01 if k % 2 == 0 else 2 * np.pi - 0.01
-            f.update([z], pose)
-            assert abs(float(f.kf.y[0, 0])) < 0.1, "residual must be wrapped"
-        est = f.estimate
-        assert abs(est[1] - 100.0) < 5.0, (start, est)
-        assert est[0] > 100.0
-        assert is_spd(f.cov)
 
 
 def test_prior_comes_from_the_first_bearing_not_the_target() -> None:
@@ -96,25 +64,6 @@ def test_particle_filter_bad_inputs_raise_value_error_naming_the_argument() -> N
 
 
 # ------------------------------------------------------------------ the batched belief
-def test_ekf_belief_image_and_samples_carry_the_gaussian() -> None:
-    c = ScenarioConfig(n_seekers=2, n_targets=2, n_particles=300)
-    b = 3
-    rngs = [np.random.default_rng(i) for i in range(b)]
-    seekers = np.tile(np.array([[40.0, 50.0, 0.0], [150.0, 160.0, 1.0]]), (b, 1, 1))
-    targets = np.tile(np.array([[100.0, 120.0, 1.0, 0.0], [30.0, 170.0, 0.0, -1.0]]), (b, 1, 1))
-    sensor = BearingSensor(c.bearing_sigma)
-    ekf = EKFBelief(c, b)
-    ekf.initialize(rngs)
-    ekf.predict(rngs, 1.0)
-    ekf.update(rngs, sensor.sample(rngs, seekers, targets), seekers, sensor)
-    assert ekf.weights.shape == (b, 2, 300)
-    img = ekf.image()
-    assert img.min() >= 0 and img.max() == pytest.approx(1.0)
-    # the samples carry the Gaussian's moments (before the walls fold them)
-    mean = ekf.particles[0, 0].astype(float).mean(axis=0)
-    assert np.allclose(mean[:2], ekf.estimate()[0, 0, :2], atol=1.0)
-
-
 def test_ekf_belief_collision_mass_is_the_gaussian_mass_within_the_radius() -> None:
     c = ScenarioConfig(n_particles=4000)
     belief = EKFBelief(c, 1)
@@ -131,32 +80,3 @@ def test_ekf_belief_collision_mass_is_the_gaussian_mass_within_the_radius() -> N
 def test_ekf_belief_rejects_the_fov_sensor() -> None:
     with pytest.raises(ValueError, match="bearing"):
         EKFBelief(ScenarioConfig(sensor="fov"), 1)
-
-
-def test_ekf_env_is_deterministic_for_a_seed() -> None:
-    import multiseek
-
-    def run() -> list[np.ndarray]:
-        env = multiseek.parallel_env(belief="ekf")
-        env.reset(seed=7)
-        out = []
-        for k in range(15):
-            _, rew, _, _, infos = env.step({"seeker_0": k % 13})
-            out.append(np.concatenate([infos["seeker_0"]["estimate"].ravel(), [rew["seeker_0"]]]))
-        return out
-
-    a, b = run(), run()
-    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
-
-
-def test_ekf_env_infos_match_the_particle_env_keys() -> None:
-    import multiseek
-
-    keys = []
-    for belief in ("particle", "ekf"):
-        env = multiseek.parallel_env(belief=belief)
-        env.reset(seed=1)
-        _, _, _, _, infos = env.step({"seeker_0": 3})
-        keys.append(set(infos["seeker_0"]))
-        assert np.isfinite(infos["seeker_0"]["entropy"]).all()
-    assert keys[0] == keys[1]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from filter_helpers import SIGMA, bearings, is_spd
+from filter_helpers import SIGMA, bearings, env_trace, is_spd
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -14,9 +14,22 @@ from multiseek.config import ScenarioConfig
 from multiseek.world.sensors import BearingSensor
 
 FILTERS = [BearingEKF, BearingUKF]
+#: the env's Gaussian beliefs by name
+BELIEFS: dict[str, type[EKFBelief]] = {"ekf": EKFBelief, "ukf": UKFBelief}
 
 
-@pytest.mark.parametrize("filter_class", FILTERS)
+@pytest.fixture(scope="module", params=FILTERS, ids=lambda c: c.__name__)
+def filter_class(request: pytest.FixtureRequest) -> type[GaussianBearingFilter]:
+    """Each standalone Gaussian filter in turn."""
+    return request.param
+
+
+@pytest.fixture(scope="module", params=list(BELIEFS))
+def belief(request: pytest.FixtureRequest) -> str:
+    """The name of each Gaussian belief of the env in turn."""
+    return request.param
+
+
 def test_divergence_reinitialises_from_the_next_reading_without_nan(
     filter_class: type[GaussianBearingFilter],
 ) -> None:
@@ -32,7 +45,6 @@ def test_divergence_reinitialises_from_the_next_reading_without_nan(
     assert f.update([0.52], pose) is False
 
 
-@pytest.mark.parametrize("filter_class", FILTERS)
 @settings(max_examples=30, deadline=None)
 @given(
     seed=st.integers(0, 2**31 - 1),
@@ -67,7 +79,28 @@ def test_never_nan_and_covariance_stays_symmetric_positive_definite(
         assert np.isfinite(f.entropy())
 
 
-@pytest.mark.parametrize("belief", ["ekf", "ukf"])
+def test_due_north_readings_near_zero_and_two_pi_do_not_blow_up(
+    filter_class: type[GaussianBearingFilter],
+) -> None:
+    pose = np.array([[100.0, 100.0, 0.0]])
+    for z_first in (1e-4, 2 * np.pi - 1e-4):
+        f = filter_class()
+        f.update([z_first], pose)
+        start = f.estimate
+        # the target is due north: alternate readings just above 0 and just below 2 pi
+        for k in range(20):
+            f.predict(1.0)
+            z = 0.01 if k % 2 == 0 else 2 * np.pi - 0.01
+            f.update([z], pose)
+            # (for the UKF the sigma points straddle north): the innovation is never ~2 pi
+            residual = np.asarray(f.filterpy_filter.y).ravel()[0]
+            assert abs(float(residual)) < 0.1, "residual must be wrapped"
+        est = f.estimate
+        assert abs(est[1] - 100.0) < 5.0, (start, est)
+        assert est[0] > 100.0
+        assert is_spd(f.cov)
+
+
 def test_the_env_on_a_gaussian_belief_passes_pettingzoo_parallel_api_test(belief: str) -> None:
     from pettingzoo.test import parallel_api_test
 
@@ -79,7 +112,6 @@ def test_the_env_on_a_gaussian_belief_passes_pettingzoo_parallel_api_test(belief
     )
 
 
-@pytest.mark.parametrize("belief", ["ekf", "ukf"])
 def test_the_env_on_a_gaussian_belief_passes_pettingzoo_aec_api_and_render_tests(
     belief: str,
 ) -> None:
@@ -91,34 +123,65 @@ def test_the_env_on_a_gaussian_belief_passes_pettingzoo_aec_api_and_render_tests
     render_test(lambda render_mode=None: multiseek.env(render_mode=render_mode, belief=belief))
 
 
-@pytest.mark.parametrize(("belief_class", "name"), [(EKFBelief, "ekf"), (UKFBelief, "ukf")])
-def test_a_gaussian_belief_has_the_particle_belief_shapes(
-    belief_class: type[EKFBelief], name: str
+def test_the_env_on_a_gaussian_belief_is_deterministic_for_a_seed(belief: str) -> None:
+    first, second = env_trace(belief), env_trace(belief)
+    assert all(np.array_equal(x, y) for x, y in zip(first, second, strict=True))
+    assert all(np.all(np.isfinite(x)) for x in first)
+
+
+def test_the_env_on_a_gaussian_belief_runs_a_whole_episode_with_the_particle_env_info_keys(
+    belief: str,
 ) -> None:
-    c = ScenarioConfig(n_seekers=2, n_targets=2, n_particles=300, belief=name)
+    import multiseek
+
+    keys = []
+    for name in ("particle", belief):
+        env = multiseek.parallel_env(belief=name)
+        env.reset(seed=1)
+        steps = 0
+        while env.agents:
+            _, _, _, _, infos = env.step({"seeker_0": steps % 13})
+            steps += 1
+            info = infos["seeker_0"]
+            assert np.isfinite(info["entropy"]).all()
+            assert np.isfinite(info["estimate"]).all()
+        assert steps == env.config.max_steps
+        keys.append(set(info))
+    assert keys[0] == keys[1]
+
+
+def test_a_gaussian_belief_has_the_particle_belief_shapes_and_samples_its_gaussian(
+    belief: str,
+) -> None:
+    c = ScenarioConfig(n_seekers=2, n_targets=2, n_particles=300, belief=belief)
     b = 3
     rngs = [np.random.default_rng(i) for i in range(b)]
     seekers = np.tile(np.array([[40.0, 50.0, 0.0], [150.0, 160.0, 1.0]]), (b, 1, 1))
     targets = np.tile(np.array([[100.0, 120.0, 1.0, 0.0], [30.0, 170.0, 0.0, -1.0]]), (b, 1, 1))
     sensor = BearingSensor(c.bearing_sigma)
-    gaussian, pf = belief_class(c, b), ParticleBelief(c.replace(belief="particle"), b)
-    for belief in (gaussian, pf):
-        belief.initialize(rngs)
+    gaussian, pf = BELIEFS[belief](c, b), ParticleBelief(c.replace(belief="particle"), b)
+    for each in (gaussian, pf):
+        each.initialize(rngs)
         z = sensor.sample(rngs, seekers, targets)
-        belief.predict(rngs, 1.0)
-        flags = belief.update(rngs, z, seekers, sensor)
-        belief.resample(rngs)
+        each.predict(rngs, 1.0)
+        flags = each.update(rngs, z, seekers, sensor)
+        each.resample(rngs)
         assert flags.shape == (b, 2) and flags.dtype == bool
     for summary in ("estimate", "covariance", "spread", "entropy", "image"):
         assert getattr(gaussian, summary)().shape == getattr(pf, summary)().shape, summary
     assert gaussian.mass_within(seekers, 15.0).shape == pf.mass_within(seekers, 15.0).shape
     assert gaussian.particles.shape == pf.particles.shape == (b, 2, 300, 4)
     assert gaussian.particles.dtype == pf.particles.dtype
+    assert gaussian.weights.shape == (b, 2, 300)
     entropy = gaussian.entropy()
     assert np.all(entropy > 0) and np.all(entropy <= np.log(2500) + 1e-9)
+    img = gaussian.image()
+    assert img.min() >= 0 and img.max() == pytest.approx(1.0)
+    # the samples carry the Gaussian's moments (before the walls fold them)
+    mean = gaussian.particles[0, 0].astype(float).mean(axis=0)
+    assert np.allclose(mean[:2], gaussian.estimate()[0, 0, :2], atol=1.0)
 
 
-@pytest.mark.parametrize("filter_class", FILTERS)
 def test_bad_inputs_raise_value_error_naming_the_argument(
     filter_class: type[GaussianBearingFilter],
 ) -> None:

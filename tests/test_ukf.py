@@ -1,4 +1,5 @@
-"""The UKF (standalone, as the env's belief, in ``multiseek track`` and ``compare-filters``)."""
+"""The UKF (standalone, as the env's belief, in ``multiseek track`` and ``compare-filters``); what
+it shares with the EKF is tested in ``test_gaussian_filters``."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from filter_helpers import bearings, is_spd
+from filter_helpers import bearings, env_trace, is_spd, localise
 
 from multiseek.belief import BearingEKF, BearingUKF, UKFBelief
 from multiseek.belief.ukf import angle_mean
@@ -36,16 +37,7 @@ def test_ukf_converges_on_a_stationary_target_seen_from_a_circling_seeker() -> N
 
 
 def test_ukf_localises_from_two_seekers_at_right_angles() -> None:
-    poses = np.array([[60.0, 100.0, 0.0], [100.0, 60.0, np.pi / 2]])
-    centre = np.array([100.0, 100.0])
-    errors = []
-    for seed in range(20):
-        rng = np.random.default_rng(1000 + seed)
-        f = BearingUKF()
-        for _ in range(10):
-            f.predict(1.0)
-            f.update(bearings(rng, centre, poses), poses)
-        errors.append(np.linalg.norm(f.estimate[:2] - centre))
+    errors = localise(lambda seed: BearingUKF(), range(20))
     assert np.median(errors) < 5.0, errors
 
 
@@ -69,23 +61,6 @@ def test_angle_mean_of_readings_straddling_north_is_north() -> None:
     assert np.isfinite(flat).all()
     with pytest.raises(ValueError, match="weights"):
         angle_mean(np.zeros((3, 1)), np.ones(2))
-
-
-def test_due_north_readings_near_zero_and_two_pi_do_not_blow_up() -> None:
-    pose = np.array([[100.0, 100.0, 0.0]])
-    for z_first in (1e-4, 2 * np.pi - 1e-4):
-        f = BearingUKF()
-        f.update([z_first], pose)
-        for k in range(20):
-            f.predict(1.0)
-            z = 0.01 if k % 2 == 0 else 2 * np.pi - 0.01
-            f.update([z], pose)
-            # the sigma points straddle north: the innovation is wrapped, never ~2 pi
-            assert abs(float(np.asarray(f.ukf.y).ravel()[0])) < 0.1, "residual must be wrapped"
-        est = f.estimate
-        assert abs(est[1] - 100.0) < 5.0, est
-        assert est[0] > 100.0
-        assert is_spd(f.cov)
 
 
 def test_ukf_prior_and_first_reading_are_the_ekfs() -> None:
@@ -128,41 +103,9 @@ def test_ukf_belief_holds_ukfs_and_rejects_the_fov_sensor() -> None:
         UKFBelief(ScenarioConfig(sensor="fov", belief="ukf"), 1)
 
 
-def test_ukf_env_is_deterministic_for_a_seed_and_differs_from_the_ekf() -> None:
-    import multiseek
-
-    def run(belief: str) -> list[np.ndarray]:
-        env = multiseek.parallel_env(belief=belief)
-        env.reset(seed=7)
-        out = []
-        for k in range(15):
-            _, rew, _, _, infos = env.step({"seeker_0": k % 13})
-            out.append(np.concatenate([infos["seeker_0"]["estimate"].ravel(), [rew["seeker_0"]]]))
-        return out
-
-    a, b, ekf = run("ukf"), run("ukf"), run("ekf")
-    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
-    assert all(np.all(np.isfinite(x)) for x in a)
-    assert not all(np.array_equal(x, y) for x, y in zip(a, ekf, strict=True))
-
-
-def test_ukf_env_runs_a_whole_episode_with_the_particle_env_info_keys() -> None:
-    import multiseek
-
-    keys = []
-    for belief in ("particle", "ukf"):
-        env = multiseek.parallel_env(belief=belief)
-        env.reset(seed=1)
-        steps = 0
-        while env.agents:
-            _, _, _, _, infos = env.step({"seeker_0": steps % 13})
-            steps += 1
-            info = infos["seeker_0"]
-            assert np.isfinite(info["entropy"]).all()
-            assert np.isfinite(info["estimate"]).all()
-        assert steps == env.config.max_steps
-        keys.append(set(info))
-    assert keys[0] == keys[1]
+def test_ukf_env_differs_from_the_ekf_env() -> None:
+    ukf, ekf = env_trace("ukf"), env_trace("ekf")
+    assert not all(np.array_equal(x, y) for x, y in zip(ukf, ekf, strict=True))
 
 
 # ------------------------------------------------------------------ track and compare-filters
