@@ -38,22 +38,22 @@ def _row_bins(
 
 
 def bin_mass(
-    positions: NDArray[np.floating],
-    weights: NDArray[np.floating] | None,
-    area: float,
-    bins: int,
+    positions: NDArray[np.floating], weights: NDArray[np.floating] | None, area: float, bins: int
 ) -> NDArray[np.float64]:
     """Probability mass per bin ``(..., bins * bins)``; ``weights (..., N)`` or uniform if None."""
-    lead = positions.shape[:-2]
-    n = positions.shape[-2]
-    idx, rows = _row_bins(positions, area, bins)
     if weights is None:
-        mass = np.bincount(idx, minlength=rows * bins * bins) / n
-    else:
-        mass = np.bincount(
-            idx, weights=np.asarray(weights, np.float64).ravel(), minlength=rows * bins * bins
-        )
-    return mass.reshape(*lead, bins * bins)
+        return bin_counts(positions, area, bins) / positions.shape[-2]
+    idx, rows = _row_bins(positions, area, bins)
+    w = np.asarray(weights, np.float64).ravel()
+    mass = np.asarray(np.bincount(idx, weights=w, minlength=rows * bins * bins), np.float64)
+    return mass.reshape(*positions.shape[:-2], bins * bins)
+
+
+def bin_counts(positions: NDArray[np.floating], area: float, bins: int) -> NDArray[np.int64]:
+    """Number of positions ``(..., N, 2)`` per bin: ``(..., bins * bins)``."""
+    idx, rows = _row_bins(positions, area, bins)
+    counts = np.bincount(idx, minlength=rows * bins * bins)
+    return counts.reshape(*positions.shape[:-2], bins * bins)
 
 
 @functools.lru_cache(maxsize=8)
@@ -78,22 +78,17 @@ def sequential_sum(a: NDArray[np.floating], keepdims: bool = False) -> NDArray[n
 
 
 def entropy(
-    positions: NDArray[np.floating],
-    weights: NDArray[np.floating] | None,
-    area: float,
-    bins: int,
+    positions: NDArray[np.floating], weights: NDArray[np.floating] | None, area: float, bins: int
 ) -> NDArray[np.float64]:
     """Entropy ``-sum p log p`` (nats) of the binned belief, per leading row: ``(...)``.
 
     With equal weights (``weights=None``) it is ``log N - sum c log c / N`` from the integer
     counts ``c``, read from a table.
     """
-    n = positions.shape[-2]
     if weights is None:
-        lead = positions.shape[:-2]
-        idx, rows = _row_bins(positions, area, bins)
-        counts = np.bincount(idx, minlength=rows * bins * bins)
-        return entropy_of_counts(counts.reshape(rows, -1), n).reshape(lead)
+        counts = bin_counts(positions, area, bins)
+        rows = counts.reshape(-1, bins * bins)
+        return entropy_of_counts(rows, positions.shape[-2]).reshape(counts.shape[:-1])
     return entropy_of_mass(bin_mass(positions, weights, area, bins))
 
 
@@ -108,10 +103,7 @@ def entropy_of_counts(counts: NDArray[np.int64], n: int) -> NDArray[np.float64]:
 
 
 def belief_image(
-    positions: NDArray[np.floating],
-    weights: NDArray[np.floating] | None,
-    area: float,
-    bins: int,
+    positions: NDArray[np.floating], weights: NDArray[np.floating] | None, area: float, bins: int
 ) -> NDArray[np.float32]:
     """The belief as an image ``(..., bins, bins)`` (rows north, columns east), float32 in
     ``[0, 1]``: mass per bin divided by the largest bin's mass."""
