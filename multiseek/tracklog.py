@@ -46,6 +46,8 @@ from multiseek.belief.ukf import BearingUKF
 from multiseek.config import ScenarioConfig
 from multiseek.world.sensors import bearing_of
 
+#: float64 arrays (times in seconds, positions in metres, bearings in radians)
+FloatArray = NDArray[np.float64]
 REQUIRED_COLUMNS = ("time", "seeker_n", "seeker_e", "heading_deg", "bearing_deg")
 SEEKER_COLUMN = "seeker"
 TRUTH_COLUMNS = ("target_n", "target_e")
@@ -74,11 +76,11 @@ class BearingLog:
     true positions (m) or None, ``metadata`` the ``# key=value`` lines, ``lines (K,)`` the file
     line of each reading (for messages)."""
 
-    time: NDArray[np.float64]
+    time: FloatArray
     seeker: NDArray[np.int64]
-    pose: NDArray[np.float64]
-    bearing: NDArray[np.float64]
-    target: NDArray[np.float64] | None = None
+    pose: FloatArray
+    bearing: FloatArray
+    target: FloatArray | None = None
     metadata: dict[str, str] = field(default_factory=dict)
     lines: NDArray[np.int64] | None = None
     has_seeker_column: bool = True
@@ -439,19 +441,19 @@ class TrackEstimates:
 
     filter: str
     seed: int
-    time: NDArray[np.float64]
-    state: NDArray[np.float64]
-    cov: NDArray[np.float64]
+    time: FloatArray
+    state: FloatArray
+    cov: FloatArray
     resets: NDArray[np.bool_]
-    truth: NDArray[np.float64] | None = None
+    truth: FloatArray | None = None
 
     @property
-    def std(self) -> NDArray[np.float64]:
+    def std(self) -> FloatArray:
         """Standard deviations ``(K, 4)`` of ``[n, e, vn, ve]``."""
         return np.sqrt(np.maximum(np.diagonal(self.cov, axis1=1, axis2=2), 0.0))
 
     @property
-    def error(self) -> NDArray[np.float64] | None:
+    def error(self) -> FloatArray | None:
         """Position error ``(K,)`` metres against the true target, if the log has it."""
         if self.truth is None:
             return None
