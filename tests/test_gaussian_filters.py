@@ -92,7 +92,7 @@ def test_due_north_readings_near_zero_and_two_pi_do_not_blow_up(
             f.predict(1.0)
             z = 0.01 if k % 2 == 0 else 2 * np.pi - 0.01
             f.update([z], pose)
-            # (for the UKF the sigma points straddle north): the innovation is never ~2 pi
+            # the innovation is wrapped, never ~2 pi (the UKF: its sigma points straddle north)
             residual = np.asarray(f.filterpy_filter.y).ravel()[0]
             assert abs(float(residual)) < 0.1, "residual must be wrapped"
         est = f.estimate

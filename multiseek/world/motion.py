@@ -160,8 +160,9 @@ class TargetMotionModel:
     ) -> None:
         """One predict step in place on component-major float32 particles ``state (4, ...,
         N)`` with standard-normal ``noise`` of the same shape (consumed: scaled in place).
-        ``velocity_sigma`` is a float32 or the ``(N,)`` float32 ``velocity_noise_per_slot``:
-        the noise scaled to the step's, then ``predict_with_noise``."""
+        ``velocity_sigma`` is a float32 or the ``(N,)`` float32 ``velocity_noise_per_slot``.
+        ``noise`` scaled to the step's noise (``position_noise`` and ``velocity_sigma``), then
+        ``predict_with_noise``."""
         if self.position_noise != 1.0:
             noise[:2] *= DTYPE(self.position_noise)
         noise[2:] *= velocity_sigma
