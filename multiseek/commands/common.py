@@ -11,7 +11,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shlex
 import shutil
+import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -84,6 +86,54 @@ def n_particles_flag() -> argparse.ArgumentParser:
         help="particles of the belief (default: the paper's 2000)",
     )
     return parent
+
+
+def evaluation_flags(json_help: str, plot_help: str | None = None) -> list[argparse.ArgumentParser]:
+    """The parents of the commands that play controllers on common episodes (``compare``,
+    ``bound-check``): ``--episodes``, ``--seed``, ``--json``, ``--plot`` (with ``plot_help``)
+    and ``--no-progress``."""
+    parents = [
+        episodes_flag(100, "episodes per controller", type=int),
+        seed_flag(0, "episode k uses seed + k"),
+        json_flag(json_help),
+    ]
+    if plot_help is not None:
+        parents.append(plot_flag(plot_help))
+    return [*parents, no_progress_flag()]
+
+
+#: a row of ``add_flags``: the flag; its kind, a type (a callable, None: the string) or the
+#: tuple of its choices; its default; its help (None: no help text)
+Flag = tuple[str, Callable[[str], Any] | tuple[str, ...] | None, Any, str | None]
+
+
+def add_flags(parser: argparse.ArgumentParser, *flags: Flag) -> None:
+    """``parser.add_argument(flag, type=kind or choices=kind, default=..., help=...)`` for each
+    row of ``flags``, in order: a command's flags of one value as one table."""
+    for flag, kind, default, help in flags:
+        if isinstance(kind, tuple):
+            parser.add_argument(flag, choices=kind, default=default, help=help)
+        else:
+            parser.add_argument(flag, type=kind, default=default, help=help)
+
+
+def flag_values(args: argparse.Namespace, names: str) -> dict[str, Any]:
+    """The parsed values of the flags ``names`` (their dests, space-separated), by dest: the
+    keywords of a library call whose parameters are named as the flags."""
+    return {name: getattr(args, name) for name in names.split()}
+
+
+def command_line(command: str) -> str | None:
+    """The command line as typed (``multiseek <command> ...``) for the metadata of a run, when
+    ``command`` is the subcommand this process runs; None otherwise (tests, scripts)."""
+    return "multiseek " + shlex.join(sys.argv[1:]) if sys.argv[1:2] == [command] else None
+
+
+def write_json_file(path: Path | None, data: Any) -> None:
+    """``write_json``, then ``wrote PATH`` on stdout (nothing for None)."""
+    write_json(path, data)
+    if path is not None:
+        print(f"wrote {path}")
 
 
 def writable_path(path: str | None, what: str) -> Path | None:

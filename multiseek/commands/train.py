@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import shlex
-import sys
 
 from multiseek.commands import common
 
@@ -23,49 +21,48 @@ def add_parser(new_parser: common.NewParser) -> None:
         ],
     )
     p.add_argument("--algo", choices=("dqn", "ddpg", "td3"), required=True)
-    p.add_argument(
-        "--preset",
-        choices=("paper", "tuned"),
-        default="tuned",
-        help="paper: Table 1 of the paper; tuned: ours (see baselines/learned/presets.py)",
-    )
-    p.add_argument(
-        "--timesteps", type=common.positive_int, default=100_000, help="env steps to train"
-    )
-    p.add_argument(
-        "--n-envs",
-        type=common.positive_int,
-        default=1,
-        help="environments stepped together (multiseek.vector.SeekerVecEnv)",
-    )
-    p.add_argument(
-        "--eval-every",
-        type=int,
-        default=10_000,
-        help="env steps between evaluations (0: none; the last model is kept)",
-    )
-    p.add_argument(
-        "--eval-episodes",
-        type=common.positive_int,
-        default=20,
-        help="episodes per evaluation, seeds 10000 + k",
-    )
-    p.add_argument(
-        "--final-episodes",
-        type=common.positive_int,
-        default=None,
-        help="episodes of the final evaluation (default: --eval-episodes)",
+    common.add_flags(
+        p,
+        (
+            "--preset",
+            ("paper", "tuned"),
+            "tuned",
+            "paper: Table 1 of the paper; tuned: ours (see baselines/learned/presets.py)",
+        ),
+        ("--timesteps", common.positive_int, 100_000, "env steps to train"),
+        (
+            "--n-envs",
+            common.positive_int,
+            1,
+            "environments stepped together (multiseek.vector.SeekerVecEnv)",
+        ),
+        (
+            "--eval-every",
+            int,
+            10_000,
+            "env steps between evaluations (0: none; the last model is kept)",
+        ),
+        ("--eval-episodes", common.positive_int, 20, "episodes per evaluation, seeds 10000 + k"),
+        (
+            "--final-episodes",
+            common.positive_int,
+            None,
+            "episodes of the final evaluation (default: --eval-episodes)",
+        ),
     )
     p.add_argument("--resume", metavar="PATH", help="continue from a checkpoint (NAME.last.zip)")
     p.add_argument("--tensorboard", metavar="DIR", help="TensorBoard log folder")
     p.add_argument("--obs-mode", choices=("paper", "rich"), help="override the preset's")
-    p.add_argument("--collision-weight", type=float, help="override the preset's")
-    p.add_argument("--target", default=None, help="target_motion (default: patrol)")
-    p.add_argument(
-        "--max-minutes",
-        type=float,
-        default=None,
-        help="wall-time budget: stop (after one last evaluation) once spent",
+    common.add_flags(
+        p,
+        ("--collision-weight", float, None, "override the preset's"),
+        ("--target", None, None, "target_motion (default: patrol)"),
+        (
+            "--max-minutes",
+            float,
+            None,
+            "wall-time budget: stop (after one last evaluation) once spent",
+        ),
     )
     p.set_defaults(func=run)
 
@@ -75,29 +72,23 @@ def run(args: argparse.Namespace) -> int:
     assert out is not None
     from baselines import learned
 
-    overrides = {}
-    if args.obs_mode is not None:
-        overrides["obs_mode"] = args.obs_mode
-    if args.collision_weight is not None:
-        overrides["collision_weight"] = args.collision_weight
-    if args.target is not None:
-        overrides["target_motion"] = args.target
+    overrides = {  # the flags that replace the preset's scenario fields, when given
+        "obs_mode": args.obs_mode,
+        "collision_weight": args.collision_weight,
+        "target_motion": args.target,
+    }
     result = learned.train(
         args.algo,
         preset_name=args.preset,
-        timesteps=args.timesteps,
-        seed=args.seed,
-        n_envs=args.n_envs,
         out=out,
-        eval_every=args.eval_every,
-        eval_episodes=args.eval_episodes,
-        final_episodes=args.final_episodes,
-        resume=args.resume,
-        tensorboard=args.tensorboard,
         progress_bar=not args.no_progress,
-        config_overrides=overrides,
-        max_minutes=args.max_minutes,
-        command="multiseek " + shlex.join(sys.argv[1:]) if sys.argv[1:2] == ["train"] else None,
+        config_overrides={k: v for k, v in overrides.items() if v is not None},
+        command=common.command_line("train"),
+        **common.flag_values(
+            args,
+            "timesteps seed n_envs eval_every eval_episodes final_episodes resume tensorboard "
+            "max_minutes",
+        ),
     )
     f = result.final
     common.print_table(

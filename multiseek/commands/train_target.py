@@ -4,8 +4,6 @@ optionally alternating best responses with the seeker side (``--rounds K``)."""
 from __future__ import annotations
 
 import argparse
-import shlex
-import sys
 
 from multiseek.commands import common
 
@@ -36,46 +34,42 @@ def add_parser(new_parser: common.NewParser) -> None:
         required=True,
         help="seeker controller name (circle, greedy, mpc, td3, ...) or a model zip",
     )
-    p.add_argument(
-        "--algo",
-        choices=("td3", "ddpg", "dqn"),
-        default="td3",
-        help="target algorithm (dqn: discrete target actions)",
-    )
-    p.add_argument(
-        "--rounds",
-        type=int,
-        default=0,
-        help="alternations after the first target (0: train one target)",
-    )
-    p.add_argument(
-        "--timesteps", type=common.positive_int, default=50_000, help="target env steps per round"
-    )
-    p.add_argument(
-        "--respond",
-        choices=("policy", "belief", "both", "tune"),
-        default="belief",
-        help="the seeker's response each round: a learned seeker retrained against "
-        "the target (policy), the manoeuvre-aware filter (belief), both, or the orbit radius "
-        "re-tuned against the target (tune: circle)",
-    )
-    p.add_argument(
-        "--seeker-algo",
-        choices=("dqn", "ddpg", "td3"),
-        default="td3",
-        help="learned seeker algorithm for --respond policy/both",
-    )
-    p.add_argument(
-        "--seeker-timesteps",
-        type=common.positive_int,
-        default=None,
-        help="seeker env steps per response (default: --timesteps)",
-    )
-    p.add_argument(
-        "--reward",
-        choices=("tracking_error", "entropy"),
-        default="tracking_error",
-        help="the target's reward (see baselines/evasive/__init__.py for why tracking_error)",
+    common.add_flags(
+        p,
+        (
+            "--algo",
+            ("td3", "ddpg", "dqn"),
+            "td3",
+            "target algorithm (dqn: discrete target actions)",
+        ),
+        ("--rounds", int, 0, "alternations after the first target (0: train one target)"),
+        ("--timesteps", common.positive_int, 50_000, "target env steps per round"),
+        (
+            "--respond",
+            ("policy", "belief", "both", "tune"),
+            "belief",
+            "the seeker's response each round: a learned seeker retrained against the target "
+            "(policy), the manoeuvre-aware filter (belief), both, or the orbit radius re-tuned "
+            "against the target (tune: circle)",
+        ),
+        (
+            "--seeker-algo",
+            ("dqn", "ddpg", "td3"),
+            "td3",
+            "learned seeker algorithm for --respond policy/both",
+        ),
+        (
+            "--seeker-timesteps",
+            common.positive_int,
+            None,
+            "seeker env steps per response (default: --timesteps)",
+        ),
+        (
+            "--reward",
+            ("tracking_error", "entropy"),
+            "tracking_error",
+            "the target's reward (see baselines/evasive/__init__.py for why tracking_error)",
+        ),
     )
     p.add_argument(
         "--init",
@@ -83,13 +77,16 @@ def add_parser(new_parser: common.NewParser) -> None:
         default=None,
         help="start from this target model instead of training round 0",
     )
-    p.add_argument(
-        "--max-collisions",
-        type=float,
-        default=0.01,
-        help="--respond tune: the highest collision rate (fraction of steps) a radius may have",
+    common.add_flags(
+        p,
+        (
+            "--max-collisions",
+            float,
+            0.01,
+            "--respond tune: the highest collision rate (fraction of steps) a radius may have",
+        ),
+        ("--eval-seed", int, 0, None),
     )
-    p.add_argument("--eval-seed", type=int, default=0)
     p.set_defaults(func=run)
 
 
@@ -108,25 +105,17 @@ def run(args: argparse.Namespace) -> int:
         if args.n_particles is None
         else ScenarioConfig(n_particles=args.n_particles)
     )
-    command = "multiseek " + shlex.join(sys.argv[1:]) if sys.argv[1:2] == ["train-target"] else None
     table = evasive.alternate(
         args.seeker,
-        rounds=args.rounds,
-        timesteps=args.timesteps,
-        seed=args.seed,
-        algo=args.algo,
-        respond=args.respond,
-        seeker_algo=args.seeker_algo,
-        seeker_timesteps=args.seeker_timesteps,
-        episodes=args.episodes,
-        eval_seed=args.eval_seed,
         out=out,
-        init=args.init,
         base=base,
-        reward=args.reward,
         progress_bar=not args.no_progress,
-        command=command,
-        max_collisions=args.max_collisions,
+        command=common.command_line("train-target"),
+        **common.flag_values(
+            args,
+            "rounds timesteps seed algo respond seeker_algo seeker_timesteps episodes eval_seed "
+            "init reward max_collisions",
+        ),
     )
     rows = evasive.round_rows(table)
     common.print_table(
