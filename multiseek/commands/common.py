@@ -88,6 +88,38 @@ def n_particles_flag() -> argparse.ArgumentParser:
     return parent
 
 
+def training_flags(
+    out: argparse.ArgumentParser | None = None,
+    json_help: str | None = None,
+    plot_help: str | None = None,
+    *,
+    n_particles: bool = True,
+    seed_help: str | None = None,
+    no_progress_help: str = "no progress bar",
+) -> list[argparse.ArgumentParser]:
+    """The parents of the training commands, in the order their help lists them: ``--seed``
+    (default 0), ``--n-particles`` (with ``n_particles``), ``--out`` (``out``, an ``out_flag``),
+    ``--json`` and ``--plot PNG`` (each with its help, when given) and ``--no-progress``."""
+    parents = [seed_flag(0, seed_help)]
+    if n_particles:
+        parents.append(n_particles_flag())
+    if out is not None:
+        parents.append(out)
+    if json_help is not None:
+        parents.append(json_flag(json_help))
+    if plot_help is not None:
+        parents.append(plot_flag(plot_help, metavar="PNG"))
+    return [*parents, no_progress_flag(no_progress_help)]
+
+
+def iteration_flags(
+    plot_help: str, out: argparse.ArgumentParser | None = None
+) -> list[argparse.ArgumentParser]:
+    """``training_flags`` of the trainers that report per iteration (``train-rllib``,
+    ``train-team``): their ``--json`` holds the figures of every iteration, written after each."""
+    return training_flags(out, "per-iteration figures as JSON (each iteration)", plot_help)
+
+
 def evaluation_flags(json_help: str, plot_help: str | None = None) -> list[argparse.ArgumentParser]:
     """The parents of the commands that play controllers on common episodes (``compare``,
     ``bound-check``): ``--episodes``, ``--seed``, ``--json``, ``--plot`` (with ``plot_help``)
@@ -115,6 +147,15 @@ def add_flags(parser: argparse.ArgumentParser, *flags: Flag) -> None:
             parser.add_argument(flag, choices=kind, default=default, help=help)
         else:
             parser.add_argument(flag, type=kind, default=default, help=help)
+
+
+#: ``--lr``, ``--gamma`` and ``--gae-lambda`` with the defaults both PPO trainers share
+#: (``train-rllib``, ``train-team``)
+PPO_FLAGS: tuple[Flag, ...] = (
+    ("--lr", float, 3e-4, None),
+    ("--gamma", float, 0.98, None),
+    ("--gae-lambda", float, 0.95, None),
+)
 
 
 def flag_values(args: argparse.Namespace, names: str) -> dict[str, Any]:

@@ -11,14 +11,13 @@ def add_parser(new_parser: common.NewParser) -> None:
     p = new_parser(
         "train",
         help="train a DQN/DDPG/TD3 seeker on Stable-Baselines3",
-        parents=[
-            common.seed_flag(0),
+        parents=common.training_flags(
             common.out_flag(
                 "model zip (the best checkpoint); NAME.last.zip, NAME.history.json beside",
                 default="runs/model.zip",
             ),
-            common.no_progress_flag(),
-        ],
+            n_particles=False,
+        ),
     )
     p.add_argument("--algo", choices=("dqn", "ddpg", "td3"), required=True)
     common.add_flags(

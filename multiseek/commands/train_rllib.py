@@ -8,68 +8,61 @@ import argparse
 
 from multiseek.commands import common
 
+DESCRIPTION = """Multi-agent training on Ray RLlib: one policy shared by the seekers and one
+shared by the learned targets, trained simultaneously (learned_target=True). Prints a row per
+iteration (each side's mean episode return, the seekers' settled tracking error and collision
+rate over the episodes that ended in it, sampling throughput)."""
+
 
 def add_parser(new_parser: common.NewParser) -> None:
     p = new_parser(
         "train-rllib",
         help="train seekers and learned targets together on Ray RLlib (needs the rllib extra)",
-        description="Multi-agent training on Ray RLlib: one policy shared by the seekers and one "
-        "shared by the learned targets, trained simultaneously (learned_target=True). Prints a "
-        "row per iteration (each side's mean episode return, the seekers' settled tracking error "
-        "and collision rate over the episodes that ended in it, sampling throughput).",
-        parents=[
-            common.seed_flag(0),
-            common.n_particles_flag(),
-            common.json_flag("per-iteration figures as JSON (each iteration)"),
-            common.plot_flag("curves of the run (returns, error, throughput)", metavar="PNG"),
-            common.no_progress_flag(),
-        ],
+        description=DESCRIPTION,
+        parents=common.iteration_flags("curves of the run (returns, error, throughput)"),
     )
-    p.add_argument("--algo", choices=("ppo",), default="ppo")
-    p.add_argument("--iterations", type=common.positive_int, default=10)
-    p.add_argument("--seekers", type=common.positive_int, default=1, help="n_seekers")
-    p.add_argument("--targets", type=common.positive_int, default=1, help="n_targets (all learned)")
-    p.add_argument(
-        "--address",
-        default=None,
-        help="connect to a running Ray cluster (e.g. 127.0.0.1:6379 or 'auto'); "
-        "default: start a local Ray instance",
+    common.add_flags(
+        p,
+        ("--algo", ("ppo",), "ppo", None),
+        ("--iterations", common.positive_int, 10, None),
+        ("--seekers", common.positive_int, 1, "n_seekers"),
+        ("--targets", common.positive_int, 1, "n_targets (all learned)"),
+        (
+            "--address",
+            None,
+            None,
+            "connect to a running Ray cluster (e.g. 127.0.0.1:6379 or 'auto'); "
+            "default: start a local Ray instance",
+        ),
+        (
+            "--num-cpus",
+            common.positive_int,
+            None,
+            "CPUs of the local Ray instance (ignored with --address)",
+        ),
+        ("--env-runners", common.positive_int, 1, "remote env-runner actors (one CPU each)"),
+        ("--envs-per-runner", common.positive_int, 1, None),
+        (
+            "--batch",
+            common.positive_int,
+            2000,
+            "env steps sampled per iteration (train_batch_size_per_learner)",
+        ),
+        ("--minibatch", common.positive_int, 250, None),
+        ("--epochs", common.positive_int, 6, "PPO epochs per batch"),
+        *common.PPO_FLAGS,
+        (
+            "--reward-scale",
+            float,
+            0.05,
+            "factor on the rewards RLlib learns from (returns are shown in env units)",
+        ),
+        ("--hiddens", None, "64,64", "MLP sizes of both policies"),
+        ("--max-steps", common.positive_int, None, "episode length"),
+        ("--obs-mode", ("paper", "rich"), "rich", None),
+        ("--collision-weight", float, 10.0, None),
+        ("--target-reward", ("entropy", "tracking_error"), "entropy", None),
     )
-    p.add_argument(
-        "--num-cpus",
-        type=common.positive_int,
-        default=None,
-        help="CPUs of the local Ray instance (ignored with --address)",
-    )
-    p.add_argument(
-        "--env-runners",
-        type=common.positive_int,
-        default=1,
-        help="remote env-runner actors (one CPU each)",
-    )
-    p.add_argument("--envs-per-runner", type=common.positive_int, default=1)
-    p.add_argument(
-        "--batch",
-        type=common.positive_int,
-        default=2000,
-        help="env steps sampled per iteration (train_batch_size_per_learner)",
-    )
-    p.add_argument("--minibatch", type=common.positive_int, default=250)
-    p.add_argument("--epochs", type=common.positive_int, default=6, help="PPO epochs per batch")
-    p.add_argument("--lr", type=float, default=3e-4)
-    p.add_argument("--gamma", type=float, default=0.98)
-    p.add_argument("--gae-lambda", type=float, default=0.95)
-    p.add_argument(
-        "--reward-scale",
-        type=float,
-        default=0.05,
-        help="factor on the rewards RLlib learns from (returns are shown in env units)",
-    )
-    p.add_argument("--hiddens", default="64,64", help="MLP sizes of both policies")
-    p.add_argument("--max-steps", type=common.positive_int, default=None, help="episode length")
-    p.add_argument("--obs-mode", choices=("paper", "rich"), default="rich")
-    p.add_argument("--collision-weight", type=float, default=10.0)
-    p.add_argument("--target-reward", choices=("entropy", "tracking_error"), default="entropy")
     p.add_argument(
         "--checkpoint",
         metavar="DIR",
@@ -116,41 +109,32 @@ def run(args: argparse.Namespace) -> int:
     env_config = rllib.training_env_config(  # a bad field fails here, before Ray starts
         n_seekers=args.seekers,
         n_targets=args.targets,
-        obs_mode=args.obs_mode,
-        collision_weight=args.collision_weight,
-        target_reward=args.target_reward,
-        n_particles=args.n_particles,
-        max_steps=args.max_steps,
-        reward_scale=args.reward_scale,
+        **common.flag_values(
+            args, "obs_mode collision_weight target_reward n_particles max_steps reward_scale"
+        ),
     )
 
     def save(run: rllib.TrainingRun) -> None:
         common.write_json(json_path, run.to_json())
 
+    settings = rllib.PPOSettings(
+        num_env_runners=args.env_runners,
+        num_envs_per_env_runner=args.envs_per_runner,
+        train_batch_size=args.batch,
+        minibatch_size=args.minibatch,
+        num_epochs=args.epochs,
+        hiddens=hiddens,
+        **common.flag_values(args, "algo lr gamma gae_lambda seed"),
+    )
     run = rllib.train(
         env_config,
-        iterations=args.iterations,
-        settings=rllib.PPOSettings(
-            algo=args.algo,
-            num_env_runners=args.env_runners,
-            num_envs_per_env_runner=args.envs_per_runner,
-            train_batch_size=args.batch,
-            minibatch_size=args.minibatch,
-            num_epochs=args.epochs,
-            lr=args.lr,
-            gamma=args.gamma,
-            gae_lambda=args.gae_lambda,
-            hiddens=hiddens,
-            seed=args.seed,
-        ),
-        address=args.address,
-        num_cpus=args.num_cpus,
+        settings=settings,
         checkpoint=checkpoint,
-        checkpoint_every=args.checkpoint_every,
-        restore=args.restore,
-        max_minutes=args.max_minutes,
         progress=not args.no_progress,
         on_iteration=save,
+        **common.flag_values(
+            args, "iterations address num_cpus checkpoint_every restore max_minutes"
+        ),
     )
     save(run)
     if plot_path is not None:

@@ -19,14 +19,15 @@ def add_parser(new_parser: common.NewParser) -> None:
             common.episodes_flag(
                 100, "evaluation episodes per (seeker, target) pair, seeds --eval-seed + k"
             ),
-            common.seed_flag(0, "training seed"),
-            common.n_particles_flag(),
-            common.out_flag(
-                "the last round's target; NAME.round<k>.zip and NAME.rounds.json beside",
-                default="runs/evasive_target.zip",
+            *common.training_flags(
+                common.out_flag(
+                    "the last round's target; NAME.round<k>.zip and NAME.rounds.json beside",
+                    default="runs/evasive_target.zip",
+                ),
+                "write the round table as JSON",
+                seed_help="training seed",
+                no_progress_help="no progress bars",
             ),
-            common.json_flag("write the round table as JSON"),
-            common.no_progress_flag("no progress bars"),
         ],
     )
     p.add_argument(

@@ -8,53 +8,43 @@ from pathlib import Path
 
 from multiseek.commands import common
 
+DESCRIPTION = """MAPPO (TorchRL's ClipPPOLoss): one actor shared by the seekers, acting on its
+own rich observation with continuous velocity actions, and a centralised critic, trained on the
+batched env. Every --eval-every iterations the deterministic actor is evaluated on the default
+scenario (seeds 10,000+); the best goes to --out as a policy for the controller mappo (torch
+only). Prints a table of the iterations."""
+
 
 def add_parser(new_parser: common.NewParser) -> None:
     p = new_parser(
         "train-team",
         help="train a seeker team with MAPPO on TorchRL (needs the marl extra)",
-        description="MAPPO (TorchRL's ClipPPOLoss): one actor shared by the seekers, acting on "
-        "its own rich observation with continuous velocity actions, and a centralised critic, "
-        "trained on the batched env. Every --eval-every iterations the deterministic actor is "
-        "evaluated on the default scenario (seeds 10,000+); the best goes to --out as a policy "
-        "for the controller mappo (torch only). Prints a table of the iterations.",
-        parents=[
-            common.seed_flag(0),
-            common.n_particles_flag(),
+        description=DESCRIPTION,
+        parents=common.iteration_flags(
+            "training curves (return, settled error, collisions)",
             common.out_flag(
                 "the exported team policy (.pt)", default="mappo_team.pt", metavar="PT"
             ),
-            common.json_flag("per-iteration figures as JSON (each iteration)"),
-            common.plot_flag("training curves (return, settled error, collisions)", metavar="PNG"),
-            common.no_progress_flag(),
-        ],
+        ),
     )
-    p.add_argument("--n-seekers", type=common.positive_int, default=2)
-    p.add_argument("--minutes", type=float, default=None, help="wall-clock budget of the whole run")
-    p.add_argument("--iterations", type=common.positive_int, default=None, help="at most this many")
-    p.add_argument("--num-envs", type=common.positive_int, default=128, help="batched envs")
-    p.add_argument(
-        "--steps-per-env",
-        type=common.positive_int,
-        default=100,
-        help="steps of each env per iteration",
+    common.add_flags(
+        p,
+        ("--n-seekers", common.positive_int, 2, None),
+        ("--minutes", float, None, "wall-clock budget of the whole run"),
+        ("--iterations", common.positive_int, None, "at most this many"),
+        ("--num-envs", common.positive_int, 128, "batched envs"),
+        ("--steps-per-env", common.positive_int, 100, "steps of each env per iteration"),
+        ("--epochs", common.positive_int, 4, "PPO epochs per batch"),
+        ("--minibatch", common.positive_int, 1600, "env steps per minibatch"),
+        *common.PPO_FLAGS,
+        ("--entropy-coeff", float, 1e-3, None),
+        ("--reward-scale", float, 0.1, None),
+        ("--hidden", common.positive_int, 128, "MLP width (both nets)"),
+        ("--collision-weight", float, 10.0, None),
+        ("--max-steps", common.positive_int, None, "training episode length"),
+        ("--eval-every", int, 10, "iterations (0: never)"),
+        ("--eval-envs", int, 64, "evaluation episodes"),
     )
-    p.add_argument("--epochs", type=common.positive_int, default=4, help="PPO epochs per batch")
-    p.add_argument(
-        "--minibatch", type=common.positive_int, default=1600, help="env steps per minibatch"
-    )
-    p.add_argument("--lr", type=float, default=3e-4)
-    p.add_argument("--gamma", type=float, default=0.98)
-    p.add_argument("--gae-lambda", type=float, default=0.95)
-    p.add_argument("--entropy-coeff", type=float, default=1e-3)
-    p.add_argument("--reward-scale", type=float, default=0.1)
-    p.add_argument("--hidden", type=common.positive_int, default=128, help="MLP width (both nets)")
-    p.add_argument("--collision-weight", type=float, default=10.0)
-    p.add_argument(
-        "--max-steps", type=common.positive_int, default=None, help="training episode length"
-    )
-    p.add_argument("--eval-every", type=int, default=10, help="iterations (0: never)")
-    p.add_argument("--eval-envs", type=int, default=64, help="evaluation episodes")
     p.add_argument(
         "--checkpoint",
         metavar="PATH",
@@ -88,23 +78,12 @@ def run(args: argparse.Namespace) -> int:
     if args.max_steps is not None:
         scenario["max_steps"] = args.max_steps
     cfg = mappo.TeamConfig(
-        n_seekers=args.n_seekers,
         scenario=scenario,
-        num_envs=args.num_envs,
-        steps_per_env=args.steps_per_env,
-        minutes=args.minutes,
-        iterations=args.iterations,
-        epochs=args.epochs,
-        minibatch=args.minibatch,
-        lr=args.lr,
-        gamma=args.gamma,
-        gae_lambda=args.gae_lambda,
-        entropy_coeff=args.entropy_coeff,
-        reward_scale=args.reward_scale,
-        hidden=args.hidden,
-        seed=args.seed,
-        eval_every=args.eval_every,
-        eval_envs=args.eval_envs,
+        **common.flag_values(
+            args,
+            "n_seekers num_envs steps_per_env minutes iterations epochs minibatch lr gamma "
+            "gae_lambda entropy_coeff reward_scale hidden seed eval_every eval_envs",
+        ),
     )
 
     def save(run: mappo.TeamTrainingRun) -> None:
