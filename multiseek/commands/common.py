@@ -143,10 +143,8 @@ def add_flags(parser: argparse.ArgumentParser, *flags: Flag) -> None:
     """``parser.add_argument(flag, type=kind or choices=kind, default=..., help=...)`` for each
     row of ``flags``, in order: a command's flags of one value as one table."""
     for flag, kind, default, help in flags:
-        if isinstance(kind, tuple):
-            parser.add_argument(flag, choices=kind, default=default, help=help)
-        else:
-            parser.add_argument(flag, type=kind, default=default, help=help)
+        given: dict[str, Any] = {"choices": kind} if isinstance(kind, tuple) else {"type": kind}
+        parser.add_argument(flag, default=default, help=help, **given)
 
 
 #: ``--lr``, ``--gamma`` and ``--gae-lambda`` with the defaults both PPO trainers share
