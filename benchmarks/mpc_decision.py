@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 from typing import Any
 
 import numpy as np
 
 from baselines.base import make
 from baselines.render_episode import scenario, target_policies
+from benchmarks._common import step_ms_per_seeker
 from multiseek.env import MultiSeekEnv
 from multiseek.rollout import rollout
 
@@ -27,22 +27,13 @@ def decision_ms(n_seekers: int, seeds: list[int], target: str = "constant_veloci
     calls of the MPC over episodes ``seeds``."""
     env = MultiSeekEnv(config=scenario(target, n_seekers))
     mpc = make("mpc", env.config, seed=0)
-    per_step: dict[int, float] = {}
-
-    def timed(observation: Any, view: Any) -> Any:
-        t0 = time.perf_counter()
-        action = mpc(observation, view)
-        per_step[view.step] = per_step.get(view.step, 0.0) + 1e3 * (time.perf_counter() - t0)
-        return action
-
-    policies: dict[str, Any] = dict.fromkeys(env.seekers, timed)
+    policies: dict[str, Any] = dict.fromkeys(env.seekers, mpc)
     policies.update(target_policies(env, target))
     times: list[float] = []
     fallbacks = solves = 0
     for seed in seeds:
-        per_step.clear()
-        rollout(env, policies, seed=seed)
-        times.extend(v / n_seekers for v in per_step.values())
+        episode = rollout(env, policies, seed=seed)  # resets the MPC (and its counters)
+        times.extend(step_ms_per_seeker(episode, n_seekers))
         fallbacks += getattr(mpc, "fallbacks", 0)
         solves += getattr(mpc, "solves", 0)
     return {

@@ -36,6 +36,7 @@ import numpy as np
 
 from baselines.evaluate import build_controller
 from baselines.render_episode import scenario, target_policies
+from benchmarks._common import step_ms_per_seeker
 from multiseek.env import MultiSeekEnv
 from multiseek.metrics import summarize_episodes
 from multiseek.rollout import rollout
@@ -77,27 +78,17 @@ def run_episodes(
         policy = build_controller(controller, config)
     except ValueError as err:
         return {"error": str(err)}
-    per_step: dict[int, float] = {}
-
-    def timed(observation: Any, view: Any) -> Any:
-        t0 = time.perf_counter()
-        action = policy(observation, view)
-        per_step[view.step] = per_step.get(view.step, 0.0) + 1e3 * (time.perf_counter() - t0)
-        return action
-
-    timed.reset = policy.reset  # type: ignore[attr-defined]  # rollout re-seeds the controller
-    policies: dict[str, Any] = dict.fromkeys(env.seekers, timed)
+    policies: dict[str, Any] = dict.fromkeys(env.seekers, policy)
     policies.update(target_policies(env, target))
     episodes = []
     for seed in seeds:
-        per_step.clear()
-        ep = rollout(env, policies, seed=seed)
+        ep = rollout(env, policies, seed=seed)  # re-seeds the controller
         counter = getattr(policy, "fallbacks", None)
         episodes.append(
             {
                 "seed": seed,
                 "metrics": ep.metrics,
-                "decision_ms": [v / n_seekers for v in per_step.values()],
+                "decision_ms": step_ms_per_seeker(ep, n_seekers),
                 "fallbacks": None if counter is None else int(counter),
             }
         )

@@ -12,12 +12,7 @@ def add_parser(new_parser: common.NewParser) -> None:
     p = new_parser(
         "bound-check",
         help="controllers against a Bayesian tracking bound that holds by construction",
-        parents=[
-            common.episodes_flag(100, "episodes per controller", type=int),
-            common.seed_flag(0, "episode k uses seed + k"),
-            common.json_flag("write the figures as JSON"),
-            common.no_progress_flag(),
-        ],
+        parents=common.evaluation_flags("write the figures as JSON"),
     )
     p.add_argument(
         "--controllers",
@@ -56,7 +51,5 @@ def run(args: argparse.Namespace) -> int:
         columns,
         rows,
     )
-    common.write_json(json_path, result.to_json())
-    if json_path is not None:
-        print(f"wrote {json_path}")
+    common.write_json_file(json_path, result.to_json())
     return 0

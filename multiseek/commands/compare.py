@@ -20,13 +20,9 @@ def add_parser(new_parser: common.NewParser) -> None:
     p = new_parser(
         "compare",
         help="compare seekers on common episodes",
-        parents=[
-            common.episodes_flag(100, "episodes per controller", type=int),
-            common.seed_flag(0, "episode k uses seed + k"),
-            common.json_flag("write the comparison as JSON"),
-            common.plot_flag("a figure file (.png, .pdf, .svg, ...)"),
-            common.no_progress_flag(),
-        ],
+        parents=common.evaluation_flags(
+            "write the comparison as JSON", "a figure file (.png, .pdf, .svg, ...)"
+        ),
     )
     p.add_argument(
         "--controllers",
@@ -86,14 +82,10 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--vs {args.vs!r} is not one of the controllers {names}")
     result = compare(  # checks every controller and the target before the first episode
         names,
-        episodes=args.episodes,
-        seed=args.seed,
-        target=args.target,
-        n_seekers=args.n_seekers,
-        workers=args.workers,
         floor=not args.no_floor,
         progress=not args.no_progress,
         config=config,
+        **common.flag_values(args, "episodes seed target n_seekers workers"),
     )
     columns, rows = table_rows(result)
     common.print_table(
@@ -109,9 +101,7 @@ def run(args: argparse.Namespace) -> int:
             columns,
             rows,
         )
-    common.write_json(json_path, result.to_json(vs=args.vs))
-    if json_path is not None:
-        print(f"wrote {json_path}")
+    common.write_json_file(json_path, result.to_json(vs=args.vs))
     if plot_path is not None:
         plot(result, plot_path)
         print(f"wrote {plot_path}")

@@ -32,13 +32,7 @@ def run(args: argparse.Namespace) -> int:
     if out.suffix.lower() not in (".gif", ".png"):
         raise ValueError(f"--out must end in .gif or .png, got {args.out!r}")
     info = render_episode(
-        controller=args.controller,
-        target=args.target,
-        seed=args.seed,
-        n_seekers=args.n_seekers,
-        out=out,
-        frames=args.frames,
-        log=log,
+        out=out, log=log, **common.flag_values(args, "controller target seed n_seekers frames")
     )
     print(f"wrote {out} ({info['frames']} frames); episode: {info['metrics']}")
     if log is not None:
