@@ -3,7 +3,9 @@ JSON, tables.
 
 A command builds its parser as ``new_parser(name, parents=[json_flag(), seed_flag(), ...])``
 so that every shared flag has one spelling, metavar and type; the help text and default may be
-the command's own.
+the command's own. ``training_flags`` and ``evaluation_flags`` are those lists for the training
+and the controller-comparing commands; ``add_flags`` adds a command's own one-value flags from a
+table, and ``flag_values`` hands the flags on to a library call whose parameters bear their names.
 """
 
 from __future__ import annotations
