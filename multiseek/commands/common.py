@@ -3,7 +3,9 @@ JSON, tables.
 
 A command builds its parser as ``new_parser(name, parents=[json_flag(), seed_flag(), ...])``
 so that every shared flag has one spelling, metavar and type; the help text and default may be
-the command's own.
+the command's own. ``training_flags`` and ``evaluation_flags`` are those lists for the training
+and the controller-comparing commands; ``add_flags`` adds a command's own one-value flags from a
+table, and ``flag_values`` hands the flags on to a library call whose parameters bear their names.
 """
 
 from __future__ import annotations
@@ -11,7 +13,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shlex
 import shutil
+import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -84,6 +88,93 @@ def n_particles_flag() -> argparse.ArgumentParser:
         help="particles of the belief (default: the paper's 2000)",
     )
     return parent
+
+
+def training_flags(
+    out: argparse.ArgumentParser | None = None,
+    json_help: str | None = None,
+    plot_help: str | None = None,
+    *,
+    n_particles: bool = True,
+    seed_help: str | None = None,
+    no_progress_help: str = "no progress bar",
+) -> list[argparse.ArgumentParser]:
+    """The parents of the training commands, in the order their help lists them: ``--seed``
+    (default 0), ``--n-particles`` (with ``n_particles``), ``--out`` (``out``, an ``out_flag``),
+    ``--json`` and ``--plot PNG`` (each with its help, when given) and ``--no-progress``."""
+    parents = [seed_flag(0, seed_help)]
+    if n_particles:
+        parents.append(n_particles_flag())
+    if out is not None:
+        parents.append(out)
+    if json_help is not None:
+        parents.append(json_flag(json_help))
+    if plot_help is not None:
+        parents.append(plot_flag(plot_help, metavar="PNG"))
+    return [*parents, no_progress_flag(no_progress_help)]
+
+
+def iteration_flags(
+    plot_help: str, out: argparse.ArgumentParser | None = None
+) -> list[argparse.ArgumentParser]:
+    """``training_flags`` of the trainers that report per iteration (``train-rllib``,
+    ``train-team``): their ``--json`` holds the figures of every iteration, written after each."""
+    return training_flags(out, "per-iteration figures as JSON (each iteration)", plot_help)
+
+
+def evaluation_flags(json_help: str, plot_help: str | None = None) -> list[argparse.ArgumentParser]:
+    """The parents of the commands that play controllers on common episodes (``compare``,
+    ``bound-check``): ``--episodes``, ``--seed``, ``--json``, ``--plot`` (with ``plot_help``)
+    and ``--no-progress``."""
+    parents = [
+        episodes_flag(100, "episodes per controller", type=int),
+        seed_flag(0, "episode k uses seed + k"),
+        json_flag(json_help),
+    ]
+    if plot_help is not None:
+        parents.append(plot_flag(plot_help))
+    return [*parents, no_progress_flag()]
+
+
+#: a row of ``add_flags``: the flag; its kind, a type (a callable, None: the string) or the
+#: tuple of its choices; its default; its help (None: no help text)
+Flag = tuple[str, Callable[[str], Any] | tuple[str, ...] | None, Any, str | None]
+
+
+def add_flags(parser: argparse.ArgumentParser, *flags: Flag) -> None:
+    """``parser.add_argument(flag, type=kind or choices=kind, default=..., help=...)`` for each
+    row of ``flags``, in order: a command's flags of one value as one table."""
+    for flag, kind, default, help in flags:
+        given: dict[str, Any] = {"choices": kind} if isinstance(kind, tuple) else {"type": kind}
+        parser.add_argument(flag, default=default, help=help, **given)
+
+
+#: ``--lr``, ``--gamma`` and ``--gae-lambda`` with the defaults both PPO trainers share
+#: (``train-rllib``, ``train-team``)
+PPO_FLAGS: tuple[Flag, ...] = (
+    ("--lr", float, 3e-4, None),
+    ("--gamma", float, 0.98, None),
+    ("--gae-lambda", float, 0.95, None),
+)
+
+
+def flag_values(args: argparse.Namespace, names: str) -> dict[str, Any]:
+    """The parsed values of the flags ``names`` (their dests, space-separated), by dest: the
+    keywords of a library call whose parameters are named as the flags."""
+    return {name: getattr(args, name) for name in names.split()}
+
+
+def command_line(command: str) -> str | None:
+    """The command line as typed (``multiseek <command> ...``) for the metadata of a run, when
+    ``command`` is the subcommand this process runs; None otherwise (tests, scripts)."""
+    return "multiseek " + shlex.join(sys.argv[1:]) if sys.argv[1:2] == [command] else None
+
+
+def write_json_file(path: Path | None, data: Any) -> None:
+    """``write_json``, then ``wrote PATH`` on stdout (nothing for None)."""
+    write_json(path, data)
+    if path is not None:
+        print(f"wrote {path}")
 
 
 def writable_path(path: str | None, what: str) -> Path | None:
