@@ -14,10 +14,10 @@ import json
 from typing import Any
 
 import numpy as np
+from _common import step_ms_per_seeker
 
 from baselines.base import make
 from baselines.render_episode import scenario, target_policies
-from benchmarks._common import step_ms_per_seeker
 from multiseek.env import MultiSeekEnv
 from multiseek.rollout import rollout
 

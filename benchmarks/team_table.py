@@ -33,10 +33,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from _common import step_ms_per_seeker
 
 from baselines.evaluate import build_controller
 from baselines.render_episode import scenario, target_policies
-from benchmarks._common import step_ms_per_seeker
 from multiseek.env import MultiSeekEnv
 from multiseek.metrics import summarize_episodes
 from multiseek.rollout import rollout
