@@ -36,6 +36,7 @@ def render_episode(
     target: str,
     seed: int,
     out: Path,
+    *,
     n_seekers: int = 1,
     frames: int = 6,
     log: Path | None = None,
