@@ -183,7 +183,10 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
         "_store_word_halves",
         "_jitter_factor",
         "_moments",
+        "_jitter_noise",
         "_step_axis",
+        "_standard_normals",
+        "_step_filter",
         "_seeker_offsets",
     ):
         g[name] = jit(_PYTHON[name])
@@ -313,36 +316,74 @@ def _predict(
     ``lo:hi``, with the model's float32 parameters: ``pos += vel dt`` then
     ``+= noise position_noise``, ``vel += noise sigma`` clipped to ``[-vmax, vmax]``, positions
     reflected at the walls ``[0, area]`` (velocity flipped). The noise is
-    ``standard_normal_f32``'s: of an environment's ``(4, T, N)`` draws, the position ones
-    (entry ``f < half = 2 T N``) are ``sqrt(-2 log_radius[f]) cos[f]`` and the velocity ones
-    (entry ``half + f``) ``sqrt(-2 log_radius[f]) sin[f]``, from ``log_radius``, ``cosine``,
-    ``sine`` ``(hi - lo, half)``. Then, for the bearing likelihood, each predicted particle's
-    offset from each seeker ``(B, S, 2+)`` (float64, cast to float32 as
+    ``standard_normal_f32``'s (``_standard_normals``) of ``log_radius``, ``cosine``, ``sine``
+    ``(hi - lo, 2 T N)``. Then, for the bearing likelihood, each predicted particle's offset
+    from each seeker ``(B, S, 2+)`` (float64, cast to float32 as
     ``BearingSensor.log_likelihood`` casts them) into ``north``/``east (hi - lo, S, T, N)``
     (no seekers: ``seekers`` of shape ``(B, 0, 3)``)."""
-    minus_two = np.float32(-2.0)
     t_count = state.shape[2]
     n = state.shape[3]
+    noise = np.empty((4, n), dtype=np.float32)
     for b in range(lo, hi):
         row = b - lo
         for j in range(t_count):
+            _standard_normals(log_radius, cosine, sine, row, j, t_count, noise)
             for a in range(2):
-                base = (a * t_count + j) * n  # the 4 T N draws are even: half = 2 T N
                 for i in range(n):
-                    f = base + i
-                    r = np.sqrt(minus_two * log_radius[row, f])
-                    p, v = _step_axis(
-                        state[a, b, j, i],
-                        state[a + 2, b, j, i],
-                        (cosine[row, f] * r) * position_noise,
-                        (sine[row, f] * r) * velocity_sigma[i],
-                        dt,
-                        vmax,
-                        area,
-                    )
-                    state[a, b, j, i] = p
-                    state[a + 2, b, j, i] = v
+                    noise[a, i] = noise[a, i] * position_noise
+                    noise[a + 2, i] = noise[a + 2, i] * velocity_sigma[i]
+            _step_filter(state, b, j, noise, dt, vmax, area)
         _seeker_offsets(state, b, row, seekers, north, east)
+
+
+def _standard_normals(
+    log_radius: NDArray[np.float32],
+    cosine: NDArray[np.float32],
+    sine: NDArray[np.float32],
+    row: int,
+    j: int,
+    t_count: int,
+    out: NDArray[np.float32],
+) -> None:
+    """The standard normals ``(4, N)`` float32 ``[n, e, vn, ve]`` of filter ``j`` of row
+    ``row`` (``standard_normal_f32``'s ``(4, T, N)`` draws of an environment): of its ``4 T N``
+    draws the position ones (entry ``f < half = 2 T N``) are ``sqrt(-2 log_radius[f]) cos[f]``
+    and the velocity ones (entry ``half + f``) ``sqrt(-2 log_radius[f]) sin[f]``, from
+    ``log_radius``, ``cosine``, ``sine`` ``(c, half)``."""
+    minus_two = np.float32(-2.0)
+    n = out.shape[1]
+    for a in range(2):
+        base = (a * t_count + j) * n
+        for i in range(n):
+            r = np.sqrt(minus_two * log_radius[row, base + i])
+            out[a, i] = cosine[row, base + i] * r
+            out[a + 2, i] = sine[row, base + i] * r
+
+
+def _step_filter(
+    state: NDArray[np.float32],
+    b: int,
+    j: int,
+    noise: NDArray[np.float32],
+    dt: np.float32,
+    vmax: np.float32,
+    area: np.float32,
+) -> None:
+    """One predict step of filter ``(b, j)`` of ``state (4, B, T, N)`` with the additive
+    noise ``(4, N)`` float32 ``[n, e, vn, ve]``, by ``_step_axis`` per axis and particle."""
+    for a in range(2):
+        for i in range(state.shape[3]):
+            p, v = _step_axis(
+                state[a, b, j, i],
+                state[a + 2, b, j, i],
+                noise[a, i],
+                noise[a + 2, i],
+                dt,
+                vmax,
+                area,
+            )
+            state[a, b, j, i] = p
+            state[a + 2, b, j, i] = v
 
 
 def _step_axis(
@@ -477,7 +518,6 @@ def _regularised_predict(
     slot's class), cast to float32; then ``pos += vel dt + (L e)_pos``, ``vel += (L e)_vel``
     with the standard normals ``e`` of ``_predict`` (the same draws), velocities clipped,
     positions reflected; then the offsets from the seekers as ``_predict`` writes them."""
-    minus_two = np.float32(-2.0)
     t_count = state.shape[2]
     n = state.shape[3]
     n_classes = q_velocity.shape[0]
@@ -485,6 +525,7 @@ def _regularised_predict(
     weighted = weights.shape[0] > 0
     factors = np.empty((n_classes, 10), dtype=np.float32)
     moments = np.empty(10)
+    noise = np.empty((4, n), dtype=np.float32)
     for b in range(lo, hi):
         row = b - lo
         for j in range(t_count):
@@ -493,35 +534,41 @@ def _regularised_predict(
                 entries = _jitter_factor(moments, h2, np.float64(dt), q_position, q_velocity[k])
                 for e in range(10):
                     factors[k, e] = np.float32(entries[e])
-            north_base = j * n
-            east_base = (t_count + j) * n
-            for i in range(n):
-                fn = north_base + i
-                fe = east_base + i
-                rn = np.sqrt(minus_two * log_radius[row, fn])
-                re = np.sqrt(minus_two * log_radius[row, fe])
-                e0 = cosine[row, fn] * rn
-                e1 = cosine[row, fe] * re
-                e2 = sine[row, fn] * rn
-                e3 = sine[row, fe] * re
-                f = factors[slot_class[i]]
-                noise_n = f[0] * e0
-                noise_e = f[1] * e0 + f[2] * e1
-                noise_vn = (f[3] * e0 + f[4] * e1) + f[5] * e2
-                noise_ve = ((f[6] * e0 + f[7] * e1) + f[8] * e2) + f[9] * e3
-                for a in range(2):
-                    p, v = _step_axis(
-                        state[a, b, j, i],
-                        state[a + 2, b, j, i],
-                        noise_n if a == 0 else noise_e,
-                        noise_vn if a == 0 else noise_ve,
-                        dt,
-                        vmax,
-                        area,
-                    )
-                    state[a, b, j, i] = p
-                    state[a + 2, b, j, i] = v
+            _standard_normals(log_radius, cosine, sine, row, j, t_count, noise)
+            _jitter_noise(noise, factors, slot_class)
+            _step_filter(state, b, j, noise, dt, vmax, area)
         _seeker_offsets(state, b, row, seekers, north, east)
+
+
+def _jitter_noise(
+    noise: NDArray[np.float32], factors: NDArray[np.float32], slot_class: NDArray[np.int64]
+) -> None:
+    """In place: ``L e`` of the standard normals ``noise (4, N)`` float32 with each slot's
+    jitter factor ``L`` (``factors (C, 10)``, ``_jitter_factor``'s entries, of the slot's
+    class ``slot_class (N,)``), one pass per class with its factor in scalars."""
+    n_classes = factors.shape[0]
+    for k in range(n_classes):
+        f0, f1, f2, f3, f4 = (
+            factors[k, 0],
+            factors[k, 1],
+            factors[k, 2],
+            factors[k, 3],
+            factors[k, 4],
+        )
+        f5, f6, f7, f8, f9 = (
+            factors[k, 5],
+            factors[k, 6],
+            factors[k, 7],
+            factors[k, 8],
+            factors[k, 9],
+        )
+        for i in range(noise.shape[1]):
+            if n_classes == 1 or slot_class[i] == k:
+                e0, e1, e2, e3 = noise[0, i], noise[1, i], noise[2, i], noise[3, i]
+                noise[0, i] = f0 * e0
+                noise[1, i] = f1 * e0 + f2 * e1
+                noise[2, i] = (f3 * e0 + f4 * e1) + f5 * e2
+                noise[3, i] = ((f6 * e0 + f7 * e1) + f8 * e2) + f9 * e3
 
 
 def _moments(
@@ -535,35 +582,45 @@ def _moments(
 ) -> None:
     """Mean and covariance of every ``stride``-th particle of filter ``(b, j)`` (weights
     renormalised over those when ``weighted``), float64, summed in slot order: the 10 upper
-    covariance entries in ``_jitter_factor``'s order into ``out``."""
+    covariance entries in ``_jitter_factor``'s order into ``out`` (the sums held in scalars,
+    so that they stay in registers)."""
     n = state.shape[3]
-    mean = np.zeros(4)
+    s0 = s1 = s2 = s3 = 0.0
     total = 0.0
     count = 0
     for i in range(0, n, stride):
         w = weights[b, j, i] if weighted else 1.0
         total += w
         count += 1
-        for k in range(4):
-            mean[k] += w * np.float64(state[k, b, j, i])
+        s0 += w * np.float64(state[0, b, j, i])
+        s1 += w * np.float64(state[1, b, j, i])
+        s2 += w * np.float64(state[2, b, j, i])
+        s3 += w * np.float64(state[3, b, j, i])
     scale = total if weighted else np.float64(count)
-    for k in range(4):
-        mean[k] = mean[k] / scale
-    for e in range(10):
-        out[e] = 0.0
-    d = np.empty(4)
+    m0, m1, m2, m3 = s0 / scale, s1 / scale, s2 / scale, s3 / scale
+    c00 = c01 = c02 = c03 = c11 = c12 = c13 = c22 = c23 = c33 = 0.0
     for i in range(0, n, stride):
         w = weights[b, j, i] if weighted else 1.0
-        for k in range(4):
-            d[k] = np.float64(state[k, b, j, i]) - mean[k]
-        e = 0
-        for k in range(4):
-            wd = w * d[k]
-            for m in range(k, 4):
-                out[e] += wd * d[m]
-                e += 1
+        d0 = np.float64(state[0, b, j, i]) - m0
+        d1 = np.float64(state[1, b, j, i]) - m1
+        d2 = np.float64(state[2, b, j, i]) - m2
+        d3 = np.float64(state[3, b, j, i]) - m3
+        wd = w * d0
+        c00 += wd * d0
+        c01 += wd * d1
+        c02 += wd * d2
+        c03 += wd * d3
+        wd = w * d1
+        c11 += wd * d1
+        c12 += wd * d2
+        c13 += wd * d3
+        wd = w * d2
+        c22 += wd * d2
+        c23 += wd * d3
+        c33 += (w * d3) * d3
+    sums = (c00, c01, c02, c03, c11, c12, c13, c22, c23, c33)
     for e in range(10):
-        out[e] = out[e] / scale
+        out[e] = sums[e] / scale
 
 
 def _bearing_log_weights(
@@ -768,11 +825,14 @@ _PYTHON: dict[str, Any] = {
     for f in (
         _store_word_halves,
         _step_axis,
+        _standard_normals,
+        _step_filter,
         _seeker_offsets,
         _predict,
         _regularised_predict,
         _jitter_factor,
         _moments,
+        _jitter_noise,
         _draw_words,
         _draw_doubles,
         _box_muller_inputs,
