@@ -739,18 +739,19 @@ def _resample(
     counts = np.empty(cells, dtype=np.int64)
     nf = np.float64(n)
     inv_n = -1.0 / n
-    draw = states.shape[0] > 0
+    counts[:] = 0
+    # the uniforms of filter j are drawn in its first loop, alongside its total (filter j's
+    # draws follow filter j - 1's, so the generator's sequence is that of drawing all first)
+    drawn = uniforms.shape[2] if states.shape[0] > 0 else 0
     for b in range(lo, hi):
         row = b - lo
-        if draw:
-            state_address = states[row]
-            for j in range(t_count):
-                for i in range(uniforms.shape[2]):
-                    uniforms[row, j, i] = _next_double(next_double, state_address)
+        state_address = states[row] if drawn else np.uint64(0)
         for j in range(t_count):
             weights = likelihood[row, j]
             total = -0.0
             for i in range(n):
+                if i < drawn:
+                    uniforms[row, j, i] = _next_double(next_double, state_address)
                 total += np.float64(weights[i])
             running = -0.0
             for i in range(n):
@@ -775,7 +776,7 @@ def _resample(
                     below = min(max(below, 0), n)
                 marks[below] += 1
             marks[n] += 1  # below[-1] == N
-            counts[:] = 0
+            first, last_cell = cells, -1  # the occupied cells lie in first..last_cell
             sum_n = sum_e = sum_vn = sum_ve = -0.0
             src, dst = state[:, b, j], spare[:, b, j]  # (4, N) views
             taken = 0
@@ -796,10 +797,16 @@ def _resample(
                 sum_ve += np.float64(east_velocity)
                 cn = min(max(int(north * bin_scale), 0), bins - 1)
                 ce = min(max(int(east * bin_scale), 0), bins - 1)
-                counts[cn * bins + ce] += 1
+                cell = cn * bins + ce
+                counts[cell] += 1
+                first = min(first, cell)
+                last_cell = max(last_cell, cell)
+            # the empty cells outside first..last_cell add +0.0 to the sum: leaving them out
+            # changes no bit of the entropy (not even a zero sum's sign, after + log N)
             clogc = -0.0
-            for cell in range(cells):
+            for cell in range(first, last_cell + 1):
                 clogc += count_log_count[counts[cell]]
+                counts[cell] = 0
             clogc *= inv_n
             clogc += log_n
             entropy[b, j] = clogc
