@@ -199,7 +199,6 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
         "relative_log_weights",
         "bearing_log_weights",
         "resample",
-        "regularised_predict",
     )
     return {n: jit(_PYTHON[f"_{n}"]) for n in names}
 
@@ -298,60 +297,76 @@ def _draw_box_muller_inputs(
 
 def _predict(
     state: NDArray[np.float32],
-    log_radius: NDArray[np.float32],
-    cosine: NDArray[np.float32],
-    sine: NDArray[np.float32],
+    box_muller: tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.float32]],
     lo: int,
     hi: int,
     dt: np.float32,
-    position_noise: np.float32,
-    velocity_sigma: NDArray[np.float32],
-    vmax: np.float32,
-    area: np.float32,
+    noise: tuple[np.float32, NDArray[np.float32], float, float, NDArray[np.float64]],
+    slot_class: NDArray[np.int64],
+    weights: NDArray[np.float64],
+    walls: tuple[np.float32, np.float32],
     seekers: NDArray[np.float64],
-    north: NDArray[np.float32],
-    east: NDArray[np.float32],
+    offsets: tuple[NDArray[np.float32], NDArray[np.float32]],
 ) -> None:
     """``TargetMotionModel.predict`` (``ParticleBelief._predict_chunk``) for environments
-    ``lo:hi``, with the model's float32 parameters: ``pos += vel dt`` then
-    ``+= noise position_noise``, ``vel += noise sigma`` clipped to ``[-vmax, vmax]``, positions
-    reflected at the walls ``[0, area]`` (velocity flipped). The noise is
-    ``standard_normal_f32``'s (``_standard_normals``) of ``log_radius``, ``cosine``, ``sine``
-    ``(hi - lo, 2 T N)``. Then, for the bearing likelihood, each predicted particle's offset
-    from each seeker ``(B, S, 2+)`` (float64, cast to float32 as
-    ``BearingSensor.log_likelihood`` casts them) into ``north``/``east (hi - lo, S, T, N)``
-    (no seekers: ``seekers`` of shape ``(B, 0, 3)``)."""
+    ``lo:hi``, with the model's float32 parameters: ``pos += vel dt`` then ``+= noise``,
+    ``vel += noise`` clipped to ``[-vmax, vmax]``, positions reflected at the walls ``[0,
+    area]`` (velocity flipped); ``walls = (vmax, area)``. The standard normals ``e`` are
+    ``standard_normal_f32``'s (``_standard_normals``) of ``box_muller = (log_radius, cosine,
+    sine)``, each ``(hi - lo, 2 T N)``. ``noise = (position_noise, velocity_sigma (N,), h2,
+    q_position, q_velocity (C,))``: with ``h2 = 0`` the bootstrap filter's noise ``e
+    position_noise`` and ``e velocity_sigma``; else the regularised filter's ``L e``
+    (``_jitter_noise``): per filter the (weighted, when ``weights (B, T, N)`` is not empty)
+    mean and covariance of every ``stride``-th particle in float64 (``_moments``), the jitter
+    factor ``_jitter_factor`` of each velocity-noise class ``q_velocity`` ((m/s)^2;
+    ``slot_class (N,)`` gives each slot's class), cast to float32 (the numpy reference is
+    ``ParticleBelief._jittered_noise``). Then, for the bearing likelihood, each predicted
+    particle's offset from each seeker ``(B, S, 2+)`` (float64, cast to float32 as
+    ``BearingSensor.log_likelihood`` casts them) into ``offsets = (north, east)``, each
+    ``(hi - lo, S, T, N)`` (no seekers: ``seekers`` of shape ``(B, 0, 3)``)."""
+    position_noise, velocity_sigma, h2, q_position, q_velocity = noise
     t_count = state.shape[2]
     n = state.shape[3]
-    noise = np.empty((4, n), dtype=np.float32)
+    n_classes = q_velocity.shape[0]
+    stride = max(1, n // MOMENT_SAMPLES)
+    factors = np.empty((n_classes, 10), dtype=np.float32)
+    moments = np.empty(10)
+    e = np.empty((4, n), dtype=np.float32)
     for b in range(lo, hi):
         row = b - lo
         for j in range(t_count):
-            _standard_normals(log_radius, cosine, sine, row, j, t_count, noise)
-            for a in range(2):
-                for i in range(n):
-                    noise[a, i] = noise[a, i] * position_noise
-                    noise[a + 2, i] = noise[a + 2, i] * velocity_sigma[i]
-            _step_filter(state, b, j, noise, dt, vmax, area)
-        _seeker_offsets(state, b, row, seekers, north, east)
+            _standard_normals(box_muller, row, j, e)
+            if h2 > 0.0:
+                _moments(state, weights, b, j, stride, weights.shape[0] > 0, moments)
+                for k in range(n_classes):
+                    entries = _jitter_factor(moments, h2, np.float64(dt), q_position, q_velocity[k])
+                    for m in range(10):
+                        factors[k, m] = np.float32(entries[m])
+                _jitter_noise(e, factors, slot_class)
+            else:
+                for a in range(2):
+                    for i in range(n):
+                        e[a, i] = e[a, i] * position_noise
+                        e[a + 2, i] = e[a + 2, i] * velocity_sigma[i]
+            _step_filter(state, b, j, e, dt, walls)
+        _seeker_offsets(state, b, row, seekers, offsets)
 
 
 def _standard_normals(
-    log_radius: NDArray[np.float32],
-    cosine: NDArray[np.float32],
-    sine: NDArray[np.float32],
+    box_muller: tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.float32]],
     row: int,
     j: int,
-    t_count: int,
     out: NDArray[np.float32],
 ) -> None:
     """The standard normals ``(4, N)`` float32 ``[n, e, vn, ve]`` of filter ``j`` of row
     ``row`` (``standard_normal_f32``'s ``(4, T, N)`` draws of an environment): of its ``4 T N``
     draws the position ones (entry ``f < half = 2 T N``) are ``sqrt(-2 log_radius[f]) cos[f]``
     and the velocity ones (entry ``half + f``) ``sqrt(-2 log_radius[f]) sin[f]``, from
-    ``log_radius``, ``cosine``, ``sine`` ``(c, half)``."""
+    ``box_muller = (log_radius, cosine, sine)``, each ``(c, half)``."""
+    log_radius, cosine, sine = box_muller
     minus_two = np.float32(-2.0)
     n = out.shape[1]
+    t_count = log_radius.shape[1] // (2 * n)
     for a in range(2):
         base = (a * t_count + j) * n
         for i in range(n):
@@ -366,11 +381,12 @@ def _step_filter(
     j: int,
     noise: NDArray[np.float32],
     dt: np.float32,
-    vmax: np.float32,
-    area: np.float32,
+    walls: tuple[np.float32, np.float32],
 ) -> None:
     """One predict step of filter ``(b, j)`` of ``state (4, B, T, N)`` with the additive
-    noise ``(4, N)`` float32 ``[n, e, vn, ve]``, by ``_step_axis`` per axis and particle."""
+    noise ``(4, N)`` float32 ``[n, e, vn, ve]``, by ``_step_axis`` per axis and particle
+    (``walls = (vmax, area)``)."""
+    vmax, area = walls
     for a in range(2):
         for i in range(state.shape[3]):
             p, v = _step_axis(
@@ -419,12 +435,12 @@ def _seeker_offsets(
     b: int,
     row: int,
     seekers: NDArray[np.float64],
-    north: NDArray[np.float32],
-    east: NDArray[np.float32],
+    offsets: tuple[NDArray[np.float32], NDArray[np.float32]],
 ) -> None:
     """Each particle's offset of environment ``b`` from each of its seekers ``(B, S, 2+)``
     (cast to float32 as ``BearingSensor.log_likelihood`` casts them) into row ``row`` of
-    ``north``/``east (c, S, T, N)``."""
+    ``offsets = (north, east)``, each ``(c, S, T, N)``."""
+    north, east = offsets
     t_count = state.shape[2]
     n = state.shape[3]
     for s in range(seekers.shape[1]):
@@ -490,54 +506,6 @@ def _jitter_factor(
     l32 = ((a32 - l30 * l20) - l31 * l21) / l22
     l33 = np.sqrt(np.maximum(((a33 - l30 * l30) - l31 * l31) - l32 * l32, MIN_PIVOT))
     return (l00, l10, l11, l20, l21, l22, l30, l31, l32, l33)
-
-
-def _regularised_predict(
-    state: NDArray[np.float32],
-    weights: NDArray[np.float64],
-    log_radius: NDArray[np.float32],
-    cosine: NDArray[np.float32],
-    sine: NDArray[np.float32],
-    lo: int,
-    hi: int,
-    dt: np.float32,
-    h2: float,
-    q_position: float,
-    q_velocity: NDArray[np.float64],
-    slot_class: NDArray[np.int64],
-    vmax: np.float32,
-    area: np.float32,
-    seekers: NDArray[np.float64],
-    north: NDArray[np.float32],
-    east: NDArray[np.float32],
-) -> None:
-    """``ParticleBelief._regularised_predict_numpy`` for environments ``lo:hi``: per filter
-    the (weighted, when ``weights (B, T, N)`` is not empty) mean and covariance of every
-    ``stride``-th particle in float64 (sequential sums), the jitter factor ``_jitter_factor``
-    of each velocity-noise class ``q_velocity (C,)`` ((m/s)^2; ``slot_class (N,)`` gives each
-    slot's class), cast to float32; then ``pos += vel dt + (L e)_pos``, ``vel += (L e)_vel``
-    with the standard normals ``e`` of ``_predict`` (the same draws), velocities clipped,
-    positions reflected; then the offsets from the seekers as ``_predict`` writes them."""
-    t_count = state.shape[2]
-    n = state.shape[3]
-    n_classes = q_velocity.shape[0]
-    stride = max(1, n // MOMENT_SAMPLES)
-    weighted = weights.shape[0] > 0
-    factors = np.empty((n_classes, 10), dtype=np.float32)
-    moments = np.empty(10)
-    noise = np.empty((4, n), dtype=np.float32)
-    for b in range(lo, hi):
-        row = b - lo
-        for j in range(t_count):
-            _moments(state, weights, b, j, stride, weighted, moments)
-            for k in range(n_classes):
-                entries = _jitter_factor(moments, h2, np.float64(dt), q_position, q_velocity[k])
-                for e in range(10):
-                    factors[k, e] = np.float32(entries[e])
-            _standard_normals(log_radius, cosine, sine, row, j, t_count, noise)
-            _jitter_noise(noise, factors, slot_class)
-            _step_filter(state, b, j, noise, dt, vmax, area)
-        _seeker_offsets(state, b, row, seekers, north, east)
 
 
 def _jitter_noise(
@@ -836,7 +804,6 @@ _PYTHON: dict[str, Any] = {
         _step_filter,
         _seeker_offsets,
         _predict,
-        _regularised_predict,
         _jitter_factor,
         _moments,
         _jitter_noise,

@@ -162,6 +162,15 @@ class ParticleBelief:
             **self.motion.kernel_constants(),
             "bin_scale": DTYPE(config.entropy_bins / config.area_size),
         }
+        # the predict kernel's noise terms (h2 = 0: the bootstrap filter's noise) and walls
+        self._kernel_noise = (
+            self._constants32["position_noise"],
+            self._velocity_sigma_row,
+            self._jitter_h2,
+            self._position_variance,
+            self._class_velocity_variance,
+        )
+        self._kernel_walls = (self._constants32["prior_velocity"], self._constants32["area_size"])
         self._cached: dict[str, NDArray] = {}
         per_env = max(t * n, 1)
         # chunks of at least CHUNK_PARTICLES particles, and no more chunks than threads: each
@@ -242,7 +251,7 @@ class ParticleBelief:
         ``L`` the Cholesky factor of ``F h^2 C F^T + Q`` per filter and velocity-noise class
         (``kernels._jitter_factor``), ``C`` the (``weights``-weighted) covariance of every
         ``stride``-th particle, sums in slot order (the numpy reference of
-        ``kernels._regularised_predict``)."""
+        ``kernels._predict``)."""
         stride = max(1, p.shape[-1] // kernels.MOMENT_SAMPLES)
         x = p[..., ::stride].astype(np.float64)  # (4, c, T, K)
         scale: NDArray[np.float64] | np.float64
@@ -307,45 +316,21 @@ class ParticleBelief:
         np.cos(angle, out=cosine)
         sine = np.sin(angle, out=angle)
         if seekers is None:
-            seekers, north, east = _NO_SEEKERS, _NO_OFFSETS, _NO_OFFSETS
+            seekers, offsets = _NO_SEEKERS, (_NO_OFFSETS, _NO_OFFSETS)
         else:
-            north, east = buf["north"], buf["east"]
-        if self._jitter_h2 > 0.0:
-            k["regularised_predict"](
-                self.state,
-                _NO_WEIGHTS if self.uniform_weights else self.weights,
-                radius,
-                cosine,
-                sine,
-                lo,
-                hi,
-                DTYPE(dt),
-                self._jitter_h2,
-                self._position_variance,
-                self._class_velocity_variance,
-                self._slot_class,
-                self._constants32["prior_velocity"],
-                self._constants32["area_size"],
-                seekers,
-                north,
-                east,
-            )
-            return
+            offsets = (buf["north"], buf["east"])
         k["predict"](
             self.state,
-            radius,
-            cosine,
-            sine,
+            (radius, cosine, sine),
             lo,
             hi,
             DTYPE(dt),
-            self._constants32["position_noise"],
-            self._velocity_sigma_row,
-            self._constants32["prior_velocity"],
-            self._constants32["area_size"],
+            self._kernel_noise,
+            self._slot_class,
+            _NO_WEIGHTS if self.uniform_weights else self.weights,
+            self._kernel_walls,
             seekers,
-            north,
-            east,
+            offsets,
         )
 
     def _scratch(self, lo: int, hi: int) -> dict[str, NDArray]:
