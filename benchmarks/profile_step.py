@@ -70,7 +70,8 @@ def phases(b: int, steps: int = 150) -> None:
         "_predict_chunk",  # numpy path: draws and arithmetic; kernel path: calls the next
         "_predict_compiled",  # draws, Box-Muller, predict (and the bearing offsets)
         "_weigh_bearing_compiled",  # the above, arctan2, residuals, relative weights, exp
-        "_update_chunk",
+        "_log_weights_chunk",  # numpy path: the likelihood (and re-draws)
+        "_update_chunk",  # numpy path: the normalisation
         "_resample_chunk",
         "_resample_compiled",  # normalisation, uniforms, resampling, entropy, mean, mass
     ):

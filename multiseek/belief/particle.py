@@ -355,21 +355,10 @@ class ParticleBelief:
         return buf
 
     def _update_chunk(
-        self,
-        lo: int,
-        hi: int,
-        rngs: Generators,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        sensor: Sensor,
-    ) -> None:
-        ll, peak = self._log_weights_chunk(lo, hi, rngs, z, seekers, sensor)
-        self._update_chunk_from(lo, hi, ll, peak)
-
-    def _update_chunk_from(
         self, lo: int, hi: int, ll: NDArray[np.floating], peak: NDArray[np.floating]
     ) -> None:
-        """Normalised weights of environments ``lo:hi`` from their log-weights and maxima."""
+        """Normalised weights of environments ``lo:hi`` from their log-weights and maxima
+        (``_log_weights_chunk``)."""
         ll -= peak[..., None]
         # floor the relative log-weights where exp would give denormals (about 15x slower to
         # compute): a particle e^87 less likely than the best keeps e^-87 (total < 1e-34)
@@ -529,7 +518,9 @@ class ParticleBelief:
         rngs = as_generators(rngs, self.batch_size)
         self._prepare_update()
         run_chunks(
-            lambda lo, hi: self._update_chunk(lo, hi, rngs[lo:hi], z, seekers, sensor),
+            lambda lo, hi: self._update_chunk(
+                lo, hi, *self._log_weights_chunk(lo, hi, rngs[lo:hi], z, seekers, sensor)
+            ),
             self._spans_for(rngs),
         )
         self.uniform_weights = False
@@ -629,9 +620,9 @@ class ParticleBelief:
                     np.exp(ll, out=ll)
                     self._resample_compiled(lo, hi, r, ll, own, seekers32, radius, out)
                     return
-                self._update_chunk_from(lo, hi, ll, peak)
+                self._update_chunk(lo, hi, ll, peak)
             else:
-                self._update_chunk(lo, hi, r, z, seekers, sensor)
+                self._update_chunk(lo, hi, *self._log_weights_chunk(lo, hi, r, z, seekers, sensor))
             self._resample_chunk(lo, hi, r)  # into _spare
             _summaries_of(self._spare, lo, hi, self.config, seekers, radius, out)
 
