@@ -162,6 +162,15 @@ class ParticleBelief:
             **self.motion.kernel_constants(),
             "bin_scale": DTYPE(config.entropy_bins / config.area_size),
         }
+        # the predict kernel's noise terms (h2 = 0: the bootstrap filter's noise) and walls
+        self._kernel_noise = (
+            self._constants32["position_noise"],
+            self._velocity_sigma_row,
+            self._jitter_h2,
+            self._position_variance,
+            self._class_velocity_variance,
+        )
+        self._kernel_walls = (self._constants32["prior_velocity"], self._constants32["area_size"])
         self._cached: dict[str, NDArray] = {}
         per_env = max(t * n, 1)
         # chunks of at least CHUNK_PARTICLES particles, and no more chunks than threads: each
@@ -242,7 +251,7 @@ class ParticleBelief:
         ``L`` the Cholesky factor of ``F h^2 C F^T + Q`` per filter and velocity-noise class
         (``kernels._jitter_factor``), ``C`` the (``weights``-weighted) covariance of every
         ``stride``-th particle, sums in slot order (the numpy reference of
-        ``kernels._regularised_predict``)."""
+        ``kernels._predict``)."""
         stride = max(1, p.shape[-1] // kernels.MOMENT_SAMPLES)
         x = p[..., ::stride].astype(np.float64)  # (4, c, T, K)
         scale: NDArray[np.float64] | np.float64
@@ -307,45 +316,21 @@ class ParticleBelief:
         np.cos(angle, out=cosine)
         sine = np.sin(angle, out=angle)
         if seekers is None:
-            seekers, north, east = _NO_SEEKERS, _NO_OFFSETS, _NO_OFFSETS
+            seekers, offsets = _NO_SEEKERS, (_NO_OFFSETS, _NO_OFFSETS)
         else:
-            north, east = buf["north"], buf["east"]
-        if self._jitter_h2 > 0.0:
-            k["regularised_predict"](
-                self.state,
-                _NO_WEIGHTS if self.uniform_weights else self.weights,
-                radius,
-                cosine,
-                sine,
-                lo,
-                hi,
-                DTYPE(dt),
-                self._jitter_h2,
-                self._position_variance,
-                self._class_velocity_variance,
-                self._slot_class,
-                self._constants32["prior_velocity"],
-                self._constants32["area_size"],
-                seekers,
-                north,
-                east,
-            )
-            return
+            offsets = (buf["north"], buf["east"])
         k["predict"](
             self.state,
-            radius,
-            cosine,
-            sine,
+            (radius, cosine, sine),
             lo,
             hi,
             DTYPE(dt),
-            self._constants32["position_noise"],
-            self._velocity_sigma_row,
-            self._constants32["prior_velocity"],
-            self._constants32["area_size"],
+            self._kernel_noise,
+            self._slot_class,
+            _NO_WEIGHTS if self.uniform_weights else self.weights,
+            self._kernel_walls,
             seekers,
-            north,
-            east,
+            offsets,
         )
 
     def _scratch(self, lo: int, hi: int) -> dict[str, NDArray]:
@@ -370,21 +355,10 @@ class ParticleBelief:
         return buf
 
     def _update_chunk(
-        self,
-        lo: int,
-        hi: int,
-        rngs: Generators,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        sensor: Sensor,
-    ) -> None:
-        ll, peak = self._log_weights_chunk(lo, hi, rngs, z, seekers, sensor)
-        self._update_chunk_from(lo, hi, ll, peak)
-
-    def _update_chunk_from(
         self, lo: int, hi: int, ll: NDArray[np.floating], peak: NDArray[np.floating]
     ) -> None:
-        """Normalised weights of environments ``lo:hi`` from their log-weights and maxima."""
+        """Normalised weights of environments ``lo:hi`` from their log-weights and maxima
+        (``_log_weights_chunk``)."""
         ll -= peak[..., None]
         # floor the relative log-weights where exp would give denormals (about 15x slower to
         # compute): a particle e^87 less likely than the best keeps e^-87 (total < 1e-34)
@@ -544,7 +518,9 @@ class ParticleBelief:
         rngs = as_generators(rngs, self.batch_size)
         self._prepare_update()
         run_chunks(
-            lambda lo, hi: self._update_chunk(lo, hi, rngs[lo:hi], z, seekers, sensor),
+            lambda lo, hi: self._update_chunk(
+                lo, hi, *self._log_weights_chunk(lo, hi, rngs[lo:hi], z, seekers, sensor)
+            ),
             self._spans_for(rngs),
         )
         self.uniform_weights = False
@@ -644,9 +620,9 @@ class ParticleBelief:
                     np.exp(ll, out=ll)
                     self._resample_compiled(lo, hi, r, ll, own, seekers32, radius, out)
                     return
-                self._update_chunk_from(lo, hi, ll, peak)
+                self._update_chunk(lo, hi, ll, peak)
             else:
-                self._update_chunk(lo, hi, r, z, seekers, sensor)
+                self._update_chunk(lo, hi, *self._log_weights_chunk(lo, hi, r, z, seekers, sensor))
             self._resample_chunk(lo, hi, r)  # into _spare
             _summaries_of(self._spare, lo, hi, self.config, seekers, radius, out)
 
