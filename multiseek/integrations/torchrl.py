@@ -34,7 +34,7 @@ import numpy as np
 import torch
 from gymnasium.utils import seeding
 from numpy.typing import NDArray
-from tensordict import TensorDict, TensorDictBase
+from tensordict import NestedKey, TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
@@ -55,6 +55,8 @@ SEEKER_GROUP = "seeker"
 TARGET_GROUP = "target"
 _SEEKER_INFO = ("entropy", "collision_penalty", "tracking_error", "filter_reset", *EPISODE_KEYS)
 _TARGET_INFO = ("entropy", "tracking_error", "filter_reset", *EPISODE_KEYS)
+#: each group's scalar info keys (``(B, n)`` float32), in the order of its info buffer
+_INFO_KEYS = {SEEKER_GROUP: _SEEKER_INFO, TARGET_GROUP: _TARGET_INFO}
 
 
 class MultiSeekTorchEnv(EnvBase):
@@ -80,6 +82,9 @@ class MultiSeekTorchEnv(EnvBase):
         self.num_envs = int(num_envs)
         super().__init__(device=device, batch_size=torch.Size([self.num_envs]))
         self._sim = Simulator(self.config, self.num_envs)
+        # outputs are built on the CPU (the simulator's arrays) and moved once when needed
+        self._on_cpu = self.device.type == "cpu"
+        self._build_device = self.device if self._on_cpu else None
         self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
         self._pending_seeds: list[int | None] = [None] * self.num_envs
         self.group_map = {SEEKER_GROUP: self.config.seeker_names}
@@ -237,32 +242,65 @@ class MultiSeekTorchEnv(EnvBase):
         self, truncated: NDArray[np.bool_], rewards: dict[str, NDArray[np.float64]] | None
     ) -> TensorDictBase:
         """The tensordict of the current state: observations, infos, done flags and (after a
-        step) rewards of every group."""
-        sim, b, dev = self._sim, self.num_envs, self.device
+        step) rewards of every group.
+
+        Every leaf is a fresh tensor (nothing aliases the simulator's arrays, which a later
+        reset writes into), made with few copies: the float32 infos of a group are rows of one
+        buffer, its done flags rows of another, each handed to torch without a copy. The
+        tensordicts are built unchecked (``TensorDict._new_unsafe``, as TorchRL's own
+        ``GymLikeEnv`` and ``BraxEnv`` steps do): every leaf is made here with the shape and
+        dtype of its spec (``check_env_specs`` in the tests holds this)."""
+        sim, b = self._sim, self.num_envs
         seeker_info, target_info = batched_infos(sim)
-        done = torch.from_numpy(np.ascontiguousarray(truncated)).reshape(b, 1)
-        groups = {SEEKER_GROUP: (seeker_observations(sim), seeker_info, self.config.n_seekers)}
+        flags = np.zeros((3, b, 1), dtype=bool)  # done, terminated, truncated
+        flags[0, :, 0] = truncated
+        flags[2, :, 0] = truncated
+        done, terminated, trunc = torch.from_numpy(flags).unbind(0)
+        source: dict[NestedKey, Any] = {"done": done, "terminated": terminated, "truncated": trunc}
+        source[SEEKER_GROUP] = self._group_output(
+            SEEKER_GROUP, seeker_observations(sim), seeker_info, truncated, rewards
+        )
         if self.config.learned_target:
-            groups[TARGET_GROUP] = (target_observations(sim), target_info, self.config.n_targets)
-        source: dict[str, Any] = {
+            source[TARGET_GROUP] = self._group_output(
+                TARGET_GROUP, target_observations(sim), target_info, truncated, rewards
+            )
+        out = TensorDict._new_unsafe(source, batch_size=self.batch_size, device=self._build_device)
+        return out if self._on_cpu else out.to(self.device)
+
+    def _group_output(
+        self,
+        group: str,
+        observation: NDArray[np.float32],
+        info: dict[str, NDArray[np.float64]],
+        truncated: NDArray[np.bool_],
+        rewards: dict[str, NDArray[np.float64]] | None,
+    ) -> TensorDict:
+        """One group's tensordict ``(B, n)``: observation, info (the spec's scalar keys as rows
+        of one float32 buffer, then ``measurement`` for seekers), done flags and reward."""
+        keys = _INFO_KEYS[group]
+        b, n = observation.shape[:2]
+        rows = np.empty((len(keys), b, n), dtype=np.float32)
+        for row, key in zip(rows, keys, strict=True):
+            np.copyto(row, info[key], casting="same_kind")
+        info_td: dict[str, torch.Tensor] = dict(
+            zip(keys, torch.from_numpy(rows).unbind(0), strict=True)
+        )
+        if "measurement" in info:
+            info_td["measurement"] = torch.from_numpy(np.array(info["measurement"], np.float32))
+        flags = np.zeros((3, b, n, 1), dtype=bool)  # done, terminated, truncated
+        flags[0] = flags[2] = truncated[:, None, None]
+        done, terminated, trunc = torch.from_numpy(flags).unbind(0)
+        fields: dict[NestedKey, Any] = {
+            "observation": torch.from_numpy(np.ascontiguousarray(observation, dtype=np.float32)),
+            "info": info_td,
             "done": done,
-            "terminated": torch.zeros_like(done),
-            "truncated": done.clone(),
+            "terminated": terminated,
+            "truncated": trunc,
         }
-        for g, (obs, info, n) in groups.items():
-            shape = (b, n)
-            group_done = done.expand(b, n).unsqueeze(-1)
-            fields: dict[str, Any] = {
-                "observation": torch.from_numpy(np.ascontiguousarray(obs, dtype=np.float32)),
-                "info": TensorDict(
-                    {k: torch.from_numpy(np.asarray(v, dtype=np.float32)) for k, v in info.items()},
-                    batch_size=shape,
-                ),
-                "done": group_done.clone(),
-                "terminated": torch.zeros_like(group_done),
-                "truncated": group_done.clone(),
-            }
-            if rewards is not None:
-                fields["reward"] = torch.from_numpy(rewards[g].astype(np.float32)).unsqueeze(-1)
-            source[g] = TensorDict(fields, batch_size=shape)
-        return TensorDict(source, batch_size=self.batch_size).to(dev)
+        if rewards is not None:
+            reward = np.array(rewards[group], dtype=np.float32)[..., None]
+            fields["reward"] = torch.from_numpy(reward)
+        # the nested info dict becomes a sub-tensordict of the same batch size
+        return TensorDict._new_unsafe(
+            fields, batch_size=torch.Size((b, n)), device=self._build_device
+        )
