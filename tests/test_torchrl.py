@@ -181,6 +181,32 @@ def test_batched_env_ends_at_max_steps_and_resets_only_the_masked_sub_envs() -> 
     assert np.isnan(out["seeker", "info", "episode_tracking_error"][1].numpy()).all()
 
 
+def test_batched_env_outputs_are_not_changed_by_later_steps_or_resets() -> None:
+    """The tensors a step hands out are its own: the next step and a partial reset (which
+    write into the simulator's arrays) leave them as they were."""
+    import torch
+
+    env = _torch_env(2, seed=3, learned_target=True)
+    td = env.reset()
+    for group in ("seeker", "target"):
+        td[group, "action"] = torch.ones(
+            env.full_action_spec[group, "action"].shape, dtype=torch.int64
+        )
+    out = env.step(td)["next"]
+    kept = out.clone()
+    td = out.clone()
+    for group in ("seeker", "target"):
+        td[group, "action"] = torch.zeros(
+            env.full_action_spec[group, "action"].shape, dtype=torch.int64
+        )
+    env.step(td)
+    env.reset(TensorDict({"_reset": torch.tensor([[True], [False]])}, batch_size=[2]))
+    keys = list(kept.keys(True, True))
+    assert ("seeker", "reward") in keys and ("seeker", "info", "measurement") in keys
+    for key in keys:
+        torch.testing.assert_close(out[key], kept[key], rtol=0, atol=0, equal_nan=True)
+
+
 def test_batched_env_rejects_bad_input() -> None:
     import torch
 
