@@ -4,7 +4,8 @@ The policy is the actor that ``multiseek.integrations.torchrl_mappo`` trains, bu
 ``build_actor`` from ``TeamConfig`` (default: one ``MultiAgentMLP`` shared by every seeker,
 decentralised, depth 2 x 128 tanh cells, a ``TanhNormal`` continuous action with its
 log-probability), on its training scenario (``rich`` observations, ``continuous`` actions,
-``collision_weight`` 10), driven as a collector drives it: ``torch.no_grad``, exploration
+``collision_weight`` 10; ``--obs-mode paper`` swaps in the paper's observations, which need
+no belief spread), driven as a collector drives it: ``torch.no_grad``, exploration
 ``RANDOM`` (sampled actions), ``env.rollout`` over ``B`` environments (or a ``Collector``).
 
 ``python benchmarks/torchrl_sampling.py --num-envs 256 --steps 100 --repeats 3`` prints one JSON
@@ -21,6 +22,8 @@ line with, for each repeat (a fresh episode of ``steps`` steps from the same see
   sensitive to other jobs on a shared machine;
 - ``policy_ms_per_batched_step``: the actor alone on one batch of observations;
 - ``load_avg``: the 1-minute load average before and after.
+
+One untimed two-step rollout first warms everything up.
 """
 
 from __future__ import annotations
@@ -98,6 +101,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--n-seekers", type=int, default=1)
     parser.add_argument("--hidden", type=int, default=TeamConfig.hidden, help="actor cells")
+    parser.add_argument("--obs-mode", default="rich", help="observations (MAPPO trains on rich)")
     parser.add_argument("--threads", type=int, default=1, help="torch intra-op threads")
     parser.add_argument("--collector", action="store_true", help="also time a collector")
     args = parser.parse_args()
@@ -105,10 +109,13 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     team = TeamConfig(n_seekers=args.n_seekers, hidden=args.hidden, num_envs=args.num_envs)
-    env = MultiSeekTorchEnv(args.num_envs, config=team.train_config(), max_steps=args.steps)
+    env = MultiSeekTorchEnv(
+        args.num_envs, config=team.train_config(), max_steps=args.steps, obs_mode=args.obs_mode
+    )
     actor = build_actor(env, team)
     frames = args.num_envs * args.steps
     rates, cores, shares, cpu_rates, cpu_cores = [], [], [], [], []
+    rollout(env, actor, 2)  # warm-up, untimed: first calls, compiled kernels, allocations
     for _ in range(args.repeats):  # interleaved, so that both see the same load
         wall, cpu, actions = rollout(env, actor, args.steps)
         core_wall, core_cpu = core_replay(env, actions)
@@ -126,7 +133,7 @@ def main() -> None:
         policy_s = (time.perf_counter() - t0) / args.steps
     out: dict[str, Any] = {
         "policy": f"torchrl_mappo.build_actor: shared MultiAgentMLP {team.depth}x{team.hidden} "
-        "tanh, TanhNormal (continuous, rich obs)",
+        f"tanh, TanhNormal (continuous, {args.obs_mode} obs)",
         "num_envs": args.num_envs,
         "n_seekers": args.n_seekers,
         "steps": args.steps,
