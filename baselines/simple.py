@@ -47,8 +47,9 @@ class Circle(Controller):
     the target. Seeker ``i`` orbits target ``i mod T``; ``clockwise`` picks the initial
     direction.
 
-    A team spreads in phase: the ``m`` seekers orbiting one target keep ``90`` degrees apart
-    for two (crossing lines of sight) and ``360 / m`` degrees for more (120 for three). The
+    A team spreads in phase: the ``m`` seekers orbiting one target keep ``pair_spacing_deg``
+    degrees apart for two (90: crossing lines of sight) and ``360 / m`` degrees for more (120
+    for three). The
     first of them leads at ``team_speed`` (a fraction of full speed, slower while a follower
     is too far behind) and each other seeker
     ``r`` trails it by ``r`` spacings in its direction of travel, flying faster or slower by
@@ -70,6 +71,7 @@ class Circle(Controller):
         team_speed: float = 0.8,
         phase_gain: float = 3.0,
         exit_fraction: float = 0.8,
+        pair_spacing_deg: float = 90.0,
     ) -> None:
         super().__init__(config, seed)
         if not radius > 0:
@@ -90,7 +92,12 @@ class Circle(Controller):
         self.wall_margin = float(wall_margin)
         self.team_speed = float(team_speed)
         self.phase_gain = float(phase_gain)
+        if not 0 < pair_spacing_deg <= 180:
+            raise ValueError(
+                f"circle pair_spacing_deg must be in (0, 180], got {pair_spacing_deg!r}"
+            )
         self.exit_fraction = float(exit_fraction)
+        self.pair_spacing = float(np.radians(pair_spacing_deg))
         self.initial_sign = -1.0 if clockwise else 1.0
         self.signs = np.full(config.n_seekers, self.initial_sign)
 
@@ -99,12 +106,13 @@ class Circle(Controller):
         self.signs = np.full(self.config.n_seekers, self.initial_sign)
 
     @staticmethod
-    def phase_spacing(team_size: int) -> float:
+    def phase_spacing(team_size: int, pair_spacing: float = 0.5 * np.pi) -> float:
         """The phase (radians) between neighbouring seekers of a team of ``team_size`` on one
-        orbit: 90 degrees for two, ``360 / m`` degrees for ``m >= 3`` (0 for one)."""
+        orbit: ``pair_spacing`` (radians, 90 degrees by default) for two, ``360 / m`` degrees
+        for ``m >= 3`` (0 for one)."""
         if team_size < 2:
             return 0.0
-        return 0.5 * np.pi if team_size == 2 else 2.0 * np.pi / team_size
+        return pair_spacing if team_size == 2 else 2.0 * np.pi / team_size
 
     def act(self, observation: NDArray[np.float32], view: BeliefView) -> Any:
         i = max(view.seeker_index, 0)
@@ -142,7 +150,8 @@ class Circle(Controller):
         direction straight away from the centre so that the way out never crosses it."""
         leader = np.asarray(seekers[team[0], :2] - centre, np.float64)
         phase = float(bearing_of(leader[0], leader[1])) if np.hypot(*leader) > 1e-6 else 0.0
-        slot_phase = phase - self.signs[team[rank]] * rank * self.phase_spacing(len(team))
+        spacing = self.phase_spacing(len(team), self.pair_spacing)
+        slot_phase = phase - self.signs[team[rank]] * rank * spacing
         slot = centre + self.radius * np.array([np.cos(slot_phase), np.sin(slot_phase)])
         me = np.asarray(seekers[team[rank], :2], np.float64)
         way = slot - me
@@ -193,7 +202,7 @@ class Circle(Controller):
         # discrete actions, where every move is at full speed), one too far behind speeds up
         phase_gap = bearing_of(leader[0], leader[1]) - bearing_of(me[0], me[1])
         lag = float(np.mod(sign * phase_gap, 2.0 * np.pi))
-        return lag - rank * self.phase_spacing(len(team))
+        return lag - rank * self.phase_spacing(len(team), self.pair_spacing)
 
     def _orbit(
         self,
