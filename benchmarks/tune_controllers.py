@@ -31,7 +31,7 @@ import json
 import math
 import multiprocessing
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -80,7 +80,8 @@ class Stage:
     episodes: int = 100
 
 
-#: per controller, its parameters in the order they are tuned
+#: per controller, its parameters in the order they are tuned (the greedy team and the mpc on
+#: fewer episodes: about 3 s and 1 s of CPU per episode)
 STAGES: dict[str, tuple[Stage, ...]] = {
     "circle": (
         Stage("circle", "radius", (15.0, 18.0, 20.0, 22.0, 25.0, 28.0, 32.0)),
@@ -93,16 +94,16 @@ STAGES: dict[str, tuple[Stage, ...]] = {
         Stage("circle", "exit_fraction", (0.6, 0.7, 0.8, 0.9), n_seekers=2),
     ),
     "greedy": (
-        Stage("greedy", "standoff_weight", (0.5, 1.0, 2.0, 4.0)),
+        Stage("greedy", "standoff_weight", (0.5, 1.0, 2.0)),
         Stage("greedy", "standoff_margin", (2.5, 5.0, 10.0)),
-        Stage("greedy", "separation_weight", (0.5, 1.0, 2.0), n_seekers=2, episodes=40),
-        Stage("greedy", "min_separation", (5.0, 10.0, 15.0), n_seekers=2, episodes=40),
+        Stage("greedy", "separation_weight", (0.5, 1.0, 2.0), n_seekers=2, episodes=20),
+        Stage("greedy", "min_separation", (5.0, 10.0, 15.0), n_seekers=2, episodes=20),
     ),
     "mpc": (
-        Stage("mpc", "horizon", (4, 6, 8, 10, 12), episodes=40),
-        Stage("mpc", "margin", (2.5, 5.0, 7.5, 10.0), episodes=40),
-        Stage("mpc", "uncertainty_scale", (0.0, 0.5, 1.0, 2.0), episodes=40),
-        Stage("mpc", "min_separation", (5.0, 10.0, 15.0), n_seekers=2, episodes=40),
+        Stage("mpc", "horizon", (4, 6, 8, 12), episodes=30),
+        Stage("mpc", "margin", (2.5, 5.0, 10.0), episodes=30),
+        Stage("mpc", "uncertainty_scale", (0.0, 1.0, 2.0), episodes=30),
+        Stage("mpc", "min_separation", (5.0, 10.0, 15.0), n_seekers=2, episodes=20),
     ),
 }
 
@@ -182,7 +183,12 @@ class Tuner:
     side by side) and keeps each grid point's episodes (a point met again is not rerun)."""
 
     def __init__(
-        self, controllers: Sequence[str], workers: int, max_episodes: int | None = None
+        self,
+        controllers: Sequence[str],
+        workers: int,
+        max_episodes: int | None = None,
+        cache: Path | None = None,
+        on_stage: Callable[[dict[str, dict[str, Any]]], None] | None = None,
     ) -> None:
         unknown = sorted(set(controllers) - set(STAGES))
         if unknown:
@@ -196,6 +202,16 @@ class Tuner:
         self.max_episodes = max_episodes
         self.cache: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
         self.sections: dict[str, dict[str, Any]] = {}
+        #: a JSON-lines file of finished episodes (a run cut off goes on where it stopped)
+        self.cache_path = cache
+        self.known: dict[tuple[Any, ...], dict[int, dict[str, Any]]] = {}
+        if cache is not None and cache.exists():
+            for line in cache.read_text().splitlines():
+                entry = json.loads(line)
+                key = (entry["controller"], entry["n_seekers"], json.dumps(entry["parameters"]))
+                self.known.setdefault(key, {})[entry["record"]["seed"]] = entry["record"]
+        #: called with the sections after each stage (to write the figures so far)
+        self.on_stage = on_stage
 
     def key(self, stage: Stage, parameters: dict[str, Any]) -> tuple[Any, ...]:
         """The cache key of ``parameters`` on ``stage``'s scenario and episodes."""
@@ -209,7 +225,7 @@ class Tuner:
         for name in self.controllers:
             defaults = self.defaults(name)
             in_force[name] = dict(defaults)
-            self.sections[name] = {"defaults": defaults, "stages": []}
+            self.sections[name] = {"defaults": defaults, "chosen": in_force[name], "stages": []}
         started = time.perf_counter()
         pool: Executor = _Inline()
         if self.workers > 1:
@@ -228,6 +244,8 @@ class Tuner:
                     minutes = (time.perf_counter() - started) / 60
                     print(f"[{minutes:5.1f} min] {name} {stage.parameter} = {chosen}", flush=True)
                     progress[name] += 1
+                    if self.on_stage is not None:
+                        self.on_stage(self.sections)
                     continue
                 keys, submitted = [], False
                 seeds = list(range(TUNING_SEED, TUNING_SEED + self.episodes(stage)))
@@ -237,9 +255,11 @@ class Tuner:
                     keys.append(key)
                     if key in self.cache:
                         continue
-                    self.cache[key] = []
-                    for k in range(0, len(seeds), CHUNK):
-                        chunk = seeds[k : k + CHUNK]
+                    known = self.known.get(self.known_key(name, stage, parameters), {})
+                    self.cache[key] = [known[s] for s in seeds if s in known]
+                    todo = [s for s in seeds if s not in known]
+                    for k in range(0, len(todo), CHUNK):
+                        chunk = todo[k : k + CHUNK]
                         fut = pool.submit(run_episodes, name, stage.n_seekers, parameters, chunk)
                         pending[fut] = (name, key)
                         submitted = True
@@ -255,14 +275,34 @@ class Tuner:
                 finished = set()
                 for fut in done:
                     name, key = pending.pop(fut)
-                    self.cache[key].extend(fut.result())
+                    records = fut.result()
+                    self.cache[key].extend(records)
+                    self.remember(key, records)
                     finished.add(name)
                 for name in finished:
                     if not any(n == name for n, _ in pending.values()):
                         advance(name)
-        for name in self.controllers:
-            self.sections[name]["chosen"] = in_force[name]
         return self.sections
+
+    @staticmethod
+    def known_key(name: str, stage: Stage, parameters: dict[str, Any]) -> tuple[Any, ...]:
+        return (name, stage.n_seekers, json.dumps(dict(sorted(parameters.items()))))
+
+    def remember(self, key: tuple[Any, ...], records: list[dict[str, Any]]) -> None:
+        """Append the finished episodes ``records`` of the point ``key`` to the cache file."""
+        if self.cache_path is None:
+            return
+        name, n_seekers, _, items = key
+        parameters = dict(items)
+        with self.cache_path.open("a") as out:
+            for record in records:
+                entry = {
+                    "controller": name,
+                    "n_seekers": n_seekers,
+                    "parameters": dict(sorted(parameters.items())),
+                    "record": record,
+                }
+                out.write(json.dumps(entry) + "\n")
 
     def episodes(self, stage: Stage) -> int:
         """The episodes of ``stage`` (at most ``max_episodes``)."""
@@ -409,27 +449,35 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument(
         "--max-episodes", type=int, default=None, help="cap every stage's episodes (a smoke run)"
     )
+    parser.add_argument(
+        "--cache", type=Path, default=None, help="JSON lines of finished episodes (resumable)"
+    )
     parser.add_argument("--json", type=Path, default=DOCS / "tuning.json")
     parser.add_argument("--markdown", type=Path, default=DOCS / "tuning.md")
     args = parser.parse_args(argv)
-    sections = Tuner(args.controllers, args.workers, args.max_episodes).run()
     report: dict[str, Any] = {"controllers": {}}
     if args.json.exists():
         report = json.loads(args.json.read_text())
-    command = "PYTHONPATH=$PWD python benchmarks/tune_controllers.py --workers 2"
-    report.update(
-        {
-            "rule": RULE,
-            "max_collision_rate": MAX_COLLISION_RATE,
-            "tuning_seed": TUNING_SEED,
-            "target": "patrol",
-            "command": command,
-        }
-    )
-    merged = {**report.get("controllers", {}), **sections}
-    report["controllers"] = {name: merged[name] for name in STAGES if name in merged}
-    args.json.write_text(json.dumps(report, indent=1) + "\n")
-    args.markdown.write_text(markdown(report))
+    earlier = dict(report.get("controllers", {}))
+
+    def write(sections: dict[str, dict[str, Any]]) -> None:
+        """The JSON and the markdown with the stages finished so far."""
+        report.update(
+            {
+                "rule": RULE,
+                "max_collision_rate": MAX_COLLISION_RATE,
+                "tuning_seed": TUNING_SEED,
+                "target": "patrol",
+                "command": "PYTHONPATH=$PWD python benchmarks/tune_controllers.py --workers 2",
+            }
+        )
+        merged = {**earlier, **sections}
+        report["controllers"] = {name: merged[name] for name in STAGES if name in merged}
+        args.json.write_text(json.dumps(report, indent=1) + "\n")
+        args.markdown.write_text(markdown(report))
+
+    tuner = Tuner(args.controllers, args.workers, args.max_episodes, args.cache, write)
+    write(tuner.run())
     print(f"wrote {args.json} and {args.markdown}")
 
 
