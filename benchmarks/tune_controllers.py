@@ -60,7 +60,7 @@ METRICS = (
     "time_to_localize",
 )
 #: episodes per worker task
-CHUNK = 20
+CHUNK = 10
 RULE = (
     "among the grid values with mean collision rate <= 0.5 % of steps, the lowest mean "
     "settled error (steps 26-100); if none meets the cap, the fewest collisions. Parameters "
@@ -80,8 +80,8 @@ class Stage:
     episodes: int = 100
 
 
-#: per controller, its parameters in the order they are tuned (the greedy team and the mpc on
-#: fewer episodes: about 3 s and 1 s of CPU per episode)
+#: per controller, its parameters in the order they are tuned (greedy and the mpc on fewer
+#: episodes: about 1 s (one seeker) to 3 s (two) and 1 s of CPU per episode)
 STAGES: dict[str, tuple[Stage, ...]] = {
     "circle": (
         Stage("circle", "radius", (15.0, 18.0, 20.0, 22.0, 25.0, 28.0, 32.0)),
@@ -94,8 +94,8 @@ STAGES: dict[str, tuple[Stage, ...]] = {
         Stage("circle", "exit_fraction", (0.6, 0.7, 0.8, 0.9), n_seekers=2),
     ),
     "greedy": (
-        Stage("greedy", "standoff_weight", (0.5, 1.0, 2.0)),
-        Stage("greedy", "standoff_margin", (2.5, 5.0, 10.0)),
+        Stage("greedy", "standoff_weight", (0.5, 1.0, 2.0), episodes=50),
+        Stage("greedy", "standoff_margin", (2.5, 5.0, 10.0), episodes=50),
         Stage("greedy", "separation_weight", (0.5, 1.0, 2.0), n_seekers=2, episodes=20),
         Stage("greedy", "min_separation", (5.0, 10.0, 15.0), n_seekers=2, episodes=20),
     ),
@@ -233,6 +233,17 @@ class Tuner:
             pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx)
         pending: dict[Future[list[dict[str, Any]]], tuple[str, tuple[Any, ...]]] = {}
         waiting: dict[str, list[tuple[Any, ...]]] = {}
+        #: chunks not yet given to the pool: the earlier controllers of ``controllers`` first,
+        #: at most ``workers`` chunks in the pool (so a short stage never waits behind a long one)
+        queued: list[tuple[int, int, str, tuple[Any, ...], int, dict[str, Any], list[int]]] = []
+        order = {name: k for k, name in enumerate(self.controllers)}
+
+        def feed() -> None:
+            queued.sort(key=lambda q: q[:2])
+            while queued and len(pending) < self.workers:
+                _, _, name, key, n_seekers, parameters, chunk = queued.pop(0)
+                fut = pool.submit(run_episodes, name, n_seekers, parameters, chunk)
+                pending[fut] = (name, key)
 
         def advance(name: str) -> None:
             """Submit ``name``'s next stage; a stage with every point known finishes now."""
@@ -260,8 +271,8 @@ class Tuner:
                     todo = [s for s in seeds if s not in known]
                     for k in range(0, len(todo), CHUNK):
                         chunk = todo[k : k + CHUNK]
-                        fut = pool.submit(run_episodes, name, stage.n_seekers, parameters, chunk)
-                        pending[fut] = (name, key)
+                        entry = (order[name], len(queued) + len(pending), name, key)
+                        queued.append((*entry, stage.n_seekers, parameters, chunk))
                         submitted = True
                 waiting[name] = keys
                 if submitted:
@@ -270,6 +281,7 @@ class Tuner:
         with pool:
             for name in self.controllers:
                 advance(name)
+            feed()
             while pending:
                 done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
                 finished = set()
@@ -280,8 +292,10 @@ class Tuner:
                     self.remember(key, records)
                     finished.add(name)
                 for name in finished:
-                    if not any(n == name for n, _ in pending.values()):
+                    busy = any(n == name for n, _ in pending.values())
+                    if not busy and not any(q[2] == name for q in queued):
                         advance(name)
+                feed()
         return self.sections
 
     @staticmethod
@@ -358,6 +372,28 @@ had been compared on the evaluation seeds.
 """
 
 
+NOT_TUNED = """\
+## Not tuned here, and why
+
+- `hover`, `random`: no parameters (`random` draws uniform actions from its own generator).
+- `circle` `clockwise` (a symmetry of the patrol: either direction meets the same 8 paths
+  mirrored); the phase-keeping speed floor 0.2 and the team of three or more at `360 / m`
+  degrees (no team of three is in the compare tables).
+- `greedy` `samples` (K = 16 readings per action: Monte Carlo accuracy against decision time,
+  chosen for the 30 ms decision budget), `exact_rows` and `sweeps` (how the joint action is
+  searched, not what it optimises).
+- `mpc` `max_iter` 60 and Ipopt's tolerances (solver settings: the iteration cap keeps the
+  decisions deterministic), `slack_weight` 100 (an exact L1 penalty: large enough that the
+  constraints hold whenever they can), `effort_weight` 1e-3 (a regulariser), `max_standoff` 40 m
+  and `restart_every` 3 (a cap and a restart period, kept for the decision budget).
+- The scenario's defaults (`multiseek.config.ScenarioConfig`) are the paper's or SPEC's
+  (area, speeds, sensor, the filter's predict noise, `safe_distance`, the settle phase and
+  localise threshold); the particle filter's `regularisation_bandwidth` and
+  `outlier_probability` were tuned on seeds 10,000+ in `benchmarks/belief_study.py`
+  (docs/belief.md).
+"""
+
+
 def _cell(value: float | None, ci: list[float] | None, scale: float = 1.0, unit: str = "") -> str:
     if value is None:
         return "-"
@@ -392,6 +428,9 @@ def markdown(report: dict[str, Any]) -> str:
         "",
         "## Summary",
         "",
+        "Each stage ran on the seeds from 10,000 shown (greedy and the mpc on fewer episodes",
+        "than 100: 1-3 s and 1 s of CPU per episode, on a shared 2-core machine).",
+        "",
         "| controller | parameter | before | chosen | seekers | episodes |",
         "|---|---|---|---|---|---|",
     ]
@@ -404,6 +443,7 @@ def markdown(report: dict[str, Any]) -> str:
                 f"{stage['n_seekers']} | {stage['episodes']} (seeds {stage['seeds'][0]}-"
                 f"{stage['seeds'][1]}) |"
             )
+    lines += ["", NOT_TUNED]
     for name, section in report["controllers"].items():
         lines += ["", f"## {name}", ""]
         for stage in section["stages"]:
@@ -444,7 +484,13 @@ def markdown(report: dict[str, Any]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--controllers", nargs="+", default=list(STAGES), choices=list(STAGES))
+    parser.add_argument(
+        "--controllers",
+        nargs="+",
+        default=["circle", "mpc", "greedy"],
+        choices=list(STAGES),
+        help="the controllers to tune, the first first when the workers are short",
+    )
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument(
         "--max-episodes", type=int, default=None, help="cap every stage's episodes (a smoke run)"

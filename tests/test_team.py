@@ -110,14 +110,20 @@ def test_joint_greedy_is_the_least_joint_cost() -> None:
 # ------------------------------------------------------------------------------- circle
 @pytest.mark.parametrize("mode", ["continuous", "discrete"])
 def test_circle_spreads_the_team_in_phase(mode: str) -> None:
-    """Two seekers orbiting one estimate settle 90 degrees apart, three 120 degrees (with
-    discrete actions too, where every move is at full speed or a hold)."""
-    for n_seekers, spacing in ((2, 90.0), (3, 120.0)):
+    """Two seekers orbiting one estimate settle ``pair_spacing_deg`` apart (the default, and
+    60 degrees), three 120 degrees (with discrete actions too, where every move is at full
+    speed or a hold)."""
+    default = float(np.degrees(Circle(ScenarioConfig()).pair_spacing))
+    for n_seekers, kwargs, spacing in (
+        (2, {}, default),
+        (2, {"pair_spacing_deg": 60.0}, 60.0),
+        (3, {}, 120.0),
+    ):
         config = ScenarioConfig(action_mode=mode, n_seekers=n_seekers)
         rng = np.random.default_rng(4)
         particles = np.zeros((config.n_particles, 4))
         particles[:, :2] = rng.normal([100.0, 100.0], 1.0, (config.n_particles, 2))
-        circle = make("circle", config, seed=0)
+        circle = make("circle", config, seed=0, **kwargs)
         assert isinstance(circle, Circle)
         seekers = np.tile([[100.0, 100.0, 0.0]], (n_seekers, 1))  # all start at one point
         for step in range(150):
@@ -139,6 +145,23 @@ def test_circle_spreads_the_team_in_phase(mode: str) -> None:
         assert nearest == pytest.approx(spacing, abs=10.0), angles
         radii = np.hypot(seekers[:, 0] - 100.0, seekers[:, 1] - 100.0)
         np.testing.assert_allclose(radii, circle.radius, atol=4.0)
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("radius", 0.0),
+        ("wall_margin", -1.0),
+        ("team_speed", 1.5),
+        ("phase_gain", float("nan")),
+        ("exit_fraction", 1.2),
+        ("pair_spacing_deg", 0.0),
+        ("pair_spacing_deg", 200.0),
+    ],
+)
+def test_circle_rejects_bad_settings(field: str, value: float) -> None:
+    with pytest.raises(ValueError, match=field):
+        Circle(ScenarioConfig(n_seekers=2), **{field: value})
 
 
 # ------------------------------------------------------------------------------- safety
