@@ -10,11 +10,13 @@ config, **parameters)`` on the patrol target with the default filter, the same e
 metrics as ``multiseek compare``. Single-seeker parameters are tuned with one seeker, the
 team's (phase spacing, separation) with two.
 
-The rule (``choose``): among the grid values whose mean collision rate (the share of steps on
-which a seeker is within ``safe_distance`` of the target) is at most ``MAX_COLLISION_RATE``
-(0.5 %), the one of lowest mean settled tracking error (steps 26-100, metres); when no value
-meets the collision cap, the one of fewest collisions. The chosen value stays in force for the
-controller's later stages.
+The rule (``choose``): a grid value qualifies when its mean collision rate (the share of steps
+on which a seeker is within ``safe_distance`` of the target) is at most ``MAX_COLLISION_RATE``
+(0.5 %). The value in force, if it qualifies, stays unless a qualifying value has a lower
+settled tracking error (steps 26-100, metres) with 95 % confidence (the paired per-episode
+difference's interval below 0); then the lowest mean of those. If the value in force does not
+qualify, the qualifying value of lowest mean settled error; if none qualifies, the fewest
+collisions. The chosen value stays in force for the controller's later stages.
 
 Run from the repository root::
 
@@ -62,10 +64,13 @@ METRICS = (
 #: episodes per worker task
 CHUNK = 10
 RULE = (
-    "among the grid values with mean collision rate <= 0.5 % of steps, the lowest mean "
-    "settled error (steps 26-100); if none meets the cap, the fewest collisions. Parameters "
-    "are tuned one at a time in the order listed; a chosen value stays in force for the "
-    "controller's later stages."
+    "a grid value qualifies with mean collision rate <= 0.5 % of steps. The value in force "
+    "(if it qualifies) stays unless a qualifying value has lower settled error (steps 26-100) "
+    "with 95 % confidence (paired interval against the value in force below 0): then the "
+    "lowest mean of those. If the value in force does not qualify: the qualifying value of "
+    "lowest mean settled error (none: the fewest collisions). Parameters are tuned one at a "
+    "time in the order listed; a chosen value stays in force for the controller's later "
+    "stages."
 )
 
 
@@ -154,13 +159,33 @@ def paired(
     return float(diffs.mean()), [float(diffs.mean() - half), float(diffs.mean() + half)]
 
 
-def choose(points: Sequence[dict[str, Any]], max_collision_rate: float = MAX_COLLISION_RATE) -> int:
-    """The index of the chosen grid point (each a ``summarise`` dict): the lowest mean settled
-    error among those with mean collision rate at most ``max_collision_rate``, else the fewest
-    collisions (ties: the earlier point)."""
+def choose(
+    points: Sequence[dict[str, Any]],
+    incumbent: int | None = None,
+    max_collision_rate: float = MAX_COLLISION_RATE,
+) -> int:
+    """The index of the chosen grid point (each a ``summarise`` dict, with
+    ``settled_minus_incumbent_ci95`` where ``incumbent`` is given).
+
+    With the value in force (``points[incumbent]``) under the collision cap, it stays unless
+    another point under the cap has lower settled error with 95 % confidence (its paired
+    interval against the value in force lies below 0): then the lowest mean of those. Otherwise
+    the lowest mean settled error under the cap, and with none under it the fewest collisions
+    (ties: the earlier point)."""
     if not points:
         raise ValueError("choose needs at least one grid point, got 0")
+    if incumbent is not None and not 0 <= incumbent < len(points):
+        raise ValueError(f"incumbent must index the points, got {incumbent!r}")
     eligible = [k for k, p in enumerate(points) if p["collision_rate"] <= max_collision_rate]
+    if incumbent is not None and incumbent in eligible:
+        better = [
+            k
+            for k in eligible
+            if (ci := points[k].get("settled_minus_incumbent_ci95")) is not None and ci[1] < 0
+        ]
+        if not better:
+            return incumbent
+        eligible = better
     if eligible:
         return min(eligible, key=lambda k: points[k]["tracking_error_settled"])
     return min(range(len(points)), key=lambda k: points[k]["collision_rate"])
@@ -343,7 +368,8 @@ class Tuner:
             point["eligible"] = point["collision_rate"] <= MAX_COLLISION_RATE
             point["per_episode"] = records
             points.append(point)
-        chosen = stage.grid[choose(points)]
+        in_grid = incumbent in stage.grid
+        chosen = stage.grid[choose(points, stage.grid.index(incumbent) if in_grid else None)]
         self.sections[stage.controller]["stages"].append(
             {
                 "parameter": stage.parameter,

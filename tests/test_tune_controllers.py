@@ -7,6 +7,7 @@ import importlib.util
 import sys
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 import pytest
 
@@ -23,17 +24,37 @@ def tune() -> ModuleType:
     return module
 
 
-def point(settled: float, collisions: float) -> dict[str, float]:
-    return {"tracking_error_settled": settled, "collision_rate": collisions}
+def point(settled: float, collisions: float, ci: list[float] | None = None) -> dict[str, Any]:
+    return {
+        "tracking_error_settled": settled,
+        "collision_rate": collisions,
+        "settled_minus_incumbent_ci95": ci,
+    }
 
 
-def test_choose_is_the_lowest_error_under_the_collision_cap(tune: ModuleType) -> None:
+def test_choose_without_a_value_in_force(tune: ModuleType) -> None:
     points = [point(1.5, 0.03), point(2.0, 0.004), point(1.9, 0.005), point(2.5, 0.0)]
     assert tune.choose(points) == 2  # 1.5 m breaks the 0.5 % cap; 0.5 % itself is allowed
     assert tune.choose(points, max_collision_rate=0.05) == 0
     assert tune.choose([point(1.0, 0.02), point(3.0, 0.01)]) == 1  # none under: fewest
     with pytest.raises(ValueError, match="at least one"):
         tune.choose([])
+    with pytest.raises(ValueError, match="incumbent"):
+        tune.choose(points, incumbent=4)
+
+
+def test_choose_keeps_the_value_in_force_unless_significantly_better(tune: ModuleType) -> None:
+    points = [
+        point(1.8, 0.001, [-0.3, 0.05]),  # lower, but not with 95 % confidence
+        point(2.0, 0.002, [0.0, 0.0]),  # in force
+        point(1.9, 0.003, [-0.2, -0.01]),  # significantly lower
+        point(1.7, 0.02, [-0.5, -0.2]),  # lowest, but over the cap
+    ]
+    assert tune.choose(points, incumbent=1) == 2
+    points[2]["settled_minus_incumbent_ci95"] = [-0.2, 0.01]
+    assert tune.choose(points, incumbent=1) == 1  # nothing significantly better: it stays
+    # the value in force over the cap: the lowest error under it, significant or not
+    assert tune.choose(points, incumbent=3) == 0
 
 
 def test_paired_difference_known_answer(tune: ModuleType) -> None:
@@ -63,7 +84,8 @@ def test_a_tiny_tuning_run_uses_the_tuning_seeds(
         assert seeds == [[10_000, 10_001]] * 2
         incumbent = next(p for p in stage["points"] if p["value"] == stage["incumbent"])
         assert incumbent["settled_minus_incumbent"] == 0.0
-        chosen = stage["points"][tune.choose(stage["points"])]
+        index = stage["points"].index(incumbent)
+        chosen = stage["points"][tune.choose(stage["points"], index)]
         assert stage["chosen"] == chosen["value"]
     assert second["fixed"] == {"radius": first["chosen"]}
     assert circle["chosen"] == {"radius": first["chosen"], "gain": second["chosen"]}
