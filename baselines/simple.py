@@ -38,7 +38,8 @@ class RandomController(Controller):
 @register("circle")
 class Circle(Controller):
     """Orbit the estimated target position at ``radius`` metres, flying tangentially with a
-    radial correction ``gain * (distance - radius) / radius`` toward the orbit.
+    radial correction ``gain * (distance - radius) / radius`` toward the orbit. The defaults
+    were tuned on seeds 10,000+ (``benchmarks/tune_controllers.py``, docs/tuning.md).
 
     The orbit centre is the estimate ``[n, e]`` predicted ``lead`` steps ahead with the
     estimated velocity. Where the orbit would leave the area (a target patrolling near a wall)
@@ -48,8 +49,8 @@ class Circle(Controller):
     direction.
 
     A team spreads in phase: the ``m`` seekers orbiting one target keep ``pair_spacing_deg``
-    degrees apart for two (90: crossing lines of sight) and ``360 / m`` degrees for more (120
-    for three). The
+    degrees apart for two (75 by default: crossing lines of sight; 90 collided more often on
+    the tuning seeds) and ``360 / m`` degrees for more (120 for three). The
     first of them leads at ``team_speed`` (a fraction of full speed, slower while a follower
     is too far behind) and each other seeker
     ``r`` trails it by ``r`` spacings in its direction of travel, flying faster or slower by
@@ -68,10 +69,10 @@ class Circle(Controller):
         clockwise: bool = True,
         lead: float = 1.0,
         wall_margin: float = 5.0,
-        team_speed: float = 0.8,
+        team_speed: float = 0.9,
         phase_gain: float = 3.0,
         exit_fraction: float = 0.8,
-        pair_spacing_deg: float = 90.0,
+        pair_spacing_deg: float = 75.0,
     ) -> None:
         super().__init__(config, seed)
         if not radius > 0:

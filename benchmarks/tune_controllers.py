@@ -469,6 +469,23 @@ def markdown(report: dict[str, Any]) -> str:
                 f"{stage['n_seekers']} | {stage['episodes']} (seeds {stage['seeds'][0]}-"
                 f"{stage['seeds'][1]}) |"
             )
+    missing = [
+        f"`{name}` `{stage.parameter}` ({stage.n_seekers} seeker"
+        f"{'s' if stage.n_seekers > 1 else ''}, grid {list(stage.grid)})"
+        for name, stages in STAGES.items()
+        for stage in stages
+        if not any(
+            done["parameter"] == stage.parameter
+            for done in report["controllers"].get(name, {}).get("stages", [])
+        )
+    ]
+    if missing:
+        lines += [
+            "",
+            "Stages of `STAGES` not in this record (their defaults stand as they were): "
+            + "; ".join(missing)
+            + ".",
+        ]
     lines += ["", NOT_TUNED]
     for name, section in report["controllers"].items():
         lines += ["", f"## {name}", ""]
@@ -526,7 +543,13 @@ def main(argv: Sequence[str] | None = None) -> None:
     )
     parser.add_argument("--json", type=Path, default=DOCS / "tuning.json")
     parser.add_argument("--markdown", type=Path, default=DOCS / "tuning.md")
+    parser.add_argument(
+        "--render", action="store_true", help="only write the markdown from the JSON"
+    )
     args = parser.parse_args(argv)
+    if args.render:
+        args.markdown.write_text(markdown(json.loads(args.json.read_text())))
+        return
     report: dict[str, Any] = {"controllers": {}}
     if args.json.exists():
         report = json.loads(args.json.read_text())
