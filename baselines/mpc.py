@@ -65,13 +65,15 @@ class Plan:
 
 @register("mpc")
 class MPC(Controller):
-    """Receding-horizon bearing-information maximiser with a stand-off constraint."""
+    """Receding-horizon bearing-information maximiser with a stand-off constraint. The
+    defaults of ``horizon``, ``margin``, ``uncertainty_scale`` and ``min_separation`` were
+    tuned on seeds 10,000+ (``benchmarks/tune_controllers.py``, docs/tuning.md)."""
 
     def __init__(
         self,
         config: ScenarioConfig,
         seed: int | None = None,
-        horizon: int = 8,
+        horizon: int = 6,
         margin: float = 5.0,
         uncertainty_scale: float = 1.0,
         max_standoff: float = 40.0,

@@ -32,6 +32,7 @@ import inspect
 import json
 import math
 import multiprocessing
+import sys
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
@@ -48,6 +49,7 @@ from multiseek.metrics import Z_95, summarize_episodes
 from multiseek.rollout import rollout
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
+SCRIPT = "benchmarks/tune_controllers.py"
 #: the first tuning seed: tuning and selection use seeds from here up, evaluation 0-99
 TUNING_SEED = 10_000
 #: the collision cap of the rule (mean share of steps in collision)
@@ -546,7 +548,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument(
         "--render", action="store_true", help="only write the markdown from the JSON"
     )
-    args = parser.parse_args(argv)
+    arguments = list(sys.argv[1:] if argv is None else argv)
+    args = parser.parse_args(arguments)
     if args.render:
         args.markdown.write_text(markdown(json.loads(args.json.read_text())))
         return
@@ -563,7 +566,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                 "max_collision_rate": MAX_COLLISION_RATE,
                 "tuning_seed": TUNING_SEED,
                 "target": "patrol",
-                "command": "PYTHONPATH=$PWD python benchmarks/tune_controllers.py --workers 2",
+                "command": " ".join(["PYTHONPATH=$PWD python", SCRIPT, *arguments]),
             }
         )
         merged = {**earlier, **sections}

@@ -209,13 +209,13 @@ def test_mpc_with_an_iteration_cap_is_deterministic() -> None:
             actions.append(np.asarray(action))
             return action
 
-        rollout(env, dict.fromkeys(env.seekers, policy), seed=2)
+        rollout(env, dict.fromkeys(env.seekers, policy), seed=3)
         assert mpc.fallbacks == 0 and mpc.decisions == env.config.max_steps
         runs.append(np.array(actions))
     np.testing.assert_array_equal(runs[0], runs[1])
     failing = make("mpc", env.config, seed=0, max_iter=0)
     assert isinstance(failing, MPC)
-    rollout(env, dict.fromkeys(env.seekers, failing), seed=2)
+    rollout(env, dict.fromkeys(env.seekers, failing), seed=3)
     assert failing.fallbacks == failing.decisions == env.config.max_steps
 
 
