@@ -454,6 +454,7 @@ def markdown(report: dict[str, Any]) -> str:
         "",
         f"Rule: {report['rule']}",
         "",
+        *([report["notes"], ""] if report.get("notes") else []),
         "## Summary",
         "",
         "Each stage ran on the seeds from 10,000 shown (greedy and the mpc on fewer episodes",
@@ -557,6 +558,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     if args.json.exists():
         report = json.loads(args.json.read_text())
     earlier = dict(report.get("controllers", {}))
+    report.pop("notes", None)  # a note describes one record, not the next run
 
     def write(sections: dict[str, dict[str, Any]]) -> None:
         """The JSON and the markdown with the stages finished so far."""
