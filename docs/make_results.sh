@@ -55,7 +55,7 @@ fi
 if want team2; then
     multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo --episodes "$episodes" \
         --seed 0 --vs circle --workers 2 --json docs/compare_team2.json --plot docs/compare_team2.png
-    python benchmarks/mpc_decision.py --n-seekers 2 --seeds 0-4
+    python benchmarks/mpc_decision.py --n-seekers 2 --seeds 0-4 > benchmarks/results/mpc_decision_s2.json
 fi
 # docs/belief.md: the default filter against the bootstrap and the 50,000-particle filter
 if want belief; then
