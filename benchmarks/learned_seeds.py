@@ -124,6 +124,13 @@ def selection_score(d: Path, algo: str) -> dict[str, Any]:
     }
 
 
+def median_seed(selection_errors: dict[int, float]) -> int:
+    """The training seed whose selection-seed settled error is the median (the upper median
+    for an even count): what is shipped, not the best."""
+    order = sorted(selection_errors, key=lambda s: selection_errors[s])
+    return order[len(order) // 2]
+
+
 def evaluate_all(args: argparse.Namespace) -> dict[str, Any]:
     """Evaluate every run; the per-algorithm table and the pairwise differences."""
     import torch
@@ -156,8 +163,9 @@ def evaluate_all(args: argparse.Namespace) -> dict[str, Any]:
             entry[m] = mean
             entry[f"{m}_ci95_over_seeds"] = [lo, hi]
             entry[f"{m}_per_seed"] = values.tolist()
-        order = sorted(seeds, key=lambda s: runs[algo][s]["selection_settled_error"])
-        entry["median_seed"] = order[len(order) // 2]
+        entry["median_seed"] = median_seed(
+            {s: runs[algo][s]["selection_settled_error"] for s in seeds}
+        )
         per_algo[algo] = entry
     pairs: dict[str, Any] = {}
     for i, a in enumerate(algos):
