@@ -17,10 +17,13 @@ from baselines.base import (
     Controller,
     register,
 )
-from multiseek.config import ScenarioConfig
+from multiseek.config import NumberRule, ScenarioConfig
 from multiseek.views import BeliefView
 from multiseek.world.dynamics import HOLD_ACTION, N_DISCRETE_ACTIONS
 from multiseek.world.sensors import bearing_of
+
+#: an angle in ``(0, 180]`` degrees (the two-seeker phase spacing)
+HALF_TURN_DEGREES = NumberRule(above=0, maximum=180)
 
 
 @register("hover")
@@ -118,10 +121,7 @@ class Circle(Controller):
         self.wall_margin = float(wall_margin)
         self.team_speed = float(team_speed)
         self.phase_gain = float(phase_gain)
-        if not 0 < pair_spacing_deg <= 180:
-            raise ValueError(
-                f"circle pair_spacing_deg must be in (0, 180], got {pair_spacing_deg!r}"
-            )
+        self.check_parameters(HALF_TURN_DEGREES, pair_spacing_deg=pair_spacing_deg)
         self.exit_fraction = float(exit_fraction)
         self.pair_spacing = float(np.radians(pair_spacing_deg))
         self.initial_sign = -1.0 if clockwise else 1.0
