@@ -3,7 +3,8 @@
 ``python benchmarks/readme_tables.py compare docs/compare_patrol.json`` prints the seekers'
 table (mean [95 % interval] over the episodes, the localised share, the paired difference of
 the settled error against the ``--vs`` controller); ``filters docs/filters.json`` the filter
-table; ``bound docs/bound_check.json`` the bound check; ``results docs/results.md`` writes the
+table; ``bound docs/bound_check.json`` the bound check; ``suite docs/suite.json`` the suite's
+two tables; ``results docs/results.md`` writes the
 results page from every JSON that ``docs/make_results.sh`` regenerated (a section whose JSON is
 missing fails). Nothing here computes a figure: it formats what the commands measured.
 """
@@ -139,11 +140,30 @@ RESULTS_SECTIONS: tuple[tuple[str, str, str], ...] = (
 )
 
 
-def results_page(root: Path) -> str:
-    """docs/results.md: every section's table, each under the command that measured it."""
-    sys.path.insert(0, str(root / "benchmarks"))
+def suite_tables(path: Path) -> str:
+    """The settled-error and collision tables of a ``benchmarks/suite_table.py --json`` file."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
     from suite_table import markdown as suite_markdown
 
+    data = json.loads(path.read_text())
+    return (
+        suite_markdown(data, "tracking_error_settled", "Settled error (m)")
+        + "\n\n"
+        + suite_markdown(data, "collision_rate", "Collision steps (%)", 100.0)
+    )
+
+
+TABLES = {
+    "compare": compare_table,
+    "filters": filters_table,
+    "bound": bound_table,
+    "suite": suite_tables,
+}
+
+
+def results_page(root: Path) -> str:
+    """docs/results.md: every section's table, each under the command that measured it (a
+    ``text`` section is a markdown file included as it is)."""
     out = [
         "# Results",
         "",
@@ -156,26 +176,9 @@ def results_page(root: Path) -> str:
     for title, command, source in RESULTS_SECTIONS:
         kind, name = source.split(":", 1)
         path = root / name
-        if kind == "compare":
-            body = compare_table(path)
-        elif kind == "filters":
-            body = filters_table(path)
-        elif kind == "bound":
-            body = bound_table(path)
-        elif kind == "suite":
-            data = json.loads(path.read_text())
-            body = (
-                suite_markdown(data, "tracking_error_settled", "Settled error (m)")
-                + "\n\n"
-                + suite_markdown(data, "collision_rate", "Collision steps (%)", 100.0)
-            )
-        else:
-            body = path.read_text().strip()
+        body = path.read_text().strip() if kind == "text" else TABLES[kind](path)
         out += ["", f"## {title}", "", f"    {command}", "", body]
     return "\n".join(out) + "\n"
-
-
-TABLES = {"compare": compare_table, "filters": filters_table, "bound": bound_table}
 
 
 def main(argv: list[str]) -> int:
