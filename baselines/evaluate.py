@@ -41,7 +41,7 @@ from baselines.render_episode import scenario, target_policies
 from multiseek.bounds import episode_bound_settled
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
-from multiseek.metrics import METRIC_NAMES, Z_95, summarize_episodes
+from multiseek.metrics import METRIC_NAMES, mean_interval, summarize_episodes
 from multiseek.rollout import rollout
 
 MEAN_METRICS = (
@@ -191,14 +191,10 @@ def paired_differences(result: ComparisonResult, vs: str) -> dict[str, dict[str,
                 ],
                 dtype=np.float64,
             )
-            mean = float(diffs.mean()) if len(diffs) else None
-            ci = None
-            if len(diffs) > 1:
-                half = Z_95 * float(diffs.std(ddof=1)) / math.sqrt(len(diffs))
-                ci = [float(diffs.mean()) - half, float(diffs.mean()) + half]
-            row[m] = mean
-            row[f"{m}_ci95"] = ci
-            row[f"{m}_n"] = len(diffs)
+            summary = mean_interval(diffs)
+            row[m] = summary.mean
+            row[f"{m}_ci95"] = None if summary.ci95 is None else list(summary.ci95)
+            row[f"{m}_n"] = summary.n
         out[name] = row
     return out
 

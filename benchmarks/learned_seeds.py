@@ -41,7 +41,7 @@ from scipy import stats
 from baselines.base import make
 from baselines.render_episode import scenario, target_policies
 from multiseek.env import MultiSeekEnv
-from multiseek.metrics import summarize_episodes
+from multiseek.metrics import mean_interval, summarize_episodes
 from multiseek.rollout import rollout
 
 METRICS = ("tracking_error_settled", "paper_settled_error", "tracking_error", "collision_rate")
@@ -179,11 +179,12 @@ def evaluate_all(args: argparse.Namespace) -> dict[str, Any]:
                 - np.mean([runs[b][s]["per_episode"][k]["tracking_error_settled"] for s in seeds])
                 for k in range(args.episodes)
             ])  # fmt: skip
-            se = per_episode.std(ddof=1) / math.sqrt(len(per_episode))
+            shared = mean_interval(per_episode)
+            assert shared.ci95 is not None  # two or more episodes
             pairs[f"{a} - {b}"] = {
                 "settled_error_difference": diff,
                 "ci95_over_training_seeds": [lo, hi],
-                "ci95_over_shared_episodes": [diff - 1.96 * se, diff + 1.96 * se],
+                "ci95_over_shared_episodes": list(shared.ci95),
             }
     out = {
         "episodes": args.episodes,

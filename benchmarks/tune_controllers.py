@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import inspect
 import json
-import math
 import multiprocessing
 import sys
 import time
@@ -40,12 +39,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from baselines.base import make
 from baselines.render_episode import scenario
 from multiseek.env import MultiSeekEnv
-from multiseek.metrics import Z_95, summarize_episodes
+from multiseek.metrics import mean_interval, summarize_episodes
 from multiseek.rollout import rollout
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
@@ -154,11 +151,9 @@ def paired(
     """The mean per-episode difference ``records - reference`` of ``metric`` (paired by seed)
     and its normal-approximation 95 % interval."""
     by_seed = {r["seed"]: r[metric] for r in reference}
-    diffs = np.array([r[metric] - by_seed[r["seed"]] for r in records], dtype=np.float64)
-    if len(diffs) < 2:
-        return float(diffs.mean()), None
-    half = Z_95 * float(diffs.std(ddof=1)) / math.sqrt(len(diffs))
-    return float(diffs.mean()), [float(diffs.mean() - half), float(diffs.mean() + half)]
+    summary = mean_interval([r[metric] - by_seed[r["seed"]] for r in records])
+    mean = float("nan") if summary.mean is None else summary.mean  # no episode: nan, as numpy
+    return mean, None if summary.ci95 is None else list(summary.ci95)
 
 
 def choose(

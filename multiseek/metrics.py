@@ -179,6 +179,19 @@ class EpisodesSummary:
         return out
 
 
+def mean_interval(values: Sequence[float] | NDArray[np.floating]) -> MetricSummary:
+    """The mean of ``values`` (per-episode figures, or per-episode paired differences), its
+    standard error and normal-approximation 95 % interval ``mean +- 1.96 se`` (None for fewer
+    than two values; everything None for none)."""
+    array = np.asarray(values, dtype=np.float64)
+    if len(array) == 0:
+        return MetricSummary(None, None, None, 0)
+    mean = float(array.mean())
+    se = float(array.std(ddof=1) / math.sqrt(len(array))) if len(array) > 1 else None
+    ci = None if se is None else (mean - Z_95 * se, mean + Z_95 * se)
+    return MetricSummary(mean, se, ci, len(array))
+
+
 def summarize_episodes(
     rows: Sequence[Mapping[str, Any]], names: Sequence[str] = METRIC_NAMES
 ) -> EpisodesSummary:
@@ -187,15 +200,8 @@ def summarize_episodes(
     episode that never localised) are left out of their metric."""
     if not rows:
         raise ValueError("summarize_episodes needs at least one episode, got 0")
-    metrics = {}
-    for name in names:
-        values = np.array([r[name] for r in rows if r.get(name) is not None], dtype=np.float64)
-        if len(values) == 0:
-            metrics[name] = MetricSummary(None, None, None, 0)
-            continue
-        mean = float(values.mean())
-        se = float(values.std(ddof=1) / math.sqrt(len(values))) if len(values) > 1 else None
-        ci = None if se is None else (mean - Z_95 * se, mean + Z_95 * se)
-        metrics[name] = MetricSummary(mean, se, ci, len(values))
+    metrics = {
+        name: mean_interval([r[name] for r in rows if r.get(name) is not None]) for name in names
+    }
     localized = sum(r.get("time_to_localize") is not None for r in rows)
     return EpisodesSummary(len(rows), metrics, localized / len(rows))

@@ -11,6 +11,8 @@ from typing import Any
 
 import pytest
 
+from multiseek.metrics import Z_95
+
 SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "tune_controllers.py"
 
 
@@ -62,7 +64,7 @@ def test_paired_difference_known_answer(tune: ModuleType) -> None:
     records = [{"seed": s, "m": float(s) + d} for s, d in ((12, 3.0), (10, 1.0), (11, 2.0))]
     mean, ci = tune.paired(records, reference, "m")
     assert mean == pytest.approx(2.0)
-    half = tune.Z_95 * 1.0 / 3**0.5  # differences 1, 2, 3: standard deviation 1
+    half = Z_95 * 1.0 / 3**0.5  # differences 1, 2, 3: standard deviation 1
     assert ci == pytest.approx([2.0 - half, 2.0 + half])
 
 
