@@ -38,6 +38,7 @@ from tqdm import tqdm
 
 from baselines.base import make
 from baselines.filter_compare import NEES_HIGH, NEES_LOW, position_nees
+from baselines.render_episode import scenario, target_policies
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
 from multiseek.rollout import rollout
@@ -72,9 +73,11 @@ def episodes(
 ) -> dict[str, Any]:
     """Settled error (metres) of each episode of ``seeds``; with ``nees`` also the fraction of
     settled steps whose position NEES lies inside the 95 % bounds."""
-    config = ScenarioConfig(target_motion=target, **overrides)
+    config = scenario(target, **overrides)  # a scripted motion, or the shipped evasive model
     env = MultiSeekEnv(config=config)
     policy = make(controller, config, seed=0)
+    policies = {a: policy for a in env.possible_agents if a not in env.targets}
+    policies |= target_policies(env, target)
     errors, inside, resets = [], [], []
     started = time.perf_counter()
     for seed in tqdm(seeds, desc=label or f"{controller} {target}", leave=False):
@@ -95,7 +98,7 @@ def episodes(
                     )
                 )
 
-        episode = rollout(env, {a: policy for a in env.possible_agents}, seed=seed, on_step=on_step)
+        episode = rollout(env, policies, seed=seed, on_step=on_step)
         errors.append(float(episode.metrics["tracking_error_settled"]))
         resets.append(sum(flags))
         if nees:

@@ -6,6 +6,8 @@
 #     pip install torch==2.13.0 && pip install -e ".[all]" && bash docs/make_results.sh
 # FAST=1 runs everything on a few episodes (a smoke test of the script, not figures to quote).
 # ONLY="compare learned ..." runs those sections only (names below); the default is all of them.
+# ONLY=tuning re-tunes the hand-tuned parameters on seeds 10,000+ (docs/tuning.md; not part of
+# the default run: its output is the shipped defaults that every other section evaluates).
 # docs/results.md is rewritten at the end from whatever JSON is there.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,16 +15,24 @@ export MPLBACKEND=Agg
 episodes=100
 filter_episodes=50
 [ "${FAST:-0}" = 1 ] && episodes=10 && filter_episodes=5
-all="bench compare learned bound suite filters team2 belief team sampling"
+all="bench compare learned bound suite filters team2 belief team sampling backends evasive rllib"
 only="${ONLY:-$all}"
 want() { [[ " $only " == *" $1 "* ]]; }
 for name in $only; do
-    [[ " $all " == *" $name "* ]] || { echo "unknown section '$name' (sections: $all)" >&2; exit 2; }
+    [[ " $all tuning " == *" $name "* ]] || { echo "unknown section '$name' (sections: $all tuning)" >&2; exit 2; }
 done
+if [[ " $only " == *" tuning "* ]]; then
+    python benchmarks/tune_controllers.py --json docs/tuning.json --markdown docs/tuning.md
+fi
 
-# speed first, on a quiet machine, beside the paper's own simulator (pip install pyfebol==0.5.4)
+# speed first, on a quiet machine, beside the paper's own simulator (pip install pyfebol==0.5.4):
+# the default filter and the paper's bootstrap filter interleaved, two runs of each (README "Speed")
 if want bench; then
-    multiseek bench --repeats 5 --peer --json benchmarks/results/bench.json
+    for run in 1 2; do
+        multiseek bench --repeats 3 --peer --json "benchmarks/results/bench_reg_$run.json"
+        multiseek bench --repeats 3 --peer --particle-filter bootstrap \
+            --json "benchmarks/results/bench_boot_$run.json"
+    done
 fi
 # README: the seekers on the paper's scenario (CIs, localised share, paired differences vs circle)
 if want compare; then
@@ -73,5 +83,23 @@ fi
 if want sampling; then
     python benchmarks/torchrl_sampling.py --num-envs 256 --steps 100 --repeats 3 \
         > benchmarks/results/torchrl_sampling.json
+fi
+# README "Backends": the batched core on the numpy and torch backends, the same 256 worlds
+if want backends; then
+    python examples/torch_backend.py --batch 256 --steps 100 | tee benchmarks/results/torch_backend.txt
+fi
+# docs/evasive.md: two alternating rounds (the orbit re-tuned on seeds 10,000+, the target
+# retrained; about 25 minutes) and the manoeuvre-aware belief against the evasive target
+if want evasive; then
+    multiseek train-target --seeker circle --init multiseek/models/evasive_target.zip --rounds 2 \
+        --respond tune --timesteps 30000 --episodes "$episodes" --out runs/evasive_r2/target.zip \
+        --json docs/evasive_rounds.json --no-progress
+    python benchmarks/belief_study.py evaluation --controllers circle --targets patrol zigzag evasive \
+        --filters default_2k --variants '{"manoeuvre": {"motion_model": "manoeuvre"}}' \
+        --reference default_2k --section evasive_manoeuvre --seeds "$episodes"
+fi
+# docs/rllib.md: the shipped RLlib pair against the scripted and SB3 seekers (torch only)
+if want rllib; then
+    python benchmarks/rllib/eval_pair.py shipped "$filter_episodes" docs/rllib_eval_pair.json
 fi
 python benchmarks/readme_tables.py results docs/results.md
