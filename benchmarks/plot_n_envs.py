@@ -1,7 +1,7 @@
 """TD3 learning curves against wall time: one env against ``--n-envs K`` (multiseek.vector).
 
     python benchmarks/plot_n_envs.py runs/td3_scale/single/td3.history.json \
-        runs/td3_scale/n8/td3.history.json --out benchmarks/td3_n_envs.png \
+        runs/td3_scale/n8/td3.history.json --out benchmarks/history/td3_n_envs.png \
         --json benchmarks/results/td3_n_envs.json
 
 Each history is the ``NAME.history.json`` that ``multiseek train`` writes (one row per
@@ -55,7 +55,7 @@ def main() -> None:
     parser.add_argument("single", type=Path, help="history of the one-env run")
     parser.add_argument("vector", type=Path, help="history of the --n-envs K run")
     parser.add_argument("--label", default="--n-envs 8")
-    parser.add_argument("--out", type=Path, default=Path("benchmarks/td3_n_envs.png"))
+    parser.add_argument("--out", type=Path, default=Path("benchmarks/history/td3_n_envs.png"))
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     import matplotlib

@@ -2,7 +2,7 @@
 written by ``multiseek train`` (their ``*.history.json``).
 
     python benchmarks/plot_obs_curves.py runs/td3_rich/td3.history.json:rich \
-        runs/td3_paperobs/td3.history.json:paper --out docs/td3_obs_curves.png
+        runs/td3_paperobs/td3.history.json:paper --out benchmarks/history/td3_obs_curves.png
 """
 
 from __future__ import annotations

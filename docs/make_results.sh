@@ -6,8 +6,9 @@
 #     pip install torch==2.13.0 && pip install -e ".[all]" && bash docs/make_results.sh
 # FAST=1 runs everything on a few episodes (a smoke test of the script, not figures to quote).
 # ONLY="compare learned ..." runs those sections only (names below); the default is all of them.
-# ONLY=tuning re-tunes the hand-tuned parameters on seeds 10,000+ (docs/tuning.md; not part of
-# the default run: its output is the shipped defaults that every other section evaluates).
+# ONLY=tuning re-tunes the controllers' hand-tuned parameters and ONLY=belief_tuning compares the
+# filter variants, both on seeds 10,000+ (docs/tuning.md, docs/belief_tuning.json; not part of
+# the default run: their output is the shipped defaults that every other section evaluates).
 # docs/results.md is rewritten at the end from whatever JSON is there.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -19,10 +20,19 @@ all="bench compare learned bound suite filters team2 belief team sampling backen
 only="${ONLY:-$all}"
 want() { [[ " $only " == *" $1 "* ]]; }
 for name in $only; do
-    [[ " $all tuning " == *" $name "* ]] || { echo "unknown section '$name' (sections: $all tuning)" >&2; exit 2; }
+    [[ " $all tuning belief_tuning " == *" $name "* ]] ||
+        { echo "unknown section '$name' (sections: $all tuning belief_tuning)" >&2; exit 2; }
 done
 if [[ " $only " == *" tuning "* ]]; then
     python benchmarks/tune_controllers.py --json docs/tuning.json --markdown docs/tuning.md
+fi
+if [[ " $only " == *" belief_tuning "* ]]; then  # docs/belief.md, "Tuning"
+    python benchmarks/belief_study.py tuning --seeds "$episodes" --controllers circle \
+        --variants '{"bw0.2": {"regularisation_bandwidth": 0.2}, "bw0.3": {"regularisation_bandwidth": 0.3},
+                     "bw0.3_ess0.5": {"regularisation_bandwidth": 0.3, "resample_ess": 0.5},
+                     "bw0.6": {"regularisation_bandwidth": 0.6}, "bw0.8": {"regularisation_bandwidth": 0.8},
+                     "no_floor": {"outlier_probability": 0.0}}' \
+        --out docs/belief_tuning.json
 fi
 
 # speed first, on a quiet machine, beside the paper's own simulator (pip install pyfebol==0.5.4):
