@@ -153,8 +153,86 @@ def suite_tables(path: Path) -> str:
     )
 
 
+def rllib_pair_table(path: Path) -> str:
+    """The table of ``benchmarks/rllib/eval_pair.py``'s JSON: each seeker against the patrol
+    target and against the shipped RLlib target, the same seeds."""
+    rows = json.loads(path.read_text())
+    by_seeker: dict[str, dict[str, Any]] = {}
+    for row in rows:
+        by_seeker.setdefault(row["seeker"], {})[row["target"]] = row
+    lines = [
+        "| seeker | vs patrol: settled (m) | collisions (%) | vs the RLlib target: settled (m) "
+        "| collisions (%) |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    for seeker, pair in by_seeker.items():
+        cells = []
+        for target in ("patrol", "rllib-target"):
+            row = pair.get(target)
+            cells += (
+                ["-", "-"]
+                if row is None
+                else [_ci(row, "tracking_error_settled"), _ci(row, "collision_rate", 100.0)]
+            )
+        lines.append(f"| {seeker} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _section(path: Path, default: str) -> tuple[dict[str, Any], str]:
+    """The JSON section ``NAME`` of ``FILE#NAME`` (``default`` without ``#``)."""
+    file, _, section = str(path).partition("#")
+    return json.loads(Path(file).read_text())[section or default], section or default
+
+
+def belief_table(path: Path) -> str:
+    """A section of ``benchmarks/belief_study.py``'s JSON (``docs/belief_study.json#evaluation``,
+    ``#motion``, ``docs/belief_tuning.json#tuning``, ...): the filter or the motion table."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from belief_study import filter_table, motion_table
+
+    data, section = _section(path, "evaluation")
+    return (motion_table if section == "motion" else filter_table)(data["summary"])
+
+
+def evasive_rounds_table(path: Path) -> str:
+    """The round table of ``multiseek train-target --rounds K --json``: each round's seeker
+    against the patrol and the round's targets, the same evaluation seeds."""
+    data = json.loads(path.read_text())
+    lines = [
+        "| round | seeker | target | settled (m) | error (m) | collisions (%) | localised |",
+        "|---|---|---|---:|---:|---:|---:|",
+    ]
+    for rnd in data["rounds"]:
+        for target, row in rnd["vs"].items():
+            lines.append(
+                f"| {rnd['index']} | {rnd['seeker']} | {target} "
+                f"| {_ci(row, 'tracking_error_settled')} | {_ci(row, 'tracking_error')} "
+                f"| {_ci(row, 'collision_rate', 100.0)} | {100 * row['localized']:.0f} % |"
+            )
+    return "\n".join(lines)
+
+
+def evasive_tuning_table(path: Path) -> str:
+    """The orbit-radius searches of a ``--respond tune`` round table (tuning seeds)."""
+    data = json.loads(path.read_text())
+    lines = []
+    for search in data.get("tuning", []):
+        radii = [f"{row['radius']:g}" for row in search["search"]]
+        errors = [f"{row['tracking_error_settled']:.2f}" for row in search["search"]]
+        collisions = [f"{100 * row['collision_rate']:.1f} %" for row in search["search"]]
+        if not lines:
+            lines += ["| radius (m) | " + " | ".join(radii) + " |", "|---" * (len(radii) + 1) + "|"]
+        lines.append(f"| round {search['round']}: settled (m) | " + " | ".join(errors) + " |")
+        lines.append(f"| round {search['round']}: collisions | " + " | ".join(collisions) + " |")
+    return "\n".join(lines)
+
+
 TABLES = {
     "compare": compare_table,
+    "belief": belief_table,
+    "evasive_rounds": evasive_rounds_table,
+    "evasive_tuning": evasive_tuning_table,
+    "rllib_pair": rllib_pair_table,
     "filters": filters_table,
     "bound": bound_table,
     "suite": suite_tables,

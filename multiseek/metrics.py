@@ -170,11 +170,19 @@ class EpisodesSummary:
     metrics: dict[str, MetricSummary]
     localized_fraction: float
 
-    def mean_row(self) -> dict[str, Any]:
+    def mean_row(self, intervals: bool = False) -> dict[str, Any]:
         """``{"episodes", <metric>: mean, ..., "localized": fraction}`` (the JSON rows of the
-        learned-seeker and evasive-target evaluations)."""
+        learned-seeker and evasive-target evaluations); with ``intervals`` also
+        ``<metric>_ci95``: ``[low, high]`` or None."""
         out: dict[str, Any] = {"episodes": self.episodes}
         out.update({name: m.mean for name, m in self.metrics.items()})
+        if intervals:
+            out.update(
+                {
+                    f"{name}_ci95": None if m.ci95 is None else list(m.ci95)
+                    for name, m in self.metrics.items()
+                }
+            )
         out["localized"] = self.localized_fraction
         return out
 

@@ -130,6 +130,9 @@ def test_summarize_episodes_means_errors_and_intervals() -> None:
         "time_to_localize": pytest.approx(20.0),
         "localized": pytest.approx(2 / 3),
     }
+    row = s.mean_row(intervals=True)
+    assert row["tracking_error_ci95"] == pytest.approx(list(err.ci95))
+    assert row["time_to_localize_ci95"] == pytest.approx(list(ttl.ci95))
 
 
 def test_summarize_episodes_with_one_or_no_defined_value() -> None:

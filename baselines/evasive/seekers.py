@@ -51,11 +51,12 @@ def evaluate(
     progress: bool = False,
     desc: str = "episodes",
 ) -> dict[str, Any]:
-    """Mean SPEC 4 metrics of a seeker (driving every seeker of the env) over ``episodes``
-    episodes, episode ``k`` from ``reset(seed + k)``, against ``target`` (a target policy, in
-    learned-target mode) or, when None, the scripted ``config.target_motion`` (``patrol`` by
-    default). ``seeker`` is a factory ``config -> policy``, called with the env's scenario
-    (e.g. ``lambda cfg: make("circle", cfg)``)."""
+    """Mean SPEC 4 metrics of a seeker (driving every seeker of the env), each with its 95 %
+    interval (``<metric>_ci95``), over ``episodes`` episodes, episode ``k`` from ``reset(seed +
+    k)``, against ``target`` (a target policy, in learned-target mode) or, when None, the
+    scripted ``config.target_motion`` (``patrol`` by default). ``seeker`` is a factory
+    ``config -> policy``, called with the env's scenario (e.g. ``lambda cfg: make("circle",
+    cfg)``)."""
     if target is None:
         cfg = config.replace(learned_target=False)
     else:
@@ -69,7 +70,7 @@ def evaluate(
         for k in _progress(range(episodes), progress, desc)
     ]
     env.close()
-    return summarize_episodes(rows).mean_row()
+    return summarize_episodes(rows).mean_row(intervals=True)
 
 
 def _progress(it: Sequence[int] | range, on: bool, desc: str) -> Any:

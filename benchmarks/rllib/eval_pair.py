@@ -24,7 +24,7 @@ if CKPT == "shipped":
     SEEKER, TARGET = "multiseek/models/rllib_seeker.pt", "multiseek/models/rllib_target.pt"
 else:
     SEEKER, TARGET = f"{CKPT}/seeker_policy.pt", f"{CKPT}/target_policy.pt"
-SEEKERS = ("rllib", "circle", "greedy", "dqn", "td3")
+SEEKERS = ("rllib", "circle", "greedy", "mpc", "dqn", "ddpg", "td3")
 rows = []
 for target in ("patrol", "rllib-target"):
     config = ScenarioConfig(learned_target=(target == "rllib-target"))
@@ -44,9 +44,13 @@ for target in ("patrol", "rllib-target"):
             "target": target,
             "seeker": name,
             "episodes": EPISODES,
+            "seeds": [0, EPISODES - 1],
             "tracking_error_settled": means["tracking_error_settled"].mean,
+            "tracking_error_settled_ci95": means["tracking_error_settled"].ci95,
             "collision_rate": means["collision_rate"].mean,
+            "collision_rate_ci95": means["collision_rate"].ci95,
             "tracking_error": means["tracking_error"].mean,
+            "tracking_error_ci95": means["tracking_error"].ci95,
             "wall_s": time.perf_counter() - t0,
         }
         rows.append(row)
