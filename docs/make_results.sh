@@ -43,6 +43,9 @@ if want bench; then
         multiseek bench --repeats 3 --peer --particle-filter bootstrap \
             --json "benchmarks/results/bench_boot_$run.json"
     done
+    # the load-robust least CPU time per step (the PettingZoo env; the batched core at B = 256)
+    { python benchmarks/cpu_min.py single; python benchmarks/cpu_min.py batched 256; } \
+        > benchmarks/results/cpu_min.jsonl
 fi
 # README: the seekers on the paper's scenario (CIs, localised share, paired differences vs circle)
 if want compare; then
