@@ -137,6 +137,36 @@ RESULTS_SECTIONS: tuple[tuple[str, str, str], ...] = (
         "--seed 0 --vs circle --json docs/compare_team2.json",
         "compare:docs/compare_team2.json",
     ),
+    (
+        "The default particle filter against the bootstrap and the 50,000-particle filters",
+        "python benchmarks/belief_study.py evaluation --seeds 100 --greedy-seeds 100",
+        "belief:docs/belief_study.json#evaluation",
+    ),
+    (
+        "The filter's motion model (circle, seeds 10,000-10,049)",
+        "python benchmarks/belief_study.py motion --seeds 50",
+        "belief:docs/belief_study.json#motion",
+    ),
+    (
+        "The evasive target: alternating rounds (the orbit re-tuned, the target retrained)",
+        "multiseek train-target --seeker circle --init multiseek/models/evasive_target.zip "
+        "--rounds 2 --respond tune --timesteps 30000 --episodes 100 "
+        "--json docs/evasive_rounds.json",
+        "evasive_rounds:docs/evasive_rounds.json",
+    ),
+    (
+        "The manoeuvre-aware belief against the evasive target (circle)",
+        "python benchmarks/belief_study.py evaluation --controllers circle --targets patrol "
+        "zigzag evasive --filters default_2k --variants "
+        '\'{"manoeuvre": {"motion_model": "manoeuvre"}}\' --reference default_2k '
+        "--section evasive_manoeuvre --seeds 100",
+        "belief:docs/belief_study.json#evasive_manoeuvre",
+    ),
+    (
+        "The shipped RLlib pair against the other seekers",
+        "python benchmarks/rllib/eval_pair.py shipped 50 docs/rllib_eval_pair.json",
+        "rllib_pair:docs/rllib_eval_pair.json",
+    ),
 )
 
 
