@@ -6,7 +6,9 @@ the settled error against the ``--vs`` controller); ``filters docs/filters.json`
 table; ``bound docs/bound_check.json`` the bound check; ``suite docs/suite.json`` the suite's
 two tables; ``results docs/results.md`` writes the
 results page from every JSON that ``docs/make_results.sh`` regenerated (a section whose JSON is
-missing fails). Nothing here computes a figure: it formats what the commands measured.
+missing fails); ``fill README.md docs/*.md`` rewrites every table marked ``<!-- table: KIND
+SOURCE -->`` ... ``<!-- /table -->`` in those files from its JSON. Nothing here computes a
+figure: it formats what the commands measured.
 """
 
 from __future__ import annotations
@@ -289,7 +291,43 @@ def results_page(root: Path) -> str:
     return "\n".join(out) + "\n"
 
 
+#: a generated table in a markdown file: ``<!-- table: KIND SOURCE -->``, the table, then
+#: ``<!-- /table -->`` (``fill`` rewrites what lies between from ``TABLES[KIND](SOURCE)``)
+TABLE_START = "<!-- table: "
+TABLE_END = "<!-- /table -->"
+
+
+def fill(path: Path, root: Path) -> int:
+    """Rewrite every marked table of the markdown file ``path`` from its JSON (sources relative
+    to ``root``); returns how many. A marker without its end, or an unknown kind, fails."""
+    lines = path.read_text().split("\n")
+    out: list[str] = []
+    count, i = 0, 0
+    while i < len(lines):
+        line = lines[i]
+        out.append(line)
+        i += 1
+        if not line.startswith(TABLE_START):
+            continue
+        kind, source = line[len(TABLE_START) :].removesuffix("-->").split()
+        if kind not in TABLES:
+            raise ValueError(f"{path}: unknown table kind {kind!r} (known: {sorted(TABLES)})")
+        end = next((k for k in range(i, len(lines)) if lines[k].strip() == TABLE_END), None)
+        if end is None:
+            raise ValueError(f"{path}: table {kind} {source} has no {TABLE_END!r}")
+        out += [TABLES[kind](root / source), TABLE_END]
+        i = end + 1
+        count += 1
+    path.write_text("\n".join(out))
+    return count
+
+
 def main(argv: list[str]) -> int:
+    if len(argv) >= 2 and argv[0] == "fill":
+        root = Path(__file__).resolve().parent.parent
+        for name in argv[1:]:
+            print(f"{name}: {fill(Path(name), root)} tables")
+        return 0
     if len(argv) != 2 or argv[0] not in (*TABLES, "results"):
         print(__doc__)
         return 2

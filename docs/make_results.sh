@@ -9,7 +9,8 @@
 # ONLY=tuning re-tunes the controllers' hand-tuned parameters and ONLY=belief_tuning compares the
 # filter variants, both on seeds 10,000+ (docs/tuning.md, docs/belief_tuning.json; not part of
 # the default run: their output is the shipped defaults that every other section evaluates).
-# docs/results.md is rewritten at the end from whatever JSON is there.
+# docs/results.md and every marked table of the README and docs/ are rewritten at the end from
+# the JSON (benchmarks/readme_tables.py; the text around a table is not: reread it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export MPLBACKEND=Agg
@@ -116,3 +117,5 @@ if want rllib; then
     python benchmarks/rllib/eval_pair.py shipped "$filter_episodes" docs/rllib_eval_pair.json
 fi
 python benchmarks/readme_tables.py results docs/results.md
+# every table marked "<!-- table: KIND SOURCE -->" in the README and docs/, from its JSON
+python benchmarks/readme_tables.py fill README.md docs/*.md
