@@ -36,7 +36,12 @@ from typing import Any
 import numpy as np
 import torch
 from tensordict import TensorDictBase
-from tensordict.nn import NormalParamExtractor, TensorDictModule
+from tensordict.nn import (
+    NormalParamExtractor,
+    TensorDictModule,
+    TensorDictModuleBase,
+    TensorDictSequential,
+)
 from torch import nn
 from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, ReplayBuffer
@@ -46,23 +51,29 @@ from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
 from multiseek.config import ScenarioConfig, check_fields, non_negative, number, positive
 from multiseek.integrations.curves import curve_panels, table_row
-from multiseek.integrations.torchrl import SEEKER_GROUP, MultiSeekTorchEnv
+from multiseek.integrations.torchrl import SEEKER_GROUP, TARGET_GROUP, MultiSeekTorchEnv
 from multiseek.policies import FORMAT, load_policy, mlp_forward, tanh_normal_action
 
 __all__ = [
     "ITERATION_COLUMNS",
     "MODULE_ID",
+    "TARGET_MODULE_ID",
+    "TARGET_RETURN",
     "TeamConfig",
     "TeamTrainingRun",
     "evaluate_actor",
     "export_team_policy",
+    "iteration_columns",
     "iteration_row",
     "plot_curves",
+    "target_policy_path",
     "train_team",
 ]
 
 #: ``module_id`` of an exported team policy (``baselines.mappo`` checks it)
 MODULE_ID = "mappo_seeker"
+#: ``module_id`` of a co-trained target policy (``baselines.mappo.MappoTarget`` checks it)
+TARGET_MODULE_ID = "mappo_target"
 #: the columns of the per-iteration table (``iteration_row``)
 ITERATION_COLUMNS = (
     "iteration",
@@ -96,6 +107,8 @@ SCALE_MAPPING: dict[str, Any] = {
 }
 _OBS = (SEEKER_GROUP, "observation")
 _ACTION = (SEEKER_GROUP, "action")
+#: the iteration figure of the co-trained target's mean episode return (env units)
+TARGET_RETURN = "target_return"
 
 
 @dataclass(frozen=True)
@@ -106,7 +119,11 @@ class TeamConfig:
     ``collision_weight``, ``n_particles``, ...; ``obs_mode`` and ``action_mode`` are fixed to
     ``rich`` and ``continuous``). ``minutes``/``iterations``: stop at the first iteration that
     passes either (both None: 10 iterations); minutes count the whole run across resumes.
-    ``reward_scale`` multiplies the seeker reward the loss sees (figures stay in env units)."""
+    ``reward_scale`` multiplies the seeker reward the loss sees (figures stay in env units).
+    ``co_train_target``: the training scenario has ``learned_target=True`` and a second PPO
+    learner (its own shared actor over the targets, critic, loss and optimiser) trains the
+    targets on their reward (scaled by ``reward_scale`` too) in the same batches; the
+    evaluation stays against the scripted target."""
 
     n_seekers: int = positive(2, integer=True)
     scenario: dict[str, Any] = field(default_factory=lambda: {"collision_weight": 10.0})
@@ -132,17 +149,30 @@ class TeamConfig:
     max_collision: float = 0.01
     #: torch's intra-op threads (1: small MLPs on a shared machine run far faster)
     torch_threads: int = positive(1, integer=True)
+    co_train_target: bool = False
 
     def __post_init__(self) -> None:
         check_fields(self)
+        if not isinstance(self.co_train_target, bool):
+            raise ValueError(
+                f"TeamConfig.co_train_target must be a bool, got {self.co_train_target!r}"
+            )
         for fixed in ("n_seekers", "obs_mode", "action_mode", "learned_target"):
             if fixed in self.scenario:
                 raise ValueError(f"TeamConfig.scenario must not set {fixed!r}")
-        self.train_config()  # a bad scenario field fails here
+        train = self.train_config()  # a bad scenario field fails here
+        if self.co_train_target and train.target_actions != "continuous":
+            raise ValueError(
+                "TeamConfig.co_train_target needs continuous target actions, got "
+                f"scenario target_action_mode={train.target_action_mode!r}"
+            )
 
     def train_config(self) -> ScenarioConfig:
-        """The training scenario."""
-        return ScenarioConfig(**self._team_fields(), **self.scenario)
+        """The training scenario (``learned_target`` with ``co_train_target``)."""
+        fields = self._team_fields()
+        if self.co_train_target:
+            fields["learned_target"] = True
+        return ScenarioConfig(**fields, **self.scenario)
 
     def eval_config(self) -> ScenarioConfig:
         """The evaluation scenario: the default one with the team's modes."""
@@ -185,11 +215,11 @@ class TeamTrainingRun:
 
 
 # ------------------------------------------------------------------ networks
-def _actor_net(obs_dim: int, n_seekers: int, cfg: TeamConfig) -> MultiAgentMLP:
+def _actor_net(obs_dim: int, n_agents: int, cfg: TeamConfig) -> MultiAgentMLP:
     return MultiAgentMLP(
         n_agent_inputs=obs_dim,
         n_agent_outputs=4,  # loc and scale of the 2-D action
-        n_agents=n_seekers,
+        n_agents=n_agents,
         centralised=False,
         share_params=True,
         depth=cfg.depth,
@@ -198,43 +228,50 @@ def _actor_net(obs_dim: int, n_seekers: int, cfg: TeamConfig) -> MultiAgentMLP:
     )
 
 
-def build_actor(env: MultiSeekTorchEnv, cfg: TeamConfig) -> ProbabilisticActor:
-    """The shared decentralised actor: observation ``(B, S, obs)`` -> ``TanhNormal`` action
-    ``(B, S, 2)`` in ``[-1, 1]`` with its log-probability."""
-    obs_dim = env.observation_spec[_OBS].shape[-1]
+def build_actor(
+    env: MultiSeekTorchEnv, cfg: TeamConfig, group: str = SEEKER_GROUP
+) -> ProbabilisticActor:
+    """The decentralised actor shared by the agents of ``group`` (``seeker``, or ``target``
+    with a learned target): observation ``(B, n, obs)`` -> ``TanhNormal`` action ``(B, n, 2)``
+    in ``[-1, 1]`` with its log-probability."""
+    obs_key, action_key = (group, "observation"), (group, "action")
+    obs_dim = env.observation_spec[obs_key].shape[-1]
     extractor = NormalParamExtractor(
         scale_mapping=f"biased_softplus_{SCALE_MAPPING['bias']}_{SCALE_MAPPING['min_val']}",
         scale_lb=SCALE_MAPPING["lower_bound"],
     )
-    net = nn.Sequential(_actor_net(obs_dim, env.config.n_seekers, cfg), extractor)
-    module = TensorDictModule(
-        net, in_keys=[_OBS], out_keys=[(SEEKER_GROUP, "loc"), (SEEKER_GROUP, "scale")]
-    )
+    net = nn.Sequential(_actor_net(obs_dim, len(env.group_map[group]), cfg), extractor)
+    module = TensorDictModule(net, in_keys=[obs_key], out_keys=[(group, "loc"), (group, "scale")])
     return ProbabilisticActor(
         module,
-        spec=env.full_action_spec_unbatched[_ACTION],
-        in_keys=[(SEEKER_GROUP, "loc"), (SEEKER_GROUP, "scale")],
-        out_keys=[_ACTION],
+        spec=env.full_action_spec_unbatched[action_key],
+        in_keys=[(group, "loc"), (group, "scale")],
+        out_keys=[action_key],
         distribution_class=TanhNormal,
         distribution_kwargs={"low": -1.0, "high": 1.0},
         return_log_prob=True,
-        log_prob_key=(SEEKER_GROUP, "action_log_prob"),
+        log_prob_key=(group, "action_log_prob"),
     )
 
 
-def build_critic(env: MultiSeekTorchEnv, cfg: TeamConfig) -> TensorDictModule:
-    """The centralised critic: every seeker's observation -> each seeker's value ``(B, S, 1)``."""
+def build_critic(
+    env: MultiSeekTorchEnv, cfg: TeamConfig, group: str = SEEKER_GROUP
+) -> TensorDictModule:
+    """The centralised critic of ``group``: every agent's observation -> each agent's value
+    ``(B, n, 1)``."""
     net = MultiAgentMLP(
-        n_agent_inputs=env.observation_spec[_OBS].shape[-1],
+        n_agent_inputs=env.observation_spec[group, "observation"].shape[-1],
         n_agent_outputs=1,
-        n_agents=env.config.n_seekers,
+        n_agents=len(env.group_map[group]),
         centralised=True,
         share_params=True,
         depth=cfg.depth,
         num_cells=cfg.hidden,
         activation_class=nn.Tanh,
     )
-    return TensorDictModule(net, in_keys=[_OBS], out_keys=[(SEEKER_GROUP, "state_value")])
+    return TensorDictModule(
+        net, in_keys=[(group, "observation")], out_keys=[(group, "state_value")]
+    )
 
 
 def _shared_mlp(actor: ProbabilisticActor) -> MultiAgentMLP:
@@ -258,13 +295,18 @@ def actor_layers(actor: ProbabilisticActor) -> list[tuple[torch.Tensor, torch.Te
 
 
 def team_payload(
-    actor: ProbabilisticActor, train_config: ScenarioConfig, extra: dict[str, Any]
+    actor: ProbabilisticActor,
+    train_config: ScenarioConfig,
+    extra: dict[str, Any],
+    module_id: str = MODULE_ID,
 ) -> dict[str, Any]:
     """The actor as a ``multiseek.policies`` payload: ``layers`` map an observation to
-    ``[loc (2), scale parameters (2)]``, ``multiseek.policies.tanh_normal_action`` acts."""
+    ``[loc (2), scale parameters (2)]``, ``multiseek.policies.tanh_normal_action`` acts.
+    ``module_id``: ``MODULE_ID`` for the seeker team, ``TARGET_MODULE_ID`` for a co-trained
+    target."""
     return {
         "format": FORMAT,
-        "module_id": MODULE_ID,
+        "module_id": module_id,
         "layers": actor_layers(actor),
         "activation": "tanh",
         "action": {"type": "tanh_box", "dim": 2, "scale": SCALE_MAPPING},
@@ -274,10 +316,20 @@ def team_payload(
 
 
 def export_team_policy(
-    actor: ProbabilisticActor, train_config: ScenarioConfig, path: Path, extra: dict[str, Any]
+    actor: ProbabilisticActor,
+    train_config: ScenarioConfig,
+    path: Path,
+    extra: dict[str, Any],
+    module_id: str = MODULE_ID,
 ) -> None:
     """Write ``team_payload`` of the actor to ``path`` (``torch.save``)."""
-    torch.save(team_payload(actor, train_config, extra), path)
+    torch.save(team_payload(actor, train_config, extra, module_id), path)
+
+
+def target_policy_path(team_path: Path) -> Path:
+    """Where the co-trained target's policy goes beside the team policy ``team_path``:
+    ``<stem>.target.pt`` (``team.pt`` -> ``team.target.pt``)."""
+    return team_path.with_name(f"{team_path.stem}.target.pt")
 
 
 # ---------------------------------------------------------------- evaluation
@@ -336,26 +388,72 @@ def _score(figures: dict[str, float], max_collision: float) -> tuple[int, float]
 
 
 # ------------------------------------------------------------------ training
-def _episode_figures(data: TensorDictBase) -> dict[str, float]:
+def _episode_figures(data: TensorDictBase, co_train_target: bool = False) -> dict[str, float]:
     """Means over the episodes that ended in a batch: seeker return (env units, the first
-    seeker's), settled tracking error (m) and collision rate."""
+    seeker's), settled tracking error (m) and collision rate; with ``co_train_target`` the
+    first target's return too (``TARGET_RETURN``)."""
     done = data.get(("next", "done"))[..., 0]
     out: dict[str, float] = {}
     for key in ("tracking_error_settled", "collision_rate"):
         values = data.get(("next", SEEKER_GROUP, "info", f"episode_{key}"))[..., 0][done]
         values = values[torch.isfinite(values)]
         out[key] = float(values.mean()) if values.numel() else math.nan
-    reward = data.get(("next", SEEKER_GROUP, "reward"))[..., 0, 0]  # (B, T) first seeker
-    steps = data.shape[-1]
-    n_done = int(done.sum())
-    out["return"] = float(reward.sum()) / max(n_done, 1) if n_done else float(reward.mean()) * steps
+    out["return"] = _episode_return(data, SEEKER_GROUP, int(done.sum()))
+    if co_train_target:
+        out[TARGET_RETURN] = _episode_return(data, TARGET_GROUP, int(done.sum()))
     return out
 
 
-def iteration_row(f: dict[str, Any]) -> list[Any]:
-    """A row of ``ITERATION_COLUMNS`` for one iteration's figures (None where there was no
-    evaluation)."""
-    return table_row(f, ITERATION_KEYS)
+def _episode_return(data: TensorDictBase, group: str, n_done: int) -> float:
+    """The first agent of ``group``'s reward summed over a batch ``(B, T)`` per ended episode
+    (env units), or its mean per step times ``T`` when no episode ended."""
+    reward = data.get(("next", group, "reward"))[..., 0, 0]  # (B, T) the group's first agent
+    steps = data.shape[-1]
+    return float(reward.sum()) / max(n_done, 1) if n_done else float(reward.mean()) * steps
+
+
+def _ppo_learner(
+    actor: ProbabilisticActor, critic: TensorDictModule, cfg: TeamConfig, group: str
+) -> tuple[ClipPPOLoss, torch.optim.Adam]:
+    """The ``ClipPPOLoss`` (with its GAE estimator) and Adam optimiser of one group's actor and
+    critic, on that group's keys; the target's advantage and value target are kept under its
+    group (the seeker's at the root, as before co-training existed)."""
+    loss = ClipPPOLoss(
+        actor_network=actor,
+        critic_network=critic,
+        clip_epsilon=cfg.clip_epsilon,
+        entropy_coeff=cfg.entropy_coeff,
+        normalize_advantage=True,
+    )
+    keys: dict[str, Any] = {
+        "reward": (group, "reward"),
+        "action": (group, "action"),
+        "sample_log_prob": (group, "action_log_prob"),
+        "value": (group, "state_value"),
+        "done": (group, "done"),
+        "terminated": (group, "terminated"),
+    }
+    if group != SEEKER_GROUP:
+        keys.update(advantage=(group, "advantage"), value_target=(group, "value_target"))
+    loss.set_keys(**keys)
+    loss.make_value_estimator(ValueEstimators.GAE, gamma=cfg.gamma, lmbda=cfg.gae_lambda)
+    return loss, torch.optim.Adam(loss.parameters(), lr=cfg.lr)
+
+
+def iteration_columns(co_train_target: bool = False) -> tuple[str, ...]:
+    """``ITERATION_COLUMNS``, with the target's return after the seekers' when co-training."""
+    if not co_train_target:
+        return ITERATION_COLUMNS
+    return (*ITERATION_COLUMNS[:3], "target return", *ITERATION_COLUMNS[3:])
+
+
+def iteration_row(f: dict[str, Any], co_train_target: bool = False) -> list[Any]:
+    """A row of ``iteration_columns(co_train_target)`` for one iteration's figures (None
+    where there was no evaluation)."""
+    keys: tuple[str, ...] = ITERATION_KEYS
+    if co_train_target:
+        keys = (*ITERATION_KEYS[:3], TARGET_RETURN, *ITERATION_KEYS[3:])
+    return table_row(f, keys)
 
 
 def train_team(
@@ -419,29 +517,26 @@ def _train(
     )
     actor = build_actor(env, cfg)
     critic = build_critic(env, cfg)
-    loss = ClipPPOLoss(
-        actor_network=actor,
-        critic_network=critic,
-        clip_epsilon=cfg.clip_epsilon,
-        entropy_coeff=cfg.entropy_coeff,
-        normalize_advantage=True,
-    )
-    loss.set_keys(
-        reward=(SEEKER_GROUP, "reward"),
-        action=_ACTION,
-        sample_log_prob=(SEEKER_GROUP, "action_log_prob"),
-        value=(SEEKER_GROUP, "state_value"),
-        done=(SEEKER_GROUP, "done"),
-        terminated=(SEEKER_GROUP, "terminated"),
-    )
-    loss.make_value_estimator(ValueEstimators.GAE, gamma=cfg.gamma, lmbda=cfg.gae_lambda)
-    optimiser = torch.optim.Adam(loss.parameters(), lr=cfg.lr)
+    loss, optimiser = _ppo_learner(actor, critic, cfg, SEEKER_GROUP)
     if state is not None:
         loss.load_state_dict(state["loss"])
         optimiser.load_state_dict(state["optimiser"])
+    #: (group, loss, optimiser) of each learner: the seekers, then a co-trained target
+    learners = [(SEEKER_GROUP, loss, optimiser)]
+    policy: TensorDictModuleBase = actor
+    target_actor = None
+    if cfg.co_train_target:
+        target_actor = build_actor(env, cfg, TARGET_GROUP)
+        target_critic = build_critic(env, cfg, TARGET_GROUP)
+        target_loss, target_optimiser = _ppo_learner(target_actor, target_critic, cfg, TARGET_GROUP)
+        if state is not None:
+            target_loss.load_state_dict(state[f"{TARGET_GROUP}_loss"])
+            target_optimiser.load_state_dict(state[f"{TARGET_GROUP}_optimiser"])
+        learners.append((TARGET_GROUP, target_loss, target_optimiser))
+        policy = TensorDictSequential(actor, target_actor)
     collector = Collector(
         env,
-        actor,
+        policy,
         frames_per_batch=cfg.frames_per_batch,
         total_frames=-1,
         auto_register_policy_transforms=False,
@@ -451,6 +546,15 @@ def _train(
         sampler=SamplerWithoutReplacement(),
         batch_size=cfg.minibatch,
     )
+
+    def export(path: Path, info: dict[str, Any]) -> None:
+        """The team policy at ``path`` and, when co-training, the target's beside it."""
+        export_team_policy(actor, train_config, path, info)
+        if target_actor is not None:
+            export_team_policy(
+                target_actor, train_config, target_policy_path(path), info, TARGET_MODULE_ID
+            )
+
     max_iterations = cfg.iterations
     if max_iterations is None and cfg.minutes is None:
         max_iterations = 10
@@ -469,28 +573,33 @@ def _train(
             t0 = time.perf_counter()
             data = next(iterator)
             sample_s = time.perf_counter() - t0
-            figures = _episode_figures(data)
-            data.set(
-                ("next", SEEKER_GROUP, "reward"),
-                data.get(("next", SEEKER_GROUP, "reward")) * cfg.reward_scale,
-            )
-            with torch.no_grad():
-                loss.value_estimator(
-                    data,
-                    params=loss.critic_network_params,
-                    target_params=loss.target_critic_network_params,
+            figures = _episode_figures(data, cfg.co_train_target)
+            for group, group_loss, _ in learners:
+                data.set(
+                    ("next", group, "reward"),
+                    data.get(("next", group, "reward")) * cfg.reward_scale,
                 )
+                with torch.no_grad():
+                    group_loss.value_estimator(
+                        data,
+                        params=group_loss.critic_network_params,
+                        target_params=group_loss.target_critic_network_params,
+                    )
             buffer.extend(data.reshape(-1))
-            losses: list[float] = []
+            losses: dict[str, list[float]] = {group: [] for group, _, _ in learners}
             for _ in range(cfg.epochs):
                 for _ in range(max(cfg.frames_per_batch // cfg.minibatch, 1)):
-                    terms = loss(buffer.sample())
-                    total = terms["loss_objective"] + terms["loss_critic"] + terms["loss_entropy"]
-                    total.backward()
-                    torch.nn.utils.clip_grad_norm_(loss.parameters(), cfg.max_grad_norm)
-                    optimiser.step()
-                    optimiser.zero_grad()
-                    losses.append(float(total.detach()))
+                    minibatch = buffer.sample()
+                    for group, group_loss, group_optimiser in learners:
+                        terms = group_loss(minibatch)
+                        total = (
+                            terms["loss_objective"] + terms["loss_critic"] + terms["loss_entropy"]
+                        )
+                        total.backward()
+                        torch.nn.utils.clip_grad_norm_(group_loss.parameters(), cfg.max_grad_norm)
+                        group_optimiser.step()
+                        group_optimiser.zero_grad()
+                        losses[group].append(float(total.detach()))
             collector.update_policy_weights_()
             env_steps += cfg.frames_per_batch
             wall = wall_before + time.perf_counter() - t_start
@@ -498,12 +607,14 @@ def _train(
                 "iteration": iteration,
                 "env_steps": env_steps,
                 **figures,
-                "loss": float(np.mean(losses)),
+                "loss": float(np.mean(losses[SEEKER_GROUP])),
                 "sample_s": sample_s,
                 "update_s": time.perf_counter() - t0 - sample_s,
                 "steps_per_s": cfg.frames_per_batch / sample_s,
                 "wall_s": wall,
             }
+            if cfg.co_train_target:
+                row["target_loss"] = float(np.mean(losses[TARGET_GROUP]))
             finished = (max_iterations is not None and iteration >= max_iterations) or (
                 cfg.minutes is not None and wall >= cfg.minutes * 60
             )
@@ -513,7 +624,7 @@ def _train(
                 row["eval_collision_rate"] = ev["collision_rate"]
                 if snapshots is not None:
                     info = {"iteration": iteration, "env_steps": env_steps, **ev}
-                    export_team_policy(actor, train_config, snapshots / f"iter{iteration}.pt", info)
+                    export(snapshots / f"iter{iteration}.pt", info)
                 if best is None or _score(ev, cfg.max_collision) < _score(
                     {
                         "tracking_error_settled": best["eval_tracking_error_settled"],
@@ -525,27 +636,28 @@ def _train(
                     best["eval_tracking_error_settled"] = ev["tracking_error_settled"]
                     best["eval_collision_rate"] = ev["collision_rate"]
                     if out is not None:
-                        export_team_policy(actor, train_config, out, best)
+                        export(out, best)
                         model_written = True
             elif not cfg.eval_every and out is not None:
-                export_team_policy(actor, train_config, out, {"iteration": iteration})
+                export(out, {"iteration": iteration})
                 model_written = True
             history.append(row)
             run.env_steps, run.wall_s, run.best = env_steps, wall, best
             run.model = out if (model_written or (out is not None and out.is_file())) else None
             if checkpoint is not None:
-                torch.save(
-                    {
-                        "config": cfg.to_json(),
-                        "history": history,
-                        "env_steps": env_steps,
-                        "wall_s": wall,
-                        "best": best,
-                        "loss": loss.state_dict(),
-                        "optimiser": optimiser.state_dict(),
-                    },
-                    checkpoint,
-                )
+                saved_state = {
+                    "config": cfg.to_json(),
+                    "history": history,
+                    "env_steps": env_steps,
+                    "wall_s": wall,
+                    "best": best,
+                    "loss": loss.state_dict(),
+                    "optimiser": optimiser.state_dict(),
+                }
+                for group, group_loss, group_optimiser in learners[1:]:  # the target's
+                    saved_state[f"{group}_loss"] = group_loss.state_dict()
+                    saved_state[f"{group}_optimiser"] = group_optimiser.state_dict()
+                torch.save(saved_state, checkpoint)
             if bar is not None:
                 bar.update(1)
                 bar.set_postfix(
@@ -566,15 +678,23 @@ def _train(
 
 
 def plot_curves(iterations: list[dict[str, Any]], path: Path, title: str) -> None:
-    """Training curves against env steps: return, settled tracking error (training episodes
-    and evaluations), collision rate; a PNG (or any matplotlib format) at ``path``."""
-    curves = (
+    """Training curves against env steps: return (the seekers', and a co-trained target's
+    when the figures have it), settled tracking error (training episodes and evaluations),
+    collision rate; a PNG (or any matplotlib format) at ``path``."""
+    co_trained = any(f.get(TARGET_RETURN) is not None for f in iterations)
+    curves: tuple[tuple[int, str, str, str], ...] = (
         (0, "return", "training", "seeker episode return (training reward)"),
         (1, "tracking_error_settled", "training", "settled tracking error (m)"),
         (1, "eval_tracking_error_settled", "evaluation (seeds 10,000+)", ""),
         (2, "collision_rate", "training", "collision rate (fraction of steps)"),
         (2, "eval_collision_rate", "evaluation (seeds 10,000+)", ""),
     )
+    if co_trained:
+        curves = (
+            (0, "return", "seekers", "episode return (training reward)"),
+            (0, TARGET_RETURN, "learned target", ""),
+            *curves[1:],
+        )
     with curve_panels(path, title, 3, (14, 4), "env steps") as axes:
         for ax_index, key, label, ylabel in curves:
             pts = [(f["env_steps"], f[key]) for f in iterations if f.get(key) is not None]
@@ -587,3 +707,5 @@ def plot_curves(iterations: list[dict[str, Any]], path: Path, title: str) -> Non
         axes[1].set_yscale("log")
         axes[1].legend()
         axes[2].legend()
+        if co_trained:
+            axes[0].legend()
