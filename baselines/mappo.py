@@ -12,6 +12,11 @@ controller's generator, re-seeded by ``reset(seed)``, so episodes stay determini
 seed. ``sample=False`` flies the mean ``tanh(loc)`` instead, which tracks far worse (the
 trained team relies on its own jitter: see ``multiseek/models/MAPPO.md``). The shipped team is
 ``multiseek/models/mappo_team.pt``.
+
+``MappoTarget``: the target co-trained by ``train-team --co-train-target`` (the file
+``<stem>.target.pt`` beside the team policy, ``module_id`` ``mappo_target``, the same MLP
+format on the target's own observation) as a target policy of an env with
+``learned_target=True``.
 """
 
 from __future__ import annotations
@@ -33,6 +38,8 @@ from multiseek.views import BeliefView
 
 #: ``module_id`` of a team policy (``multiseek.integrations.torchrl_mappo.MODULE_ID``)
 MODULE_ID = "mappo_seeker"
+#: ``module_id`` of a co-trained target (``...torchrl_mappo.TARGET_MODULE_ID``)
+TARGET_MODULE_ID = "mappo_target"
 #: the shipped two-seeker team (multiseek/models/MAPPO.md); ``path=`` loads another
 DEFAULT_PATH = models.path("mappo_team.pt")
 
@@ -51,9 +58,7 @@ class MappoSeeker(Controller):
         super().__init__(config, seed)
         self.sample = bool(sample)
         policy = load_seeker_policy(path, MODULE_ID, config, label="team policy")
-        action = policy.payload["action"]
-        if action.get("type") != "tanh_box" or "scale" not in action:
-            raise ValueError(f"{str(path)!r}: unknown team action {action!r}")
+        _check_tanh_box(path, policy.payload)
         self.payload = policy.payload
         self.train_config = policy.train_config
         self.rebuild = policy.rebuild
@@ -62,19 +67,70 @@ class MappoSeeker(Controller):
         """The velocity fraction ``[north, east]`` in ``[-1, 1]`` for one observation of the
         team's ``obs_mode``: a sample of the policy (one draw of the controller's generator)
         or, with ``sample=False``, its mean action."""
-        import torch
-
-        dim = int(self.payload["action"]["dim"])
-        noise = self.rng.standard_normal(dim) if self.sample else None
-        with torch.no_grad():
-            obs = torch.as_tensor(observation, dtype=torch.float32)[None]
-            out = mlp_forward(self.payload, obs)[0]
-            action = tanh_normal_action(self.payload, out, noise)
-        return action.numpy().astype(np.float64)
+        return tanh_box_velocity(self.payload, observation, self.rng if self.sample else None)
 
     def act(self, observation: NDArray[np.float32], view: BeliefView) -> Any:
         obs = observation_from_view(view, self.train_config) if self.rebuild else observation
         return velocity_to_action(self.velocity(obs), self.config.action_mode)
+
+
+class MappoTarget:
+    """The target of a ``train-team --co-train-target`` run as a policy ``(obs, view) ->
+    action`` for ``target_j`` of an env with ``learned_target=True`` and the team's numbers of
+    seekers and targets (the ``view`` is not used). It samples its ``TanhNormal`` as in
+    training (noise from its generator, re-seeded by ``reset(seed)``), or flies the mean
+    ``tanh(loc)`` with ``sample=False``; the velocity fraction is turned into an action of the
+    env's ``target_actions``."""
+
+    def __init__(
+        self,
+        config: ScenarioConfig,
+        path: str | Path,
+        seed: int | None = None,
+        sample: bool = True,
+    ) -> None:
+        if not config.learned_target:
+            raise ValueError(
+                "MappoTarget drives a learned target: the env needs learned_target=True"
+            )
+        policy = load_seeker_policy(path, TARGET_MODULE_ID, config, label="target policy")
+        _check_tanh_box(path, policy.payload)
+        self.payload = policy.payload
+        self.train_config = policy.train_config
+        self.mode = config.target_actions
+        self.sample = bool(sample)
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self, seed: int | None = None) -> None:
+        """Start a new episode; ``seed`` re-seeds the sampling noise."""
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+
+    def __call__(self, observation: NDArray[np.float32], view: BeliefView | None = None) -> Any:
+        u = tanh_box_velocity(self.payload, observation, self.rng if self.sample else None)
+        return velocity_to_action(u, self.mode)
+
+
+def _check_tanh_box(path: str | Path, payload: dict[str, Any]) -> None:
+    action = payload["action"]
+    if action.get("type") != "tanh_box" or "scale" not in action:
+        raise ValueError(f"{str(path)!r}: unknown team action {action!r}")
+
+
+def tanh_box_velocity(
+    payload: dict[str, Any], observation: NDArray[np.float32], rng: np.random.Generator | None
+) -> NDArray[np.float64]:
+    """The velocity fraction ``[north, east]`` in ``[-1, 1]`` of a ``tanh_box`` policy file's
+    MLP for one observation: a sample (``dim`` standard normal draws of ``rng``) or, with
+    ``rng=None``, its mean action ``tanh(loc)``."""
+    import torch
+
+    noise = rng.standard_normal(int(payload["action"]["dim"])) if rng is not None else None
+    with torch.no_grad():
+        obs = torch.as_tensor(observation, dtype=torch.float32)[None]
+        out = mlp_forward(payload, obs)[0]
+        action = tanh_normal_action(payload, out, noise)
+    return action.numpy().astype(np.float64)
 
 
 register_factory("mappo", MappoSeeker)

@@ -4,6 +4,7 @@ against the TorchRL actor, and the shipped two-seeker team in a PettingZoo episo
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -18,15 +19,18 @@ import torch
 
 import multiseek
 from baselines.base import make
-from baselines.mappo import DEFAULT_PATH, MappoSeeker
+from baselines.mappo import DEFAULT_PATH, TARGET_MODULE_ID, MappoSeeker, MappoTarget
 from multiseek.cli import main
 from multiseek.config import ScenarioConfig
-from multiseek.integrations.torchrl import SEEKER_GROUP, MultiSeekTorchEnv
+from multiseek.integrations import torchrl_mappo
+from multiseek.integrations.torchrl import SEEKER_GROUP, TARGET_GROUP, MultiSeekTorchEnv
 from multiseek.integrations.torchrl_mappo import (
+    TARGET_RETURN,
     TeamConfig,
     build_actor,
     evaluate_actor,
     export_team_policy,
+    target_policy_path,
     train_team,
 )
 
@@ -82,6 +86,15 @@ def test_team_config_rejects_bad_fields() -> None:
         TeamConfig(scenario={"obs_mode": "paper"})
     with pytest.raises(ValueError, match="gamma"):
         TeamConfig(gamma=1.5)
+    with pytest.raises(ValueError, match="learned_target"):
+        TeamConfig(co_train_target=True, scenario={"learned_target": True})
+    with pytest.raises(ValueError, match="co_train_target"):
+        TeamConfig(co_train_target=True, scenario={"target_action_mode": "discrete"})
+    with pytest.raises(ValueError, match="co_train_target"):
+        TeamConfig(co_train_target=1)  # type: ignore[arg-type]
+    assert not TeamConfig().train_config().learned_target
+    assert TeamConfig(co_train_target=True).train_config().learned_target
+    assert not TeamConfig(co_train_target=True).eval_config().learned_target
 
 
 def test_exported_policy_acts_like_the_torchrl_actor(tmp_path: Path) -> None:
@@ -144,3 +157,115 @@ def test_mappo_refuses_another_team_size_or_policy() -> None:
 
     with pytest.raises(ValueError, match="mappo_seeker"):
         make("mappo", ScenarioConfig(n_seekers=2), path=models.path("rllib_seeker.pt"))
+
+
+#: a tiny co-training run: 2 envs of 10 steps, 2 minibatches of 10 per iteration
+TINY_CO_TRAIN = TeamConfig(
+    co_train_target=True,
+    num_envs=2,
+    steps_per_env=10,
+    minibatch=10,
+    epochs=1,
+    hidden=16,
+    eval_every=1,
+    eval_envs=2,
+    scenario={"n_particles": 100, "max_steps": 10},
+)
+
+
+def _networks_changed(before: dict[str, Any], after: dict[str, Any]) -> dict[str, bool]:
+    """For the actor and the critic of a loss state dict, whether any parameter changed."""
+    return {
+        net: any(
+            not torch.equal(before[k], after[k]) for k in before if k.startswith(f"{net}_params")
+        )
+        for net in ("actor_network", "critic_network")
+    }
+
+
+def test_co_training_updates_both_learners_and_resumes(tmp_path: Path) -> None:
+    ckpt = tmp_path / "team.ckpt"
+    states: list[dict[str, Any]] = []
+
+    def keep_state(run: Any) -> None:
+        states.append(torch.load(ckpt, weights_only=False))
+
+    cfg = dataclasses.replace(TINY_CO_TRAIN, iterations=2)
+    run = train_team(cfg, tmp_path / "team.pt", ckpt, progress=False, on_iteration=keep_state)
+    assert [f["iteration"] for f in run.iterations] == [1, 2]
+    assert all(math.isfinite(f[TARGET_RETURN]) for f in run.iterations)
+    assert all(math.isfinite(f["target_loss"]) for f in run.iterations)
+    # both learners' actors and critics moved during the second iteration
+    for key in ("loss", "target_loss"):
+        changed = _networks_changed(states[0][key], states[1][key])
+        assert changed == {"actor_network": True, "critic_network": True}, key
+    # Adam steps: 2 iterations of 2 minibatches
+    assert all(int(s["step"]) == 4 for s in states[1]["target_optimiser"]["state"].values())
+    # the seeker and the target policy files, the target's loadable without TorchRL's modules
+    target_file = target_policy_path(tmp_path / "team.pt")
+    assert target_file == tmp_path / "team.target.pt" and target_file.is_file()
+
+    resumed = train_team(
+        dataclasses.replace(cfg, iterations=3), tmp_path / "team.pt", ckpt, resume=True,
+        progress=False,
+    )  # fmt: skip
+    assert [f["iteration"] for f in resumed.iterations] == [1, 2, 3]
+    assert resumed.iterations[:2] == run.iterations
+    final = torch.load(ckpt, weights_only=False)
+    # the resumed learners continued from the checkpoint: their Adam counts 3 iterations
+    for key in ("optimiser", "target_optimiser"):
+        assert all(int(s["step"]) == 6 for s in final[key]["state"].values()), key
+    assert _networks_changed(states[1]["target_loss"], final["target_loss"])["actor_network"]
+    # a seeker-only run does not continue a co-training checkpoint
+    with pytest.raises(ValueError, match="another setup"):
+        train_team(
+            dataclasses.replace(cfg, iterations=3, co_train_target=False), None, ckpt, True,
+            progress=False,
+        )  # fmt: skip
+
+
+def test_exported_target_acts_like_the_torchrl_target_actor(tmp_path: Path) -> None:
+    cfg = TINY_CO_TRAIN
+    env = MultiSeekTorchEnv(3, config=cfg.train_config(), seed=5)
+    torch.manual_seed(0)
+    actor = build_actor(env, cfg, TARGET_GROUP)
+    path = tmp_path / "t.target.pt"
+    export_team_policy(actor, cfg.train_config(), path, {}, torchrl_mappo.TARGET_MODULE_ID)
+    assert torchrl_mappo.TARGET_MODULE_ID == TARGET_MODULE_ID
+    td = env.reset()
+    with torch.no_grad():
+        mean = actor.get_dist(td).deterministic_sample.numpy()  # (3, 1, 2)
+    obs = td.get((TARGET_GROUP, "observation")).numpy()
+    target = MappoTarget(cfg.train_config(), path, sample=False)
+    got = np.array([[target(obs[b, 0])] for b in range(3)])
+    np.testing.assert_allclose(got, mean, atol=1e-5)
+    with pytest.raises(ValueError, match="learned_target"):
+        MappoTarget(cfg.eval_config(), path)
+    with pytest.raises(ValueError, match="mappo_target"):
+        MappoTarget(cfg.train_config(), DEFAULT_PATH)
+
+
+def test_train_team_co_train_target_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["train-team", "--help"])
+    assert "--co-train-target" in capsys.readouterr().out
+    code, run = _train(tmp_path, 2, "--co-train-target")
+    assert code == 0
+    assert run["config"]["co_train_target"] is True
+    assert all(TARGET_RETURN in f for f in run["iterations"])
+    assert (tmp_path / "curve.png").stat().st_size > 0
+    assert "target return" in capsys.readouterr().out
+    # the exported pair flies a PettingZoo episode with the learned target (the env's default
+    # discrete actions: the target's velocity becomes its nearest heading)
+    env = multiseek.parallel_env(n_seekers=2, max_steps=5, n_particles=100, learned_target=True)
+    observations, _ = env.reset(seed=1)
+    policies: dict[str, Any] = {"target_0": MappoTarget(env.config, tmp_path / "team.target.pt")}
+    for seeker in env.seekers:
+        policies[seeker] = make("mappo", env.config, path=tmp_path / "team.pt")
+    steps = 0
+    while env.agents:
+        actions = {a: policies[a](observations[a], env.belief_view(a)) for a in env.agents}
+        assert env.action_space("target_0").contains(actions["target_0"])
+        observations, _, _, _, _ = env.step(actions)
+        steps += 1
+    assert steps == 5

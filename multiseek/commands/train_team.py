@@ -12,7 +12,9 @@ DESCRIPTION = """MAPPO (TorchRL's ClipPPOLoss): one actor shared by the seekers,
 own rich observation with continuous velocity actions, and a centralised critic, trained on the
 batched env. Every --eval-every iterations the deterministic actor is evaluated on the default
 scenario (seeds 10,000+); the best goes to --out as a policy for the controller mappo (torch
-only). Prints a table of the iterations."""
+only). With --co-train-target the training scenario has a learned target, trained by a second
+PPO learner in the same batches (the evaluation stays against the scripted target); its policy
+goes beside --out as <stem>.target.pt. Prints a table of the iterations."""
 
 
 def add_parser(new_parser: common.NewParser) -> None:
@@ -53,6 +55,12 @@ def add_parser(new_parser: common.NewParser) -> None:
     )
     p.add_argument("--resume", action="store_true", help="continue from --checkpoint")
     p.add_argument(
+        "--co-train-target",
+        action="store_true",
+        help="train a learned target (its own PPO learner) against the team in the same run; "
+        "its policy goes beside --out as <stem>.target.pt",
+    )
+    p.add_argument(
         "--snapshots", metavar="DIR", default=None, help="keep every evaluated actor here"
     )
     p.set_defaults(func=run)
@@ -82,7 +90,8 @@ def run(args: argparse.Namespace) -> int:
         **common.flag_values(
             args,
             "n_seekers num_envs steps_per_env minutes iterations epochs minibatch lr gamma "
-            "gae_lambda entropy_coeff reward_scale hidden seed eval_every eval_envs",
+            "gae_lambda entropy_coeff reward_scale hidden seed eval_every eval_envs "
+            "co_train_target",
         ),
     )
 
@@ -109,8 +118,8 @@ def run(args: argparse.Namespace) -> int:
     common.print_table(
         f"multiseek train-team: {len(run.iterations)} iterations, {run.env_steps} env steps, "
         f"{run.wall_s:.0f} s",
-        mappo.ITERATION_COLUMNS,
-        [mappo.iteration_row(f) for f in rows],
+        mappo.iteration_columns(cfg.co_train_target),
+        [mappo.iteration_row(f, cfg.co_train_target) for f in rows],
     )
     if run.best is not None:
         print(
@@ -120,5 +129,8 @@ def run(args: argparse.Namespace) -> int:
         )
     if run.model is not None:
         print(f"team policy {Path(run.model)} (controller: mappo, path=...)")
+        if cfg.co_train_target:
+            target = mappo.target_policy_path(Path(run.model))
+            print(f"target policy {target} (baselines.mappo.MappoTarget, learned_target=True)")
     print(f"checkpoint {checkpoint} (--resume continues)")
     return 0
