@@ -20,6 +20,12 @@ to ``out`` in the ``multiseek.policies`` format (``module_id`` ``mappo_seeker``,
 ``tanh_box``) for ``baselines.mappo``. A checkpoint (networks, optimiser, history) is written
 after every iteration so that ``resume=True`` continues a killed run.
 
+With ``TeamConfig.co_train_target`` the training scenario has a learned target and a second
+learner of the same make trains the ``target`` group in the same batches (the collector's policy
+is a ``TensorDictSequential`` of both actors; each minibatch updates both losses); its actor of
+the exported iteration goes beside ``out`` as ``<stem>.target.pt`` (``module_id``
+``mappo_target``, ``baselines.mappo.MappoTarget``) and the checkpoint holds its learner too.
+
 Needs the ``marl`` extra (TorchRL).
 """
 
@@ -468,7 +474,8 @@ def train_team(
     """Train a seeker team with MAPPO; the best evaluated actor goes to ``out`` (the last one
     when ``eval_every`` is 0), the run's state to ``checkpoint`` after every iteration
     (``resume=True`` continues from it: the figures, the networks, the optimiser);
-    ``snapshots``: a folder that keeps every evaluated actor as ``iter<N>.pt``."""
+    ``snapshots``: a folder that keeps every evaluated actor as ``iter<N>.pt`` (and, when
+    co-training, the target's as ``iter<N>.target.pt``)."""
     if snapshots is not None and not snapshots.is_dir():
         raise ValueError(f"snapshots folder {str(snapshots)!r} does not exist")
     if resume and (checkpoint is None or not checkpoint.is_file()):
