@@ -191,7 +191,15 @@ def test_co_training_updates_both_learners_and_resumes(tmp_path: Path) -> None:
         states.append(torch.load(ckpt, weights_only=False))
 
     cfg = dataclasses.replace(TINY_CO_TRAIN, iterations=2)
-    run = train_team(cfg, tmp_path / "team.pt", ckpt, progress=False, on_iteration=keep_state)
+    snapshots = tmp_path / "snapshots"
+    snapshots.mkdir()
+    run = train_team(
+        cfg, tmp_path / "team.pt", ckpt, progress=False, on_iteration=keep_state,
+        snapshots=snapshots,
+    )  # fmt: skip
+    assert sorted(p.name for p in snapshots.iterdir()) == [
+        "iter1.pt", "iter1.target.pt", "iter2.pt", "iter2.target.pt",
+    ]  # fmt: skip
     assert [f["iteration"] for f in run.iterations] == [1, 2]
     assert all(math.isfinite(f[TARGET_RETURN]) for f in run.iterations)
     assert all(math.isfinite(f["target_loss"]) for f in run.iterations)
@@ -201,7 +209,7 @@ def test_co_training_updates_both_learners_and_resumes(tmp_path: Path) -> None:
         assert changed == {"actor_network": True, "critic_network": True}, key
     # Adam steps: 2 iterations of 2 minibatches
     assert all(int(s["step"]) == 4 for s in states[1]["target_optimiser"]["state"].values())
-    # the seeker and the target policy files, the target's loadable without TorchRL's modules
+    # the target's policy file beside the team's
     target_file = target_policy_path(tmp_path / "team.pt")
     assert target_file == tmp_path / "team.target.pt" and target_file.is_file()
 
