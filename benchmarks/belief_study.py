@@ -64,15 +64,14 @@ T95 = 1.959963984540054  # two-sided 95 % normal quantile (n >= 30 episodes)
 
 
 def episodes(
-    controller: str,
-    target: str,
-    seeds: range,
-    overrides: dict[str, Any],
-    nees: bool = False,
-    label: str = "",
+    controller: str, target: str, seeds: range, *, overrides: dict[str, Any], **options: Any
 ) -> dict[str, Any]:
-    """Settled error (metres) of each episode of ``seeds``; with ``nees`` also the fraction of
-    settled steps whose position NEES lies inside the 95 % bounds."""
+    """Settled error (metres) of each episode of ``seeds``; ``options``: ``nees=True`` adds
+    the fraction of settled steps whose position NEES lies inside the 95 % bounds, ``label``
+    names the progress bar."""
+    nees, label = bool(options.pop("nees", False)), str(options.pop("label", ""))
+    if options:
+        raise ValueError(f"episodes: unknown options {sorted(options)}")
     config = scenario(target, **overrides)  # a scripted motion, or the shipped evasive model
     env = MultiSeekEnv(config=config)
     policy = make(controller, config, seed=0)
@@ -217,7 +216,12 @@ def main() -> None:
         ):
             runs = {
                 name: episodes(
-                    "circle", target, range(start, start + args.seeds), kw, True, f"{target} {name}"
+                    "circle",
+                    target,
+                    range(start, start + args.seeds),
+                    overrides=kw,
+                    nees=True,
+                    label=f"{target} {name}",
                 )
                 for name, kw in (MOTION_MODELS | json.loads(args.variants)).items()
             }
@@ -240,7 +244,7 @@ def main() -> None:
             raw[key] = runs
             for name, kw in variants.items():
                 runs[name] = episodes(
-                    controller, target, seeds, kw, label=f"{controller} {target} {name}"
+                    controller, target, seeds, overrides=kw, label=f"{controller} {target} {name}"
                 )
                 result[key] = summary(runs, threshold, args.reference)
                 save(

@@ -160,16 +160,10 @@ def test_mappo_refuses_another_team_size_or_policy() -> None:
 
 
 #: a tiny co-training run: 2 envs of 10 steps, 2 minibatches of 10 per iteration
+TINY_SCENARIO = {"n_particles": 100, "max_steps": 10}
+TINY_SIZES = {"num_envs": 2, "steps_per_env": 10, "minibatch": 10, "epochs": 1, "hidden": 16}
 TINY_CO_TRAIN = TeamConfig(
-    co_train_target=True,
-    num_envs=2,
-    steps_per_env=10,
-    minibatch=10,
-    epochs=1,
-    hidden=16,
-    eval_every=1,
-    eval_envs=2,
-    scenario={"n_particles": 100, "max_steps": 10},
+    **TINY_SIZES, co_train_target=True, eval_every=1, eval_envs=2, scenario=TINY_SCENARIO
 )
 
 
@@ -238,7 +232,9 @@ def test_exported_target_acts_like_the_torchrl_target_actor(tmp_path: Path) -> N
     torch.manual_seed(0)
     actor = build_actor(env, cfg, TARGET_GROUP)
     path = tmp_path / "t.target.pt"
-    export_team_policy(actor, cfg.train_config(), path, {}, torchrl_mappo.TARGET_MODULE_ID)
+    export_team_policy(
+        actor, cfg.train_config(), path, {}, module_id=torchrl_mappo.TARGET_MODULE_ID
+    )
     assert torchrl_mappo.TARGET_MODULE_ID == TARGET_MODULE_ID
     td = env.reset()
     with torch.no_grad():

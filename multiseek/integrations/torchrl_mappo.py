@@ -221,12 +221,16 @@ class TeamTrainingRun:
 
 
 # ------------------------------------------------------------------ networks
-def _actor_net(obs_dim: int, n_agents: int, cfg: TeamConfig) -> MultiAgentMLP:
+def _group_mlp(
+    env: MultiSeekTorchEnv, group: str, outputs: int, centralised: bool, cfg: TeamConfig
+) -> MultiAgentMLP:
+    """The shared-parameter tanh MLP of ``group``: each agent's observation (every agent's, when
+    ``centralised``) -> ``outputs`` per agent."""
     return MultiAgentMLP(
-        n_agent_inputs=obs_dim,
-        n_agent_outputs=4,  # loc and scale of the 2-D action
-        n_agents=n_agents,
-        centralised=False,
+        n_agent_inputs=env.observation_spec[group, "observation"].shape[-1],
+        n_agent_outputs=outputs,
+        n_agents=len(env.group_map[group]),
+        centralised=centralised,
         share_params=True,
         depth=cfg.depth,
         num_cells=cfg.hidden,
@@ -241,12 +245,12 @@ def build_actor(
     with a learned target): observation ``(B, n, obs)`` -> ``TanhNormal`` action ``(B, n, 2)``
     in ``[-1, 1]`` with its log-probability."""
     obs_key, action_key = (group, "observation"), (group, "action")
-    obs_dim = env.observation_spec[obs_key].shape[-1]
     extractor = NormalParamExtractor(
         scale_mapping=f"biased_softplus_{SCALE_MAPPING['bias']}_{SCALE_MAPPING['min_val']}",
         scale_lb=SCALE_MAPPING["lower_bound"],
     )
-    net = nn.Sequential(_actor_net(obs_dim, len(env.group_map[group]), cfg), extractor)
+    # loc and scale of the 2-D action per agent
+    net = nn.Sequential(_group_mlp(env, group, 4, False, cfg), extractor)
     module = TensorDictModule(net, in_keys=[obs_key], out_keys=[(group, "loc"), (group, "scale")])
     return ProbabilisticActor(
         module,
@@ -265,16 +269,7 @@ def build_critic(
 ) -> TensorDictModule:
     """The centralised critic of ``group``: every agent's observation -> each agent's value
     ``(B, n, 1)``."""
-    net = MultiAgentMLP(
-        n_agent_inputs=env.observation_spec[group, "observation"].shape[-1],
-        n_agent_outputs=1,
-        n_agents=len(env.group_map[group]),
-        centralised=True,
-        share_params=True,
-        depth=cfg.depth,
-        num_cells=cfg.hidden,
-        activation_class=nn.Tanh,
-    )
+    net = _group_mlp(env, group, 1, True, cfg)
     return TensorDictModule(
         net, in_keys=[(group, "observation")], out_keys=[(group, "state_value")]
     )
@@ -326,6 +321,7 @@ def export_team_policy(
     train_config: ScenarioConfig,
     path: Path,
     extra: dict[str, Any],
+    *,
     module_id: str = MODULE_ID,
 ) -> None:
     """Write ``team_payload`` of the actor to ``path`` (``torch.save``)."""
@@ -558,8 +554,9 @@ def _train(
         """The team policy at ``path`` and, when co-training, the target's beside it."""
         export_team_policy(actor, train_config, path, info)
         if target_actor is not None:
+            target_path = target_policy_path(path)
             export_team_policy(
-                target_actor, train_config, target_policy_path(path), info, TARGET_MODULE_ID
+                target_actor, train_config, target_path, info, module_id=TARGET_MODULE_ID
             )
 
     max_iterations = cfg.iterations
