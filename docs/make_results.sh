@@ -111,6 +111,12 @@ if want evasive; then
     python benchmarks/belief_study.py evaluation --controllers circle --targets patrol zigzag evasive \
         --filters default_2k --variants '{"manoeuvre": {"motion_model": "manoeuvre"}}' \
         --reference default_2k --section evasive_manoeuvre --seeds "$episodes"
+    # the strips of docs/evasive.md: seed 0, circle against the evasive and the patrol target
+    for target in evasive patrol; do
+        strip=docs/evasive_strip.png
+        [ "$target" = patrol ] && strip=docs/evasive_patrol_strip.png
+        multiseek render --controller circle --target "$target" --seed 0 --out "$strip"
+    done | tee benchmarks/results/evasive_strips.txt
 fi
 # docs/rllib.md: the shipped RLlib pair against the scripted and SB3 seekers (torch only)
 if want rllib; then
