@@ -259,8 +259,46 @@ def evasive_tuning_table(path: Path) -> str:
     return "\n".join(lines)
 
 
+def team_table(path: Path) -> str:
+    """The full table of ``benchmarks/team_table.py --json`` (every target, controller, S)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from team_table import markdown as team_markdown
+
+    return str(team_markdown(json.loads(path.read_text())["rows"]))
+
+
+def team_pivot_table(path: Path) -> str:
+    """Settled error (m) [95 % CI] on one target against the team size S, a column per
+    controller (``FILE#TARGET``; default the patrol; controllers built for one S only left out)."""
+    file, _, target = str(path).partition("#")
+    rows = [
+        r
+        for r in json.loads(Path(file).read_text())["rows"]
+        if r["target"] == (target or "patrol") and r.get("settled_m") is not None
+    ]
+    sizes = sorted({r["n_seekers"] for r in rows})
+    names = [n for n in dict.fromkeys(r["controller"] for r in rows)]
+    names = [
+        n
+        for n in names
+        if all(any(r["controller"] == n and r["n_seekers"] == k for r in rows) for k in sizes)
+    ]
+    cell = {(r["controller"], r["n_seekers"]): r for r in rows}
+    lines = ["| S | " + " | ".join(names) + " |", "|---|" + "---:|" * len(names)]
+    for k in sizes:
+        values = []
+        for n in names:
+            r = cell[n, k]
+            low, high = r["settled_ci95"]
+            values.append(f"{r['settled_m']:.2f} [{low:.2f}, {high:.2f}]")
+        lines.append(f"| {k} | " + " | ".join(values) + " |")
+    return "\n".join(lines)
+
+
 TABLES = {
     "compare": compare_table,
+    "team": team_table,
+    "team_pivot": team_pivot_table,
     "belief": belief_table,
     "evasive_rounds": evasive_rounds_table,
     "evasive_tuning": evasive_tuning_table,

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import math
 import time
 from collections.abc import Sequence
@@ -156,8 +157,10 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     lines = [head, "|" + "---|" * 11]
     for r in rows:
         if "error" in r:
+            # the reason, with the repository's absolute path taken off a package file's name
+            reason = re.sub(r"'[^']*/(multiseek/models/[^']+)'", r"'\1'", str(r["error"]))
             lines.append(
-                f"| {r['target']} | {r['controller']} | {r['n_seekers']} | {r['error']} "
+                f"| {r['target']} | {r['controller']} | {r['n_seekers']} | {reason} "
                 "| | | | | | | |"
             )
             continue
