@@ -25,8 +25,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import math
+import re
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -160,8 +160,7 @@ def markdown(rows: list[dict[str, Any]]) -> str:
             # the reason, with the repository's absolute path taken off a package file's name
             reason = re.sub(r"'[^']*/(multiseek/models/[^']+)'", r"'\1'", str(r["error"]))
             lines.append(
-                f"| {r['target']} | {r['controller']} | {r['n_seekers']} | {reason} "
-                "| | | | | | | |"
+                f"| {r['target']} | {r['controller']} | {r['n_seekers']} | {reason} | | | | | | | |"
             )
             continue
         ci = r["settled_ci95"]
