@@ -105,6 +105,7 @@ fi
 # docs/evasive.md: two alternating rounds (the orbit re-tuned on seeds 10,000+, the target
 # retrained; about 25 minutes) and the manoeuvre-aware belief against the evasive target
 if want evasive; then
+    mkdir -p runs/evasive_r2
     multiseek train-target --seeker circle --init multiseek/models/evasive_target.zip --rounds 2 \
         --respond tune --timesteps 30000 --episodes "$episodes" --out runs/evasive_r2/target.zip \
         --json docs/evasive_rounds.json --no-progress
