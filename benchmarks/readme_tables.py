@@ -295,8 +295,19 @@ def team_pivot_table(path: Path) -> str:
     return "\n".join(lines)
 
 
+def learned_seeds_tables(path: Path) -> str:
+    """The README's two tables of ``benchmarks/learned_seeds.py evaluate --json``: each
+    algorithm over its training seeds, and the paired differences between algorithms."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from learned_seeds import markdown as learned_markdown
+
+    blocks = str(learned_markdown(json.loads(path.read_text()))).split("\n\n")
+    return "\n\n".join([b.strip() for b in blocks if b.startswith("|")][:2])
+
+
 TABLES = {
     "compare": compare_table,
+    "learned_seeds": learned_seeds_tables,
     "team": team_table,
     "team_pivot": team_pivot_table,
     "belief": belief_table,
