@@ -153,7 +153,8 @@ RESULTS_SECTIONS: tuple[tuple[str, str, str], ...] = (
         "The evasive target: alternating rounds (the orbit re-tuned, the target retrained)",
         "multiseek train-target --seeker circle --init multiseek/models/evasive_target.zip "
         "--rounds 2 --respond tune --timesteps 30000 --episodes 100 "
-        "--json docs/evasive_rounds.json",
+        "--out runs/evasive_r2/target.zip (its report runs/evasive_r2/target.rounds.json copied "
+        "to docs/evasive_rounds.json)",
         "evasive_rounds:docs/evasive_rounds.json",
     ),
     (

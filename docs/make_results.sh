@@ -108,7 +108,8 @@ if want evasive; then
     mkdir -p runs/evasive_r2
     multiseek train-target --seeker circle --init multiseek/models/evasive_target.zip --rounds 2 \
         --respond tune --timesteps 30000 --episodes "$episodes" --out runs/evasive_r2/target.zip \
-        --json docs/evasive_rounds.json --no-progress
+        --no-progress
+    cp runs/evasive_r2/target.rounds.json docs/evasive_rounds.json  # the full report, with CIs
     python benchmarks/belief_study.py evaluation --controllers circle --targets patrol zigzag evasive \
         --filters default_2k --variants '{"manoeuvre": {"motion_model": "manoeuvre"}}' \
         --reference default_2k --section evasive_manoeuvre --seeds "$episodes"
