@@ -86,11 +86,11 @@ if want belief; then
     python benchmarks/belief_study.py evaluation --seeds "$episodes" --greedy-seeds "$episodes"
     python benchmarks/belief_study.py motion --seeds 50
 fi
-# docs/team.md and README: teams of 1-3 seekers (about an hour on 2 cores at 100 seeds;
+# docs/team.md and README: teams of 1-4 seekers (about an hour on 2 cores at 100 seeds;
 # TEAM_SEEDS=0-19 runs the first 20)
 if want team; then
     python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo \
-        --targets patrol,constant_velocity --seekers 1,2,3 --seeds "${TEAM_SEEDS:-0-$((episodes - 1))}" \
+        --targets patrol,constant_velocity --seekers 1,2,3,4 --seeds "${TEAM_SEEDS:-0-$((episodes - 1))}" \
         --workers 2 --json docs/team.json --png docs/team.png
 fi
 # the TorchRL face's sampling throughput with a MAPPO-size policy in the loop
