@@ -306,8 +306,59 @@ def learned_seeds_tables(path: Path) -> str:
     return "\n\n".join([b.strip() for b in blocks if b.startswith("|")][:2])
 
 
+def bench_table(path: Path) -> str:
+    """The README's speed table from the interleaved ``multiseek bench --json`` runs in the
+    folder ``path`` (``bench_reg_{1,2}.json``: the default filter, ``bench_boot_{1,2}.json``:
+    the bootstrap filter) and the least CPU time per step (``cpu_min.jsonl``)."""
+    runs = {
+        (kind, k): json.loads((path / f"bench_{kind}_{k}.json").read_text())
+        for kind in ("reg", "boot")
+        for k in (1, 2)
+    }
+
+    def cells(key: str, fmt: str) -> str:
+        values = [
+            " / ".join(format(runs[kind, k].get(key) or float("nan"), fmt) for k in (1, 2))
+            for kind in ("reg", "boot")
+        ]
+        return " | ".join(values)
+
+    lines = [
+        "| figure | regularised (default), runs 1 / 2 | bootstrap, runs 1 / 2 |",
+        "|---|---:|---:|",
+        "| PettingZoo env, 1 seeker, 2000 particles (steps/s) "
+        f"| {cells('single_env_steps_per_s', ',.0f')} |",
+        f"| pyfebol 0.5.4 loop, same scenario (steps/s) | {cells('peer_steps_per_s', ',.0f')} |",
+        f"| ratio to pyfebol (same run) | {cells('single_env_vs_peer', '.2f')} |",
+        f"| batched core, B = 256 (env-steps/s) | {cells('batched_env_steps_per_s', ',.0f')} |",
+        f"| one filter update: predict, weight, resample (us) | {cells('pf_update_us', '.0f')} |",
+        f"| load average at the end of the run | {cells('load_average', '.2f')} |",
+    ]
+    least = path / "cpu_min.jsonl"
+    if least.is_file():
+        rows = [json.loads(line) for line in least.read_text().splitlines() if line.strip()]
+        single = next((r for r in rows if "single_us_cpu_min" in r), None)
+        batched = next((r for r in rows if "cpu_us_per_env_step" in r), None)
+        lines.append("")
+        lines.append("| least time per step (`benchmarks/cpu_min.py`, the default filter) | |")
+        lines.append("|---|---:|")
+        if single is not None:
+            lines.append(f"| PettingZoo env, us CPU per step | {single['single_us_cpu_min']:.1f} |")
+        if batched is not None:
+            lines.append(
+                f"| batched core B = {batched['B']}, us CPU per env-step (all threads) "
+                f"| {batched['cpu_us_per_env_step']:.1f} |"
+            )
+            lines.append(
+                f"| batched core B = {batched['B']}, fastest step (env-steps/s) "
+                f"| {batched['wall_env_steps_per_s']:,.0f} |"
+            )
+    return "\n".join(lines)
+
+
 TABLES = {
     "compare": compare_table,
+    "bench": bench_table,
     "learned_seeds": learned_seeds_tables,
     "team": team_table,
     "team_pivot": team_pivot_table,
