@@ -356,8 +356,28 @@ def bench_table(path: Path) -> str:
     return "\n".join(lines)
 
 
+def sampling_table(path: Path) -> str:
+    """The TorchRL sampling figures of ``benchmarks/torchrl_sampling.py``'s JSON."""
+    d = json.loads(path.read_text())
+    runs = ", ".join(f"{v:,}" for v in d["rollout_env_steps_per_s_all"])
+    core = ", ".join(f"{v:,}" for v in d["core_env_steps_per_s_all"])
+    load = d.get("load_avg") or [float("nan")]
+    return "\n".join(
+        [
+            "| B | TorchRL rollout with the policy (env-steps/s, median; runs) | bare batched core "
+            "(median; runs) | policy per batched step (ms) | share of the rollout outside the "
+            "core | load |",
+            "|---:|---:|---:|---:|---:|---:|",
+            f"| {d['num_envs']} | {d['rollout_env_steps_per_s']:,} ({runs}) "
+            f"| {d['core_env_steps_per_s']:,} ({core}) | {d['policy_ms_per_batched_step']:.2f} "
+            f"| {d['face_share']:.2f} | {load[0]:.1f} |",
+        ]
+    )
+
+
 TABLES = {
     "compare": compare_table,
+    "sampling": sampling_table,
     "bench": bench_table,
     "learned_seeds": learned_seeds_tables,
     "team": team_table,
