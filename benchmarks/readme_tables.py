@@ -308,23 +308,29 @@ def learned_seeds_tables(path: Path) -> str:
 
 def bench_table(path: Path) -> str:
     """The README's speed table from the interleaved ``multiseek bench --json`` runs in the
-    folder ``path`` (``bench_reg_{1,2}.json``: the default filter, ``bench_boot_{1,2}.json``:
-    the bootstrap filter) and the least CPU time per step (``cpu_min.jsonl``)."""
+    folder ``path`` (``bench_reg_<k>.json``: the default filter, ``bench_boot_<k>.json``: the
+    bootstrap filter, ``k = 1, 2, ...``) and the least CPU time per step (``cpu_min.jsonl``)."""
+    count = 0
+    while (path / f"bench_reg_{count + 1}.json").is_file():
+        count += 1
     runs = {
         (kind, k): json.loads((path / f"bench_{kind}_{k}.json").read_text())
         for kind in ("reg", "boot")
-        for k in (1, 2)
+        for k in range(1, count + 1)
     }
+    order = " / ".join(str(k) for k in range(1, count + 1))
 
     def cells(key: str, fmt: str) -> str:
         values = [
-            " / ".join(format(runs[kind, k].get(key) or float("nan"), fmt) for k in (1, 2))
+            " / ".join(
+                format(runs[kind, k].get(key) or float("nan"), fmt) for k in range(1, count + 1)
+            )
             for kind in ("reg", "boot")
         ]
         return " | ".join(values)
 
     lines = [
-        "| figure | regularised (default), runs 1 / 2 | bootstrap, runs 1 / 2 |",
+        f"| figure | regularised (default), runs {order} | bootstrap, runs {order} |",
         "|---|---:|---:|",
         "| PettingZoo env, 1 seeker, 2000 particles (steps/s) "
         f"| {cells('single_env_steps_per_s', ',.0f')} |",

@@ -37,9 +37,9 @@ if [[ " $only " == *" belief_tuning "* ]]; then  # docs/belief.md, "Tuning"
 fi
 
 # speed first, on a quiet machine, beside the paper's own simulator (pip install pyfebol==0.5.4):
-# the default filter and the paper's bootstrap filter interleaved, two runs of each (README "Speed")
+# the default filter and the paper's bootstrap filter interleaved, four runs of each (README "Speed")
 if want bench; then
-    for run in 1 2; do
+    for run in 1 2 3 4; do
         multiseek bench --repeats 3 --peer --json "benchmarks/results/bench_reg_$run.json"
         multiseek bench --repeats 3 --peer --particle-filter bootstrap \
             --json "benchmarks/results/bench_boot_$run.json"
