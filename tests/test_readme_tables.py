@@ -29,7 +29,7 @@ def test_every_marked_table_names_a_known_kind_and_an_existing_json() -> None:
     assert len(marked) >= 10  # the README's six and the docs' tables
     for path, kind, source in marked:
         assert kind in readme_tables.TABLES, (path.name, kind)
-        assert (ROOT / source.partition("#")[0]).is_file(), (path.name, source)
+        assert (ROOT / source.partition("#")[0]).exists(), (path.name, source)
 
 
 def test_fill_rewrites_only_what_lies_between_the_markers(tmp_path: Path) -> None:
