@@ -18,6 +18,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+#: the repository root, and this folder, whose scripts (suite_table, team_table, ...) the
+#: formatters import their markdown from
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT / "benchmarks") not in sys.path:
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+
 
 def _ci(row: dict[str, Any], key: str, scale: float = 1.0, digits: int = 2) -> str:
     mean = row.get(key)
@@ -175,7 +181,6 @@ RESULTS_SECTIONS: tuple[tuple[str, str, str], ...] = (
 
 def suite_tables(path: Path) -> str:
     """The settled-error and collision tables of a ``benchmarks/suite_table.py --json`` file."""
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
     from suite_table import markdown as suite_markdown
 
     data = json.loads(path.read_text())
@@ -211,16 +216,21 @@ def rllib_pair_table(path: Path) -> str:
     return "\n".join(lines)
 
 
+def _split_source(path: Path, default: str) -> tuple[Path, str]:
+    """``FILE#PART`` as ``(FILE, PART)`` (``default`` without ``#``)."""
+    file, _, part = str(path).partition("#")
+    return Path(file), part or default
+
+
 def _section(path: Path, default: str) -> tuple[dict[str, Any], str]:
     """The JSON section ``NAME`` of ``FILE#NAME`` (``default`` without ``#``)."""
-    file, _, section = str(path).partition("#")
-    return json.loads(Path(file).read_text())[section or default], section or default
+    file, section = _split_source(path, default)
+    return json.loads(file.read_text())[section], section
 
 
 def belief_table(path: Path) -> str:
     """A section of ``benchmarks/belief_study.py``'s JSON (``docs/belief_study.json#evaluation``,
     ``#motion``, ``docs/belief_tuning.json#tuning``, ...): the filter or the motion table."""
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
     from belief_study import filter_table, motion_table
 
     data, section = _section(path, "evaluation")
@@ -228,7 +238,8 @@ def belief_table(path: Path) -> str:
 
 
 def evasive_rounds_table(path: Path) -> str:
-    """The round table of ``multiseek train-target --rounds K --json``: each round's seeker
+    """The round table of a ``multiseek train-target --rounds K --out NAME.zip`` report
+    (``NAME.rounds.json``): each round's seeker
     against the patrol and the round's targets, the same evaluation seeds."""
     data = json.loads(path.read_text())
     lines = [
@@ -262,7 +273,6 @@ def evasive_tuning_table(path: Path) -> str:
 
 def team_table(path: Path) -> str:
     """The full table of ``benchmarks/team_table.py --json`` (every target, controller, S)."""
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
     from team_table import markdown as team_markdown
 
     return str(team_markdown(json.loads(path.read_text())["rows"]))
@@ -271,11 +281,11 @@ def team_table(path: Path) -> str:
 def team_pivot_table(path: Path) -> str:
     """Settled error (m) [95 % CI] on one target against the team size S, a column per
     controller (``FILE#TARGET``; default the patrol; controllers built for one S only left out)."""
-    file, _, target = str(path).partition("#")
+    file, target = _split_source(path, "patrol")
     rows = [
         r
-        for r in json.loads(Path(file).read_text())["rows"]
-        if r["target"] == (target or "patrol") and r.get("settled_m") is not None
+        for r in json.loads(file.read_text())["rows"]
+        if r["target"] == target and r.get("settled_m") is not None
     ]
     sizes = sorted({r["n_seekers"] for r in rows})
     names = [n for n in dict.fromkeys(r["controller"] for r in rows)]
@@ -299,7 +309,6 @@ def team_pivot_table(path: Path) -> str:
 def learned_seeds_tables(path: Path) -> str:
     """The README's two tables of ``benchmarks/learned_seeds.py evaluate --json``: each
     algorithm over its training seeds, and the paired differences between algorithms."""
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
     from learned_seeds import markdown as learned_markdown
 
     blocks = str(learned_markdown(json.loads(path.read_text()))).split("\n\n")
@@ -451,16 +460,14 @@ def fill(path: Path, root: Path) -> int:
 
 def main(argv: list[str]) -> int:
     if len(argv) >= 2 and argv[0] == "fill":
-        root = Path(__file__).resolve().parent.parent
         for name in argv[1:]:
-            print(f"{name}: {fill(Path(name), root)} tables")
+            print(f"{name}: {fill(Path(name), ROOT)} tables")
         return 0
     if len(argv) != 2 or argv[0] not in (*TABLES, "results"):
         print(__doc__)
         return 2
     if argv[0] == "results":
-        root = Path(__file__).resolve().parent.parent
-        Path(argv[1]).write_text(results_page(root))
+        Path(argv[1]).write_text(results_page(ROOT))
         return 0
     print(TABLES[argv[0]](Path(argv[1])))
     return 0
