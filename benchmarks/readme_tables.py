@@ -239,8 +239,8 @@ def belief_table(path: Path) -> str:
 
 def evasive_rounds_table(path: Path) -> str:
     """The round table of a ``multiseek train-target --rounds K --out NAME.zip`` report
-    (``NAME.rounds.json``): each round's seeker
-    against the patrol and the round's targets, the same evaluation seeds."""
+    (``NAME.rounds.json``): each round's seeker against the patrol and the round's targets,
+    the same evaluation seeds."""
     data = json.loads(path.read_text())
     lines = [
         "| round | seeker | target | settled (m) | error (m) | collisions (%) | localised |",

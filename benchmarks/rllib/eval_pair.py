@@ -39,18 +39,11 @@ for target in ("patrol", "rllib-target"):
             policies["target_0"] = RLlibTarget(config, TARGET)
         t0 = time.perf_counter()
         ms = [rollout(env, policies, seed=k).metrics for k in range(EPISODES)]
-        means = summarize_episodes(ms).metrics
         row = {
             "target": target,
             "seeker": name,
-            "episodes": EPISODES,
             "seeds": [0, EPISODES - 1],
-            "tracking_error_settled": means["tracking_error_settled"].mean,
-            "tracking_error_settled_ci95": means["tracking_error_settled"].ci95,
-            "collision_rate": means["collision_rate"].mean,
-            "collision_rate_ci95": means["collision_rate"].ci95,
-            "tracking_error": means["tracking_error"].mean,
-            "tracking_error_ci95": means["tracking_error"].ci95,
+            **summarize_episodes(ms).mean_row(intervals=True),  # means and 95 % intervals
             "wall_s": time.perf_counter() - t0,
         }
         rows.append(row)
