@@ -64,14 +64,17 @@ T95 = 1.959963984540054  # two-sided 95 % normal quantile (n >= 30 episodes)
 
 
 def episodes(
-    controller: str, target: str, seeds: range, *, overrides: dict[str, Any], **options: Any
+    controller: str,
+    target: str,
+    seeds: range,
+    *,
+    overrides: dict[str, Any],
+    nees: bool = False,
+    label: str = "",
 ) -> dict[str, Any]:
-    """Settled error (metres) of each episode of ``seeds``; ``options``: ``nees=True`` adds
-    the fraction of settled steps whose position NEES lies inside the 95 % bounds, ``label``
-    names the progress bar."""
-    nees, label = bool(options.pop("nees", False)), str(options.pop("label", ""))
-    if options:
-        raise ValueError(f"episodes: unknown options {sorted(options)}")
+    """Settled error (metres) of each episode of ``seeds``; with ``nees`` also the fraction of
+    settled steps whose position NEES lies inside the 95 % bounds; ``label`` names the
+    progress bar."""
     config = scenario(target, **overrides)  # a scripted motion, or the shipped evasive model
     env = MultiSeekEnv(config=config)
     policy = make(controller, config, seed=0)
