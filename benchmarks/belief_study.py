@@ -234,6 +234,7 @@ def main() -> None:
         save(
             args.section or "motion",
             {"seeds": [start, start + args.seeds], "summary": result, "runs": raw},
+            args.out,
         )
         print(motion_table(result))
         return
