@@ -442,20 +442,23 @@ def _ppo_learner(
     return loss, torch.optim.Adam(loss.parameters(), lr=cfg.lr)
 
 
+def _with_target_return(
+    items: tuple[str, ...], entry: str, co_train_target: bool
+) -> tuple[str, ...]:
+    """``items`` (the iteration table's columns or keys) with ``entry`` after the seekers'
+    return (the third item) when co-training."""
+    return (*items[:3], entry, *items[3:]) if co_train_target else items
+
+
 def iteration_columns(co_train_target: bool = False) -> tuple[str, ...]:
     """``ITERATION_COLUMNS``, with the target's return after the seekers' when co-training."""
-    if not co_train_target:
-        return ITERATION_COLUMNS
-    return (*ITERATION_COLUMNS[:3], "target return", *ITERATION_COLUMNS[3:])
+    return _with_target_return(ITERATION_COLUMNS, "target return", co_train_target)
 
 
 def iteration_row(f: dict[str, Any], co_train_target: bool = False) -> list[Any]:
     """A row of ``iteration_columns(co_train_target)`` for one iteration's figures (None
     where there was no evaluation)."""
-    keys: tuple[str, ...] = ITERATION_KEYS
-    if co_train_target:
-        keys = (*ITERATION_KEYS[:3], TARGET_RETURN, *ITERATION_KEYS[3:])
-    return table_row(f, keys)
+    return table_row(f, _with_target_return(ITERATION_KEYS, TARGET_RETURN, co_train_target))
 
 
 def train_team(
