@@ -195,7 +195,6 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
         "draw_words",
         "draw_doubles",
         "box_muller_inputs",
-        "draw_box_muller_inputs",
         "relative_log_weights",
         "bearing_log_weights",
         "resample",
@@ -266,19 +265,6 @@ def _store_word_halves(
 
 def _box_muller_inputs(
     words: NDArray[np.uint64],
-    radius: NDArray[np.float32],
-    angle: NDArray[np.float32],
-    radius_scale: np.float32,
-    angle_scale: np.float32,
-) -> None:
-    """The Box-Muller uniforms ``radius``/``angle (c, half)`` of the raw words ``(c, half)``
-    (``rng.raw_words``), by ``_store_word_halves``."""
-    for b in range(words.shape[0]):
-        for i in range(words.shape[1]):
-            _store_word_halves(words[b, i], b, i, radius, angle, radius_scale, angle_scale)
-
-
-def _draw_box_muller_inputs(
     address: np.uint64,
     states: NDArray[np.uint64],
     radius: NDArray[np.float32],
@@ -286,12 +272,14 @@ def _draw_box_muller_inputs(
     radius_scale: np.float32,
     angle_scale: np.float32,
 ) -> None:
-    """``_draw_words`` of ``half`` words per bit generator and ``_box_muller_inputs`` of them
-    in one pass: ``radius``/``angle (c, half)``."""
+    """The Box-Muller uniforms ``radius``/``angle (c, half)`` of ``half`` raw words per row,
+    by ``_store_word_halves``: the words ``(c, half)`` given (``rng.raw_words``), or, with
+    ``states`` (one per row, ``bit_generator_calls``), drawn here word by word (``words``
+    then empty)."""
+    drawing = states.shape[0] > 0
     for b in range(radius.shape[0]):
-        state = states[b]
         for i in range(radius.shape[1]):
-            word = _next_word(address, state)
+            word = _next_word(address, states[b]) if drawing else words[b, i]
             _store_word_halves(word, b, i, radius, angle, radius_scale, angle_scale)
 
 
@@ -810,7 +798,6 @@ _PYTHON: dict[str, Any] = {
         _draw_words,
         _draw_doubles,
         _box_muller_inputs,
-        _draw_box_muller_inputs,
         _relative_log_weights,
         _bearing_log_weights,
         _resample,

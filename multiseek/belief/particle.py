@@ -71,6 +71,7 @@ DTYPE = np.float32
 _NO_SEEKERS = np.empty((0, 0, 3))
 _NO_OFFSETS = np.empty((0, 0, 0, 0), dtype=np.float32)
 _NO_STATES = np.empty(0, dtype=np.uint64)
+_NO_WORDS = np.empty((0, 0), dtype=np.uint64)
 _NO_WEIGHTS = np.empty((0, 0, 0))
 #: particles per chunk of environments (a chunk is at least one environment)
 CHUNK_PARTICLES = int(os.environ.get("MULTISEEK_CHUNK_PARTICLES", 32768))
@@ -309,9 +310,10 @@ class ParticleBelief:
         half = radius.shape[1]
         calls = calls or kernels.bit_generator_calls(rngs)
         if calls is None:
-            k["box_muller_inputs"](raw_words(rngs, half), radius, angle, U32_SCALE, U32_ANGLE)
+            words, address, states = raw_words(rngs, half), np.uint64(0), _NO_STATES
         else:  # random_raw's words, drawn and converted in one pass
-            k["draw_box_muller_inputs"](calls[0], calls[2], radius, angle, U32_SCALE, U32_ANGLE)
+            words, address, states = _NO_WORDS, calls[0], calls[2]
+        k["box_muller_inputs"](words, address, states, radius, angle, U32_SCALE, U32_ANGLE)
         np.log(radius, out=radius)
         np.cos(angle, out=cosine)
         sine = np.sin(angle, out=angle)
