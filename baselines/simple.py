@@ -13,6 +13,7 @@ from baselines.base import (
     FRACTION,
     NON_NEGATIVE,
     POSITIVE,
+    POSITIVE_INTEGER,
     UNIT_INTERVAL,
     Controller,
     register,
@@ -92,7 +93,20 @@ class Circle(Controller):
     actions, where a move is at full speed or a hold, one too close behind holds). A
     follower inside ``exit_fraction`` of the radius flies out to its slot on the orbit (they
     all start at the centre), never across the centre. A lone seeker flies at full speed.
+
+    Escape rule (teams of ``escape_team_size`` or more, three by default): a seeker within
+    ``safe_distance + escape_margin`` metres of the predicted target flies straight out at full
+    speed (sliding along a wall in the way) before any phase keeping, which would otherwise
+    hold a follower that is ahead of its slot next to the target (issue 16; tuned on seeds
+    10,000+, ``benchmarks/tune_circle_escape.py``, docs/team.md: collision steps at S = 3 from
+    5.9 to 0.06 % on the patrol). Pairs and lone seekers keep the orbit without it: there it
+    trades settled error against collision steps (S = 1 patrol +0.05 m for -0.1 points, S = 2
+    constant velocity more collisions), and the project's one-seeker studies use that orbit.
     """
+
+    #: metres: in a team of ``escape_team_size`` or more, seekers closer than this to each
+    #: other are pushed apart
+    TEAM_SEPARATION = 10.0
 
     def __init__(
         self,
@@ -107,6 +121,8 @@ class Circle(Controller):
         phase_gain: float = 3.0,
         exit_fraction: float = 0.8,
         pair_spacing_deg: float = 75.0,
+        escape_margin: float = 5.0,
+        escape_team_size: int = 3,
     ) -> None:
         super().__init__(config, seed)
         self.check_parameters(POSITIVE, radius=radius)
@@ -123,6 +139,10 @@ class Circle(Controller):
         self.phase_gain = float(phase_gain)
         self.check_parameters(HALF_TURN_DEGREES, pair_spacing_deg=pair_spacing_deg)
         self.exit_fraction = float(exit_fraction)
+        self.check_parameters(NON_NEGATIVE, escape_margin=escape_margin)
+        self.check_parameters(POSITIVE_INTEGER, escape_team_size=escape_team_size)
+        self.escape_margin = float(escape_margin)
+        self.escape_team_size = int(escape_team_size)
         self.pair_spacing = float(np.radians(pair_spacing_deg))
         self.initial_sign = -1.0 if clockwise else 1.0
         self.signs = np.full(config.n_seekers, self.initial_sign)
@@ -152,18 +172,74 @@ class Circle(Controller):
         orbit_team = _OrbitTeam(view.seekers, team, centre)
         me = view.seekers[i, :2]
         spread = 2.0 * np.pi * rank / len(team)  # the exit direction from the centre itself
-        if rank > 0 and np.linalg.norm(me - centre) < self.exit_fraction * self.radius:
+        team_rules = len(team) >= self.escape_team_size
+        escape = self._escape(me, centre, spread) if team_rules else None
+        if escape is not None:
+            u = self._apart(me, escape, view.seekers, i)
+            u = u / max(float(np.linalg.norm(u)), 1e-9)  # still at full speed
+        elif rank > 0 and np.linalg.norm(me - centre) < self.exit_fraction * self.radius:
             # inside the orbit: straight out to this seeker's slot behind the leader
-            return self.velocity_action(self._to_slot(orbit_team, rank))
-        speed = self._speed(orbit_team, rank)
-        u = self._orbit(me, centre, self.signs[i], spread) * speed
-        step = me + u * c.seeker_speed * c.dt
-        low, high = self.wall_margin, c.area_size - self.wall_margin
-        if np.any(((step < low) & (u < 0)) | ((step > high) & (u > 0))):
-            self.signs[i] = -self.signs[i]
+            u = self._to_slot(orbit_team, rank)
+        else:
             speed = self._speed(orbit_team, rank)
             u = self._orbit(me, centre, self.signs[i], spread) * speed
+            step = me + u * c.seeker_speed * c.dt
+            low, high = self.wall_margin, c.area_size - self.wall_margin
+            if np.any(((step < low) & (u < 0)) | ((step > high) & (u > 0))):
+                self.signs[i] = -self.signs[i]
+                speed = self._speed(orbit_team, rank)
+                u = self._orbit(me, centre, self.signs[i], spread) * speed
+        if team_rules and escape is None:
+            u = self._apart(me, u, view.seekers, i)
         return self.velocity_action(u)
+
+    def _apart(
+        self,
+        me: NDArray[np.floating],
+        u: NDArray[np.float64],
+        seekers: NDArray[np.floating],
+        index: int,
+    ) -> NDArray[np.float64]:
+        """The velocity ``u`` ``[north, east]`` (fraction of full speed) of seeker ``index``
+        at ``me`` pushed away from every other seeker of ``seekers (S, 3)`` within
+        ``TEAM_SEPARATION`` metres, by ``1 - distance / TEAM_SEPARATION`` each (from a seeker
+        at the same point: to one side of ``u`` if it comes later in the seekers' order, to
+        the other side if not)."""
+        pushed = np.asarray(u, dtype=np.float64)
+        side = np.array([u[1], -u[0]]) / max(float(np.linalg.norm(u)), 1e-9)
+        for k in range(len(seekers)):
+            gap = np.asarray(me - seekers[k, :2], dtype=np.float64)
+            distance = float(np.hypot(gap[0], gap[1]))
+            if k == index or distance >= self.TEAM_SEPARATION:
+                continue
+            push = gap / distance if distance > 1e-6 else (side if k > index else -side)
+            pushed = pushed + push * (1.0 - distance / self.TEAM_SEPARATION)
+        return pushed
+
+    def _escape(
+        self, me: NDArray[np.floating], centre: NDArray[np.floating], spread: float
+    ) -> NDArray[np.float64] | None:
+        """Unit velocity ``[north, east]`` straight away from the predicted target ``centre``
+        (m) when the seeker ``me`` is within ``safe_distance + escape_margin`` of it (None
+        otherwise): full speed out (from the centre itself: north turned by ``spread``
+        radians), sliding along a wall the way out runs into."""
+        c = self.config
+        away = np.asarray(me - centre, dtype=np.float64)
+        dist = float(np.linalg.norm(away))
+        if dist >= c.safe_distance + self.escape_margin:
+            return None
+        u = away / dist if dist > 1e-6 else np.array([np.cos(spread), np.sin(spread)])
+        reach = c.seeker_speed * c.dt
+        blocked = ((me + u * reach < 0.0) & (u < 0)) | ((me + u * reach > c.area_size) & (u > 0))
+        if not np.all(blocked):
+            u = np.where(blocked, 0.0, u)
+            return u / float(np.linalg.norm(u))
+        # cornered: along the wall whose way ends farthest from the target
+        ways = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+        ends = me + ways * reach
+        inside = np.all((ends >= 0.0) & (ends <= c.area_size), axis=1)
+        gaps = np.where(inside, np.hypot(*(ends - centre).T), -np.inf)
+        return ways[int(np.argmax(gaps))]
 
     def _to_slot(self, team: _OrbitTeam, rank: int) -> NDArray[np.float64]:
         """Unit velocity ``[north, east]`` of the team's seeker ``rank`` toward its slot (the

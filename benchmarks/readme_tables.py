@@ -278,6 +278,13 @@ def team_table(path: Path) -> str:
     return str(team_markdown(json.loads(path.read_text())["rows"]))
 
 
+def circle_escape_table(path: Path) -> str:
+    """The escape-rule tuning of ``benchmarks/tune_circle_escape.py --json``."""
+    from tune_circle_escape import markdown as escape_markdown
+
+    return str(escape_markdown(json.loads(path.read_text())["rows"]))
+
+
 def team_pivot_table(path: Path) -> str:
     """Settled error (m) [95 % CI] on one target against the team size S, a column per
     controller (``FILE#TARGET``; default the patrol; controllers built for one S only left out)."""
@@ -397,6 +404,7 @@ TABLES = {
     "learned_seeds": learned_seeds_tables,
     "team": team_table,
     "team_pivot": team_pivot_table,
+    "circle_escape": circle_escape_table,
     "belief": belief_table,
     "evasive_rounds": evasive_rounds_table,
     "evasive_tuning": evasive_tuning_table,

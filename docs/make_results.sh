@@ -26,6 +26,7 @@ for name in $only; do
 done
 if [[ " $only " == *" tuning "* ]]; then
     python benchmarks/tune_controllers.py --json docs/tuning.json --markdown docs/tuning.md
+    python benchmarks/tune_circle_escape.py --json docs/circle_escape.json  # docs/team.md
 fi
 if [[ " $only " == *" belief_tuning "* ]]; then  # docs/belief.md, "Tuning"
     python benchmarks/belief_study.py tuning --seeds "$episodes" --controllers circle \

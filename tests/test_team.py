@@ -157,11 +157,50 @@ def test_circle_spreads_the_team_in_phase(mode: str) -> None:
         ("exit_fraction", 1.2),
         ("pair_spacing_deg", 0.0),
         ("pair_spacing_deg", 200.0),
+        ("escape_margin", -1.0),
+        ("escape_team_size", 0),
+        ("escape_team_size", 2.5),
     ],
 )
 def test_circle_rejects_bad_settings(field: str, value: float) -> None:
     with pytest.raises(ValueError, match=field):
         Circle(ScenarioConfig(n_seekers=2), **{field: value})
+
+
+@pytest.mark.parametrize("mode", ["continuous", "discrete"])
+def test_circle_team_of_three_escapes_the_target(mode: str) -> None:
+    """A follower of a team of three 8 m from the estimate, ahead of its slot (where phase
+    keeping alone would hold it): it flies straight away from the estimate at full speed; 30 m
+    out it orbits as before; in a pair the rule is off (``escape_team_size`` 3)."""
+    config = ScenarioConfig(action_mode=mode, n_seekers=3)
+    rng = np.random.default_rng(5)
+    particles = np.zeros((config.n_particles, 4))
+    particles[:, :2] = rng.normal([100.0, 100.0], 0.5, (config.n_particles, 2))
+    seekers = [[130.0, 100.0, 0.0], [100.0, 108.0, 0.0], [70.0, 100.0, 0.0]]
+    view = team_view(config, seekers, particles)
+    circle = Circle(config, seed=0)
+    u = velocity(circle(np.zeros(7, np.float32), dataclasses.replace(view, seeker_index=1)))
+    away = np.array([0.0, 1.0])  # the follower is due east of the estimate
+    assert np.linalg.norm(u) == pytest.approx(1.0) and u @ away > 0.85, u
+    escaping = circle._escape(np.array([130.0, 100.0]), view.estimate[0, :2], 0.0)
+    assert escaping is None  # the leader, 30 m out, is not escaping
+    # the way out runs into the south wall: it slides east along it
+    slide = circle._escape(np.array([2.0, 50.0]), np.array([10.0, 48.0]), 0.0)
+    assert slide is not None and np.allclose(slide, [0.0, 1.0]), slide
+    # cornered in the south-west corner: along the wall whose way ends farther from the target
+    corner = circle._escape(np.array([1.0, 1.0]), np.array([10.0, 5.0]), 0.0)
+    assert corner is not None and np.allclose(corner, [0.0, 1.0]), corner
+    # three seekers at one point 10 m from the estimate: they escape on diverging ways
+    point, estimate = np.array([110.0, 100.0]), np.array([100.0, 100.0])
+    escape = circle._escape(point, estimate, 0.0)
+    assert escape is not None and np.allclose(escape, [1.0, 0.0])
+    together = np.tile([110.0, 100.0, 0.0], (3, 1))
+    ways = [circle._apart(point, escape, together, i) for i in range(3)]
+    assert all(w[0] > 0.4 for w in ways), ways  # each flies out, away from the estimate
+    east = sorted(float(w[1]) for w in ways)
+    assert east[0] < -0.3 and abs(east[1]) < 1e-9 and east[2] > 0.3, ways  # and apart
+    pair = Circle(ScenarioConfig(action_mode=mode, n_seekers=2), seed=0)
+    assert pair.escape_team_size == 3  # a pair keeps the tuned orbit: no escape at S = 2
 
 
 # ------------------------------------------------------------------------------- safety
@@ -265,3 +304,27 @@ def test_the_env_reports_separation_violations() -> None:
     start = {"seekers": [[50.0, 50.0, 0.0], [52.0, 50.0, 0.0]]}
     episode = rollout(env, dict.fromkeys(env.seekers, hover), seed=0, options=start)
     assert episode.metrics["seeker_separation_violations"] == 1.0
+
+
+def test_circle_escape_tuning_rows() -> None:
+    """``benchmarks/tune_circle_escape.py``: a row per (margin, S, target) from the tuning
+    seeds, ``off`` (None) the rules disabled, the markdown a line per row."""
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "tune_circle_escape.py"
+    spec = importlib.util.spec_from_file_location("tune_circle_escape", script)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    rows = [module.run((margin, 3, "patrol", 2)) for margin in (None, 5.0)]
+    for row, margin in zip(rows, (None, 5.0), strict=True):
+        assert row["escape_margin"] == margin and len(row["per_episode_settled_m"]) == 2
+        assert 0.0 <= row["collision_pct"] <= row["worst_episode_collision_pct"] <= 100.0
+        assert 0.0 <= row["separation_violation_pct"] <= 100.0
+    table = module.markdown(rows).splitlines()
+    assert (
+        len(table) == 4 and "| 3 | patrol | off |" in table[2] and "| 3 | patrol | 5 |" in table[3]
+    )
