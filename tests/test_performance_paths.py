@@ -165,3 +165,31 @@ def test_indices_from_below_repeat_each_particle_by_its_count() -> None:
         idx = resampling.indices_from_below(below)
         expected = np.stack([np.repeat(np.arange(n), c) for c in counts])
         np.testing.assert_array_equal(idx, expected)
+
+
+@pytest.mark.parametrize("kernels_on", [True, False])
+def test_rich_observations_spread_from_the_chunks_is_ndarray_var(
+    kernels_on: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """With ``obs_mode="rich"`` the spread is computed in ``advance``'s chunks: bit for bit
+    the standard deviation ``ndarray.var`` gives over the whole batch, with uneven chunks,
+    the compiled kernels on and off; the other observation modes compute it on demand."""
+    from multiseek.sim import Simulator
+    from multiseek.world.dynamics import discrete_velocity
+
+    if kernels_on and not particle.kernels.enabled():
+        pytest.skip("numba is not installed")
+    if not kernels_on:
+        monkeypatch.setattr(particle.kernels, "enabled", lambda: False)
+    sim = Simulator(ScenarioConfig(obs_mode="rich", n_particles=300, n_seekers=2), 9)
+    assert sim.belief.eager_spread
+    sim.belief._spans = [(0, 2), (2, 7), (7, 9)]
+    sim.reset(spawn(0, 9))
+    rng = np.random.default_rng(0)
+    for _ in range(4):
+        sim.step(discrete_velocity(rng.integers(0, 13, size=(9, 2))))
+        state = sim.belief.state
+        expected = np.sqrt(state[:2].var(axis=-1, dtype=np.float64)).transpose(1, 2, 0)
+        assert "spread" in sim.belief._cached  # from the chunks, before any call
+        np.testing.assert_array_equal(sim.belief.spread(), expected)
+    assert not Simulator(ScenarioConfig(obs_mode="paper"), 2).belief.eager_spread

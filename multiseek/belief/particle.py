@@ -157,6 +157,7 @@ class ParticleBelief:
         self._outlier_cache: tuple[Any, tuple[float, float]] = (None, (math.inf, 0.0))
         self._calls_cache: tuple[list[np.random.Generator], Any] = ([], None)
         self._chunk_buffers: dict[tuple[int, int], dict[str, NDArray]] = {}
+        self._spread_buffers: dict[tuple[int, int], NDArray[np.float64]] = {}
         self._residual_cache: tuple[Any, tuple[np.floating, ...]] = (None, ())
         # the kernels' float32 constants: the motion model's and the grid's
         self._constants32 = {
@@ -173,6 +174,9 @@ class ParticleBelief:
         )
         self._kernel_walls = (self._constants32["prior_velocity"], self._constants32["area_size"])
         self._cached: dict[str, NDArray] = {}
+        #: the position spread is computed in ``advance``'s chunks, on the pool's threads (the
+        #: ``rich`` observations read it every step)
+        self.eager_spread = config.obs_mode == "rich"
         per_env = max(t * n, 1)
         # chunks of at least CHUNK_PARTICLES particles, and no more chunks than threads: each
         # chunk's many numpy calls hold the GIL between loops, so more, smaller chunks than
@@ -593,6 +597,7 @@ class ParticleBelief:
             "entropy": np.empty((b, t)),
             "mean": np.empty((b, t, 4)),
             "mass": np.empty((b, seekers.shape[1], t)),
+            "spread": np.empty((b, t, 2)),
         }
 
         compiled = kernels.enabled() and self._counts is not None and self._w() is None
@@ -606,7 +611,7 @@ class ParticleBelief:
             seekers64 = np.ascontiguousarray(seekers, dtype=np.float64)
             z64 = np.ascontiguousarray(z, dtype=np.float64)
 
-        def chunk(lo: int, hi: int) -> None:
+        def weigh_and_resample(lo: int, hi: int) -> None:  # into _spare, summaries into out
             r = rngs[lo:hi]
             own = None if calls is None else (calls[0], calls[1], calls[2][lo:hi])
             if whole:
@@ -628,12 +633,23 @@ class ParticleBelief:
             self._resample_chunk(lo, hi, r)  # into _spare
             _summaries_of(self._spare, lo, hi, self.config, seekers, radius, out)
 
+        def chunk(lo: int, hi: int) -> None:
+            weigh_and_resample(lo, hi)
+            if self.eager_spread:  # the resampled (equal-weight) particles, while in cache
+                deviations = self._spread_buffers.get((lo, hi))
+                if deviations is None:
+                    deviations = np.empty((2, hi - lo, *self.state.shape[2:]))
+                    self._spread_buffers[(lo, hi)] = deviations
+                out["spread"][lo:hi] = _equal_weight_spread(self._spare[:, lo:hi], deviations)
+
         run_chunks(chunk, spans)
         self.state, self._spare = self._spare, self.state
         self._set_uniform()
         self._cached.clear()
         self._cached["entropy"] = out["entropy"]
         self._cached["mean"] = out["mean"]
+        if self.eager_spread:
+            self._cached["spread"] = out["spread"]
         return out["mass"]
 
     def _bit_generator_calls(self, rngs: list[np.random.Generator]) -> Any:
@@ -784,14 +800,13 @@ class ParticleBelief:
         if "spread" not in self._cached:
             w = self._w()
             if w is None:
-                var = self.state[:2].var(axis=-1, dtype=np.float64).transpose(1, 2, 0)
+                self._cached["spread"] = _equal_weight_spread(self.state)
             else:
                 d = (
                     self.state[:2].astype(np.float64)
                     - self.estimate()[..., :2].transpose(2, 0, 1)[..., None]
                 )
-                var = np.einsum("btn,kbtn->btk", w, d * d)
-            self._cached["spread"] = np.sqrt(var)
+                self._cached["spread"] = np.sqrt(np.einsum("btn,kbtn->btk", w, d * d))
         return self._cached["spread"]
 
     def entropy(self) -> NDArray[np.float64]:
@@ -820,6 +835,26 @@ def musso_bandwidth(n_particles: int, dimension: int = 4) -> float:
     covariance's square root."""
     d = dimension
     return float((4 / (d + 2)) ** (1 / (d + 4)) * n_particles ** (-1 / (d + 4)))
+
+
+def _equal_weight_spread(
+    state: NDArray[np.float32], deviations: NDArray[np.float64] | None = None
+) -> NDArray[np.float64]:
+    """The position standard deviation ``(c, T, 2)`` (metres) of equal-weight particles
+    ``state (4, c, T, N)``: ``ndarray.var(axis=-1, dtype=float64)``'s own passes (the sum,
+    the division by N, the deviations squared, their sum and division), row by row, the
+    float64 deviations written into ``deviations (2, c, T, N)`` when given (no 8-byte-per-
+    particle temporary to allocate on each call). A row's figure does not depend on the rows
+    beside it, so chunks of environments give the whole batch's."""
+    position = state[:2]
+    n = position.shape[-1]
+    mean = np.add.reduce(position, axis=-1, dtype=np.float64, keepdims=True)
+    np.true_divide(mean, n, out=mean, casting="unsafe")
+    squares = np.subtract(position, mean, out=deviations)
+    np.square(squares, out=squares)
+    var = np.add.reduce(squares, axis=-1, dtype=np.float64)
+    np.true_divide(var, n, out=var, casting="unsafe")
+    return np.sqrt(var.transpose(1, 2, 0))
 
 
 def _summaries_of(
