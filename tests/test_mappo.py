@@ -273,3 +273,41 @@ def test_train_team_co_train_target_cli(tmp_path: Path, capsys: pytest.CaptureFi
         observations, _, _, _, _ = env.step(actions)
         steps += 1
     assert steps == 5
+
+
+def test_cotrain_eval_plays_the_pair_against_both_targets(tmp_path: Path) -> None:
+    """``benchmarks/cotrain_eval.py`` on a (untrained) two-seeker pair: the co-trained team
+    and a scripted controller against the patrol and the learned target, the paired
+    difference on the learned rows, the markdown a line per row."""
+    import importlib.util
+    import sys
+
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "cotrain_eval.py"
+    spec = importlib.util.spec_from_file_location("cotrain_eval", script)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    cfg = dataclasses.replace(TINY_CO_TRAIN, n_seekers=2)
+    env = MultiSeekTorchEnv(2, config=cfg.train_config(), seed=0)
+    torch.manual_seed(0)
+    team, target = tmp_path / "pair.pt", tmp_path / "pair.target.pt"
+    export_team_policy(build_actor(env, cfg), cfg.train_config(), team, {})
+    export_team_policy(
+        build_actor(env, cfg, TARGET_GROUP), cfg.train_config(), target, {},
+        module_id=torchrl_mappo.TARGET_MODULE_ID,
+    )  # fmt: skip
+    outs = [
+        module.run((c, t, str(team), str(target), [0, 1]))
+        for c in ("circle", "cotrained")
+        for t in module.TARGETS
+    ]
+    rows = module.summarize({(o["controller"], o["target"]): o["episodes"] for o in outs})
+    assert [(r["controller"], r["target"]) for r in rows] == [
+        ("circle", "patrol"), ("circle", "learned"), ("cotrained", "patrol"),
+        ("cotrained", "learned"),
+    ]  # fmt: skip
+    for r in rows:
+        assert r["episodes"] == 2 and np.isfinite(r["settled_m"]) and r["settled_m"] >= 0
+        assert ("diff_to_patrol_m" in r) == (r["target"] == "learned")
+    assert len(module.markdown(rows).splitlines()) == 2 + len(rows)
