@@ -94,14 +94,17 @@ class Circle(Controller):
     follower inside ``exit_fraction`` of the radius flies out to its slot on the orbit (they
     all start at the centre), never across the centre. A lone seeker flies at full speed.
 
-    Escape rule (teams of ``escape_team_size`` or more, three by default): a seeker within
-    ``safe_distance + escape_margin`` metres of the predicted target flies straight out at full
-    speed (sliding along a wall in the way) before any phase keeping, which would otherwise
-    hold a follower that is ahead of its slot next to the target (issue 16; tuned on seeds
-    10,000+, ``benchmarks/tune_circle_escape.py``, docs/team.md: collision steps at S = 3 from
-    5.9 to 0.06 % on the patrol). Pairs and lone seekers keep the orbit without it: there it
-    trades settled error against collision steps (S = 1 patrol +0.05 m for -0.1 points, S = 2
-    constant velocity more collisions), and the project's one-seeker studies use that orbit.
+    Team rules (teams of ``escape_team_size`` or more, three by default), before any phase
+    keeping, which would otherwise hold a follower that is ahead of its slot next to the
+    target: a seeker within ``safe_distance + escape_margin`` metres of the predicted target
+    flies straight out at full speed (sliding along a wall in the way: the escape rule), and
+    every seeker is pushed away from any other within ``TEAM_SEPARATION`` metres (issue 16;
+    tuned on seeds 10,000+, ``benchmarks/tune_circle_escape.py``, docs/team.md: at S = 3 on
+    the patrol, collision steps from 5.9 to 0.3 % and two seekers under 5 m apart on 2.3 % of
+    the steps instead of 11 %). Pairs and lone seekers keep the orbit without them: there the
+    rules are no consistent gain (S = 2: more collision steps on the patrol, fewer on constant
+    velocity) or trade settled error for safety (S = 1 patrol: +0.05 m for 0.1 points fewer),
+    and the project's one-seeker studies use that orbit.
     """
 
     #: metres: in a team of ``escape_team_size`` or more, seekers closer than this to each
