@@ -285,6 +285,13 @@ def circle_escape_table(path: Path) -> str:
     return str(escape_markdown(json.loads(path.read_text())["rows"]))
 
 
+def cotrain_table(path: Path) -> str:
+    """The co-trained pair's evaluation of ``benchmarks/cotrain_eval.py --json``."""
+    from cotrain_eval import markdown as cotrain_markdown
+
+    return str(cotrain_markdown(json.loads(path.read_text())["rows"]))
+
+
 def team_pivot_table(path: Path) -> str:
     """Settled error (m) [95 % CI] on one target against the team size S, a column per
     controller (``FILE#TARGET``; default the patrol; controllers built for one S only left out)."""
@@ -405,6 +412,7 @@ TABLES = {
     "team": team_table,
     "team_pivot": team_pivot_table,
     "circle_escape": circle_escape_table,
+    "cotrain": cotrain_table,
     "belief": belief_table,
     "evasive_rounds": evasive_rounds_table,
     "evasive_tuning": evasive_tuning_table,

@@ -17,7 +17,7 @@ export MPLBACKEND=Agg
 episodes=100
 filter_episodes=50
 [ "${FAST:-0}" = 1 ] && episodes=10 && filter_episodes=5
-all="bench compare learned bound suite filters team2 belief team sampling backends evasive rllib"
+all="bench compare learned bound suite filters team2 cotrain belief team sampling backends evasive rllib"
 only="${ONLY:-$all}"
 want() { [[ " $only " == *" $1 "* ]]; }
 for name in $only; do
@@ -98,6 +98,12 @@ fi
 if want sampling; then
     python benchmarks/torchrl_sampling.py --num-envs 256 --steps 100 --repeats 3 \
         > benchmarks/results/torchrl_sampling.json
+fi
+# docs/team.md, "Co-training": the co-trained pair of benchmarks/results/cotrain/ (iteration 800
+# of a 30-minute train-team --co-train-target run) against the patrol and its own target
+if want cotrain; then
+    python benchmarks/cotrain_eval.py --team benchmarks/results/cotrain/pair_iter800.pt \
+        --seeds "0-$((episodes - 1))" --workers 2 --json benchmarks/results/cotrain_eval.json
 fi
 # README "Backends": the batched core on the numpy and torch backends, the same 256 worlds
 if want backends; then
