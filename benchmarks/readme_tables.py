@@ -146,6 +146,19 @@ RESULTS_SECTIONS: tuple[tuple[str, str, str], ...] = (
         "compare:docs/compare_team2.json",
     ),
     (
+        "Teams of 1-4 seekers (patrol and constant-velocity targets)",
+        "python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo --targets "
+        "patrol,constant_velocity --seekers 1,2,3,4 --seeds 0-99 --workers 2 "
+        "--json docs/team.json --png docs/team.png",
+        "team:docs/team.json",
+    ),
+    (
+        "A co-trained pair against the patrol and against its own learned target",
+        "python benchmarks/cotrain_eval.py --team benchmarks/results/cotrain/pair_iter800.pt "
+        "--seeds 0-99 --workers 2 --json benchmarks/results/cotrain_eval.json",
+        "cotrain:benchmarks/results/cotrain_eval.json",
+    ),
+    (
         "The default particle filter against the bootstrap and the 50,000-particle filters",
         "python benchmarks/belief_study.py evaluation --seeds 100 --greedy-seeds 100",
         "belief:docs/belief_study.json#evaluation",
