@@ -328,3 +328,30 @@ def test_circle_escape_tuning_rows() -> None:
     assert (
         len(table) == 4 and "| 3 | patrol | off |" in table[2] and "| 3 | patrol | 5 |" in table[3]
     )
+
+
+def test_controller_variants_pairs_each_variant_against_the_first() -> None:
+    """``benchmarks/controller_variants.py``: the same seeds per variant, the paired
+    difference against the first (zero for an identical variant), a markdown line each."""
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "controller_variants.py"
+    spec = importlib.util.spec_from_file_location("controller_variants", script)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    runs = {
+        name: module.run(("circle", name, settings, 1, "patrol", [10_000, 10_001]))["episodes"]
+        for name, settings in (
+            ("default", {}),
+            ("same", {"radius": 25.0}),
+            ("wide", {"radius": 35.0}),
+        )
+    }
+    rows = module.summarize(runs)
+    assert [r["variant"] for r in rows] == ["default", "same", "wide"]
+    assert "diff_m" not in rows[0] and rows[1]["diff_m"] == 0.0 and rows[2]["diff_m"] != 0.0
+    assert len(module.markdown(rows).splitlines()) == 5
