@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
+from typing import Any
+
 import numpy as np
 
-from multiseek.rollout import Episode
+from multiseek.env import MultiSeekEnv
+from multiseek.metrics import Z_95, mean_interval
+from multiseek.rollout import Episode, rollout
 
 
 def step_ms_per_seeker(episode: Episode, n_seekers: int) -> list[float]:
@@ -18,3 +23,74 @@ def step_ms_per_seeker(episode: Episode, n_seekers: int) -> list[float]:
             f"n_seekers {n_seekers} does not divide the episode's {calls.size} seeker calls"
         )
     return (calls.reshape(-1, n_seekers).sum(axis=1) / n_seekers).tolist()
+
+
+def play(
+    env: MultiSeekEnv, policies: Mapping[str, Any], seeds: Sequence[int]
+) -> list[dict[str, float]]:
+    """One episode of ``env`` per seed with ``policies`` (``multiseek.rollout``): the seed,
+    the settled tracking error (m), the collision rate and the separation violations (both
+    fractions of the steps)."""
+    out = []
+    for seed in seeds:
+        metrics = rollout(env, policies, seed=seed).metrics
+        out.append(
+            {
+                "seed": seed,
+                "settled_m": float(metrics["tracking_error_settled"]),
+                "collision_rate": float(metrics["collision_rate"]),
+                "separation_rate": float(metrics["seeker_separation_violations"]),
+            }
+        )
+    return out
+
+
+def safety_row(episodes: Sequence[Mapping[str, float]]) -> dict[str, float]:
+    """The figures of ``play``'s episodes: the settled error's mean and the half-width of its
+    95 % interval (m, ``multiseek.metrics.mean_interval``), the collision steps and the worst
+    episode's collision share (%)."""
+    settled = mean_interval([e["settled_m"] for e in episodes])
+    collisions = np.array([e["collision_rate"] for e in episodes])
+    return {
+        "settled_m": float(settled.mean or 0.0),
+        "settled_ci95": Z_95 * float(settled.se or 0.0),
+        "collision_pct": 100 * float(collisions.mean()),
+        "worst_episode_collision_pct": 100 * float(collisions.max()),
+    }
+
+
+def paired_difference(values: Sequence[float], reference: Sequence[float]) -> tuple[float, float]:
+    """The mean of ``values - reference`` over the same episodes and the half-width of its
+    95 % interval."""
+    diff = mean_interval(np.asarray(values) - np.asarray(reference))
+    return float(diff.mean or 0.0), Z_95 * float(diff.se or 0.0)
+
+
+def safety_table(
+    lead: Sequence[str],
+    tail: Sequence[str],
+    rows: Sequence[tuple[Sequence[str], Mapping[str, float], Sequence[str]]],
+    digits: int,
+) -> str:
+    """A markdown table of ``safety_row`` figures: per row its ``lead`` cells, then ``settled
+    ± ci | collision % | worst %`` (``digits`` decimals for the metres), then its ``tail``
+    cells; ``lead`` and ``tail`` name those columns."""
+    header = [*lead, "settled m (95 % CI)", "collision %", "worst ep. coll. %", *tail]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for first, row, last in rows:
+        safety = (
+            f"{row['settled_m']:.{digits}f} ± {row['settled_ci95']:.{digits}f}",
+            f"{row['collision_pct']:.2f}",
+            f"{row['worst_episode_collision_pct']:.1f}",
+        )
+        lines.append("| " + " | ".join([*first, *safety, *last]) + " |")
+    return "\n".join(lines)
+
+
+def difference_cell(row: Mapping[str, float], key: str, digits: int) -> str:
+    """``+mean ± ci`` of the paired difference ``row[key]``, ``row[key + "_ci95"]`` or of
+    ``row[key]`` with ``row["diff_ci95"]``; empty where the row has none."""
+    if key not in row:
+        return ""
+    ci = row.get(f"{key}_ci95", row.get("diff_ci95", 0.0))
+    return f"{row[key]:+.{digits}f} ± {ci:.{digits}f}"

@@ -12,20 +12,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-import numpy as np
+from _common import difference_cell, paired_difference, play, safety_row, safety_table
 from tqdm import tqdm
 
 from baselines.base import make
 from baselines.render_episode import scenario, target_policies
 from multiseek.env import MultiSeekEnv
-from multiseek.rollout import rollout
-
-T95 = 1.959963984540054  # two-sided 95 % normal quantile
 
 
 def run(task: tuple[str, str, dict[str, Any], int, str, list[int]]) -> dict[str, Any]:
@@ -36,57 +32,30 @@ def run(task: tuple[str, str, dict[str, Any], int, str, list[int]]) -> dict[str,
     env = MultiSeekEnv(config=config)
     policy = make(controller, config, seed=0, **settings)
     policies = dict.fromkeys(env.seekers, policy) | target_policies(env, target)
-    episodes = []
-    for seed in seeds:
-        metrics = rollout(env, policies, seed=seed).metrics
-        episodes.append(
-            {
-                "seed": seed,
-                "settled_m": float(metrics["tracking_error_settled"]),
-                "collision_rate": float(metrics["collision_rate"]),
-            }
-        )
+    episodes = play(env, policies, seeds)
     return {"variant": name, "episodes": episodes}
 
 
 def summarize(runs: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
-    """A row per variant (in the given order), paired against the first."""
+    """A row per variant (in the given order): ``safety_row``'s figures and, after the
+    first, the paired difference of the settled error to the first."""
     rows: list[dict[str, Any]] = []
-    first: np.ndarray | None = None
+    first: list[float] | None = None
     for name, episodes in runs.items():
         episodes = sorted(episodes, key=lambda e: e["seed"])
-        e = np.array([x["settled_m"] for x in episodes])
-        c = np.array([x["collision_rate"] for x in episodes])
-        row: dict[str, Any] = {
-            "variant": name,
-            "episodes": len(e),
-            "settled_m": float(e.mean()),
-            "settled_ci95": float(T95 * e.std(ddof=1) / math.sqrt(len(e))),
-            "collision_pct": 100 * float(c.mean()),
-            "worst_episode_collision_pct": 100 * float(c.max()),
-        }
+        settled = [e["settled_m"] for e in episodes]
+        row: dict[str, Any] = {"variant": name, "episodes": len(episodes), **safety_row(episodes)}
         if first is None:
-            first = e
+            first = settled
         else:
-            d = e - first
-            row["diff_m"] = float(d.mean())
-            row["diff_ci95"] = float(T95 * d.std(ddof=1) / math.sqrt(len(d)))
+            row["diff_m"], row["diff_ci95"] = paired_difference(settled, first)
         rows.append(row)
     return rows
 
 
 def markdown(rows: list[dict[str, Any]]) -> str:
-    lines = [
-        "| variant | settled m (95 % CI) | collision % | worst ep. coll. % | paired diff (m) |",
-        "|---|---|---|---|---|",
-    ]
-    for r in rows:
-        diff = f"{r['diff_m']:+.3f} ± {r['diff_ci95']:.3f}" if "diff_m" in r else ""
-        lines.append(
-            f"| {r['variant']} | {r['settled_m']:.3f} ± {r['settled_ci95']:.3f} | "
-            f"{r['collision_pct']:.2f} | {r['worst_episode_collision_pct']:.1f} | {diff} |"
-        )
-    return "\n".join(lines)
+    cells = [([r["variant"]], r, [difference_cell(r, "diff_m", 3)]) for r in rows]
+    return safety_table(["variant"], ["paired diff (m)"], cells, 3)
 
 
 def main() -> None:

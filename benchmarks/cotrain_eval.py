@@ -17,23 +17,20 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-import numpy as np
+from _common import difference_cell, paired_difference, play, safety_row, safety_table
 from tqdm import tqdm
 
 from baselines.base import make
 from baselines.mappo import MappoSeeker, MappoTarget
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
-from multiseek.rollout import rollout
 
 CONTROLLERS = ("circle", "greedy", "mpc", "mappo", "cotrained")
 TARGETS = ("patrol", "learned")
-T95 = 1.959963984540054  # two-sided 95 % normal quantile
 
 
 def run(task: tuple[str, str, str, str, list[int]]) -> dict[str, Any]:
@@ -53,57 +50,39 @@ def run(task: tuple[str, str, str, str, list[int]]) -> dict[str, Any]:
     policies: dict[str, Any] = dict.fromkeys(env.seekers, seeker)
     if target == "learned":
         policies |= dict.fromkeys(env.targets, MappoTarget(config, target_path, seed=0))
-    episodes = []
-    for seed in seeds:
-        metrics = rollout(env, policies, seed=seed).metrics
-        episodes.append(
-            {
-                "seed": seed,
-                "settled_m": float(metrics["tracking_error_settled"]),
-                "collision_rate": float(metrics["collision_rate"]),
-            }
-        )
+    episodes = play(env, policies, seeds)
     return {"controller": controller, "target": target, "episodes": episodes}
 
 
 def summarize(rows: dict[tuple[str, str], list[dict[str, Any]]]) -> list[dict[str, Any]]:
+    """A row per (controller, target): ``safety_row``'s figures, and on the learned
+    target's rows the paired difference to the same controller's patrol episodes."""
     out = []
     for (controller, target), episodes in rows.items():
         episodes = sorted(episodes, key=lambda e: e["seed"])
-        e = np.array([x["settled_m"] for x in episodes])
-        c = np.array([x["collision_rate"] for x in episodes])
+        settled = [e["settled_m"] for e in episodes]
         row: dict[str, Any] = {
             "controller": controller,
             "target": target,
-            "episodes": len(e),
-            "settled_m": float(e.mean()),
-            "settled_ci95": float(T95 * e.std(ddof=1) / math.sqrt(len(e))),
-            "collision_pct": 100 * float(c.mean()),
-            "worst_episode_collision_pct": 100 * float(c.max()),
-            "per_episode_settled_m": e.tolist(),
+            "episodes": len(episodes),
+            **safety_row(episodes),
+            "per_episode_settled_m": settled,
         }
         if target == "learned" and (controller, "patrol") in rows:
-            base = sorted(rows[(controller, "patrol")], key=lambda x: x["seed"])
-            d = e - np.array([x["settled_m"] for x in base])
-            row["diff_to_patrol_m"] = float(d.mean())
-            row["diff_ci95"] = float(T95 * d.std(ddof=1) / math.sqrt(len(d)))
+            base = sorted(rows[(controller, "patrol")], key=lambda e: e["seed"])
+            row["diff_to_patrol_m"], row["diff_ci95"] = paired_difference(
+                settled, [e["settled_m"] for e in base]
+            )
         out.append(row)
     return out
 
 
 def markdown(rows: list[dict[str, Any]]) -> str:
-    lines = [
-        "| seekers (2) | target | settled m (95 % CI) | collision % | worst ep. coll. % | "
-        "learned - patrol (m) |",
-        "|---|---|---|---|---|---|",
+    cells = [
+        ([r["controller"], r["target"]], r, [difference_cell(r, "diff_to_patrol_m", 2)])
+        for r in rows
     ]
-    for r in rows:
-        diff = f"{r['diff_to_patrol_m']:+.2f} ± {r['diff_ci95']:.2f}" if "diff_ci95" in r else ""
-        lines.append(
-            f"| {r['controller']} | {r['target']} | {r['settled_m']:.2f} ± {r['settled_ci95']:.2f}"
-            f" | {r['collision_pct']:.2f} | {r['worst_episode_collision_pct']:.1f} | {diff} |"
-        )
-    return "\n".join(lines)
+    return safety_table(["seekers (2)", "target"], ["learned - patrol (m)"], cells, 2)
 
 
 def main() -> None:

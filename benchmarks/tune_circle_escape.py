@@ -16,21 +16,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from _common import play, safety_row, safety_table
 from tqdm import tqdm
 
 from baselines.render_episode import scenario, target_policies
 from baselines.simple import Circle
 from multiseek.env import MultiSeekEnv
-from multiseek.rollout import rollout
 
 FIRST_SEED = 10_000
-T95 = 1.959963984540054  # two-sided 95 % normal quantile
 
 
 def run(task: tuple[float | None, int, str, int]) -> dict[str, Any]:
@@ -45,41 +43,32 @@ def run(task: tuple[float | None, int, str, int]) -> dict[str, Any]:
         policy = Circle(config, seed=0, escape_margin=margin, escape_team_size=1)
     policies = {a: policy for a in env.possible_agents if a not in env.targets}
     policies |= target_policies(env, target)
-    errors, collisions, separations = [], [], []
-    for seed in range(FIRST_SEED, FIRST_SEED + count):
-        metrics = rollout(env, policies, seed=seed).metrics
-        errors.append(float(metrics["tracking_error_settled"]))
-        collisions.append(float(metrics["collision_rate"]))
-        separations.append(float(metrics["seeker_separation_violations"]))
-    e, c = np.array(errors), np.array(collisions)
+    episodes = play(env, policies, range(FIRST_SEED, FIRST_SEED + count))
     return {
         "n_seekers": n_seekers,
         "target": target,
         "escape_margin": margin,
-        "settled_m": float(e.mean()),
-        "settled_ci95": float(T95 * e.std(ddof=1) / math.sqrt(len(e))),
-        "collision_pct": 100 * float(c.mean()),
-        "worst_episode_collision_pct": 100 * float(c.max()),
-        "separation_violation_pct": 100 * float(np.mean(separations)),
-        "per_episode_settled_m": errors,
-        "per_episode_collision_rate": collisions,
+        **safety_row(episodes),
+        "separation_violation_pct": 100 * float(np.mean([e["separation_rate"] for e in episodes])),
+        "per_episode_settled_m": [e["settled_m"] for e in episodes],
+        "per_episode_collision_rate": [e["collision_rate"] for e in episodes],
     }
 
 
 def markdown(rows: list[dict[str, Any]]) -> str:
-    lines = [
-        "| S | target | escape margin (m) | settled m (95 % CI) | collision % | worst ep. coll. % "
-        "| sep. viol. % |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for r in rows:
-        margin = "off" if r["escape_margin"] is None else f"{r['escape_margin']:g}"
-        lines.append(
-            f"| {r['n_seekers']} | {r['target']} | {margin} | {r['settled_m']:.3f} ± "
-            f"{r['settled_ci95']:.3f} | {r['collision_pct']:.2f} | "
-            f"{r['worst_episode_collision_pct']:.1f} | {r['separation_violation_pct']:.2f} |"
+    cells = [
+        (
+            [str(r["n_seekers"]), r["target"], _margin(r["escape_margin"])],
+            r,
+            [f"{r['separation_violation_pct']:.2f}"],
         )
-    return "\n".join(lines)
+        for r in rows
+    ]
+    return safety_table(["S", "target", "escape margin (m)"], ["sep. viol. %"], cells, 3)
+
+
+def _margin(margin: float | None) -> str:
+    return "off" if margin is None else f"{margin:g}"
 
 
 def main() -> None:

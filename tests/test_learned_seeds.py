@@ -3,28 +3,18 @@ intervals over training seeds, and the median-seed choice by the selection seeds
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-ROOT = Path(__file__).resolve().parent.parent
+from script_helpers import load_benchmark
 
 
 @pytest.fixture(scope="module")
 def learned_seeds():  # type: ignore[no-untyped-def]
-    spec = importlib.util.spec_from_file_location(
-        "learned_seeds", ROOT / "benchmarks" / "learned_seeds.py"
-    )
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["learned_seeds"] = module
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("learned_seeds")
 
 
 def test_t_interval_of_three_seeds(learned_seeds) -> None:  # type: ignore[no-untyped-def]

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from script_helpers import load_benchmark
 
 pytest.importorskip("torchrl")
 
@@ -279,15 +280,7 @@ def test_cotrain_eval_plays_the_pair_against_both_targets(tmp_path: Path) -> Non
     """``benchmarks/cotrain_eval.py`` on a (untrained) two-seeker pair: the co-trained team
     and a scripted controller against the patrol and the learned target, the paired
     difference on the learned rows, the markdown a line per row."""
-    import importlib.util
-    import sys
-
-    script = Path(__file__).resolve().parents[1] / "benchmarks" / "cotrain_eval.py"
-    spec = importlib.util.spec_from_file_location("cotrain_eval", script)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
+    module = load_benchmark("cotrain_eval")
     cfg = dataclasses.replace(TINY_CO_TRAIN, n_seekers=2)
     env = MultiSeekTorchEnv(2, config=cfg.train_config(), seed=0)
     torch.manual_seed(0)

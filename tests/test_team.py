@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from script_helpers import load_benchmark
 
 from baselines.base import make
 from baselines.greedy import Greedy
@@ -309,16 +310,7 @@ def test_the_env_reports_separation_violations() -> None:
 def test_circle_escape_tuning_rows() -> None:
     """``benchmarks/tune_circle_escape.py``: a row per (margin, S, target) from the tuning
     seeds, ``off`` (None) the rules disabled, the markdown a line per row."""
-    import importlib.util
-    import sys
-    from pathlib import Path
-
-    script = Path(__file__).resolve().parents[1] / "benchmarks" / "tune_circle_escape.py"
-    spec = importlib.util.spec_from_file_location("tune_circle_escape", script)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
+    module = load_benchmark("tune_circle_escape")
     rows = [module.run((margin, 3, "patrol", 2)) for margin in (None, 5.0)]
     for row, margin in zip(rows, (None, 5.0), strict=True):
         assert row["escape_margin"] == margin and len(row["per_episode_settled_m"]) == 2
@@ -333,16 +325,7 @@ def test_circle_escape_tuning_rows() -> None:
 def test_controller_variants_pairs_each_variant_against_the_first() -> None:
     """``benchmarks/controller_variants.py``: the same seeds per variant, the paired
     difference against the first (zero for an identical variant), a markdown line each."""
-    import importlib.util
-    import sys
-    from pathlib import Path
-
-    script = Path(__file__).resolve().parents[1] / "benchmarks" / "controller_variants.py"
-    spec = importlib.util.spec_from_file_location("controller_variants", script)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
+    module = load_benchmark("controller_variants")
     runs = {
         name: module.run(("circle", name, settings, 1, "patrol", [10_000, 10_001]))["episodes"]
         for name, settings in (

@@ -3,27 +3,19 @@ tuning run on the tuning seeds (10,000 and up, never the evaluation seeds 0-99).
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 from types import ModuleType
 from typing import Any
 
 import pytest
+from script_helpers import load_benchmark
 
 from multiseek.metrics import Z_95
-
-SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "tune_controllers.py"
 
 
 @pytest.fixture(scope="module")
 def tune() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("tune_controllers", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("tune_controllers")
 
 
 def point(settled: float, collisions: float, ci: list[float] | None = None) -> dict[str, Any]:
