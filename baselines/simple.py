@@ -178,8 +178,7 @@ class Circle(Controller):
         team_rules = len(team) >= self.escape_team_size
         escape = self._escape(me, centre, spread) if team_rules else None
         if escape is not None:
-            u = self._apart(me, escape, view.seekers, i)
-            u = u / max(float(np.linalg.norm(u)), 1e-9)  # still at full speed
+            u = escape
         elif rank > 0 and np.linalg.norm(me - centre) < self.exit_fraction * self.radius:
             # inside the orbit: straight out to this seeker's slot behind the leader
             u = self._to_slot(orbit_team, rank)
@@ -192,8 +191,10 @@ class Circle(Controller):
                 self.signs[i] = -self.signs[i]
                 speed = self._speed(orbit_team, rank)
                 u = self._orbit(me, centre, self.signs[i], spread) * speed
-        if team_rules and escape is None:
+        if team_rules:
             u = self._apart(me, u, view.seekers, i)
+        if escape is not None:
+            u = u / max(float(np.linalg.norm(u)), 1e-9)  # an escape stays at full speed
         return self.velocity_action(u)
 
     def _apart(

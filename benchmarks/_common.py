@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -52,8 +53,8 @@ def safety_row(episodes: Sequence[Mapping[str, float]]) -> dict[str, float]:
     settled = mean_interval([e["settled_m"] for e in episodes])
     collisions = np.array([e["collision_rate"] for e in episodes])
     return {
-        "settled_m": float(settled.mean or 0.0),
-        "settled_ci95": Z_95 * float(settled.se or 0.0),
+        "settled_m": _defined(settled.mean),
+        "settled_ci95": Z_95 * _defined(settled.se),
         "collision_pct": 100 * float(collisions.mean()),
         "worst_episode_collision_pct": 100 * float(collisions.max()),
     }
@@ -63,7 +64,13 @@ def paired_difference(values: Sequence[float], reference: Sequence[float]) -> tu
     """The mean of ``values - reference`` over the same episodes and the half-width of its
     95 % interval."""
     diff = mean_interval(np.asarray(values) - np.asarray(reference))
-    return float(diff.mean or 0.0), Z_95 * float(diff.se or 0.0)
+    return _defined(diff.mean), Z_95 * _defined(diff.se)
+
+
+def _defined(value: float | None) -> float:
+    """``mean_interval``'s figure, NaN where it is undefined (no episode; one, for the
+    standard error)."""
+    return math.nan if value is None else float(value)
 
 
 def safety_table(
@@ -88,9 +95,8 @@ def safety_table(
 
 
 def difference_cell(row: Mapping[str, float], key: str, digits: int) -> str:
-    """``+mean ± ci`` of the paired difference ``row[key]``, ``row[key + "_ci95"]`` or of
-    ``row[key]`` with ``row["diff_ci95"]``; empty where the row has none."""
+    """``+mean ± ci`` of the paired difference ``row[key]`` and its ``row["diff_ci95"]``;
+    empty where the row has none."""
     if key not in row:
         return ""
-    ci = row.get(f"{key}_ci95", row.get("diff_ci95", 0.0))
-    return f"{row[key]:+.{digits}f} ± {ci:.{digits}f}"
+    return f"{row[key]:+.{digits}f} ± {row['diff_ci95']:.{digits}f}"

@@ -597,8 +597,9 @@ class ParticleBelief:
             "entropy": np.empty((b, t)),
             "mean": np.empty((b, t, 4)),
             "mass": np.empty((b, seekers.shape[1], t)),
-            "spread": np.empty((b, t, 2)),
         }
+        if self.eager_spread:
+            out["spread"] = np.empty((b, t, 2))
 
         compiled = kernels.enabled() and self._counts is not None and self._w() is None
         calls = self._bit_generator_calls(rngs) if compiled else None
