@@ -53,11 +53,15 @@ FILTERS: dict[str, dict[str, Any]] = {
 }
 REFERENCE = "bootstrap_50k"
 #: the filter's motion models: 1 m of position noise per step on constant velocity (the paper's),
-#: constant velocity with small acceleration noise, and the manoeuvre mixture
+#: constant velocity with small acceleration noise, the manoeuvre mixture, and constant
+#: velocity with less position noise (0.7, 0.5, 0.35 m per step)
 MOTION_MODELS: dict[str, dict[str, Any]] = {
     "cv_position_noise": {},
     "cv_small_acceleration": {"position_noise": 0.1, "velocity_noise": 0.2},
     "manoeuvre": {"motion_model": "manoeuvre"},
+    "cv_position_noise_0.7": {"position_noise": 0.7},
+    "cv_position_noise_0.5": {"position_noise": 0.5},
+    "cv_position_noise_0.35": {"position_noise": 0.35},
 }
 MOTION_TARGETS = ("patrol", "constant_velocity", "waypoints", "zigzag")
 T95 = 1.959963984540054  # two-sided 95 % normal quantile (n >= 30 episodes)

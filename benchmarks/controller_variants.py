@@ -1,7 +1,9 @@
 """Variants of one controller's constructor settings on the same episodes: settled tracking
 error (mean and 95 % interval, metres), collision steps (%), the worst episode's collision
 share (%) and the paired difference of the settled error to the first variant, for one team
-size and target motion. For studies on the tuning seeds (10,000 and up by default)::
+size and target motion. A variant's ``"config"`` entry, if any, is a dict of scenario fields
+(``ScenarioConfig``) for that variant's episodes, e.g. ``{"config": {"n_particles": 10000}}``.
+For studies on the tuning seeds (10,000 and up by default)::
 
     PYTHONPATH=$PWD python benchmarks/controller_variants.py --controller mpc --n-seekers 2 \\
         --target constant_velocity --variants '{"default": {}, "scale2": \\
@@ -26,9 +28,11 @@ from multiseek.env import MultiSeekEnv
 
 def run(task: tuple[str, str, dict[str, Any], int, str, list[int]]) -> dict[str, Any]:
     """The episodes ``seeds`` of ``controller`` built with ``settings`` (a variant named
-    ``name``), ``n_seekers`` seekers against ``target``."""
+    ``name``; its ``"config"`` entry overrides scenario fields), ``n_seekers`` seekers against
+    ``target``."""
     controller, name, settings, n_seekers, target, seeds = task
-    config = scenario(target, n_seekers)
+    settings = dict(settings)
+    config = scenario(target, n_seekers, **settings.pop("config", {}))
     env = MultiSeekEnv(config=config)
     policy = make(controller, config, seed=0, **settings)
     policies = dict.fromkeys(env.seekers, policy) | target_policies(env, target)

@@ -20,6 +20,7 @@ COMMANDS = (
     "train_target",
     "train_rllib",
     "train_team",
+    "imitate_team",
 )
 
 

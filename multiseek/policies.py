@@ -18,6 +18,47 @@ from pathlib import Path
 from typing import Any
 
 FORMAT = "multiseek-rllib-mlp-v1"
+#: the ``tanh_box`` action's scale mapping (TensorDict's ``NormalParamExtractor`` defaults:
+#: ``softplus(x + inv_softplus(bias - min_val)) + min_val``, floored at ``lower_bound``)
+TANH_BOX_SCALE: dict[str, Any] = {
+    "mapping": "biased_softplus",
+    "bias": 1.0,
+    "min_val": 0.01,
+    "lower_bound": 1e-4,
+}
+
+
+def tanh_box_payload(
+    layers: list[tuple[Any, Any]],
+    env_config: Mapping[str, Any],
+    module_id: str,
+    training: Mapping[str, Any],
+) -> dict[str, Any]:
+    """The payload of a ``tanh_box`` tanh MLP policy: ``layers`` ``(W, b)`` (torch tensors,
+    input first) map an observation to ``[loc (2), scale parameters (2)]``; ``env_config``
+    the scenario it was trained on (``ScenarioConfig.to_dict()``); ``training`` what
+    produced it."""
+    return {
+        "format": FORMAT,
+        "module_id": module_id,
+        "layers": layers,
+        "activation": "tanh",
+        "action": {"type": "tanh_box", "dim": 2, "scale": dict(TANH_BOX_SCALE)},
+        "env_config": dict(env_config),
+        "training": dict(training),
+    }
+
+
+def tanh_box_scale_parameter(scale: float) -> float:
+    """The scale parameter (the MLP's raw output) at which a ``tanh_box`` policy's
+    ``TanhNormal`` has the scale ``scale`` (> ``TANH_BOX_SCALE["min_val"]``)."""
+    import math
+
+    s = TANH_BOX_SCALE
+    if not scale > s["min_val"]:
+        raise ValueError(f"scale must be over {s['min_val']}, got {scale!r}")
+    shift = math.log(math.expm1(s["bias"] - s["min_val"]))
+    return math.log(math.expm1(scale - s["min_val"])) - shift
 
 
 def mlp_forward(payload: Mapping[str, Any], obs: Any) -> Any:

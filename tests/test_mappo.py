@@ -304,3 +304,43 @@ def test_cotrain_eval_plays_the_pair_against_both_targets(tmp_path: Path) -> Non
         assert r["episodes"] == 2 and np.isfinite(r["settled_m"]) and r["settled_m"] >= 0
         assert ("diff_to_patrol_m" in r) == (r["target"] == "learned")
     assert len(module.markdown(rows).splitlines()) == 2 + len(rows)
+
+
+def test_warm_start_loads_a_team_policy_and_the_warmup_holds_the_actor(tmp_path: Path) -> None:
+    """``init_policy``: the actor starts from the file's layers; ``critic_warmup``: during the
+    warm-up iterations only the critic moves."""
+    cfg = TeamConfig(**TINY_SIZES, eval_every=0, scenario=TINY_SCENARIO)
+    env = MultiSeekTorchEnv(2, config=cfg.train_config(), seed=3)
+    torch.manual_seed(123)  # another initialisation than train_team's seed 0
+    source = build_actor(env, cfg)
+    export_team_policy(source, cfg.train_config(), tmp_path / "init.pt", {})
+    ckpt = tmp_path / "team.ckpt"
+    states: list[dict[str, Any]] = []
+    warm = dataclasses.replace(
+        cfg, iterations=2, init_policy=str(tmp_path / "init.pt"), critic_warmup=1
+    )
+    train_team(
+        warm, tmp_path / "team.pt", ckpt, progress=False,
+        on_iteration=lambda run: states.append(torch.load(ckpt, weights_only=False)),
+    )  # fmt: skip
+    actor_keys = [k for k in states[0]["loss"] if k.startswith("actor_network_params")]
+    exported = torch.load(tmp_path / "init.pt", weights_only=True)["layers"]
+    loaded = [states[0]["loss"][k] for k in sorted(actor_keys)]
+    # after the warm-up iteration the actor is still the file's, tensor for tensor
+    assert len(loaded) == 2 * len(exported)
+    assert {tuple(t.shape) for t in loaded} == {tuple(t.shape) for layer in exported for t in layer}
+    assert all(any(torch.equal(t, x) for layer in exported for x in layer) for t in loaded)
+    changed = _networks_changed(states[0]["loss"], states[1]["loss"])
+    assert changed == {"actor_network": True, "critic_network": True}
+    # a file of other widths, or not a team policy, is refused by name
+    wide = dataclasses.replace(cfg, hidden=32)
+    export_team_policy(build_actor(env, wide), wide.train_config(), tmp_path / "wide.pt", {})
+    with pytest.raises(ValueError, match=r"wide\.pt"):
+        train_team(
+            dataclasses.replace(cfg, iterations=1, init_policy=str(tmp_path / "wide.pt")),
+            None, None, progress=False,
+        )  # fmt: skip
+    with pytest.raises(ValueError, match="init_policy"):
+        TeamConfig(init_policy=str(tmp_path / "missing.pt"))
+    with pytest.raises(ValueError, match="critic_warmup"):
+        TeamConfig(critic_warmup=-1)

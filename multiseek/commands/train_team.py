@@ -14,7 +14,9 @@ batched env. Every --eval-every iterations the deterministic actor is evaluated 
 scenario (seeds 10,000+); the best goes to --out as a policy for the controller mappo (torch
 only). With --co-train-target the training scenario has a learned target, trained by a second
 PPO learner in the same batches (the evaluation stays against the scripted target); its policy
-goes beside --out as <stem>.target.pt. Prints a table of the iterations."""
+goes beside --out as <stem>.target.pt. --init starts the actor from a team policy (e.g. from
+imitate-team), --critic-warmup holds it while the critic learns. Prints a table of the
+iterations."""
 
 
 def add_parser(new_parser: common.NewParser) -> None:
@@ -46,6 +48,8 @@ def add_parser(new_parser: common.NewParser) -> None:
         ("--max-steps", common.positive_int, None, "training episode length"),
         ("--eval-every", int, 10, "iterations (0: never)"),
         ("--eval-envs", int, 64, "evaluation episodes"),
+        ("--init", None, None, "a team policy to start the actor from (imitate-team --out)"),
+        ("--critic-warmup", int, 0, "first iterations that train the critic only"),
     )
     p.add_argument(
         "--checkpoint",
@@ -91,8 +95,9 @@ def run(args: argparse.Namespace) -> int:
             args,
             "n_seekers num_envs steps_per_env minutes iterations epochs minibatch lr gamma "
             "gae_lambda entropy_coeff reward_scale hidden seed eval_every eval_envs "
-            "co_train_target",
+            "co_train_target critic_warmup",
         ),
+        init_policy=args.init,
     )
 
     def save(run: mappo.TeamTrainingRun) -> None:

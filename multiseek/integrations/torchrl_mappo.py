@@ -58,7 +58,13 @@ from torchrl.objectives import ClipPPOLoss, ValueEstimators
 from multiseek.config import ScenarioConfig, check_fields, non_negative, number, positive
 from multiseek.integrations.curves import curve_panels, table_row
 from multiseek.integrations.torchrl import SEEKER_GROUP, TARGET_GROUP, MultiSeekTorchEnv
-from multiseek.policies import FORMAT, load_policy, mlp_forward, tanh_normal_action
+from multiseek.policies import (
+    TANH_BOX_SCALE,
+    load_policy,
+    mlp_forward,
+    tanh_box_payload,
+    tanh_normal_action,
+)
 
 __all__ = [
     "ITERATION_COLUMNS",
@@ -105,12 +111,7 @@ ITERATION_KEYS = (
     "wall_s",
 )
 #: the actor's ``NormalParamExtractor`` scale mapping (its defaults), stored in the payload
-SCALE_MAPPING: dict[str, Any] = {
-    "mapping": "biased_softplus",
-    "bias": 1.0,
-    "min_val": 0.01,
-    "lower_bound": 1e-4,
-}
+SCALE_MAPPING = TANH_BOX_SCALE
 _OBS = (SEEKER_GROUP, "observation")
 _ACTION = (SEEKER_GROUP, "action")
 #: the iteration figure of the co-trained target's mean episode return (env units)
@@ -129,7 +130,11 @@ class TeamConfig:
     ``co_train_target``: the training scenario has ``learned_target=True`` and a second PPO
     learner (its own shared actor over the targets, critic, loss and optimiser) trains the
     targets on their reward (scaled by ``reward_scale`` too) in the same batches; the
-    evaluation stays against the scripted target."""
+    evaluation stays against the scripted target.
+    ``init_policy``: a team policy file (``module_id`` ``mappo_seeker``, the actor's widths,
+    e.g. from ``multiseek imitate-team``) whose layers the actor starts from on a fresh run;
+    ``critic_warmup``: the first iterations update the critic only (the actor is held, so
+    a warm-started actor is not pulled by an untrained critic's advantages)."""
 
     n_seekers: int = positive(2, integer=True)
     scenario: dict[str, Any] = field(default_factory=lambda: {"collision_weight": 10.0})
@@ -156,6 +161,8 @@ class TeamConfig:
     #: torch's intra-op threads (1: small MLPs on a shared machine run far faster)
     torch_threads: int = positive(1, integer=True)
     co_train_target: bool = False
+    init_policy: str | None = None
+    critic_warmup: int = non_negative(0, integer=True)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -163,6 +170,8 @@ class TeamConfig:
             raise ValueError(
                 f"TeamConfig.co_train_target must be a bool, got {self.co_train_target!r}"
             )
+        if self.init_policy is not None and not Path(self.init_policy).is_file():
+            raise ValueError(f"TeamConfig.init_policy: no file at {self.init_policy!r}")
         for fixed in ("n_seekers", "obs_mode", "action_mode", "learned_target"):
             if fixed in self.scenario:
                 raise ValueError(f"TeamConfig.scenario must not set {fixed!r}")
@@ -295,6 +304,26 @@ def actor_layers(actor: ProbabilisticActor) -> list[tuple[torch.Tensor, torch.Te
     ]
 
 
+def load_actor_layers(actor: ProbabilisticActor, payload: dict[str, Any], label: str) -> None:
+    """Copy a team policy payload's ``(W, b)`` layers into the actor's shared MLP; a
+    ValueError names ``label`` (the file) when the module or the layer shapes differ."""
+    if payload.get("module_id") != MODULE_ID:
+        raise ValueError(
+            f"{label} is not a team policy ({MODULE_ID!r}), got {payload.get('module_id')!r}"
+        )
+    params = _shared_mlp(actor).params
+    indices = sorted({int(k[0]) for k in params.keys(include_nested=True, leaves_only=True)})
+    layers = payload["layers"]
+    shapes = [tuple(params[str(i), "weight"].shape) for i in indices]
+    given = [tuple(w.shape) for w, _ in layers]
+    if shapes != given:
+        raise ValueError(f"{label} has layers {given}, the actor {shapes} (--hidden, depth)")
+    with torch.no_grad():
+        for i, (w, b) in zip(indices, layers, strict=True):
+            params[str(i), "weight"].copy_(torch.as_tensor(w))
+            params[str(i), "bias"].copy_(torch.as_tensor(b))
+
+
 def team_payload(
     actor: ProbabilisticActor,
     train_config: ScenarioConfig,
@@ -305,15 +334,7 @@ def team_payload(
     ``[loc (2), scale parameters (2)]``, ``multiseek.policies.tanh_normal_action`` acts.
     ``module_id``: ``MODULE_ID`` for the seeker team, ``TARGET_MODULE_ID`` for a co-trained
     target."""
-    return {
-        "format": FORMAT,
-        "module_id": module_id,
-        "layers": actor_layers(actor),
-        "activation": "tanh",
-        "action": {"type": "tanh_box", "dim": 2, "scale": SCALE_MAPPING},
-        "env_config": train_config.to_dict(),
-        "training": extra,
-    }
+    return tanh_box_payload(actor_layers(actor), train_config.to_dict(), module_id, extra)
 
 
 def export_team_policy(
@@ -527,6 +548,8 @@ def _train(
     if state is not None:
         loss.load_state_dict(state["loss"])
         optimiser.load_state_dict(state["optimiser"])
+    elif cfg.init_policy is not None:
+        load_actor_layers(actor, load_policy(cfg.init_policy), repr(cfg.init_policy))
     #: (group, loss, optimiser) of each learner: the seekers, then a co-trained target
     learners = [(SEEKER_GROUP, loss, optimiser)]
     policy: TensorDictModuleBase = actor
@@ -599,9 +622,9 @@ def _train(
                     minibatch = buffer.sample()
                     for group, group_loss, group_optimiser in learners:
                         terms = group_loss(minibatch)
-                        total = (
-                            terms["loss_objective"] + terms["loss_critic"] + terms["loss_entropy"]
-                        )
+                        total = terms["loss_critic"]
+                        if iteration > cfg.critic_warmup:
+                            total = total + terms["loss_objective"] + terms["loss_entropy"]
                         total.backward()
                         torch.nn.utils.clip_grad_norm_(group_loss.parameters(), cfg.max_grad_norm)
                         group_optimiser.step()
