@@ -62,9 +62,14 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def run_episodes(
-    controller: str, target: str, n_seekers: int, seeds: Sequence[int]
+    controller: str,
+    target: str,
+    n_seekers: int,
+    seeds: Sequence[int],
+    action_mode: str = "discrete",
 ) -> dict[str, Any]:
-    """Episodes ``seeds`` of ``controller`` with ``n_seekers`` seekers against ``target``:
+    """Episodes ``seeds`` of ``controller`` with ``n_seekers`` seekers against ``target``
+    (the seekers' ``action_mode``):
     per episode the SPEC 4 metrics, the decision times (ms per seeker per step) and the solver
     fallbacks; ``{"error": reason}`` when the controller cannot be built for this team."""
     try:
@@ -73,7 +78,7 @@ def run_episodes(
         torch.set_num_threads(1)  # one thread per worker: the workers fill the cores
     except ImportError:
         pass
-    config = scenario(target, n_seekers)
+    config = scenario(target, n_seekers, action_mode=action_mode)
     try:
         env = MultiSeekEnv(config=config)
         policy = build_controller(controller, config)
@@ -229,6 +234,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--chunk", type=int, default=10, help="episodes per task")
     parser.add_argument("--json", type=Path, default=Path("docs/team.json"))
     parser.add_argument("--png", type=Path, default=Path("docs/team.png"))
+    parser.add_argument(
+        "--action-mode",
+        choices=("discrete", "continuous"),
+        default="discrete",
+        help="the seekers' actions (discrete: the paper's 12 headings and hold)",
+    )
     args = parser.parse_args(argv)
     controllers = [c for c in args.controllers.split(",") if c]
     targets = [t for t in args.targets.split(",") if t]
@@ -259,10 +270,12 @@ def main(argv: Sequence[str] | None = None) -> None:
 
     if args.workers == 1:
         for task in tasks:
-            collect(task, run_episodes(*task))
+            collect(task, run_episodes(*task, args.action_mode))
     else:
         with ProcessPoolExecutor(args.workers) as pool:
-            futures = {pool.submit(run_episodes, *task): task for task in tasks}
+            futures = {
+                pool.submit(run_episodes, *task, args.action_mode): task for task in tasks
+            }
             for future in as_completed(futures):
                 collect(futures[future], future.result())
     bar.close()
@@ -280,6 +293,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                     rows.append(summarize(c, t, s, episodes))
     document = {
         "seeds": [seeds[0], seeds[-1]] if seeds == list(range(seeds[0], seeds[-1] + 1)) else seeds,
+        "action_mode": args.action_mode,
         "lost_m": LOST_M,
         "targets": {
             "settled_m": TARGETS,

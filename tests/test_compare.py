@@ -100,6 +100,22 @@ def no_episodes(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr("baselines.evaluate.run_chunk", forbidden)
 
 
+def test_compare_with_continuous_actions_flies_velocities(tmp_path: Path) -> None:
+    """``--action-mode continuous``: the scenario's seekers take velocities (greedy's are its
+    13 discrete ones, as float32: the episodes agree to rounding at first, then drift)."""
+    runs = {}
+    for mode in ("discrete", "continuous"):
+        out = tmp_path / f"{mode}.json"
+        argv = ["compare", "--controllers", "greedy", "--episodes", "1", "--workers", "1"]
+        argv += ["--no-floor", "--no-progress", "--action-mode", mode, "--json", str(out)]
+        assert main(argv) == 0
+        runs[mode] = json.loads(out.read_text())
+    assert runs["continuous"]["config"]["action_mode"] == "continuous"
+    assert runs["discrete"]["config"]["action_mode"] == "discrete"
+    settled = [r["results"]["greedy"]["tracking_error_settled"] for r in runs.values()]
+    assert all(0 < x < 10 for x in settled)
+
+
 @pytest.mark.parametrize(
     "argv",
     [

@@ -338,3 +338,27 @@ def test_controller_variants_pairs_each_variant_against_the_first() -> None:
     assert [r["variant"] for r in rows] == ["default", "same", "wide"]
     assert "diff_m" not in rows[0] and rows[1]["diff_m"] == 0.0 and rows[2]["diff_m"] != 0.0
     assert len(module.markdown(rows).splitlines()) == 5
+
+
+def test_controller_variants_config_entry_sets_scenario_fields() -> None:
+    """A variant's ``"config"`` entry overrides scenario fields for its episodes only (and is
+    not passed to the controller)."""
+    module = load_benchmark("controller_variants")
+    settings = {"config": {"n_particles": 300}}
+    small = module.run(("circle", "small", settings, 1, "patrol", [10_000]))["episodes"]
+    default = module.run(("circle", "default", {}, 1, "patrol", [10_000]))["episodes"]
+    assert settings == {"config": {"n_particles": 300}}
+    assert small[0]["settled_m"] != default[0]["settled_m"]
+
+
+def test_team_table_runs_either_action_mode() -> None:
+    """``benchmarks/team_table.py --action-mode``: greedy tracks in both modes; a team size a
+    controller cannot be built for is a row with the reason."""
+    module = load_benchmark("team_table")
+    out = {
+        mode: module.run_episodes("greedy", "patrol", 1, [3], mode)["episodes"][0]["metrics"]
+        for mode in ("discrete", "continuous")
+    }
+    for metrics in out.values():
+        assert 0 < metrics["tracking_error_settled"] < 10
+    assert "error" in module.run_episodes("mappo", "patrol", 3, [3], "continuous")

@@ -32,6 +32,13 @@ def add_parser(new_parser: common.NewParser) -> None:
     )
     p.add_argument("--target", default="patrol", help=TARGETS_HELP)
     p.add_argument("--n-seekers", type=int, default=1)
+    p.add_argument(
+        "--action-mode",
+        choices=("discrete", "continuous"),
+        default="discrete",
+        help="the seekers' actions: the paper's 12 headings and hold, or velocities "
+        "(a continuous-action controller such as mappo flies unquantised)",
+    )
     p.add_argument("--workers", type=int, default=None, help="processes (default min(2, cores))")
     p.add_argument(
         "--no-floor",
@@ -71,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--target must be one of {TARGETS_HELP}, got {args.target!r}")
     json_path = common.writable_path(args.json, "--json")
     plot_path = common.figure_path(args.plot)
-    config = scenario(args.target, args.n_seekers)
+    config = scenario(args.target, args.n_seekers, action_mode=args.action_mode)
     if args.controllers is None:
         names, skipped = buildable_controllers(config)
         for reason in skipped.values():
