@@ -273,9 +273,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             collect(task, run_episodes(*task, args.action_mode))
     else:
         with ProcessPoolExecutor(args.workers) as pool:
-            futures = {
-                pool.submit(run_episodes, *task, args.action_mode): task for task in tasks
-            }
+            futures = {pool.submit(run_episodes, *task, args.action_mode): task for task in tasks}
             for future in as_completed(futures):
                 collect(futures[future], future.result())
     bar.close()
