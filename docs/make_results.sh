@@ -80,6 +80,10 @@ fi
 if want team2; then
     multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo --episodes "$episodes" \
         --seed 0 --vs circle --workers 2 --json docs/compare_team2.json --plot docs/compare_team2.png
+    # the same with velocity actions: the learned team flies unquantised, as it was trained
+    multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo --episodes "$episodes" \
+        --seed 0 --vs circle --workers 2 --action-mode continuous \
+        --json docs/compare_team2_continuous.json --plot docs/compare_team2_continuous.png
     python benchmarks/mpc_decision.py --n-seekers 2 --seeds 0-4 > benchmarks/results/mpc_decision_s2.json
 fi
 # docs/belief.md: the default filter against the bootstrap and the 50,000-particle filter
@@ -93,6 +97,11 @@ if want team; then
     python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo \
         --targets patrol,constant_velocity --seekers 1,2,3,4 --seeds "${TEAM_SEEDS:-0-$((episodes - 1))}" \
         --workers 2 --json docs/team.json --png docs/team.png
+    # pairs with velocity actions (docs/team.md, "Velocity actions")
+    python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo \
+        --targets patrol,constant_velocity --seekers 2 --seeds "${TEAM_SEEDS:-0-$((episodes - 1))}" \
+        --workers 2 --action-mode continuous --json docs/team_continuous.json \
+        --png docs/team_continuous.png
 fi
 # the TorchRL face's sampling throughput with a MAPPO-size policy in the loop
 if want sampling; then

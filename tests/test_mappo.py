@@ -344,3 +344,21 @@ def test_warm_start_loads_a_team_policy_and_the_warmup_holds_the_actor(tmp_path:
         TeamConfig(init_policy=str(tmp_path / "missing.pt"))
     with pytest.raises(ValueError, match="critic_warmup"):
         TeamConfig(critic_warmup=-1)
+
+
+def test_select_team_ranks_candidates_as_train_team_does(tmp_path: Path) -> None:
+    """``benchmarks/select_team.py``: every candidate on the same tuning episodes, ranked by
+    ``selection_order``."""
+    module = load_benchmark("select_team")
+    cfg = TeamConfig(hidden=16, scenario={"n_particles": 100})
+    env = MultiSeekTorchEnv(2, config=cfg.train_config(), seed=5)
+    paths = []
+    for seed in (1, 2):
+        torch.manual_seed(seed)
+        paths.append(tmp_path / f"p{seed}.pt")
+        export_team_policy(build_actor(env, cfg), cfg.train_config(), paths[-1], {})
+    rows = module.evaluate(paths, 2, 10_000, 0.01)
+    assert sorted(r["policy"] for r in rows) == sorted(str(p) for p in paths)
+    order = [torchrl_mappo.selection_order(r, 0.01) for r in rows]
+    assert order == sorted(order)
+    assert len(module.markdown(rows).splitlines()) == 4

@@ -394,11 +394,11 @@ def evaluate_actor(
     return out
 
 
-#: metres of settled error one unit of collision rate above the limit costs in ``_score``
+#: metres of settled error one unit of collision rate above the limit costs in ``selection_order``
 COLLISION_PENALTY_M = 100.0
 
 
-def _score(figures: dict[str, float], max_collision: float) -> tuple[int, float]:
+def selection_order(figures: dict[str, float], max_collision: float) -> tuple[int, float]:
     """Order of evaluated actors (lower is better): those within the collision limit by
     settled error (m); then the others by settled error plus ``COLLISION_PENALTY_M`` per unit
     of collision rate above the limit (1 % over costs 1 m)."""
@@ -655,7 +655,7 @@ def _train(
                 if snapshots is not None:
                     info = {"iteration": iteration, "env_steps": env_steps, **ev}
                     export(snapshots / f"iter{iteration}.pt", info)
-                if best is None or _score(ev, cfg.max_collision) < _score(
+                if best is None or selection_order(ev, cfg.max_collision) < selection_order(
                     {
                         "tracking_error_settled": best["eval_tracking_error_settled"],
                         "collision_rate": best["eval_collision_rate"],
