@@ -59,17 +59,20 @@ class ImitationConfig:
     expert: str = "greedy"
     expert_settings: dict[str, Any] = field(default_factory=dict)
     scenario: dict[str, Any] = field(default_factory=dict)
+    # the episodes
     rounds: int = positive(5, integer=True)
     episodes: int = positive(48, integer=True)
     first_seed: int = non_negative(20_000, integer=True)
+    workers: int = positive(2, integer=True)
+    # the policy
     hidden: int = positive(64, integer=True)
     depth: int = positive(2, integer=True)
+    scale: float = positive(0.1)
+    # the fit
     epochs: int = positive(30, integer=True)
     batch: int = positive(512, integer=True)
     lr: float = positive(1e-3)
-    scale: float = positive(0.1)
     seed: int = 0
-    workers: int = positive(2, integer=True)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -322,6 +325,11 @@ def _round_row(index: int, expert_flew: bool, episodes: list[dict[str, Any]]) ->
         "fit_loss": None,
         "samples": None,
     }
+
+
+def round_table(run: ImitationRun) -> tuple[tuple[str, ...], list[list[Any]]]:
+    """``ROUND_COLUMNS`` and a row per round of ``run``, for ``print_table``."""
+    return ROUND_COLUMNS, [round_table_row(r) for r in run.rounds]
 
 
 def round_table_row(row: Mapping[str, Any]) -> list[Any]:

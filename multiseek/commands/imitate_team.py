@@ -8,6 +8,7 @@ import json
 
 from multiseek.commands import common
 
+HELP = "DAgger: a team policy that imitates an expert controller (needs torch)"
 DESCRIPTION = """DAgger: the shared tanh MLP of a train-team policy learns to act as an
 expert controller (default: the joint greedy planner) on the states it visits itself. Round 0
 is flown by the expert, the later rounds by the MLP; after each the MLP is fitted to all the
@@ -16,15 +17,9 @@ policy for the controller mappo and for train-team --init. Prints a table of the
 
 
 def add_parser(new_parser: common.NewParser) -> None:
-    p = new_parser(
-        "imitate-team",
-        help="DAgger: a team policy that imitates an expert controller (needs torch)",
-        description=DESCRIPTION,
-        parents=common.training_flags(
-            common.out_flag("the team policy (.pt)", default="imitated_team.pt", metavar="PT"),
-            "the rounds' figures as JSON (after each round)",
-        ),
-    )
+    out = common.out_flag("the team policy (.pt)", default="imitated_team.pt", metavar="PT")
+    parents = common.training_flags(out, "the rounds' figures as JSON (after each round)")
+    p = new_parser("imitate-team", help=HELP, description=DESCRIPTION, parents=parents)
     common.add_flags(
         p,
         ("--n-seekers", common.positive_int, 2, None),
@@ -72,12 +67,11 @@ def run(args: argparse.Namespace) -> int:
         cfg, out, progress=not args.no_progress, on_round=save, dataset=dataset
     )
     save(run)
-    common.print_table(
+    title = (
         f"multiseek imitate-team: {cfg.expert} {cfg.expert_settings}, {cfg.rounds} rounds of "
-        f"{cfg.episodes} episodes, {run.samples} samples",
-        imitation.ROUND_COLUMNS,
-        [imitation.round_table_row(r) for r in run.rounds],
+        f"{cfg.episodes} episodes, {run.samples} samples"
     )
+    common.print_table(title, *imitation.round_table(run))
     if run.model is not None:
         print(f"team policy {run.model} (controller: mappo, path=...; train-team --init)")
     return 0
