@@ -85,6 +85,13 @@ if want team2; then
         --seed 0 --vs circle --workers 2 --action-mode continuous \
         --json docs/compare_team2_continuous.json --plot docs/compare_team2_continuous.png
     python benchmarks/mpc_decision.py --n-seekers 2 --seeds 0-4 > benchmarks/results/mpc_decision_s2.json
+    # multiseek/models/MAPPO.md: the shipped team against the second training seed's
+    python benchmarks/controller_variants.py --controller mappo --n-seekers 2 --target patrol \
+        --seeds "0-$((episodes - 1))" --workers 2 --json benchmarks/results/mappo_seeds.json \
+        --variants '{"seed0_discrete": {}, "seed1_discrete": {"path": "benchmarks/results/mappo_seed1/team_iter635.pt"},
+                     "seed0_continuous": {"config": {"action_mode": "continuous"}},
+                     "seed1_continuous": {"path": "benchmarks/results/mappo_seed1/team_iter635.pt",
+                                          "config": {"action_mode": "continuous"}}}'
 fi
 # docs/belief.md: the default filter against the bootstrap and the 50,000-particle filter
 if want belief; then
