@@ -153,6 +153,19 @@ RESULTS_SECTIONS: tuple[tuple[str, str, str], ...] = (
         "team:docs/team.json",
     ),
     (
+        "Two seekers with velocity actions",
+        "multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo --episodes 100 "
+        "--seed 0 --vs circle --action-mode continuous --json docs/compare_team2_continuous.json",
+        "compare:docs/compare_team2_continuous.json",
+    ),
+    (
+        "Pairs with velocity actions (patrol and constant-velocity targets)",
+        "python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo --targets "
+        "patrol,constant_velocity --seekers 2 --seeds 0-99 --workers 2 --action-mode continuous "
+        "--json docs/team_continuous.json --png docs/team_continuous.png",
+        "team:docs/team_continuous.json",
+    ),
+    (
         "A co-trained pair against the patrol and against its own learned target",
         "python benchmarks/cotrain_eval.py --team benchmarks/results/cotrain/pair_iter800.pt "
         "--seeds 0-99 --workers 2 --json benchmarks/results/cotrain_eval.json",
