@@ -39,7 +39,7 @@ def main(iterations: int = 3) -> None:
         rows = [iteration_row(f) for f in run.iterations]
         print_table(f"MAPPO: {run.env_steps} env steps", ITERATION_COLUMNS, rows)
 
-    # 2. the shipped team (trained for an hour) against the circling seekers
+    # 2. the shipped team (DAgger from greedy, then MAPPO: 43 minutes) against the circling seekers
     result = compare(["circle", "mappo"], episodes=4, seed=0, n_seekers=2, floor=False)
     columns, table = table_rows(result)
     print_table("2 seekers, patrol target, 4 episodes", columns, table)
