@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from baselines.base import Controller, make
 from baselines.mappo import MODULE_ID, tanh_box_velocity
-from multiseek.config import ScenarioConfig, check_fields, non_negative, positive
+from multiseek.config import TARGET_MOTIONS, ScenarioConfig, check_fields, non_negative, positive
 from multiseek.env import MultiSeekEnv
 from multiseek.policies import tanh_box_payload, tanh_box_scale_parameter
 from multiseek.rollout import rollout
@@ -49,7 +49,8 @@ ROUND_COLUMNS = (
 class ImitationConfig:
     """A DAgger run. ``expert``: a registered controller and its constructor ``settings``;
     ``scenario``: ``ScenarioConfig`` fields (``obs_mode`` and ``action_mode`` are fixed to
-    ``rich`` and ``continuous``, as in ``train-team``); ``rounds`` of ``episodes`` each (seeds
+    ``rich`` and ``continuous``, as in ``train-team``); ``target_motions``: the targets the
+    episodes cycle through (empty: the scenario's); ``rounds`` of ``episodes`` each (seeds
     from ``first_seed``, round after round), then one more round flown by the final MLP
     that only measures it; ``hidden``/``depth``: the MLP (``train-team``'s ``--hidden``, depth
     2); ``epochs`` passes over all the data after each round, minibatches of ``batch``,
@@ -59,6 +60,9 @@ class ImitationConfig:
     expert: str = "greedy"
     expert_settings: dict[str, Any] = field(default_factory=dict)
     scenario: dict[str, Any] = field(default_factory=dict)
+    #: target motions the episodes cycle through (episode ``first_seed + k`` flies
+    #: ``target_motions[k % len]``); empty: the scenario's own
+    target_motions: tuple[str, ...] = ()
     # the episodes
     rounds: int = positive(5, integer=True)
     episodes: int = positive(48, integer=True)
@@ -80,17 +84,28 @@ class ImitationConfig:
             if fixed in self.scenario:
                 raise ValueError(f"ImitationConfig.scenario must not set {fixed!r}")
         tanh_box_scale_parameter(self.scale)  # a scale the mapping cannot give fails here
+        for motion in self.target_motions:
+            if motion not in TARGET_MOTIONS:
+                raise ValueError(
+                    f"ImitationConfig.target_motions: {motion!r} is not a scripted target motion"
+                )
         self.env_config()  # a bad scenario field fails here
         make(self.expert, self.env_config(), seed=0, **self.expert_settings)
 
-    def env_config(self) -> ScenarioConfig:
-        """The scenario the expert and the MLP fly."""
+    def env_config(self, target_motion: str | None = None) -> ScenarioConfig:
+        """The scenario the expert and the MLP fly (with ``target_motion``, if given)."""
+        fields = dict(self.scenario)
+        if target_motion is not None:
+            fields["target_motion"] = target_motion
         return ScenarioConfig(
-            n_seekers=self.n_seekers,
-            obs_mode="rich",
-            action_mode="continuous",
-            **self.scenario,
+            n_seekers=self.n_seekers, obs_mode="rich", action_mode="continuous", **fields
         )
+
+    def target_motion(self, seed: int) -> str | None:
+        """The target motion of the episode of ``seed`` (None: the scenario's)."""
+        if not self.target_motions:
+            return None
+        return self.target_motions[(seed - self.first_seed) % len(self.target_motions)]
 
     def to_json(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -147,25 +162,34 @@ def collect(
     observations ``(n, dim)``, the expert's actions ``(n, 2)`` and each episode's settled
     error (m), collision and separation rates."""
     cfg, payload, seeds = task
-    config = cfg.env_config()
-    env = MultiSeekEnv(config=config)
-    expert = make(cfg.expert, config, seed=0, **cfg.expert_settings)
-    seeker = LabelledSeeker(expert, payload)
+    envs: dict[str | None, tuple[MultiSeekEnv, LabelledSeeker]] = {}
+    observations: list[NDArray[np.float32]] = []
+    actions: list[NDArray[np.float64]] = []
     episodes = []
     for seed in seeds:
+        motion = cfg.target_motion(seed)
+        if motion not in envs:
+            config = cfg.env_config(motion)
+            expert = make(cfg.expert, config, seed=0, **cfg.expert_settings)
+            labelled = LabelledSeeker(expert, payload)
+            labelled.observations, labelled.actions = observations, actions  # one record
+            envs[motion] = MultiSeekEnv(config=config), labelled
+        env, seeker = envs[motion]
         metrics = rollout(env, dict.fromkeys(env.seekers, seeker), seed=seed).metrics
         episodes.append(
             {
                 "seed": seed,
+                "target_motion": env.config.target_motion,
                 "settled_m": float(metrics["tracking_error_settled"]),
                 "collision_rate": float(metrics["collision_rate"]),
                 "separation_rate": float(metrics["seeker_separation_violations"]),
             }
         )
+    env = next(iter(envs.values()))[0]
     dim = int(np.prod(env.observation_space(env.seekers[0]).shape or (0,)))
     return {
-        "observations": np.asarray(seeker.observations, dtype=np.float32).reshape(-1, dim),
-        "actions": np.asarray(seeker.actions, dtype=np.float32).reshape(-1, 2),
+        "observations": np.asarray(observations, dtype=np.float32).reshape(-1, dim),
+        "actions": np.asarray(actions, dtype=np.float32).reshape(-1, 2),
         "episodes": episodes,
     }
 

@@ -111,6 +111,17 @@ def test_imitate_team_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
     assert main([*args, "--expert-settings", "[1]", "--out", str(out)]) == 2
 
 
+def test_episodes_cycle_through_the_target_motions() -> None:
+    cfg = ImitationConfig(scenario=SMALL, target_motions=("patrol", "constant_velocity"))
+    assert [cfg.target_motion(s) for s in (20_000, 20_001, 20_002)] == [
+        "patrol", "constant_velocity", "patrol",
+    ]  # fmt: skip
+    part = collect((cfg, None, [20_000, 20_001]))
+    assert [e["target_motion"] for e in part["episodes"]] == ["patrol", "constant_velocity"]
+    assert part["actions"].shape == (2 * 2 * 30, 2)
+    assert ImitationConfig().target_motion(20_001) is None
+
+
 def test_bad_settings_are_refused() -> None:
     with pytest.raises(ValueError, match="obs_mode"):
         ImitationConfig(scenario={"obs_mode": "paper"})
@@ -120,5 +131,7 @@ def test_bad_settings_are_refused() -> None:
         ImitationConfig(scale=0.005)
     with pytest.raises(ValueError, match="rounds"):
         ImitationConfig(rounds=0)
+    with pytest.raises(ValueError, match="target_motions"):
+        ImitationConfig(target_motions=("sideways",))
     with pytest.raises(ValueError, match="standoff_margin"):
         ImitationConfig(expert_settings={"standoff_margin": -1.0})
