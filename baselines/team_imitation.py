@@ -29,6 +29,7 @@ from baselines.base import Controller, make
 from baselines.mappo import MODULE_ID, tanh_box_velocity
 from multiseek.config import TARGET_MOTIONS, ScenarioConfig, check_fields, non_negative, positive
 from multiseek.env import MultiSeekEnv
+from multiseek.metrics import Z_95, mean_interval
 from multiseek.policies import tanh_box_payload, tanh_box_scale_parameter
 from multiseek.rollout import rollout
 from multiseek.views import BeliefView
@@ -133,14 +134,22 @@ class ImitationRun:
 class LabelledSeeker:
     """The policy of every seeker in a DAgger episode: records each seeker's observation and
     the expert's velocity fraction for it, then flies the expert's action (``payload`` None)
-    or a sample of the MLP ``payload`` (its noise from a generator seeded by ``reset``)."""
+    or a sample of the MLP ``payload`` (its noise from a generator seeded by ``reset``).
+    ``observations`` and ``actions``: the lists it appends to (new ones by default)."""
 
-    def __init__(self, expert: Controller, payload: Mapping[str, Any] | None) -> None:
+    def __init__(
+        self,
+        expert: Controller,
+        payload: Mapping[str, Any] | None,
+        observations: list[NDArray[np.float32]] | None = None,
+        actions: list[NDArray[np.float64]] | None = None,
+    ) -> None:
         self.expert = expert
         self.payload = None if payload is None else dict(payload)
         self.rng = np.random.default_rng(0)
-        self.observations: list[NDArray[np.float32]] = []
-        self.actions: list[NDArray[np.float64]] = []
+        #: the record (lists to append to: seekers of several envs may share one)
+        self.observations = [] if observations is None else observations
+        self.actions = [] if actions is None else actions
 
     def reset(self, seed: int | None = None) -> None:
         self.expert.reset(seed)
@@ -171,8 +180,7 @@ def collect(
         if motion not in envs:
             config = cfg.env_config(motion)
             expert = make(cfg.expert, config, seed=0, **cfg.expert_settings)
-            labelled = LabelledSeeker(expert, payload)
-            labelled.observations, labelled.actions = observations, actions  # one record
+            labelled = LabelledSeeker(expert, payload, observations, actions)
             envs[motion] = MultiSeekEnv(config=config), labelled
         env, seeker = envs[motion]
         metrics = rollout(env, dict.fromkeys(env.seekers, seeker), seed=seed).metrics
@@ -300,15 +308,11 @@ def imitate_team(
                     if bar is not None:
                         bar.update(len(part["episodes"]))
                 row = _round_row(index, payload is None, episodes)
+                obs, act = np.concatenate(observations), np.concatenate(actions)
                 if dataset is not None:
-                    np.savez_compressed(
-                        dataset,
-                        observations=np.concatenate(observations),
-                        actions=np.concatenate(actions),
-                        round=np.concatenate(rounds_of),
-                    )
+                    rounds = np.concatenate(rounds_of)
+                    np.savez_compressed(dataset, observations=obs, actions=act, round=rounds)
                 if index < cfg.rounds:
-                    obs, act = np.concatenate(observations), np.concatenate(actions)
                     if net is None:
                         net = build_mlp(obs.shape[1], cfg)
                     row["fit_loss"] = fit(net, obs, act, cfg, generator)
@@ -335,14 +339,13 @@ def _round_row(index: int, expert_flew: bool, episodes: list[dict[str, Any]]) ->
     """A round's figures over the episodes flown: the means of the settled error (m, with its
     standard error), the collision and separation rates (fractions)."""
     settled = np.array([e["settled_m"] for e in episodes])
-    settled = settled[np.isfinite(settled)]
-    se = float(settled.std(ddof=1) / math.sqrt(settled.size)) if settled.size > 1 else math.nan
+    summary = mean_interval(settled[np.isfinite(settled)])
     return {
         "round": index,
         "flown_by": "expert" if expert_flew else "mlp",
         "episodes": len(episodes),
-        "settled_m": float(settled.mean()) if settled.size else math.nan,
-        "settled_se": se,
+        "settled_m": math.nan if summary.mean is None else summary.mean,
+        "settled_se": math.nan if summary.se is None else summary.se,
         "collision_rate": float(np.mean([e["collision_rate"] for e in episodes])),
         "worst_collision_rate": float(np.max([e["collision_rate"] for e in episodes])),
         "separation_rate": float(np.mean([e["separation_rate"] for e in episodes])),
@@ -363,7 +366,7 @@ def round_table_row(row: Mapping[str, Any]) -> list[Any]:
         row["flown_by"],
         row["samples"],
         None if row["fit_loss"] is None else f"{row['fit_loss']:.4f}",
-        f"{row['settled_m']:.3f} ± {1.96 * row['settled_se']:.3f}",
+        f"{row['settled_m']:.3f} ± {Z_95 * row['settled_se']:.3f}",
         f"{100 * row['collision_rate']:.2f}",
         f"{100 * row['separation_rate']:.2f}",
     ]

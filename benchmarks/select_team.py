@@ -21,6 +21,7 @@ from typing import Any
 from tqdm import tqdm
 
 from multiseek.integrations.torchrl_mappo import TeamConfig, evaluate_actor, selection_order
+from multiseek.metrics import Z_95
 from multiseek.policies import load_policy
 
 
@@ -43,8 +44,8 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     for r in rows:
         lines.append(
             f"| {r['policy']} | {r['tracking_error_settled']:.3f} ± "
-            f"{1.96 * r['tracking_error_settled_se']:.3f} | {100 * r['collision_rate']:.2f} ± "
-            f"{196 * r['collision_rate_se']:.2f} |"
+            f"{Z_95 * r['tracking_error_settled_se']:.3f} | {100 * r['collision_rate']:.2f} ± "
+            f"{100 * Z_95 * r['collision_rate_se']:.2f} |"
         )
     return "\n".join(lines)
 

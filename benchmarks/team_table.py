@@ -38,6 +38,7 @@ from _common import step_ms_per_seeker
 
 from baselines.evaluate import build_controller
 from baselines.render_episode import scenario, target_policies
+from multiseek.config import ACTION_MODES
 from multiseek.env import MultiSeekEnv
 from multiseek.metrics import summarize_episodes
 from multiseek.rollout import rollout
@@ -236,7 +237,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--png", type=Path, default=Path("docs/team.png"))
     parser.add_argument(
         "--action-mode",
-        choices=("discrete", "continuous"),
+        choices=ACTION_MODES,
         default="discrete",
         help="the seekers' actions (discrete: the paper's 12 headings and hold)",
     )

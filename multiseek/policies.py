@@ -13,6 +13,7 @@ outputs are a ``TanhNormal``'s ``loc`` and scale parameters, turned into actions
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -52,13 +53,17 @@ def tanh_box_payload(
 def tanh_box_scale_parameter(scale: float) -> float:
     """The scale parameter (the MLP's raw output) at which a ``tanh_box`` policy's
     ``TanhNormal`` has the scale ``scale`` (> ``TANH_BOX_SCALE["min_val"]``)."""
-    import math
 
     s = TANH_BOX_SCALE
     if not scale > s["min_val"]:
         raise ValueError(f"scale must be over {s['min_val']}, got {scale!r}")
-    shift = math.log(math.expm1(s["bias"] - s["min_val"]))
-    return math.log(math.expm1(scale - s["min_val"])) - shift
+    return math.log(math.expm1(scale - s["min_val"])) - _scale_shift(s)
+
+
+def _scale_shift(s: Mapping[str, Any]) -> float:
+    """The biased softplus's shift ``inv_softplus(bias - min_val)`` of a scale mapping."""
+
+    return math.log(math.expm1(s["bias"] - s["min_val"]))
 
 
 def mlp_forward(payload: Mapping[str, Any], obs: Any) -> Any:
@@ -81,8 +86,6 @@ def tanh_normal_action(payload: Mapping[str, Any], out: Any, noise: Any | None) 
     dim)`` (``loc`` then scale parameters, TensorDict's ``NormalParamExtractor`` layout):
     ``tanh(loc + scale * noise)`` for a standard normal ``noise (..., dim)`` (a sample of the
     ``TanhNormal``), ``tanh(loc)`` for None (its deterministic action)."""
-    import math
-
     import torch
 
     spec = payload["action"]
@@ -91,8 +94,7 @@ def tanh_normal_action(payload: Mapping[str, Any], out: Any, noise: Any | None) 
     if noise is None:
         return torch.tanh(loc)
     s = spec["scale"]  # softplus(x + inv_softplus(bias - min_val)) + min_val, floored
-    shift = math.log(math.expm1(s["bias"] - s["min_val"]))
-    scale = torch.nn.functional.softplus(out[..., dim : 2 * dim] + shift) + s["min_val"]
+    scale = torch.nn.functional.softplus(out[..., dim : 2 * dim] + _scale_shift(s)) + s["min_val"]
     scale = scale.clamp_min(s["lower_bound"])
     return torch.tanh(loc + scale * torch.as_tensor(noise, dtype=loc.dtype))
 

@@ -19,10 +19,12 @@ from baselines.team_imitation import (
     collect,
     fit,
     imitate_team,
+    mlp_layers,
 )
 from multiseek.cli import main
 from multiseek.config import ScenarioConfig
-from multiseek.policies import tanh_normal_action
+from multiseek.env import MultiSeekEnv
+from multiseek.policies import tanh_box_payload, tanh_normal_action
 from multiseek.rollout import rollout
 from multiseek.world.dynamics import DISCRETE_VELOCITIES
 
@@ -42,8 +44,6 @@ def test_round_zero_is_the_expert_and_the_labels_are_its_actions() -> None:
     assert np.all(dist.max(axis=-1).min(axis=1) < 1e-6)
     # the episode the expert flew is greedy's own episode
     config = cfg.env_config()
-    from multiseek.env import MultiSeekEnv
-
     env = MultiSeekEnv(config=config)
     greedy = make("greedy", config, seed=0)
     alone = rollout(env, dict.fromkeys(env.seekers, greedy), seed=3).metrics
@@ -54,13 +54,8 @@ def test_the_mlp_flies_while_the_expert_labels() -> None:
     cfg = ImitationConfig(scenario=SMALL, workers=1)
     config = cfg.env_config()
     net = build_mlp(17, cfg)
-    from baselines.team_imitation import mlp_layers
-    from multiseek.policies import tanh_box_payload
-
     payload = tanh_box_payload(mlp_layers(net), config.to_dict(), "mappo_seeker", {})
     seeker = LabelledSeeker(make("greedy", config, seed=0), payload)
-    from multiseek.env import MultiSeekEnv
-
     env = MultiSeekEnv(config=config)
     rollout(env, dict.fromkeys(env.seekers, seeker), seed=4)
     assert len(seeker.observations) == len(seeker.actions) == 60

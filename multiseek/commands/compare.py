@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 
 from multiseek.commands import common
+from multiseek.config import ACTION_MODES
 
 TARGETS_HELP = (
     "patrol|patrol_random|constant_velocity|stationary|waypoints|flee|zigzag|regular_prior|evasive"
@@ -34,7 +35,7 @@ def add_parser(new_parser: common.NewParser) -> None:
     p.add_argument("--n-seekers", type=int, default=1)
     p.add_argument(
         "--action-mode",
-        choices=("discrete", "continuous"),
+        choices=ACTION_MODES,
         default="discrete",
         help="the seekers' actions: the paper's 12 headings and hold, or velocities "
         "(a continuous-action controller such as mappo flies unquantised)",

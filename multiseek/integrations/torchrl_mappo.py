@@ -110,8 +110,6 @@ ITERATION_KEYS = (
     "steps_per_s",
     "wall_s",
 )
-#: the actor's ``NormalParamExtractor`` scale mapping (its defaults), stored in the payload
-SCALE_MAPPING = TANH_BOX_SCALE
 _OBS = (SEEKER_GROUP, "observation")
 _ACTION = (SEEKER_GROUP, "action")
 #: the iteration figure of the co-trained target's mean episode return (env units)
@@ -255,8 +253,8 @@ def build_actor(
     in ``[-1, 1]`` with its log-probability."""
     obs_key, action_key = (group, "observation"), (group, "action")
     extractor = NormalParamExtractor(
-        scale_mapping=f"biased_softplus_{SCALE_MAPPING['bias']}_{SCALE_MAPPING['min_val']}",
-        scale_lb=SCALE_MAPPING["lower_bound"],
+        scale_mapping=f"biased_softplus_{TANH_BOX_SCALE['bias']}_{TANH_BOX_SCALE['min_val']}",
+        scale_lb=TANH_BOX_SCALE["lower_bound"],
     )
     # loc and scale of the 2-D action per agent
     net = nn.Sequential(_group_mlp(env, group, 4, False, cfg), extractor)
@@ -291,10 +289,15 @@ def _shared_mlp(actor: ProbabilisticActor) -> MultiAgentMLP:
     raise ValueError("the actor has no MultiAgentMLP")
 
 
+def _linear_indices(params: TensorDictBase) -> list[int]:
+    """The indices of the linear layers in a ``MultiAgentMLP``'s parameters, input first."""
+    return sorted({int(k[0]) for k in params.keys(include_nested=True, leaves_only=True)})
+
+
 def actor_layers(actor: ProbabilisticActor) -> list[tuple[torch.Tensor, torch.Tensor]]:
     """The shared actor MLP's ``(W, b)`` per linear layer, input first (detached copies)."""
     params = _shared_mlp(actor).params
-    indices = sorted({int(k[0]) for k in params.keys(include_nested=True, leaves_only=True)})
+    indices = _linear_indices(params)
     return [
         (
             params[str(i), "weight"].detach().clone().cpu(),
@@ -312,7 +315,7 @@ def load_actor_layers(actor: ProbabilisticActor, payload: dict[str, Any], label:
             f"{label} is not a team policy ({MODULE_ID!r}), got {payload.get('module_id')!r}"
         )
     params = _shared_mlp(actor).params
-    indices = sorted({int(k[0]) for k in params.keys(include_nested=True, leaves_only=True)})
+    indices = _linear_indices(params)
     layers = payload["layers"]
     shapes = [tuple(params[str(i), "weight"].shape) for i in indices]
     given = [tuple(w.shape) for w, _ in layers]
