@@ -100,7 +100,7 @@ def resolve_motion(config: ScenarioConfig, motion: str | None = None) -> str:
     ``"filter"`` for the others (turning, bouncing, fleeing or learned targets, for which the
     filter's noise is the allowance for manoeuvres and the figure an approximation)."""
     if motion is None:
-        scripted_cv = config.target_motion in ("patrol", "stationary")
+        scripted_cv = all(m in ("patrol", "stationary") for m in config.episode_motions())
         return "deterministic" if scripted_cv and not config.learned_target else "filter"
     if motion not in MOTIONS:
         raise ValueError(f"motion must be one of {MOTIONS}, got {motion!r}")
@@ -406,10 +406,11 @@ def regular_prior_information(config: ScenarioConfig) -> FloatArray:
 
 
 def _check_regular(config: ScenarioConfig) -> None:
-    if config.target_motion != "regular_prior" or config.learned_target:
+    if config.episode_motions() != ("regular_prior",) or config.learned_target:
         raise ValueError(
             "the Bayesian bound holds for target_motion='regular_prior' (a scripted target), "
-            f"got target_motion={config.target_motion!r}, learned_target={config.learned_target}"
+            f"got target_motion={config.target_motion!r}, target_motions="
+            f"{config.target_motions!r}, learned_target={config.learned_target}"
         )
     if config.sensor != "bearing":
         raise ValueError(f"the bound needs sensor='bearing', got {config.sensor!r}")

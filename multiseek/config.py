@@ -162,6 +162,10 @@ class ScenarioConfig:
     seeker_speed: float = positive(5.0)
     target_speed: float = non_negative(1.7)
     target_motion: str = one_of("patrol", TARGET_MOTIONS)
+    #: a mixture of scripted motions: each episode's target motion is drawn uniformly from
+    #: these names at reset (from the episode's world generator, before its targets); empty:
+    #: ``target_motion`` in every episode (and no extra draw)
+    target_motions: tuple[str, ...] = ()
     #: metres; under half of ``area_size``
     patrol_margin: float = non_negative(10.0)
     learned_target: bool = False
@@ -213,6 +217,7 @@ class ScenarioConfig:
 
     def __post_init__(self) -> None:
         check_fields(self)
+        self._check_target_motions()
         if not isinstance(self.learned_target, bool):
             raise ValueError(
                 f"ScenarioConfig.learned_target must be a bool, got {self.learned_target!r}"
@@ -224,6 +229,26 @@ class ScenarioConfig:
             )
         self._check_backend()
         check_belief_memory(self, 1)
+
+    def _check_target_motions(self) -> None:
+        """``target_motions``: a sequence of names of ``TARGET_MOTIONS`` (stored as a tuple)."""
+        value = self.target_motions
+        if isinstance(value, str) or not isinstance(value, (tuple, list)):
+            raise ValueError(
+                f"ScenarioConfig.target_motions must be a sequence of names of {TARGET_MOTIONS}, "
+                f"got {value!r}"
+            )
+        for name in value:
+            if name not in TARGET_MOTIONS:
+                raise ValueError(
+                    f"ScenarioConfig.target_motions entries must be one of {TARGET_MOTIONS}, "
+                    f"got {name!r}"
+                )
+        object.__setattr__(self, "target_motions", tuple(value))
+
+    def episode_motions(self) -> tuple[str, ...]:
+        """The scripted motions an episode may have: ``target_motions``, or ``target_motion``."""
+        return self.target_motions or (self.target_motion,)
 
     def _check_backend(self) -> None:
         """``backend``/``device``: numpy runs on the CPU; torch on the CPU or a CUDA device,

@@ -390,8 +390,8 @@ def patrol_floor(
     evaluate the optimal path, mapped by the square's symmetry, on all eight (the seekers start
     at the centre). Raises if the eight values differ."""
     config = config or ScenarioConfig()
-    if config.target_motion != "patrol":
-        config = config.replace(target_motion="patrol")
+    if config.episode_motions() != ("patrol",):
+        config = config.replace(target_motion="patrol", target_motions=())
     motion = resolve_motion(config, motion)
     conditions = patrol_initial_conditions(config)
     first = target_trajectory(config, conditions[0])

@@ -155,7 +155,10 @@ class Simulator:
             # replayed on the same readings with `belief_seeds[b]` reproduces it exactly
             self.belief_seeds[b] = rng.integers(0, 2**62)
             self.belief_rngs[b] = np.random.default_rng(int(self.belief_seeds[b]))
-            init_targets, waypoints = dynamics.initial_targets(rng, c)
+            motions = c.episode_motions()
+            # a mixture draws the episode's motion first; a single motion draws nothing here
+            st.motion[b] = rng.integers(len(motions)) if len(motions) > 1 else 0
+            init_targets, waypoints = dynamics.initial_targets(rng, c, motions[st.motion[b]])
             st.targets[b] = init_targets if targets is None else targets
             st.waypoints[b] = waypoints
             if seekers is None:
@@ -185,7 +188,7 @@ class Simulator:
             target_vel = dynamics.clip_norm(target_u) * c.target_speed
         else:
             target_vel, st.waypoints = dynamics.scripted_target_velocity(
-                st.targets, st.seekers, st.waypoints, rngs, c
+                st.targets, st.seekers, st.waypoints, rngs, c, st.motion
             )
         st.seekers = dynamics.move_seekers(st.seekers, seeker_u, c)
         st.targets = dynamics.move_targets(st.targets, target_vel, c)

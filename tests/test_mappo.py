@@ -362,3 +362,18 @@ def test_select_team_ranks_candidates_as_train_team_does(tmp_path: Path) -> None
     order = [torchrl_mappo.selection_order(r, 0.01) for r in rows]
     assert order == sorted(order)
     assert len(module.markdown(rows).splitlines()) == 4
+
+
+def test_train_team_on_a_target_motion_mixture(tmp_path: Path) -> None:
+    """``--target-motions``: the training and evaluation scenarios draw each episode's target
+    motion from the list (``ScenarioConfig.target_motions``)."""
+    mixture = ("patrol", "constant_velocity")
+    cfg = TeamConfig(scenario={"target_motions": mixture})
+    assert cfg.train_config().target_motions == mixture
+    assert cfg.eval_config().target_motions == mixture
+    assert TeamConfig().eval_config().target_motions == ()
+    with pytest.raises(ValueError, match="target_motions"):
+        TeamConfig(scenario={"target_motions": ("patrol", "orbit")})
+    code, run = _train(tmp_path, 1, "--target-motions", "patrol,constant_velocity")
+    assert code == 0
+    assert tuple(run["config"]["scenario"]["target_motions"]) == mixture

@@ -143,3 +143,80 @@ def test_flee_moves_away_from_the_seeker() -> None:
     env.step({"seeker_0": 12})
     t = env.simulator.state.targets[0, 0]
     assert t[1] == pytest.approx(121.7)  # seeker at (100, 100): due east is away
+
+
+# --------------------------------------------------------------- a mixture of target motions
+def test_a_target_motion_mixture_draws_each_episodes_motion_first() -> None:
+    """``target_motions``: each env draws its motion index from its world generator, then
+    its targets as ``initial_targets`` gives them for that motion."""
+    from multiseek.rng import spawn
+    from multiseek.sim import Simulator
+
+    config = ScenarioConfig(target_motions=("patrol", "constant_velocity"))
+    sim = Simulator(config, 16)
+    sim.reset(spawn(5, 16))
+    assert set(sim.state.motion.tolist()) == {0, 1}  # both motions among 16 episodes
+    for b, rng in enumerate(spawn(5, 16)):
+        rng.integers(0, 2**62)  # the belief seed the reset draws first
+        index = int(rng.integers(2))
+        assert index == sim.state.motion[b]
+        targets, _ = initial_targets(rng, config, config.target_motions[index])
+        np.testing.assert_array_equal(sim.state.targets[b], targets)
+        on_edge = np.isclose(targets[0, :2], 10.0) | np.isclose(targets[0, :2], 190.0)
+        assert on_edge.any() == (index == 0)  # the patrol starts at a corner of the inner box
+
+
+def test_a_one_motion_mixture_is_that_motion_bit_for_bit() -> None:
+    plain = multiseek.parallel_env(target_motion="zigzag")
+    mixed = multiseek.parallel_env(target_motions=("zigzag",))
+    for env in (plain, mixed):
+        env.reset(seed=11)
+    for _ in range(30):
+        a = plain.step({"seeker_0": 3})
+        b = mixed.step({"seeker_0": 3})
+        np.testing.assert_array_equal(a[0]["seeker_0"], b[0]["seeker_0"])
+    np.testing.assert_array_equal(plain.simulator.state.targets, mixed.simulator.state.targets)
+
+
+def test_each_env_of_a_mixture_flies_its_own_motion() -> None:
+    """In a batch of zig-zag, fleeing and waypoint targets every env's velocity is its own
+    motion's (``motion_velocity`` on that env alone, on a copy of its generator)."""
+    import copy
+
+    from multiseek.rng import spawn
+    from multiseek.sim import Simulator
+    from multiseek.world.dynamics import (
+        discrete_velocity,
+        motion_velocity,
+        scripted_target_velocity,
+    )
+
+    config = ScenarioConfig(target_motions=("zigzag", "flee", "waypoints"))
+    sim = Simulator(config, 12)
+    sim.reset(spawn(2, 12))
+    st = sim.state
+    assert set(st.motion.tolist()) == {0, 1, 2}
+    hold = discrete_velocity(np.full((12, 1), 12))
+    for _ in range(40):
+        velocity, waypoints = scripted_target_velocity(
+            st.targets, st.seekers, st.waypoints, copy.deepcopy(sim.rngs), config, st.motion
+        )
+        for b in range(12):
+            alone, alone_waypoints = motion_velocity(
+                config.target_motions[st.motion[b]],
+                st.targets[b : b + 1],
+                st.seekers[b : b + 1],
+                st.waypoints[b : b + 1],
+                [copy.deepcopy(sim.rngs[b])],
+                config,
+            )
+            np.testing.assert_array_equal(velocity[b], alone[0])
+            np.testing.assert_array_equal(waypoints[b], alone_waypoints[0])
+        sim.step(hold)
+        st = sim.state
+
+
+@pytest.mark.parametrize("bad", ["patrol", ("patrol", "orbit"), 3])
+def test_a_bad_target_motion_mixture_is_refused_by_name(bad: object) -> None:
+    with pytest.raises(ValueError, match="target_motions"):
+        ScenarioConfig(target_motions=bad)  # type: ignore[arg-type]

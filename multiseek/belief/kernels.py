@@ -180,7 +180,6 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
     g["_next_double"] = _c_call(numba, "float64")
     # the kernels call these by their global names: make those names the compiled functions
     for name in (
-        "_store_word_halves",
         "_jitter_factor",
         "_moments",
         "_jitter_noise",
@@ -241,28 +240,6 @@ def _draw_doubles(address: np.uint64, states: NDArray[np.uint64], out: NDArray[n
             out[b, i] = _next_double(address, state)
 
 
-def _store_word_halves(
-    word: np.uint64,
-    b: int,
-    i: int,
-    radius: NDArray[np.float32],
-    angle: NDArray[np.float32],
-    radius_scale: np.float32,
-    angle_scale: np.float32,
-) -> None:
-    """``rng.standard_normal_f32``'s uniforms from raw word ``i`` of row ``b``: its 32-bit
-    halves are 32-bit words ``2i`` (low) and ``2i + 1`` (little-endian); 32-bit word ``k``
-    gives ``radius[b, k] = (k + 1/2) 2^-32`` in the first half of the ``2 half`` and
-    ``angle[b, k - half] = 2 pi k 2^-32`` in the second, float32."""
-    half = radius.shape[1]
-    for k, part in ((2 * i, word & np.uint64(0xFFFFFFFF)), (2 * i + 1, word >> np.uint64(32))):
-        value = np.float32(np.uint32(part))
-        if k < half:
-            radius[b, k] = (value + np.float32(0.5)) * radius_scale
-        else:
-            angle[b, k - half] = value * angle_scale
-
-
 def _box_muller_inputs(
     words: NDArray[np.uint64],
     address: np.uint64,
@@ -272,15 +249,30 @@ def _box_muller_inputs(
     radius_scale: np.float32,
     angle_scale: np.float32,
 ) -> None:
-    """The Box-Muller uniforms ``radius``/``angle (c, half)`` of ``half`` raw words per row,
-    by ``_store_word_halves``: the words ``(c, half)`` given (``rng.raw_words``), or, with
-    ``states`` (one per row, ``bit_generator_calls``), drawn here word by word (``words``
-    then empty)."""
+    """The Box-Muller uniforms ``radius``/``angle (c, half)`` of ``half`` raw words per row
+    (``half`` even), ``rng.standard_normal_f32``'s uniforms: the words ``(c, half)`` given
+    (``rng.raw_words``), or, with ``states`` (one per row, ``bit_generator_calls``), drawn here
+    word by word (``words`` then empty). Raw word ``i`` holds the 32-bit words ``2i`` (its low
+    half) and ``2i + 1`` (little-endian); 32-bit word ``k`` gives ``radius[b, k] = (k + 1/2)
+    2^-32`` for ``k < half`` and ``angle[b, k - half] = 2 pi k 2^-32`` after, float32 (the
+    first ``half / 2`` raw words fill ``radius``, the rest ``angle``)."""
     drawing = states.shape[0] > 0
+    half = radius.shape[1]
+    quarter = half // 2
+    low_mask = np.uint64(0xFFFFFFFF)
+    shift = np.uint64(32)
+    offset = np.float32(0.5)
     for b in range(radius.shape[0]):
-        for i in range(radius.shape[1]):
-            word = _next_word(address, states[b]) if drawing else words[b, i]
-            _store_word_halves(word, b, i, radius, angle, radius_scale, angle_scale)
+        state = states[b] if drawing else np.uint64(0)
+        for i in range(quarter):
+            word = _next_word(address, state) if drawing else words[b, i]
+            radius[b, 2 * i] = (np.float32(np.uint32(word & low_mask)) + offset) * radius_scale
+            radius[b, 2 * i + 1] = (np.float32(np.uint32(word >> shift)) + offset) * radius_scale
+        for i in range(quarter, half):
+            word = _next_word(address, state) if drawing else words[b, i]
+            k = 2 * i - half
+            angle[b, k] = np.float32(np.uint32(word & low_mask)) * angle_scale
+            angle[b, k + 1] = np.float32(np.uint32(word >> shift)) * angle_scale
 
 
 def _predict(
@@ -786,7 +778,6 @@ def _resample(
 _PYTHON: dict[str, Any] = {
     f.__name__: f
     for f in (
-        _store_word_halves,
         _step_axis,
         _standard_normals,
         _step_filter,

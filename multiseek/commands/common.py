@@ -235,3 +235,8 @@ def positive_int(text: str) -> int:
     if value <= 0:
         raise ValueError(f"expected a positive integer, got {text}")
     return value
+
+
+def name_list(text: str) -> tuple[str, ...]:
+    """A comma list of names (``"patrol,constant_velocity"``) as a tuple, blanks dropped."""
+    return tuple(name.strip() for name in text.split(",") if name.strip())

@@ -34,7 +34,7 @@ def add_parser(new_parser: common.NewParser) -> None:
         ("--scale", float, 0.1, "the policy's TanhNormal scale"),
         ("--workers", common.positive_int, 2, "processes flying the episodes"),
         ("--dataset", None, None, "every label so far as .npz (after each round)"),
-        ("--target-motions", None, None, "comma list the episodes cycle through"),
+        ("--target-motions", common.name_list, (), "comma list the episodes cycle through"),
     )
     p.set_defaults(func=run)
 
@@ -52,10 +52,9 @@ def run(args: argparse.Namespace) -> int:
     if not isinstance(args.expert_settings, dict):
         raise ValueError(f"--expert-settings must be a JSON object, got {args.expert_settings!r}")
     scenario = {} if args.n_particles is None else {"n_particles": args.n_particles}
-    motions = tuple(m.strip() for m in (args.target_motions or "").split(",") if m.strip())
     cfg = imitation.ImitationConfig(
         scenario=scenario,
-        target_motions=motions,
+        target_motions=args.target_motions,
         **common.flag_values(
             args,
             "n_seekers expert expert_settings rounds episodes first_seed hidden epochs lr "

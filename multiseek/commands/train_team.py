@@ -50,6 +50,13 @@ def add_parser(new_parser: common.NewParser) -> None:
         ("--eval-envs", int, 64, "evaluation episodes"),
         ("--init", None, None, "a team policy to start the actor from (imitate-team --out)"),
         ("--critic-warmup", int, 0, "first iterations that train the critic only"),
+        (
+            "--target-motions",
+            common.name_list,
+            (),
+            "comma list: each training and evaluation episode's target motion is drawn from "
+            "these (ScenarioConfig.target_motions; default: the patrol)",
+        ),
     )
     p.add_argument(
         "--checkpoint",
@@ -89,6 +96,8 @@ def run(args: argparse.Namespace) -> int:
         scenario["n_particles"] = args.n_particles
     if args.max_steps is not None:
         scenario["max_steps"] = args.max_steps
+    if args.target_motions:
+        scenario["target_motions"] = args.target_motions
     cfg = mappo.TeamConfig(
         scenario=scenario,
         **common.flag_values(

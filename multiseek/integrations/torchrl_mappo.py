@@ -188,8 +188,10 @@ class TeamConfig:
         return ScenarioConfig(**fields, **self.scenario)
 
     def eval_config(self) -> ScenarioConfig:
-        """The evaluation scenario: the default one with the team's modes."""
-        return ScenarioConfig(**self._team_fields())
+        """The evaluation scenario: the default one with the team's modes (and the training
+        scenario's mixture of target motions, ``target_motions``, when it has one)."""
+        motions = self.scenario.get("target_motions", ())
+        return ScenarioConfig(**self._team_fields(), target_motions=motions)
 
     def _team_fields(self) -> dict[str, Any]:
         return {"n_seekers": self.n_seekers, "obs_mode": "rich", "action_mode": "continuous"}

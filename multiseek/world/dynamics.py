@@ -91,9 +91,10 @@ def move_targets(
 
 
 def initial_targets(
-    rng: np.random.Generator, config: ScenarioConfig
+    rng: np.random.Generator, config: ScenarioConfig, motion: str | None = None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Initial targets ``(T, 4)`` and waypoints ``(T, 2)`` of one environment (SPEC 1).
+    """Initial targets ``(T, 4)`` and waypoints ``(T, 2)`` of one environment (SPEC 1) whose
+    scripted motion is ``motion`` (default ``config.target_motion``).
 
     ``patrol``: a random corner of the inner box (``patrol_margin`` from the walls), flying at
     ``target_speed`` along one of its two edges toward the adjacent corner. The other motions
@@ -113,7 +114,7 @@ def initial_targets(
     speed = config.target_speed
     targets = np.zeros((t, 4))
     waypoints = rng.uniform(low, high, size=(t, 2))
-    motion = config.target_motion
+    motion = config.target_motion if motion is None else motion
     if motion == "patrol":
         corners = rng.integers(0, 4, size=t)
         along_north = rng.integers(0, 2, size=t).astype(bool)
@@ -180,8 +181,40 @@ def scripted_target_velocity(
     waypoints: NDArray[np.float64],
     rngs: list[np.random.Generator],
     config: ScenarioConfig,
+    motions: NDArray[np.integer] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The scripted velocity ``(B, T, 2)`` of each target for the coming step, and the waypoints.
+    """The scripted velocity ``(B, T, 2)`` of each target for the coming step, and the waypoints
+    (``motion_velocity`` of each environment's motion: ``config.episode_motions()[motions[b]]``;
+    ``motions`` None: ``config.target_motion`` everywhere)."""
+    names = config.episode_motions()
+    if motions is None or len(names) == 1:
+        return motion_velocity(names[0], state_targets, seekers, waypoints, rngs, config)
+    velocity = np.empty((*state_targets.shape[:-1], 2))
+    waypoints_after = np.empty_like(waypoints)
+    for index in np.unique(motions).tolist():
+        envs = np.flatnonzero(motions == index)
+        vel, wp = motion_velocity(
+            names[index],
+            state_targets[envs],
+            seekers[envs],
+            waypoints[envs],
+            [rngs[b] for b in envs.tolist()],
+            config,
+        )
+        velocity[envs], waypoints_after[envs] = vel, wp
+    return velocity, waypoints_after
+
+
+def motion_velocity(
+    motion: str,
+    state_targets: NDArray[np.float64],
+    seekers: NDArray[np.float64],
+    waypoints: NDArray[np.float64],
+    rngs: list[np.random.Generator],
+    config: ScenarioConfig,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The velocity ``(B, T, 2)`` (m/s) of targets of scripted ``motion`` for the coming step,
+    and their waypoints after it.
 
     ``patrol``, ``constant_velocity``: keep the current velocity; ``stationary``: zero;
     ``waypoints``: toward the waypoint at full speed, a new random waypoint (drawn from
@@ -191,7 +224,6 @@ def scripted_target_velocity(
     at ``target_speed``, turning at its corners (the velocity is the chord of the step, a little
     shorter across a corner); ``regular_prior``: ``regular_prior_velocity``.
     """
-    motion = config.target_motion
     speed = config.target_speed
     vel = state_targets[..., 2:].copy()
     if motion == "stationary":

@@ -2,7 +2,8 @@
 
 Seekers ``(B, S, 3)`` as ``[n, e, h]`` (metres, metres, radians east of north in ``[0, 2 pi)``);
 targets ``(B, T, 4)`` as ``[n, e, vn, ve]`` (metres, m/s); scripted waypoints ``(B, T, 2)``;
-the step count ``(B,)``.
+the step count ``(B,)``; the index of each environment's scripted target motion in
+``ScenarioConfig.episode_motions()`` ``(B,)`` (0 without a mixture).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ class WorldState:
     targets: NDArray[np.float64]
     waypoints: NDArray[np.float64]
     step: NDArray[np.int64]
+    motion: NDArray[np.int64]
 
     @classmethod
     def empty(cls, batch: int, n_seekers: int, n_targets: int) -> WorldState:
@@ -27,6 +29,7 @@ class WorldState:
             targets=np.zeros((batch, n_targets, 4)),
             waypoints=np.zeros((batch, n_targets, 2)),
             step=np.zeros(batch, dtype=np.int64),
+            motion=np.zeros(batch, dtype=np.int64),
         )
 
     @property
@@ -35,5 +38,9 @@ class WorldState:
 
     def copy(self) -> WorldState:
         return WorldState(
-            self.seekers.copy(), self.targets.copy(), self.waypoints.copy(), self.step.copy()
+            self.seekers.copy(),
+            self.targets.copy(),
+            self.waypoints.copy(),
+            self.step.copy(),
+            self.motion.copy(),
         )
