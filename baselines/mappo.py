@@ -42,6 +42,9 @@ MODULE_ID = "mappo_seeker"
 TARGET_MODULE_ID = "mappo_target"
 #: the shipped two-seeker team (multiseek/models/MAPPO.md); ``path=`` loads another
 DEFAULT_PATH = models.path("mappo_team.pt")
+#: the shipped team trained on the patrol and constant-velocity targets with velocity actions
+#: (the controller ``mappo_mixed``; MAPPO.md: for ``action_mode="continuous"``)
+MIXED_PATH = models.path("mappo_team_mixed.pt")
 
 
 class MappoSeeker(Controller):
@@ -133,4 +136,11 @@ def tanh_box_velocity(
     return action.numpy().astype(np.float64)
 
 
+def mixed_team_seeker(config: ScenarioConfig, seed: int | None = None, **kwargs: Any) -> Controller:
+    """The controller ``mappo_mixed``: a ``MappoSeeker`` of the team trained on a mixture of
+    the patrol and constant-velocity targets (``MIXED_PATH``; ``path=`` loads another)."""
+    return MappoSeeker(config, seed, **{"path": MIXED_PATH, **kwargs})
+
+
 register_factory("mappo", MappoSeeker)
+register_factory("mappo_mixed", mixed_team_seeker)

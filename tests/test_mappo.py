@@ -20,7 +20,7 @@ import torch
 
 import multiseek
 from baselines.base import make
-from baselines.mappo import DEFAULT_PATH, TARGET_MODULE_ID, MappoSeeker, MappoTarget
+from baselines.mappo import DEFAULT_PATH, MIXED_PATH, TARGET_MODULE_ID, MappoSeeker, MappoTarget
 from multiseek.cli import main
 from multiseek.config import ScenarioConfig
 from multiseek.integrations import torchrl_mappo
@@ -128,14 +128,20 @@ def test_exported_policy_acts_like_the_torchrl_actor(tmp_path: Path) -> None:
     assert math.isfinite(from_actor["tracking_error_settled"])
 
 
+@pytest.mark.parametrize("controller", ["mappo", "mappo_mixed"])
 @pytest.mark.parametrize("action_mode", ["continuous", "discrete"])
-def test_shipped_team_flies_a_two_seeker_pettingzoo_episode(action_mode: str) -> None:
-    assert DEFAULT_PATH.is_file()
+def test_shipped_team_flies_a_two_seeker_pettingzoo_episode(
+    action_mode: str, controller: str
+) -> None:
+    assert DEFAULT_PATH.is_file() and MIXED_PATH.is_file()
     env = multiseek.parallel_env(
         n_seekers=2, max_steps=15, n_particles=300, action_mode=action_mode
     )
     observations, _ = env.reset(seed=3)
-    seekers = {a: make("mappo", env.config) for a in env.agents}
+    seekers = {a: make(controller, env.config) for a in env.agents}
+    if controller == "mappo_mixed":  # trained on both targets (MAPPO.md)
+        trained = next(iter(seekers.values())).train_config
+        assert trained.target_motions == ("patrol", "constant_velocity")
     assert all(s.rebuild for s in seekers.values())  # the default obs_mode is paper
     steps = 0
     while env.agents:
