@@ -101,11 +101,11 @@ fi
 # docs/team.md and README: teams of 1-4 seekers (about an hour on 2 cores at 100 seeds;
 # TEAM_SEEDS=0-19 runs the first 20)
 if want team; then
-    python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo \
+    python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo,mappo_mixed \
         --targets patrol,constant_velocity --seekers 1,2,3,4 --seeds "${TEAM_SEEDS:-0-$((episodes - 1))}" \
         --workers 2 --json docs/team.json --png docs/team.png
     # pairs with velocity actions (docs/team.md, "Velocity actions")
-    python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo \
+    python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo,mappo_mixed \
         --targets patrol,constant_velocity --seekers 2 --seeds "${TEAM_SEEDS:-0-$((episodes - 1))}" \
         --workers 2 --action-mode continuous --json docs/team_continuous.json \
         --png docs/team_continuous.png
