@@ -36,8 +36,7 @@ import numpy as np
 import multiseek.sim
 from multiseek.belief import particle as particle_mod
 from multiseek.belief.particle import ParticleBelief, musso_bandwidth
-from multiseek.belief.resampling import cumulative, indices_from_below
-from multiseek.rng import as_generators, uniform
+from multiseek.rng import as_generators
 from multiseek.world.motion import reflect_at_walls
 
 #: active MCMC setting: None (no move) or {"h": factor of musso_bandwidth, "accept": ...}
@@ -59,29 +58,13 @@ class MCMCParticleBelief(ParticleBelief):
         self._pre = None
 
     # resampling as ParticleBelief._resample_chunk, keeping the ancestor indices
-    def _resample_chunk(self, lo, hi, rngs):
-        w = self._weights[lo:hi]
-        if self._counts is not None:
-            below_fn, per_row = self._counts
-            u = uniform(rngs, (*w.shape[1:-1], per_row or w.shape[-1]))
-            idx = indices_from_below(below_fn(cumulative(w), u))
-        else:
-            idx = self._resample(w, rngs)
+    def _ancestors(self, lo, hi, rngs):
+        idx = super()._ancestors(lo, hi, rngs)
         if lo == 0 and hi == self.batch_size:
             self._last_idx = np.array(idx, copy=True)
         else:  # prototype: one chunk only
             self._last_idx = None
-        c, t, n = idx.shape
-        rows = idx.reshape(c * t, n)
-        if c * t > 1:
-            rows += np.arange(0, c * t * n, n, dtype=np.int64)[:, None]
-        flat = rows.reshape(-1)
-        src = self.state[:, lo:hi].reshape(4, -1)
-        if hi - lo == self.batch_size:
-            np.take(src, flat, axis=1, out=self._spare.reshape(4, -1), mode="clip")
-        else:
-            for k in range(4):
-                np.take(src[k], flat, out=self._spare[k, lo:hi].reshape(-1), mode="clip")
+        return idx
 
     def advance(self, rngs, dt, z, seekers, sensor, radius):
         rngs = as_generators(rngs, self.batch_size)

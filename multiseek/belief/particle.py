@@ -472,13 +472,21 @@ class ParticleBelief:
 
     def _resample_chunk(self, lo: int, hi: int, rngs: Generators) -> None:
         """Resample environments ``lo:hi`` from ``state`` into ``_spare``."""
+        self._gather_chunk(lo, hi, self._ancestors(lo, hi, rngs))
+
+    def _ancestors(self, lo: int, hi: int, rngs: Generators) -> NDArray[np.int64]:
+        """The resampler's indices ``(hi - lo, T, N)`` of environments ``lo:hi``: the particle
+        each new slot copies."""
         w = self._weights[lo:hi]
         if self._counts is not None:
             below_fn, per_row = self._counts
             u = uniform(rngs, (*w.shape[1:-1], per_row or w.shape[-1]))
-            idx = indices_from_below(below_fn(cumulative(w), u))
-        else:
-            idx = self._resample(w, rngs)
+            return indices_from_below(below_fn(cumulative(w), u))
+        return self._resample(w, rngs)
+
+    def _gather_chunk(self, lo: int, hi: int, idx: NDArray[np.int64]) -> None:
+        """Copy the particles ``idx (hi - lo, T, N)`` of environments ``lo:hi`` from ``state``
+        into ``_spare``."""
         c, t, n = idx.shape
         rows = idx.reshape(c * t, n)
         if c * t > 1:
