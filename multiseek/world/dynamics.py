@@ -184,11 +184,16 @@ def scripted_target_velocity(
     motions: NDArray[np.integer] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The scripted velocity ``(B, T, 2)`` of each target for the coming step, and the waypoints
-    (``motion_velocity`` of each environment's motion: ``config.episode_motions()[motions[b]]``;
-    ``motions`` None: ``config.target_motion`` everywhere)."""
+    (``motion_velocity`` of each environment's motion: ``config.episode_motions()[motions[b]]``,
+    ``motions (B,)`` the indices ``WorldState.motion``, needed only for a mixture)."""
     names = config.episode_motions()
-    if motions is None or len(names) == 1:
+    if len(names) == 1:
         return motion_velocity(names[0], state_targets, seekers, waypoints, rngs, config)
+    if motions is None:
+        raise ValueError(
+            f"scripted_target_velocity: target_motions={names!r} is a mixture; pass each "
+            "environment's motion index (WorldState.motion) as motions"
+        )
     velocity = np.empty((*state_targets.shape[:-1], 2))
     waypoints_after = np.empty_like(waypoints)
     for index in np.unique(motions).tolist():
