@@ -81,8 +81,8 @@ if want team2; then
     multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo --episodes "$episodes" \
         --seed 0 --vs circle --workers 2 --json docs/compare_team2.json --plot docs/compare_team2.png
     # the same with velocity actions: the learned team flies unquantised, as it was trained
-    multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo --episodes "$episodes" \
-        --seed 0 --vs circle --workers 2 --action-mode continuous \
+    multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo,mappo_mixed \
+        --episodes "$episodes" --seed 0 --vs circle --workers 2 --action-mode continuous \
         --json docs/compare_team2_continuous.json --plot docs/compare_team2_continuous.png
     python benchmarks/mpc_decision.py --n-seekers 2 --seeds 0-4 > benchmarks/results/mpc_decision_s2.json
     # multiseek/models/MAPPO.md: the shipped team against the second training seed's
