@@ -118,7 +118,7 @@ class Comparison:
             "episodes": episodes,
             "controller": self.controller,
             "seed": self.seed,
-            "target": self.config.target_motion,
+            "target": "+".join(self.config.episode_motions()),
             "nees": {
                 "kind": "position",
                 "dof": NEES_DOF,
@@ -240,7 +240,8 @@ def plot_errors(result: Comparison, path: str | Path) -> None:
     ax.set_ylabel("position error (m)")
     n = len(next(iter(result.runs.values())))
     ax.set_title(
-        f"{result.controller} controller, {result.config.target_motion} target, {n} episodes"
+        f"{result.controller} controller, {'+'.join(result.config.episode_motions())} target, "
+        f"{n} episodes"
     )
     ax.legend(loc="best")
     fig.tight_layout()
