@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from baselines.base import Controller, make
 from baselines.mappo import MODULE_ID, tanh_box_velocity
-from multiseek.config import TARGET_MOTIONS, ScenarioConfig, check_fields, non_negative, positive
+from multiseek.config import ScenarioConfig, check_fields, non_negative, positive
 from multiseek.env import MultiSeekEnv
 from multiseek.metrics import Z_95, mean_interval
 from multiseek.policies import tanh_box_payload, tanh_box_scale_parameter
@@ -85,11 +85,7 @@ class ImitationConfig:
             if fixed in self.scenario:
                 raise ValueError(f"ImitationConfig.scenario must not set {fixed!r}")
         tanh_box_scale_parameter(self.scale)  # a scale the mapping cannot give fails here
-        for motion in self.target_motions:
-            if motion not in TARGET_MOTIONS:
-                raise ValueError(
-                    f"ImitationConfig.target_motions: {motion!r} is not a scripted target motion"
-                )
+        ScenarioConfig(target_motions=self.target_motions)  # the core's check of the names
         self.env_config()  # a bad scenario field fails here
         make(self.expert, self.env_config(), seed=0, **self.expert_settings)
 

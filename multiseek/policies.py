@@ -53,7 +53,6 @@ def tanh_box_payload(
 def tanh_box_scale_parameter(scale: float) -> float:
     """The scale parameter (the MLP's raw output) at which a ``tanh_box`` policy's
     ``TanhNormal`` has the scale ``scale`` (> ``TANH_BOX_SCALE["min_val"]``)."""
-
     s = TANH_BOX_SCALE
     if not scale > s["min_val"]:
         raise ValueError(f"scale must be over {s['min_val']}, got {scale!r}")
@@ -62,7 +61,6 @@ def tanh_box_scale_parameter(scale: float) -> float:
 
 def _scale_shift(s: Mapping[str, Any]) -> float:
     """The biased softplus's shift ``inv_softplus(bias - min_val)`` of a scale mapping."""
-
     return math.log(math.expm1(s["bias"] - s["min_val"]))
 
 
