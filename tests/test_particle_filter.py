@@ -18,9 +18,34 @@ from multiseek.world.dynamics import discrete_velocity
 from multiseek.world.sensors import BearingSensor
 
 #: sha256 of 30 steps of 2 environments (seeds 123, 124; random actions of seed 5) of the
-#: particle filter as it was before the regularised default, recorded on that tree (after the
-#: float64 sums took their sequential order, which moved the entropy's last bits)
-BOOTSTRAP_FINGERPRINT = "72fa8936b04bf18cfcf84304b7b44fad1f75742ab4b737bc9e90deba86187ba0"
+#: particle filter as it was before the regularised default (tree 2fa2031, after the float64
+#: sums took their sequential order), by numpy's dispatch of the ufuncs the filter calls
+#: (``_dispatch``): numpy's AVX-512 loops of ``log``/``sin``/``cos``/``exp``/``arctan2`` round
+#: some results differently from its AVX2 and baseline loops, so the same seeds give other bits
+#: on another CPU. Each was recorded by running that tree on such a machine.
+BOOTSTRAP_FINGERPRINTS = {
+    # Intel Xeon with AVX-512 (2026-12-14)
+    "X86_V4 X86_V4 X86_V4 X86_V4 X86_V4": (
+        "72fa8936b04bf18cfcf84304b7b44fad1f75742ab4b737bc9e90deba86187ba0"
+    ),
+    # AMD EPYC with AVX2, no AVX-512 (2026-12-22)
+    "baseline(X86_V2) X86_V3 X86_V3 X86_V3 X86_V3": (
+        "f07a5a338b5ba22249eb42a23164610479f61f89bf3d8b7e9dce46fd312bbd91"
+    ),
+}
+
+
+def _dispatch() -> str:
+    """The SIMD targets numpy runs here for float32 ``arctan2``, float64 ``log``, ``sin``,
+    ``cos`` and float32 ``exp`` (``numpy.lib.introspect.opt_func_info``)."""
+    from numpy.lib.introspect import opt_func_info
+
+    loops = (("arctan2", "fff"), ("log", "dd"), ("sin", "dd"), ("cos", "dd"), ("exp", "ff"))
+    targets = []
+    for name, signature in loops:
+        info = opt_func_info(func_name=f"^{name}$").get(name, {})
+        targets.append(info.get(signature, {}).get("current", "?"))
+    return " ".join(targets)
 
 
 def _fingerprint(config: ScenarioConfig) -> str:
@@ -54,11 +79,14 @@ def test_bootstrap_is_the_papers_filter_bit_for_bit(compiled: bool) -> None:
     (both paths)."""
     if compiled and not kernels.available():
         pytest.skip("numba not installed")
+    dispatch = _dispatch()
+    if dispatch not in BOOTSTRAP_FINGERPRINTS:
+        pytest.skip(f"no fingerprint of the tree before recorded for numpy's dispatch {dispatch!r}")
     before = kernels.enabled()
     try:
         kernels.set_enabled(compiled)
         config = ScenarioConfig(max_steps=40, particle_filter="bootstrap")
-        assert _fingerprint(config) == BOOTSTRAP_FINGERPRINT
+        assert _fingerprint(config) == BOOTSTRAP_FINGERPRINTS[dispatch]
     finally:
         kernels.set_enabled(before)
 
@@ -132,17 +160,26 @@ def _track(
 
 
 def test_one_reading_180_degrees_off_does_not_wipe_the_belief() -> None:
-    """A converged filter fed one step of readings turned by 180 degrees is, three steps
-    later, within twice the error of the same run without them (the bootstrap filter re-draws
-    from the prior at that reading and is lost by over 50 m at that step)."""
+    """A filter fed one step of readings turned by 180 degrees is, three steps later, within
+    twice the error of the same runs without them (mean over 12 runs; one run's error three
+    steps on is a draw of the filter's own noise, which resampling re-draws), no reset is
+    flagged, and the bad step moves no estimate by more than 1 m. The bootstrap filter
+    re-draws from the prior at that reading and is lost by over 50 m at that step."""
     config = ScenarioConfig(n_seekers=2)
     targets = [np.array([110.0, 90.0])] * 45
     bad_step = 40
-    clean, _ = _track(config, targets)
-    hit, flags = _track(config, targets, corrupt={bad_step: math.pi})
-    assert clean[bad_step - 1] < 5.0  # converged
-    assert not any(flags)
-    assert hit[bad_step + 3] <= 2 * clean[bad_step + 3]
+    clean_before, clean_later, hit_later = [], [], []
+    for seed in range(12):
+        clean, _ = _track(config, targets, seed=seed)
+        hit, flags = _track(config, targets, corrupt={bad_step: math.pi}, seed=seed)
+        assert hit[:bad_step] == clean[:bad_step]
+        assert not any(flags)
+        assert hit[bad_step] <= clean[bad_step - 1] + 1.0
+        clean_before.append(clean[bad_step - 1])
+        clean_later.append(clean[bad_step + 3])
+        hit_later.append(hit[bad_step + 3])
+    assert np.median(clean_before) < 5.0  # converged
+    assert np.mean(hit_later) <= 2 * np.mean(clean_later)
     paper, paper_flags = _track(
         ScenarioConfig(n_seekers=2, particle_filter="bootstrap"),
         targets,
