@@ -76,8 +76,35 @@ def pf_update_us(config: ScenarioConfig, repeats: int = 500, seed: int = 0) -> f
     return float(np.median(times) * 1e6)
 
 
+#: the ufunc loops the particle filter's step calls whose SIMD variant numpy picks by CPU:
+#: ``(name, type signature)`` (float32 ``arctan2`` and ``exp``, float64 ``log``/``sin``/``cos``)
+FILTER_UFUNC_LOOPS = (
+    ("arctan2", "fff"),
+    ("log", "dd"),
+    ("sin", "dd"),
+    ("cos", "dd"),
+    ("exp", "ff"),
+)
+
+
+def numpy_dispatch(loops: tuple[tuple[str, str], ...] = FILTER_UFUNC_LOOPS) -> str:
+    """The SIMD targets numpy runs on this CPU for ``loops``, space-separated (``X86_V4``:
+    AVX-512, ``X86_V3``: AVX2, ``baseline(...)``; ``?`` where numpy does not say), from
+    ``numpy.lib.introspect.opt_func_info``. Their results differ in the last bits between
+    targets, so the same seeds give the same episodes bit for bit only on CPUs of one
+    dispatch."""
+    from numpy.lib.introspect import opt_func_info
+
+    targets = []
+    for name, signature in loops:
+        info = opt_func_info(func_name=f"^{name}$").get(name, {})
+        targets.append(str(info.get(signature, {}).get("current", "?")))
+    return " ".join(targets)
+
+
 def machine() -> str:
-    """A one-line description of this machine."""
+    """A one-line description of this machine (with numpy's SIMD targets of the filter's
+    ufuncs, ``numpy_dispatch``)."""
     cpu = platform.processor() or platform.machine()
     try:
         with open("/proc/cpuinfo") as f:
@@ -89,6 +116,7 @@ def machine() -> str:
         pass
     return (
         f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}"
+        f" (SIMD of arctan2/log/sin/cos/exp: {numpy_dispatch()})"
     )
 
 

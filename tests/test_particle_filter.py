@@ -12,6 +12,7 @@ import pytest
 
 from multiseek.belief import kernels
 from multiseek.belief.particle import ParticleBelief, musso_bandwidth
+from multiseek.benchmark import numpy_dispatch
 from multiseek.config import ScenarioConfig
 from multiseek.sim import Simulator
 from multiseek.world.dynamics import discrete_velocity
@@ -19,10 +20,11 @@ from multiseek.world.sensors import BearingSensor
 
 #: sha256 of 30 steps of 2 environments (seeds 123, 124; random actions of seed 5) of the
 #: particle filter as it was before the regularised default (tree 2fa2031, after the float64
-#: sums took their sequential order), by numpy's dispatch of the ufuncs the filter calls
-#: (``_dispatch``): numpy's AVX-512 loops of ``log``/``sin``/``cos``/``exp``/``arctan2`` round
-#: some results differently from its AVX2 and baseline loops, so the same seeds give other bits
-#: on another CPU. Each was recorded by running that tree on such a machine.
+#: sums took their sequential order), by numpy's SIMD dispatch of the ufuncs the filter calls
+#: (``multiseek.benchmark.numpy_dispatch``): numpy's AVX-512 loops of ``log``, ``sin``,
+#: ``cos``, ``exp`` and ``arctan2`` round some results differently from its AVX2 and baseline
+#: loops, so the same seeds give other bits on another CPU. Each was recorded by running that
+#: tree on such a machine.
 BOOTSTRAP_FINGERPRINTS = {
     # Intel Xeon with AVX-512 (2026-12-14)
     "X86_V4 X86_V4 X86_V4 X86_V4 X86_V4": (
@@ -33,19 +35,6 @@ BOOTSTRAP_FINGERPRINTS = {
         "f07a5a338b5ba22249eb42a23164610479f61f89bf3d8b7e9dce46fd312bbd91"
     ),
 }
-
-
-def _dispatch() -> str:
-    """The SIMD targets numpy runs here for float32 ``arctan2``, float64 ``log``, ``sin``,
-    ``cos`` and float32 ``exp`` (``numpy.lib.introspect.opt_func_info``)."""
-    from numpy.lib.introspect import opt_func_info
-
-    loops = (("arctan2", "fff"), ("log", "dd"), ("sin", "dd"), ("cos", "dd"), ("exp", "ff"))
-    targets = []
-    for name, signature in loops:
-        info = opt_func_info(func_name=f"^{name}$").get(name, {})
-        targets.append(info.get(signature, {}).get("current", "?"))
-    return " ".join(targets)
 
 
 def _fingerprint(config: ScenarioConfig) -> str:
@@ -79,7 +68,7 @@ def test_bootstrap_is_the_papers_filter_bit_for_bit(compiled: bool) -> None:
     (both paths)."""
     if compiled and not kernels.available():
         pytest.skip("numba not installed")
-    dispatch = _dispatch()
+    dispatch = numpy_dispatch()
     if dispatch not in BOOTSTRAP_FINGERPRINTS:
         pytest.skip(f"no fingerprint of the tree before recorded for numpy's dispatch {dispatch!r}")
     before = kernels.enabled()
