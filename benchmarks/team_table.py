@@ -241,6 +241,12 @@ def main(argv: Sequence[str] | None = None) -> None:
         default="discrete",
         help="the seekers' actions (discrete: the paper's 12 headings and hold)",
     )
+    parser.add_argument(
+        "--merge",
+        action="store_true",
+        help="keep the rows of --json that this run does not measure (the same seeds and "
+        "action mode; a row this run measures replaces its old one)",
+    )
     args = parser.parse_args(argv)
     controllers = [c for c in args.controllers.split(",") if c]
     targets = [t for t in args.targets.split(",") if t]
@@ -290,8 +296,11 @@ def main(argv: Sequence[str] | None = None) -> None:
                 else:
                     episodes = sorted(results[key], key=lambda e: e["seed"])
                     rows.append(summarize(c, t, s, episodes))
+    seeds_field = [seeds[0], seeds[-1]] if seeds == list(range(seeds[0], seeds[-1] + 1)) else seeds
+    if args.merge:
+        rows = merge_rows(args.json, rows, seeds_field, args.action_mode)
     document = {
-        "seeds": [seeds[0], seeds[-1]] if seeds == list(range(seeds[0], seeds[-1] + 1)) else seeds,
+        "seeds": seeds_field,
         "action_mode": args.action_mode,
         "lost_m": LOST_M,
         "targets": {
@@ -302,10 +311,37 @@ def main(argv: Sequence[str] | None = None) -> None:
         "wall_s": time.perf_counter() - start,
         "rows": rows,
     }
+    if args.merge:  # which runs the rows come from
+        earlier = json.loads(args.json.read_text()).get("merged", [])
+        document["merged"] = [
+            *earlier,
+            {"controllers": controllers, "targets": targets, "seekers": sizes},
+        ]
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(document, indent=1, default=_json_default) + "\n")
     plot(rows, args.png)
     print(markdown(rows))
+
+
+def merge_rows(
+    path: Path, rows: list[dict[str, Any]], seeds: list[int], action_mode: str
+) -> list[dict[str, Any]]:
+    """The rows of the JSON ``path`` with ``rows`` in place of those of the same controller,
+    target and team size (new ones appended); a ValueError when ``path`` was measured on
+    other seeds or another action mode."""
+    old = json.loads(path.read_text())
+    if old.get("seeds") != seeds or old.get("action_mode", "discrete") != action_mode:
+        raise ValueError(
+            f"--merge: {path} has seeds {old.get('seeds')} and action mode "
+            f"{old.get('action_mode', 'discrete')!r}, this run {seeds} and {action_mode!r}"
+        )
+
+    def key(row: dict[str, Any]) -> tuple[str, str, int]:
+        return row["controller"], row["target"], row["n_seekers"]
+
+    new = {key(r): r for r in rows}
+    merged = [new.pop(key(r), r) for r in old["rows"]]
+    return merged + list(new.values())
 
 
 def _json_default(value: Any) -> Any:

@@ -5,6 +5,8 @@ deterministic MPC and the ``seeker_separation_violations`` metric."""
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -362,3 +364,25 @@ def test_team_table_runs_either_action_mode() -> None:
     for metrics in out.values():
         assert 0 < metrics["tracking_error_settled"] < 10
     assert "error" in module.run_episodes("mappo", "patrol", 3, [3], "continuous")
+
+
+def test_team_table_merge_replaces_measured_rows_and_keeps_the_rest(tmp_path: Path) -> None:
+    """``--merge``: a row this run measures replaces its old one, the others stay, new ones
+    are appended; another action mode or other seeds are refused."""
+    module = load_benchmark("team_table")
+    path = tmp_path / "team.json"
+    old = [
+        {"controller": "circle", "target": "patrol", "n_seekers": 2, "settled_m": 9.0},
+        {"controller": "greedy", "target": "patrol", "n_seekers": 2, "settled_m": 1.3},
+    ]
+    path.write_text(json.dumps({"seeds": [0, 9], "action_mode": "continuous", "rows": old}))
+    new = [
+        {"controller": "circle", "target": "patrol", "n_seekers": 2, "settled_m": 1.9},
+        {"controller": "circle", "target": "patrol", "n_seekers": 3, "settled_m": 1.8},
+    ]
+    merged = module.merge_rows(path, new, [0, 9], "continuous")
+    assert merged == [new[0], old[1], new[1]]
+    with pytest.raises(ValueError, match="action mode"):
+        module.merge_rows(path, new, [0, 9], "discrete")
+    with pytest.raises(ValueError, match="seeds"):
+        module.merge_rows(path, new, [0, 99], "continuous")
