@@ -45,6 +45,8 @@ DEFAULT_PATH = models.path("mappo_team.pt")
 #: the shipped team trained on the patrol and constant-velocity targets with velocity actions
 #: (the controller ``mappo_mixed``; MAPPO.md: for ``action_mode="continuous"``)
 MIXED_PATH = models.path("mappo_team_mixed.pt")
+#: the shipped ``mappo_mixed`` teams by number of seekers (the same two training steps)
+MIXED_PATHS = {2: MIXED_PATH, 3: models.path("mappo_team_mixed_s3.pt")}
 
 
 class MappoSeeker(Controller):
@@ -137,9 +139,19 @@ def tanh_box_velocity(
 
 
 def mixed_team_seeker(config: ScenarioConfig, seed: int | None = None, **kwargs: Any) -> Controller:
-    """The controller ``mappo_mixed``: a ``MappoSeeker`` of the team trained on a mixture of
-    the patrol and constant-velocity targets (``MIXED_PATH``; ``path=`` loads another)."""
-    return MappoSeeker(config, seed, **{"path": MIXED_PATH, **kwargs})
+    """The controller ``mappo_mixed``: a ``MappoSeeker`` of the shipped team for the env's
+    number of seekers trained on a mixture of the patrol and constant-velocity targets
+    (``MIXED_PATHS``; ``path=`` loads another). A ValueError names ``n_seekers`` when no team
+    of that size is shipped."""
+    if "path" not in kwargs:
+        path = MIXED_PATHS.get(config.n_seekers)
+        if path is None:
+            raise ValueError(
+                f"no shipped mappo_mixed team for n_seekers={config.n_seekers} "
+                f"(shipped: {', '.join(str(n) for n in sorted(MIXED_PATHS))})"
+            )
+        kwargs = {**kwargs, "path": path}
+    return MappoSeeker(config, seed, **kwargs)
 
 
 register_factory("mappo", MappoSeeker)

@@ -20,7 +20,13 @@ import torch
 
 import multiseek
 from baselines.base import make
-from baselines.mappo import DEFAULT_PATH, MIXED_PATH, TARGET_MODULE_ID, MappoSeeker, MappoTarget
+from baselines.mappo import (
+    DEFAULT_PATH,
+    MIXED_PATHS,
+    TARGET_MODULE_ID,
+    MappoSeeker,
+    MappoTarget,
+)
 from multiseek.cli import main
 from multiseek.config import ScenarioConfig
 from multiseek.integrations import torchrl_mappo
@@ -128,14 +134,16 @@ def test_exported_policy_acts_like_the_torchrl_actor(tmp_path: Path) -> None:
     assert math.isfinite(from_actor["tracking_error_settled"])
 
 
-@pytest.mark.parametrize("controller", ["mappo", "mappo_mixed"])
+@pytest.mark.parametrize(
+    ("controller", "n_seekers"), [("mappo", 2), ("mappo_mixed", 2), ("mappo_mixed", 3)]
+)
 @pytest.mark.parametrize("action_mode", ["continuous", "discrete"])
-def test_shipped_team_flies_a_two_seeker_pettingzoo_episode(
-    action_mode: str, controller: str
+def test_shipped_team_flies_a_pettingzoo_episode(
+    action_mode: str, controller: str, n_seekers: int
 ) -> None:
-    assert DEFAULT_PATH.is_file() and MIXED_PATH.is_file()
+    assert DEFAULT_PATH.is_file() and all(p.is_file() for p in MIXED_PATHS.values())
     env = multiseek.parallel_env(
-        n_seekers=2, max_steps=15, n_particles=300, action_mode=action_mode
+        n_seekers=n_seekers, max_steps=15, n_particles=300, action_mode=action_mode
     )
     observations, _ = env.reset(seed=3)
     seekers = {a: make(controller, env.config) for a in env.agents}
@@ -160,6 +168,10 @@ def test_shipped_team_flies_a_two_seeker_pettingzoo_episode(
 def test_mappo_refuses_another_team_size_or_policy() -> None:
     with pytest.raises(ValueError, match="2 seeker"):
         make("mappo", ScenarioConfig(n_seekers=1))
+    with pytest.raises(ValueError, match="n_seekers=4"):
+        make("mappo_mixed", ScenarioConfig(n_seekers=4))
+    with pytest.raises(ValueError, match="2 seeker"):  # another size's file, by path
+        make("mappo_mixed", ScenarioConfig(n_seekers=3), path=MIXED_PATHS[2])
     from multiseek import models
 
     with pytest.raises(ValueError, match="mappo_seeker"):
