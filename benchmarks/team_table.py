@@ -38,6 +38,7 @@ from _common import step_ms_per_seeker
 
 from baselines.evaluate import build_controller
 from baselines.render_episode import scenario, target_policies
+from multiseek.benchmark import machine
 from multiseek.config import ACTION_MODES
 from multiseek.env import MultiSeekEnv
 from multiseek.metrics import summarize_episodes
@@ -295,7 +296,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                     )
                 else:
                     episodes = sorted(results[key], key=lambda e: e["seed"])
-                    rows.append(summarize(c, t, s, episodes))
+                    rows.append({**summarize(c, t, s, episodes), "machine": machine()})
     seeds_field = [seeds[0], seeds[-1]] if seeds == list(range(seeds[0], seeds[-1] + 1)) else seeds
     if args.merge:
         rows = merge_rows(args.json, rows, seeds_field, args.action_mode)
@@ -327,8 +328,9 @@ def merge_rows(
     path: Path, rows: list[dict[str, Any]], seeds: list[int], action_mode: str
 ) -> list[dict[str, Any]]:
     """The rows of the JSON ``path`` with ``rows`` in place of those of the same controller,
-    target and team size (new ones appended); a ValueError when ``path`` was measured on
-    other seeds or another action mode."""
+    target and team size (new ones added), ordered by target, controller (each in the order it
+    first appears) and team size; a ValueError when ``path`` was measured on other seeds or
+    another action mode."""
     old = json.loads(path.read_text())
     if old.get("seeds") != seeds or old.get("action_mode", "discrete") != action_mode:
         raise ValueError(
@@ -340,8 +342,18 @@ def merge_rows(
         return row["controller"], row["target"], row["n_seekers"]
 
     new = {key(r): r for r in rows}
-    merged = [new.pop(key(r), r) for r in old["rows"]]
-    return merged + list(new.values())
+    merged = [new.pop(key(r), r) for r in old["rows"]] + list(new.values())
+    # in table order: targets, then controllers as they first appear, then team sizes
+    targets = list(dict.fromkeys(r["target"] for r in merged))
+    controllers = list(dict.fromkeys(r["controller"] for r in merged))
+    return sorted(
+        merged,
+        key=lambda r: (
+            targets.index(r["target"]),
+            controllers.index(r["controller"]),
+            r["n_seekers"],
+        ),
+    )
 
 
 def _json_default(value: Any) -> Any:

@@ -104,9 +104,9 @@ if want team; then
     python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo,mappo_mixed \
         --targets patrol,constant_velocity --seekers 1,2,3,4 --seeds "${TEAM_SEEDS:-0-$((episodes - 1))}" \
         --workers 2 --json docs/team.json --png docs/team.png
-    # pairs with velocity actions (docs/team.md, "Velocity actions")
+    # teams of two and three with velocity actions (docs/team.md, "Velocity actions")
     python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo,mappo_mixed \
-        --targets patrol,constant_velocity --seekers 2 --seeds "${TEAM_SEEDS:-0-$((episodes - 1))}" \
+        --targets patrol,constant_velocity --seekers 2,3 --seeds "${TEAM_SEEDS:-0-$((episodes - 1))}" \
         --workers 2 --action-mode continuous --json docs/team_continuous.json \
         --png docs/team_continuous.png
 fi

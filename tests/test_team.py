@@ -381,8 +381,31 @@ def test_team_table_merge_replaces_measured_rows_and_keeps_the_rest(tmp_path: Pa
         {"controller": "circle", "target": "patrol", "n_seekers": 3, "settled_m": 1.8},
     ]
     merged = module.merge_rows(path, new, [0, 9], "continuous")
-    assert merged == [new[0], old[1], new[1]]
+    assert merged == [new[0], new[1], old[1]]  # by target, controller, then team size
     with pytest.raises(ValueError, match="action mode"):
         module.merge_rows(path, new, [0, 9], "discrete")
     with pytest.raises(ValueError, match="seeds"):
         module.merge_rows(path, new, [0, 99], "continuous")
+
+
+def test_team_paired_differences_match_seeds() -> None:
+    """``benchmarks/team_paired.py``: the mean paired difference over the shared seeds."""
+    module = load_benchmark("team_paired")
+
+    def row(controller: str, settled: list[float]) -> dict[str, Any]:
+        episodes = [
+            {"seed": s, "settled_m": v, "collision_rate": 0.01 * s} for s, v in enumerate(settled)
+        ]
+        return {
+            "controller": controller,
+            "target": "patrol",
+            "n_seekers": 3,
+            "per_episode": episodes,
+        }
+
+    document = {"rows": [row("a", [1.0, 2.0, 3.0]), row("b", [1.5, 2.0, 3.5])]}
+    (out,) = module.paired_rows(document, "a", "b")
+    assert out["episodes"] == 3
+    assert out["settled_m"][0] == pytest.approx(-1.0 / 3)
+    assert out["collision_rate"][0] == pytest.approx(0.0)
+    assert module.paired_rows(document, "a", "c") == []

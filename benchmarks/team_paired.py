@@ -1,0 +1,65 @@
+"""Paired differences between two controllers of a team table (``benchmarks/team_table.py
+--json``), episode by episode on the same seeds: settled error (m) and collision steps (%),
+the mean difference ``A - B`` with its 95 % interval, per target and team size::
+
+    python benchmarks/team_paired.py docs/team_continuous.json --a mappo_mixed --b greedy
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from multiseek.metrics import mean_interval
+
+
+def paired_rows(document: dict[str, Any], a: str, b: str) -> list[dict[str, Any]]:
+    """One row per (target, team size) where both controllers have per-episode records."""
+    rows = {
+        (r["controller"], r["target"], r["n_seekers"]): r
+        for r in document["rows"]
+        if "per_episode" in r
+    }
+    out = []
+    for (name, target, size), first in rows.items():
+        second = rows.get((b, target, size))
+        if name != a or second is None:
+            continue
+        x = {e["seed"]: e for e in first["per_episode"]}
+        y = {e["seed"]: e for e in second["per_episode"]}
+        seeds = sorted(set(x) & set(y))
+        row: dict[str, Any] = {"target": target, "n_seekers": size, "episodes": len(seeds)}
+        for figure, scale in (("settled_m", 1.0), ("collision_rate", 100.0)):
+            diff = scale * np.array([x[s][figure] - y[s][figure] for s in seeds])
+            summary = mean_interval(diff)
+            row[figure] = [summary.mean, *(summary.ci95 or (None, None))]
+        out.append(row)
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("table", type=Path, help="a team_table.py JSON")
+    parser.add_argument("--a", required=True, help="controller A")
+    parser.add_argument("--b", required=True, help="controller B")
+    args = parser.parse_args()
+    rows = paired_rows(json.loads(args.table.read_text()), args.a, args.b)
+    if not rows:
+        raise SystemExit(f"no target and team size where both {args.a} and {args.b} ran")
+    print(f"| target | S | episodes | settled {args.a} - {args.b} (m) | collision steps (pp) |")
+    print("|---|---|---|---|---|")
+    for r in rows:
+        m, lo, hi = r["settled_m"]
+        c, clo, chi = r["collision_rate"]
+        print(
+            f"| {r['target']} | {r['n_seekers']} | {r['episodes']} | {m:+.3f} [{lo:+.3f}, "
+            f"{hi:+.3f}] | {c:+.2f} [{clo:+.2f}, {chi:+.2f}] |"
+        )
+
+
+if __name__ == "__main__":
+    main()
