@@ -19,6 +19,7 @@ import json
 from typing import Any
 
 import numpy as np
+from _common import paired_difference
 from rich.console import Console
 from rich.table import Table
 
@@ -48,7 +49,8 @@ def compare(a: dict[str, Any], b: dict[str, Any]) -> list[dict[str, Any]]:
             y = np.array([second[s][figure] for s in seeds], dtype=np.float64)
             row[f"{figure}_a"] = _interval(x)
             row[f"{figure}_b"] = _interval(y)
-            row[f"{figure}_b_minus_a"] = _interval(y - x)
+            mean, half = paired_difference(y, x)
+            row[f"{figure}_b_minus_a"] = [mean, mean - half, mean + half]
         row["identical_episodes"] = sum(
             {k: v for k, v in first[s].items() if k != "decision_ms"}
             == {k: v for k, v in second[s].items() if k != "decision_ms"}

@@ -12,9 +12,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from multiseek.metrics import mean_interval
+from _common import paired_difference
 
 
 def paired_rows(document: dict[str, Any], a: str, b: str) -> list[dict[str, Any]]:
@@ -34,9 +32,10 @@ def paired_rows(document: dict[str, Any], a: str, b: str) -> list[dict[str, Any]
         seeds = sorted(set(x) & set(y))
         row: dict[str, Any] = {"target": target, "n_seekers": size, "episodes": len(seeds)}
         for figure, scale in (("settled_m", 1.0), ("collision_rate", 100.0)):
-            diff = scale * np.array([x[s][figure] - y[s][figure] for s in seeds])
-            summary = mean_interval(diff)
-            row[figure] = [summary.mean, *(summary.ci95 or (None, None))]
+            mean, half = paired_difference(
+                [scale * x[s][figure] for s in seeds], [scale * y[s][figure] for s in seeds]
+            )
+            row[figure] = [mean, mean - half, mean + half]
         out.append(row)
     return out
 

@@ -285,6 +285,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             for future in as_completed(futures):
                 collect(futures[future], future.result())
     bar.close()
+    host = machine()  # each row names the machine that measured it
     rows = []
     for t in targets:
         for c in controllers:
@@ -296,10 +297,11 @@ def main(argv: Sequence[str] | None = None) -> None:
                     )
                 else:
                     episodes = sorted(results[key], key=lambda e: e["seed"])
-                    rows.append({**summarize(c, t, s, episodes), "machine": machine()})
+                    rows.append({**summarize(c, t, s, episodes), "machine": host})
     seeds_field = [seeds[0], seeds[-1]] if seeds == list(range(seeds[0], seeds[-1] + 1)) else seeds
-    if args.merge:
-        rows = merge_rows(args.json, rows, seeds_field, args.action_mode)
+    previous = json.loads(args.json.read_text()) if args.merge else None
+    if previous is not None:
+        rows = merge_rows(previous, rows, seeds_field, args.action_mode, str(args.json))
     document = {
         "seeds": seeds_field,
         "action_mode": args.action_mode,
@@ -312,10 +314,9 @@ def main(argv: Sequence[str] | None = None) -> None:
         "wall_s": time.perf_counter() - start,
         "rows": rows,
     }
-    if args.merge:  # which runs the rows come from
-        earlier = json.loads(args.json.read_text()).get("merged", [])
+    if previous is not None:  # which runs the rows come from
         document["merged"] = [
-            *earlier,
+            *previous.get("merged", []),
             {"controllers": controllers, "targets": targets, "seekers": sizes},
         ]
     args.json.parent.mkdir(parents=True, exist_ok=True)
@@ -325,16 +326,19 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 
 def merge_rows(
-    path: Path, rows: list[dict[str, Any]], seeds: list[int], action_mode: str
+    old: dict[str, Any],
+    rows: list[dict[str, Any]],
+    seeds: list[int],
+    action_mode: str,
+    source: str = "the table",
 ) -> list[dict[str, Any]]:
-    """The rows of the JSON ``path`` with ``rows`` in place of those of the same controller,
-    target and team size (new ones added), ordered by target, controller (each in the order it
-    first appears) and team size; a ValueError when ``path`` was measured on other seeds or
-    another action mode."""
-    old = json.loads(path.read_text())
+    """The rows of the table document ``old`` (read from ``source``) with ``rows`` in place of
+    those of the same controller, target and team size (new ones added), ordered by target,
+    controller (each in the order it first appears) and team size; a ValueError when ``old``
+    was measured on other seeds or another action mode."""
     if old.get("seeds") != seeds or old.get("action_mode", "discrete") != action_mode:
         raise ValueError(
-            f"--merge: {path} has seeds {old.get('seeds')} and action mode "
+            f"--merge: {source} has seeds {old.get('seeds')} and action mode "
             f"{old.get('action_mode', 'discrete')!r}, this run {seeds} and {action_mode!r}"
         )
 

@@ -5,8 +5,6 @@ deterministic MPC and the ``seeker_separation_violations`` metric."""
 from __future__ import annotations
 
 import dataclasses
-import json
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -366,26 +364,25 @@ def test_team_table_runs_either_action_mode() -> None:
     assert "error" in module.run_episodes("mappo", "patrol", 3, [3], "continuous")
 
 
-def test_team_table_merge_replaces_measured_rows_and_keeps_the_rest(tmp_path: Path) -> None:
+def test_team_table_merge_replaces_measured_rows_and_keeps_the_rest() -> None:
     """``--merge``: a row this run measures replaces its old one, the others stay, new ones
     are appended; another action mode or other seeds are refused."""
     module = load_benchmark("team_table")
-    path = tmp_path / "team.json"
     old = [
         {"controller": "circle", "target": "patrol", "n_seekers": 2, "settled_m": 9.0},
         {"controller": "greedy", "target": "patrol", "n_seekers": 2, "settled_m": 1.3},
     ]
-    path.write_text(json.dumps({"seeds": [0, 9], "action_mode": "continuous", "rows": old}))
+    table = {"seeds": [0, 9], "action_mode": "continuous", "rows": old}
     new = [
         {"controller": "circle", "target": "patrol", "n_seekers": 2, "settled_m": 1.9},
         {"controller": "circle", "target": "patrol", "n_seekers": 3, "settled_m": 1.8},
     ]
-    merged = module.merge_rows(path, new, [0, 9], "continuous")
+    merged = module.merge_rows(table, new, [0, 9], "continuous")
     assert merged == [new[0], new[1], old[1]]  # by target, controller, then team size
     with pytest.raises(ValueError, match="action mode"):
-        module.merge_rows(path, new, [0, 9], "discrete")
+        module.merge_rows(table, new, [0, 9], "discrete")
     with pytest.raises(ValueError, match="seeds"):
-        module.merge_rows(path, new, [0, 99], "continuous")
+        module.merge_rows(table, new, [0, 99], "continuous")
 
 
 def test_team_paired_differences_match_seeds() -> None:
