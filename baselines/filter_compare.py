@@ -3,7 +3,8 @@
 A controller (default ``circle``) flies on the env's particle filter; every episode's
 readings (seeker poses and bearings) are then fed to every standalone filter of ``FILTERS``
 (name -> factory): ``particle`` (the config's particle filter, seeded with the env's belief
-seed: it reproduces the env's belief exactly, the deviation is reported), ``bootstrap`` (the
+seed: it reproduces the env's belief exactly, the deviation is reported), ``regularised``
+(``particle_filter="regularised"``, the default filter until 2026-12-22), ``bootstrap`` (the
 paper's bootstrap filter: ``particle_filter="bootstrap"``, ``resample_ess = 1``, resampling
 every step, no jitter, no outlier floor),
 ``particle_50k`` (a 50,000-particle reference), ``ekf`` (``BearingEKF``) and ``ukf``
@@ -47,6 +48,9 @@ REFERENCE_PARTICLES = 50_000
 #: name -> factory ``(config, belief_seed) -> filter``, in the order of the reports
 FILTERS: dict[str, Callable[[ScenarioConfig, int], StandaloneFilter]] = {
     "particle": lambda config, seed: ParticleFilter(config=config, seed=seed),
+    "regularised": lambda config, seed: ParticleFilter(
+        config=config.replace(particle_filter="regularised"), seed=seed
+    ),
     "bootstrap": lambda config, seed: ParticleFilter(
         config=config.replace(particle_filter="bootstrap", resample_ess=1.0), seed=seed
     ),
@@ -222,6 +226,7 @@ def plot_errors(result: Comparison, path: str | Path) -> None:
     ax = fig.subplots()
     colours = {
         "particle": "tab:blue",
+        "regularised": "tab:olive",
         "bootstrap": "tab:cyan",
         "particle_50k": "tab:purple",
         "ekf": "tab:orange",

@@ -370,6 +370,8 @@ def bench_table(path: Path) -> str:
         for k in range(1, count + 1)
     }
     order = " / ".join(str(k) for k in range(1, count + 1))
+    # the default filter of the runs (before 2026-12-22 the JSON did not record it: regularised)
+    default = runs["reg", 1].get("particle_filter", "regularised").replace("_", "-")
 
     def cells(key: str, fmt: str) -> str:
         values = [
@@ -381,7 +383,7 @@ def bench_table(path: Path) -> str:
         return " | ".join(values)
 
     lines = [
-        f"| figure | regularised (default), runs {order} | bootstrap, runs {order} |",
+        f"| figure | {default} (default), runs {order} | bootstrap, runs {order} |",
         "|---|---:|---:|",
         "| PettingZoo env, 1 seeker, 2000 particles (steps/s) "
         f"| {cells('single_env_steps_per_s', ',.0f')} |",

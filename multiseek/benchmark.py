@@ -193,6 +193,7 @@ def run(
         "batched_env_steps_per_s": statistics.median(batched),
         "batch_size": batch_size,
         "particles": config.n_particles,
+        "particle_filter": config.particle_filter,
         "pf_update_us": pf_update_us(config),
         "backend": config.backend,
         "device": config.device,

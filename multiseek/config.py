@@ -28,8 +28,10 @@ ACTION_MODES = ("discrete", "continuous")
 OBS_MODES = ("paper", "rich", "grid")
 BELIEFS = ("particle", "ekf", "ukf")
 MOTION_MODELS = ("cv", "manoeuvre")
-#: the particle filter: regularised (the default, docs/belief.md) or the paper's bootstrap filter
-PARTICLE_FILTERS = ("regularised", "bootstrap")
+#: the particle filter: the Rao-Blackwellised filter (the default: the velocity marginalised),
+#: the regularised filter (the default until 2026-12-22) or the paper's bootstrap filter;
+#: docs/belief.md has the study behind the choice
+PARTICLE_FILTERS = ("rao_blackwellised", "regularised", "bootstrap")
 TARGET_REWARDS = ("entropy", "tracking_error")
 BACKENDS = ("numpy", "torch")
 #: resamplers of the torch backend (residual runs only on numpy)
@@ -188,13 +190,18 @@ class ScenarioConfig:
     manoeuvre_velocity_noise: float = non_negative(0.5)
     resampler: str = one_of("stratified", RESAMPLERS)
     resample_ess: float = within(1.0, 0.0, 1.0)
-    #: "regularised": Musso's kernel jitter after resampling, an outlier floor in the bearing
-    #: likelihood and re-initialisation only after ``reset_after`` inconsistent steps;
-    #: "bootstrap": the paper's filter (no jitter, no floor, re-drawn at the first impossible
-    #: reading). docs/belief.md has the study behind the default.
-    particle_filter: str = one_of("regularised", PARTICLE_FILTERS)
-    #: the jitter's bandwidth as a fraction of Musso's optimal one for N particles in 4 dims
+    #: "rao_blackwellised" (the default): the regularised filter whose particles carry a
+    #: Gaussian velocity (the mean in the particle, one variance per filter) instead of a
+    #: point, the velocity marginalised in predict; "regularised": Musso's kernel jitter after
+    #: resampling, an outlier floor in the bearing likelihood and re-initialisation only after
+    #: ``reset_after`` inconsistent steps; "bootstrap": the paper's filter (no jitter, no
+    #: floor, re-drawn at the first impossible reading). docs/belief.md has the study.
+    particle_filter: str = one_of("rao_blackwellised", PARTICLE_FILTERS)
+    #: the regularised filter's jitter bandwidth, a fraction of Musso's optimal one for N
+    #: particles in 4 dims
     regularisation_bandwidth: float = non_negative(0.4)
+    #: the Rao-Blackwellised filter's jitter bandwidth (the same fraction, tuned for it)
+    rao_blackwellised_bandwidth: float = non_negative(0.2)
     #: weight of the uniform outlier component mixed into each bearing reading's density
     outlier_probability: float = within(0.01, 0.0, 0.5)
     #: consecutive steps whose readings the whole belief finds inconsistent before it is

@@ -140,10 +140,10 @@ def test_resamplers_use_only_the_given_generator() -> None:
         np.testing.assert_array_equal(legacy.get_state()[1], before)
 
 
-@pytest.mark.parametrize("particle_filter", ["bootstrap", "regularised"])
+@pytest.mark.parametrize("particle_filter", ["bootstrap", "regularised", "rao_blackwellised"])
 def test_impossible_measurement_reinitialises_without_nan(particle_filter: str) -> None:
-    """The bootstrap filter re-draws at the first impossible reading, the regularised one after
-    ``reset_after`` in a row; a NaN reading re-draws either at once."""
+    """The bootstrap filter re-draws at the first impossible reading, the regularised and the
+    Rao-Blackwellised ones after ``reset_after`` in a row; a NaN reading re-draws at once."""
     cfg = ScenarioConfig(particle_filter=particle_filter)
     belief = ParticleBelief(cfg, 1)
     rngs = spawn(0, 1)
@@ -158,9 +158,9 @@ def test_impossible_measurement_reinitialises_without_nan(particle_filter: str) 
     for _ in range(1 if particle_filter == "bootstrap" else cfg.reset_after - 1):
         flags = belief.update(rngs, z, seekers, sensor)
         belief.resample(rngs)
-        if particle_filter == "regularised":
+        if particle_filter != "bootstrap":
             assert not flags[0, 0]  # inconsistent, not yet re-drawn
-    if particle_filter == "regularised":
+    if particle_filter != "bootstrap":
         flags = belief.update(rngs, z, seekers, sensor)
         belief.resample(rngs)
     assert flags[0, 0]
@@ -170,7 +170,7 @@ def test_impossible_measurement_reinitialises_without_nan(particle_filter: str) 
     assert nan_flags[0, 0] and np.all(np.isfinite(belief.weights))
 
 
-@pytest.mark.parametrize("particle_filter", ["bootstrap", "regularised"])
+@pytest.mark.parametrize("particle_filter", ["bootstrap", "regularised", "rao_blackwellised"])
 def test_filter_reset_reported_in_infos(particle_filter: str) -> None:
     env = multiseek.parallel_env(target_motion="stationary", particle_filter=particle_filter)
     env.reset(seed=0)

@@ -30,12 +30,28 @@ CONFIGS = [
     {"sensor": "fov", "motion_model": "manoeuvre", "prior_velocity": 9.0, "area_size": 120.0},
     {"resampler": "multinomial", "n_seekers": 3},  # no kernel resampler: numpy resampling
     {"resample_ess": 0.5},  # the unfused path: the predict kernel only
-    {"particle_filter": "bootstrap"},  # the paper's filter (the default is regularised)
+    {"particle_filter": "bootstrap"},  # the paper's filter (the default is rao_blackwellised)
     {"particle_filter": "bootstrap", "resample_ess": 0.5, "n_seekers": 2},
     # the regularised filter: weighted jitter moments, two velocity-noise classes, the floor
-    {"motion_model": "manoeuvre", "resample_ess": 0.5, "n_targets": 2, "dt": 0.5},
-    {"n_seekers": 2, "outlier_probability": 0.2, "regularisation_bandwidth": 1.5},
+    {
+        "particle_filter": "regularised",
+        "motion_model": "manoeuvre",
+        "resample_ess": 0.5,
+        "n_targets": 2,
+        "dt": 0.5,
+    },
+    {
+        "particle_filter": "regularised",
+        "n_seekers": 2,
+        "outlier_probability": 0.2,
+        "regularisation_bandwidth": 1.5,
+    },
     {"n_particles": 100, "area_size": 60.0, "prior_velocity": 9.0, "reset_after": 1},
+    # the Rao-Blackwellised filter: its velocity variances, two classes, no jitter, weighted
+    {"particle_filter": "rao_blackwellised", "n_seekers": 2},
+    {"particle_filter": "rao_blackwellised", "motion_model": "manoeuvre", "dt": 0.5},
+    {"particle_filter": "rao_blackwellised", "rao_blackwellised_bandwidth": 0.0},
+    {"particle_filter": "rao_blackwellised", "resample_ess": 0.5, "n_targets": 2},
 ]
 
 
@@ -69,6 +85,7 @@ def _episode(
                 "target_reward": sim.target_reward.copy(),
                 "z": sim.measurements.copy(),
                 "flags": sim.belief.reset_flags.copy(),
+                "velocity_variance": sim.belief.velocity_variance.copy(),
             }
         )
     return out
@@ -256,8 +273,9 @@ kernel_configs = st.fixed_dictionaries(
         "prior_velocity": st.floats(0.5, 20.0),
         "bearing_sigma_deg": st.floats(0.2, 40.0),
         "safe_distance": st.floats(1.0, 60.0),
-        "particle_filter": st.sampled_from(["regularised", "bootstrap"]),
+        "particle_filter": st.sampled_from(["regularised", "bootstrap", "rao_blackwellised"]),
         "regularisation_bandwidth": st.floats(0.0, 2.0),
+        "rao_blackwellised_bandwidth": st.floats(0.0, 2.0),
         "outlier_probability": st.floats(0.0, 0.5),
         "reset_after": st.integers(1, 4),
     }

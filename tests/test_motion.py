@@ -69,26 +69,53 @@ def test_the_ekf_honours_the_manoeuvre_model() -> None:
 
 
 @pytest.mark.parametrize("motion_model", MOTION_MODELS)
-def test_a_particle_cloud_predicts_f_x_and_q(motion_model: str) -> None:
+@pytest.mark.parametrize("particle_filter", ["regularised", "rao_blackwellised"])
+def test_a_particle_cloud_predicts_f_x_and_q(motion_model: str, particle_filter: str) -> None:
     """A cloud started at one point far from the walls, predicted one step: mean ``F x``,
-    covariance ``Q`` (the EKF's), within the sampling error of 200 000 particles."""
-    config = _config(motion_model)
+    covariance ``Q`` (the EKF's), within the sampling error of 200 000 particles. The
+    Rao-Blackwellised filter's particles are velocity means: at a known velocity (variance 0)
+    its belief (``covariance``, the mixture's) predicts the same ``Q``, the position cloud
+    itself the position block of ``Q``."""
+    config = _config(motion_model).replace(particle_filter=particle_filter)
     model = TargetMotionModel.from_config(config)
     belief = ParticleBelief(config, 1)
     x = np.array([100.0, 90.0, 1.0, -0.5])
     belief.state[...] = x.astype(np.float32)[:, None, None, None]
+    if belief.rao_blackwellised:
+        belief.velocity_variance[...] = 0.0
     belief.predict([np.random.default_rng(7)], config.dt)
     p = belief.particles[0, 0].astype(np.float64)
     n = p.shape[0]
     q = model.process_noise(config.dt)
     mean_error = p.mean(axis=0) - model.transition(config.dt) @ x
     assert np.all(np.abs(mean_error) < 5 * np.sqrt(np.diag(q) / n))
-    cov = np.cov(p.T)
+    cov = belief.covariance()[0, 0] if belief.rao_blackwellised else np.cov(p.T)
     # relative error of a sample variance: sqrt((kurtosis - 1) / n), under 1 % here
     np.testing.assert_allclose(np.diag(cov), np.diag(q), rtol=0.03)
+    np.testing.assert_allclose(np.var(p[:, :2], axis=0), np.diag(q)[:2], rtol=0.03)
     off = cov - np.diag(np.diag(cov))
     scale = np.sqrt(np.outer(np.diag(q), np.diag(q)))
     assert np.all(np.abs(off) < 0.02 * scale)
+
+
+def test_the_rao_blackwellised_cloud_predicts_the_velocity_uncertainty() -> None:
+    """From one point whose velocity has variance ``p`` (m/s)^2 per axis, one step of the
+    Rao-Blackwellised filter gives the mixture ``F diag(0, 0, p, p) F^T + Q``: the positions
+    spread by ``p dt^2 + q``, the position and velocity correlated by ``p dt``."""
+    config = _config("cv").replace(particle_filter="rao_blackwellised", dt=0.5)
+    model = TargetMotionModel.from_config(config)
+    belief = ParticleBelief(config, 1)
+    x = np.array([100.0, 90.0, 1.0, -0.5])
+    belief.state[...] = x.astype(np.float32)[:, None, None, None]
+    p0 = 3.0
+    belief.velocity_variance[...] = p0
+    belief.predict([np.random.default_rng(8)], config.dt)
+    f = model.transition(config.dt)
+    expected = f @ np.diag([0.0, 0.0, p0, p0]) @ f.T + model.process_noise(config.dt)
+    cov = belief.covariance()[0, 0]
+    np.testing.assert_allclose(np.diag(cov), np.diag(expected), rtol=0.03)
+    np.testing.assert_allclose([cov[0, 2], cov[1, 3]], [expected[0, 2], expected[1, 3]], rtol=0.05)
+    assert abs(cov[0, 1]) < 0.02 * expected[0, 0]
 
 
 def test_manoeuvre_slots_are_the_configured_fraction() -> None:

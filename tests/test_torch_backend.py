@@ -201,10 +201,10 @@ def test_fused_step_and_separate_calls_keep_the_weights_normalised() -> None:
     assert abs(belief.entropy() - entropy_weighted).max() < 0.5
 
 
-@pytest.mark.parametrize("particle_filter", ["bootstrap", "regularised"])
+@pytest.mark.parametrize("particle_filter", ["bootstrap", "regularised", "rao_blackwellised"])
 def test_impossible_reading_reinitialises_like_numpy(particle_filter: str) -> None:
-    """The bootstrap filter re-draws at the first impossible reading, the regularised one
-    after ``reset_after`` of them in a row, as the numpy backend does."""
+    """The bootstrap filter re-draws at the first impossible reading, the regularised and the
+    Rao-Blackwellised ones after ``reset_after`` of them in a row, as the numpy backend does."""
     config = ScenarioConfig(backend="torch", n_particles=300, particle_filter=particle_filter)
     sim = Simulator(config, 2)
     sim.reset(spawn(0, 2))

@@ -186,7 +186,14 @@ def test_compare_filters_reports_both_filters(tmp_path: Path) -> None:
     js, png = tmp_path / "cf.json", tmp_path / "cf.png"
     assert main(["compare-filters", "--episodes", "2", "--json", str(js), "--plot", str(png)]) == 0
     data = json.loads(js.read_text())
-    assert set(data["results"]) == {"particle", "bootstrap", "particle_50k", "ekf", "ukf"}
+    assert set(data["results"]) == {
+        "particle",
+        "regularised",
+        "bootstrap",
+        "particle_50k",
+        "ekf",
+        "ukf",
+    }
     for figures in data["results"].values():
         for key in ("tracking_error", "tracking_error_settled", "nees_in_bounds", "update_us"):
             assert np.isfinite(figures[key]), key

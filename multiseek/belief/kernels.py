@@ -180,7 +180,10 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
     g["_next_double"] = _c_call(numba, "float64")
     # the kernels call these by their global names: make those names the compiled functions
     for name in (
+        "_jitter_covariance",
+        "_cholesky_entries",
         "_jitter_factor",
+        "_rao_blackwellised_factor",
         "_moments",
         "_jitter_noise",
         "_step_axis",
@@ -287,6 +290,7 @@ def _predict(
     walls: tuple[np.float32, np.float32],
     seekers: NDArray[np.float64],
     offsets: tuple[NDArray[np.float32], NDArray[np.float32]],
+    variance: NDArray[np.float64],
 ) -> None:
     """``TargetMotionModel.predict`` (``ParticleBelief._predict_chunk``) for environments
     ``lo:hi``, with the model's float32 parameters: ``pos += vel dt`` then ``+= noise``,
@@ -303,8 +307,12 @@ def _predict(
     ``ParticleBelief._jittered_noise``). Then, for the bearing likelihood, each predicted
     particle's offset from each seeker ``(B, S, 2+)`` (float64, cast to float32 as
     ``BearingSensor.log_likelihood`` casts them) into ``offsets = (north, east)``, each
-    ``(hi - lo, S, T, N)`` (no seekers: ``seekers`` of shape ``(B, 0, 3)``)."""
+    ``(hi - lo, S, T, N)`` (no seekers: ``seekers`` of shape ``(B, 0, 3)``). The
+    Rao-Blackwellised filter passes its velocity variances ``variance (B, T, C)`` ((m/s)^2,
+    advanced in place by one step): its factor is ``_rao_blackwellised_factor``'s (the
+    regularised filter and the bootstrap filter pass an empty ``(0, 0, 0)``)."""
     position_noise, velocity_sigma, h2, q_position, q_velocity = noise
+    marginal = variance.shape[0] > 0
     t_count = state.shape[2]
     n = state.shape[3]
     n_classes = q_velocity.shape[0]
@@ -316,10 +324,25 @@ def _predict(
         row = b - lo
         for j in range(t_count):
             _standard_normals(box_muller, row, j, e)
-            if h2 > 0.0:
-                _moments(state, weights, b, j, stride, weights.shape[0] > 0, moments)
+            if h2 > 0.0 or marginal:
+                if h2 > 0.0:
+                    _moments(state, weights, b, j, stride, weights.shape[0] > 0, moments)
+                else:
+                    moments[:] = 0.0
                 for k in range(n_classes):
-                    entries = _jitter_factor(moments, h2, np.float64(dt), q_position, q_velocity[k])
+                    if marginal:
+                        entries, variance[b, j, k] = _rao_blackwellised_factor(
+                            moments,
+                            h2,
+                            np.float64(dt),
+                            q_position,
+                            q_velocity[k],
+                            variance[b, j, k],
+                        )
+                    else:
+                        entries = _jitter_factor(
+                            moments, h2, np.float64(dt), q_position, q_velocity[k]
+                        )
                     for m in range(10):
                         factors[k, m] = np.float32(entries[m])
                 _jitter_noise(e, factors, slot_class)
@@ -439,21 +462,19 @@ MOMENT_SAMPLES = 256
 MIN_PIVOT = 1e-12
 
 
-def _jitter_factor(
+def _jitter_covariance(
     c: NDArray[np.float64] | Any,
     h2: float,
     dt: float,
-    q_position: float,
-    q_velocity: float | NDArray[np.float64],
+    q_position: float | Any,
+    q_velocity: float | Any,
 ) -> tuple[Any, ...]:
-    """The lower Cholesky factor ``L`` (its 10 entries row by row: ``l00, l10, l11, l20, l21,
-    l22, l30, l31, l32, l33``) of ``F h2 C F^T + Q`` for the particle covariance ``C`` given
-    as its 10 upper entries ``c = (nn, ne, n vn, n ve, ee, e vn, e ve, vn vn, vn ve, ve ve)``
-    (float64 numbers or arrays of one shape), the constant-velocity ``F`` over ``dt`` and
-    ``Q = diag(q_position, q_position, q_velocity, q_velocity)``: the covariance of the
-    jitter ``N(0, h2 C)`` added before one predict step plus the step's own noise. Plain
-    arithmetic, so the same function gives the numpy reference (arrays) and the kernel
-    (scalars) bit for bit; pivots are floored at ``MIN_PIVOT``."""
+    """The 10 lower entries ``a00, a10, a11, a20, a21, a22, a30, a31, a32, a33`` (row by row)
+    of ``F h2 C F^T + Q`` for the particle covariance ``C`` given as its 10 upper entries ``c =
+    (nn, ne, n vn, n ve, ee, e vn, e ve, vn vn, vn ve, ve ve)`` (float64 numbers or arrays of
+    one shape), the constant-velocity ``F`` over ``dt`` and ``Q = diag(q_position, q_position,
+    q_velocity, q_velocity)``: the covariance of the jitter ``N(0, h2 C)`` added before one
+    predict step plus the step's own noise."""
     nn, ne, nvn, nve, ee = c[0], c[1], c[2], c[3], c[4]
     evn, eve, vv_n, vv_ne, vv_e = c[5], c[6], c[7], c[8], c[9]
     # F C F^T with F = [[I, dt I], [0, I]]: position block P + dt (X + X^T) + dt^2 V, cross
@@ -465,16 +486,25 @@ def _jitter_factor(
     a21 = evn + dt * vv_ne
     a30 = nve + dt * vv_ne
     a31 = eve + dt * vv_e
-    a00 = h2 * a00 + q_position
-    a10 = h2 * a10
-    a11 = h2 * a11 + q_position
-    a20 = h2 * a20
-    a21 = h2 * a21
-    a22 = h2 * vv_n + q_velocity
-    a30 = h2 * a30
-    a31 = h2 * a31
-    a32 = h2 * vv_ne
-    a33 = h2 * vv_e + q_velocity
+    return (
+        h2 * a00 + q_position,
+        h2 * a10,
+        h2 * a11 + q_position,
+        h2 * a20,
+        h2 * a21,
+        h2 * vv_n + q_velocity,
+        h2 * a30,
+        h2 * a31,
+        h2 * vv_ne,
+        h2 * vv_e + q_velocity,
+    )
+
+
+def _cholesky_entries(a: tuple[Any, ...]) -> tuple[Any, ...]:
+    """The lower Cholesky factor ``L`` (its 10 entries row by row: ``l00, l10, l11, l20, l21,
+    l22, l30, l31, l32, l33``) of the symmetric 4x4 matrix of lower entries ``a``
+    (``_jitter_covariance``'s order); pivots are floored at ``MIN_PIVOT``."""
+    a00, a10, a11, a20, a21, a22, a30, a31, a32, a33 = a
     l00 = np.sqrt(np.maximum(a00, MIN_PIVOT))
     l10 = a10 / l00
     l20 = a20 / l00
@@ -486,6 +516,46 @@ def _jitter_factor(
     l32 = ((a32 - l30 * l20) - l31 * l21) / l22
     l33 = np.sqrt(np.maximum(((a33 - l30 * l30) - l31 * l31) - l32 * l32, MIN_PIVOT))
     return (l00, l10, l11, l20, l21, l22, l30, l31, l32, l33)
+
+
+def _jitter_factor(
+    c: NDArray[np.float64] | Any,
+    h2: float,
+    dt: float,
+    q_position: float,
+    q_velocity: float | NDArray[np.float64],
+) -> tuple[Any, ...]:
+    """The lower Cholesky factor ``L`` (10 entries, ``_cholesky_entries``) of ``F h2 C F^T +
+    Q`` (``_jitter_covariance``): the covariance of the jitter ``N(0, h2 C)`` added before one
+    predict step plus the step's own noise. Plain arithmetic, so the same function gives the
+    numpy reference (arrays) and the kernel (scalars) bit for bit."""
+    return _cholesky_entries(_jitter_covariance(c, h2, dt, q_position, q_velocity))
+
+
+def _rao_blackwellised_factor(
+    c: NDArray[np.float64] | Any,
+    h2: float,
+    dt: float,
+    q_position: float,
+    q_velocity: float | Any,
+    variance: float | Any,
+) -> tuple[tuple[Any, ...], Any]:
+    """The Rao-Blackwellised filter's predict factor and its next velocity variance.
+
+    Each particle's velocity is Gaussian, mean the particle's velocity entries and variance
+    ``variance = p`` (m/s)^2 per axis, shared by the particles of a filter and velocity-noise
+    class. Marginalising the velocity, one step per axis moves the position by ``m dt + s e``
+    (``s^2 = p dt^2 + q_position``, ``e ~ N(0, 1)``) and the mean by the Kalman update on that
+    move, ``K s e`` (``K = p dt / s^2``): the increment ``(position, mean)`` has covariance
+    ``[[s^2, p dt], [p dt, (p dt)^2 / s^2]]`` per axis. Returns the Cholesky factor (10
+    entries) of ``F h2 C F^T`` plus that covariance, and the next ``p = p q_position / s^2 +
+    q_velocity`` (the variance after the update, plus the velocity's own noise). Plain
+    arithmetic: numpy arrays or the kernel's scalars, bit for bit."""
+    pdt = variance * dt
+    s2 = pdt * dt + q_position
+    a = _jitter_covariance(c, h2, dt, s2, (pdt * pdt) / s2)
+    cross = (a[0], a[1], a[2], a[3] + pdt, a[4], a[5], a[6], a[7] + pdt, a[8], a[9])
+    return _cholesky_entries(cross), (variance * q_position) / s2 + q_velocity
 
 
 def _jitter_noise(
@@ -783,7 +853,10 @@ _PYTHON: dict[str, Any] = {
         _step_filter,
         _seeker_offsets,
         _predict,
+        _jitter_covariance,
+        _cholesky_entries,
         _jitter_factor,
+        _rao_blackwellised_factor,
         _moments,
         _jitter_noise,
         _draw_words,

@@ -128,16 +128,23 @@ class ParticleBelief:
         self._weights_stale = False  # True: uniform_weights holds but _weights is not 1/N yet
         self.uniform_weights = True
         self.reset_flags = np.zeros((b, t), dtype=bool)
-        regularised = config.particle_filter == "regularised"
+        #: the velocity marginalised: each particle's velocity entries are the mean of its
+        #: Gaussian velocity, of variance ``velocity_variance`` (``particle_filter=
+        #: "rao_blackwellised"``; ``kernels._rao_blackwellised_factor``)
+        self.rao_blackwellised = config.particle_filter == "rao_blackwellised"
+        regularised = config.particle_filter != "bootstrap"  # the jitter, floor and streaks
         #: consecutive inconsistent steps of each filter (re-drawn at ``reset_after``)
         self._streak = np.zeros((b, t), dtype=np.int64)
         self._reset_after = config.reset_after if regularised else 1
         self._outlier_probability = config.outlier_probability if regularised else 0.0
         # the jitter: Musso's kernel N(0, h^2 C) of the particle covariance C before predict,
         # h = bandwidth h_opt(N, d = 4), folded into the predict noise (kernels._jitter_factor)
-        self._jitter_h2 = (
-            (config.regularisation_bandwidth * musso_bandwidth(n)) ** 2 if regularised else 0.0
+        bandwidth = (
+            config.rao_blackwellised_bandwidth
+            if self.rao_blackwellised
+            else config.regularisation_bandwidth
         )
+        self._jitter_h2 = (bandwidth * musso_bandwidth(n)) ** 2 if regularised else 0.0
         self._resample = RESAMPLERS[config.resampler]
         self._counts = CUMULATIVE_COUNTS.get(config.resampler)
         #: the target motion the filter assumes (transition, noise, prior, walls)
@@ -154,6 +161,12 @@ class ParticleBelief:
         self._class_velocity_variance = np.ascontiguousarray(sigmas.astype(np.float64) ** 2)
         self._slot_class = np.ascontiguousarray(slot_class.reshape(-1), dtype=np.int64)
         self._position_variance = float(config.position_noise) ** 2
+        #: the Rao-Blackwellised filter's velocity variance (m/s)^2 per axis ``(B, T, C)``, one
+        #: per filter and velocity-noise class (shared by its particles; ``(0, 0, 0)`` for the
+        #: other filters); it starts at the prior's, ``prior_velocity^2 / 3``
+        self._initial_velocity_variance = float(self.motion.prior_covariance()[2, 2])
+        shape = (b, t, len(sigmas)) if self.rao_blackwellised else (0, 0, 0)
+        self.velocity_variance = np.full(shape, self._initial_velocity_variance)
         self._outlier_cache: tuple[Any, tuple[float, float]] = (None, (math.inf, 0.0))
         self._calls_cache: tuple[list[np.random.Generator], Any] = ([], None)
         self._chunk_buffers: dict[tuple[int, int], dict[str, NDArray]] = {}
@@ -227,7 +240,14 @@ class ParticleBelief:
             weights[b] = 1.0 / n
             self.reset_flags[b] = False
             self._streak[b] = 0
+        self._restart_velocity_variance(ids)
         self._cached.clear()
+
+    def _restart_velocity_variance(self, env_ids: Any, targets: Any = slice(None)) -> None:
+        """The Rao-Blackwellised filters of ``env_ids`` (and ``targets``) back at the prior's
+        velocity variance (at a reset or a re-draw; nothing for the other filters)."""
+        if self.rao_blackwellised:
+            self.velocity_variance[env_ids, targets] = self._initial_velocity_variance
 
     # ------------------------------------------------------------ chunk kernels
     def _predict_chunk(
@@ -238,9 +258,11 @@ class ParticleBelief:
             self._predict_compiled(lo, hi, rngs, dt, calls)
             return
         noise = standard_normal_f32(rngs, (4, *p.shape[2:])).transpose(1, 0, 2, 3)
-        if self._jitter_h2 > 0.0:
+        if self._jitter_h2 > 0.0 or self.rao_blackwellised:
             weights = None if self.uniform_weights else self.weights[lo:hi]
-            self.motion.predict_with_noise(p, self._jittered_noise(p, noise, dt, weights), dt)
+            variance = self.velocity_variance[lo:hi] if self.rao_blackwellised else None
+            noise = self._jittered_noise(p, noise, dt, weights, variance)
+            self.motion.predict_with_noise(p, noise, dt)
             return
         self.motion.predict(p, noise, dt, self._velocity_sigma32)
 
@@ -250,13 +272,16 @@ class ParticleBelief:
         noise: NDArray[np.float32],
         dt: float,
         weights: NDArray[np.float64] | None,
+        variance: NDArray[np.float64] | None = None,
     ) -> NDArray[np.float32]:
         """The regularised filter's additive noise ``L e (4, c, T, N)`` float32 of one predict
         step of particles ``p (4, c, T, N)`` for standard normals ``noise`` (same shape):
         ``L`` the Cholesky factor of ``F h^2 C F^T + Q`` per filter and velocity-noise class
         (``kernels._jitter_factor``), ``C`` the (``weights``-weighted) covariance of every
         ``stride``-th particle, sums in slot order (the numpy reference of
-        ``kernels._predict``)."""
+        ``kernels._predict``). With the chunk's velocity ``variance (c, T, C)`` (the
+        Rao-Blackwellised filter) ``Q`` is its marginalised step and ``variance`` advances by
+        one step in place (``kernels._rao_blackwellised_factor``)."""
         stride = max(1, p.shape[-1] // kernels.MOMENT_SAMPLES)
         x = p[..., ::stride].astype(np.float64)  # (4, c, T, K)
         scale: NDArray[np.float64] | np.float64
@@ -274,13 +299,7 @@ class ParticleBelief:
             wd = d[k] if w is None else w * d[k]
             for m in range(k, 4):
                 moments.append((np.cumsum(wd * d[m], axis=-1)[..., -1] / scale)[..., None])
-        factor = kernels._jitter_factor(
-            moments,
-            self._jitter_h2,
-            float(DTYPE(dt)),
-            self._position_variance,
-            self._class_velocity_variance,
-        )  # 10 entries (c, T, C)
+        factor = self._noise_factor(moments, float(DTYPE(dt)), variance)  # 10 entries (c, T, C)
         classes = len(self._class_velocity_variance)
         shape = (*p.shape[1:-1], classes)
         f = [
@@ -294,6 +313,33 @@ class ParticleBelief:
         out[2] = (f[3] * e0 + f[4] * e1) + f[5] * e2
         out[3] = ((f[6] * e0 + f[7] * e1) + f[8] * e2) + f[9] * e3
         return out
+
+    def _noise_factor(
+        self, moments: Any, dt: float, variance: NDArray[np.float64] | None
+    ) -> tuple[Any, ...]:
+        """The 10 entries of the predict noise's Cholesky factor from the particle moments
+        (``(c, T, 1)`` arrays): ``kernels._jitter_factor``, or with the chunk's velocity
+        ``variance (c, T, C)`` ``kernels._rao_blackwellised_factor`` (``variance`` advanced
+        in place). The numpy and the torch reference (the kernel computes the same)."""
+        if variance is None:
+            return kernels._jitter_factor(
+                moments,
+                self._jitter_h2,
+                dt,
+                self._position_variance,
+                self._class_velocity_variance,
+            )
+        if self._jitter_h2 == 0.0:  # as the kernel: no moments without a jitter
+            moments = [np.zeros_like(m) for m in moments]
+        factor, variance[...] = kernels._rao_blackwellised_factor(
+            moments,
+            self._jitter_h2,
+            dt,
+            self._position_variance,
+            self._class_velocity_variance,
+            variance,
+        )
+        return factor
 
     def _predict_compiled(
         self,
@@ -337,6 +383,7 @@ class ParticleBelief:
             self._kernel_walls,
             seekers,
             offsets,
+            self.velocity_variance,
         )
 
     def _scratch(self, lo: int, hi: int) -> dict[str, NDArray]:
@@ -460,6 +507,7 @@ class ParticleBelief:
         particles = self.particles[lo : lo + ll.shape[0]]
         for b, j in zip(*np.nonzero(bad), strict=True):
             self.state[:, lo + b, j] = self.prior(rngs[b], self.config.n_particles).T
+            self._restart_velocity_variance(lo + b, j)
             row = self._log_likelihood(
                 sensor,
                 z[b : b + 1, :, j : j + 1],
@@ -795,13 +843,19 @@ class ParticleBelief:
         return self._cached["mean"]
 
     def covariance(self) -> NDArray[np.float64]:
-        """Weighted covariance ``(B, T, 4, 4)``."""
+        """Weighted covariance ``(B, T, 4, 4)`` (the Rao-Blackwellised filter's: of the mixture,
+        the particles' plus their velocity variance on the velocity diagonal)."""
         if "cov" not in self._cached:
             d = self.particles.astype(np.float64) - self.estimate()[:, :, None, :]
             n = self.config.n_particles
             w = self._w()
             w = np.full(d.shape[:-1], 1.0 / n) if w is None else w
-            self._cached["cov"] = np.einsum("btn,btni,btnj->btij", w, d, d)
+            cov = np.einsum("btn,btni,btnj->btij", w, d, d)
+            if self.rao_blackwellised:  # each slot's class variance, weighted
+                within = np.einsum("btn,btn->bt", w, self.velocity_variance[..., self._slot_class])
+                cov[..., 2, 2] += within
+                cov[..., 3, 3] += within
+            self._cached["cov"] = cov
         return self._cached["cov"]
 
     def spread(self) -> NDArray[np.float64]:

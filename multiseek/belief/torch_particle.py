@@ -221,6 +221,7 @@ class TorchParticleBelief(ParticleBelief):
             words[b] = int(rng.integers(0, 2**63))
             self.reset_flags[b] = False
             self._streak[b] = 0
+        self._restart_velocity_variance(ids)
         index = torch.as_tensor(ids, device=self.device)
         self._t.index_copy_(1, index, torch.as_tensor(prior, device=self.device))
         if self._tweights is not None:
@@ -239,21 +240,27 @@ class TorchParticleBelief(ParticleBelief):
         p = self._t[:, lo:hi]
         g = self._generators[self._spans.index((lo, hi))]
         noise = torch.randn(p.shape, generator=g, out=self._buffer("noise", lo, p.shape))
-        if self._jitter_h2 > 0.0:
+        if self._jitter_h2 > 0.0 or self.rao_blackwellised:
             weights = None if self._tweights is None else self._tweights[lo:hi]
+            variance = self.velocity_variance[lo:hi] if self.rao_blackwellised else None
             self.motion.predict_torch(
-                p, self._jittered_noise_torch(p, noise, dt, weights), dt, None
+                p, self._jittered_noise_torch(p, noise, dt, weights, variance), dt, None
             )
             return
         self.motion.predict_torch(p, noise, dt, self._velocity_sigma_t)
 
     def _jittered_noise_torch(
-        self, p: torch.Tensor, noise: torch.Tensor, dt: float, weights: torch.Tensor | None
+        self,
+        p: torch.Tensor,
+        noise: torch.Tensor,
+        dt: float,
+        weights: torch.Tensor | None,
+        variance: NDArray[np.float64] | None = None,
     ) -> torch.Tensor:
         """``ParticleBelief._jittered_noise`` in torch: the regularised filter's additive noise
         ``L e (4, c, T, N)`` for standard normals ``noise`` (the factors ``L`` from the
         covariance of every ``stride``-th particle, computed on the host: ``(c, T, 10)``
-        numbers)."""
+        numbers; with the Rao-Blackwellised filter's velocity ``variance``, its step)."""
         stride = max(1, p.shape[-1] // kernels.MOMENT_SAMPLES)
         x = p[..., ::stride].to(torch.float64)  # (4, c, T, K)
         if weights is None:
@@ -268,13 +275,7 @@ class TorchParticleBelief(ParticleBelief):
             for k in range(4)
             for m in range(k, 4)
         ]
-        factor = kernels._jitter_factor(
-            moments,
-            self._jitter_h2,
-            float(np.float32(dt)),
-            self._position_variance,
-            self._class_velocity_variance,
-        )
+        factor = self._noise_factor(moments, float(np.float32(dt)), variance)
         shape = (*p.shape[1:-1], len(self._class_velocity_variance))
         f = torch.as_tensor(
             np.stack([np.broadcast_to(e, shape) for e in factor]).astype(np.float32),
@@ -326,6 +327,7 @@ class TorchParticleBelief(ParticleBelief):
             for b, j in zip(*np.nonzero(bad_host), strict=True):
                 fresh = torch.as_tensor(self.prior(rngs[b], n).T.copy(), device=self.device)
                 self._t[:, lo + b, j] = fresh
+                self._restart_velocity_variance(lo + b, j)
                 args = (zc[b : b + 1, :, j : j + 1], sc[b : b + 1])
                 positions = (fresh[0][None, None], fresh[1][None, None])
                 row = (
