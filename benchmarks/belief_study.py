@@ -19,6 +19,8 @@ table):
 Run from the repository root, e.g.::
 
     PYTHONPATH=$PWD python benchmarks/belief_study.py evaluation --seeds 100 --greedy-seeds 100
+    PYTHONPATH=$PWD python benchmarks/belief_study.py evaluation --seeds 100 --greedy-seeds 100 \
+        --filters default_2k regularised_2k --merge     # those rows again, the others kept
     PYTHONPATH=$PWD python benchmarks/belief_study.py motion --seeds 100
 
 Greedy at 50,000 particles takes about 4 s per episode: size ``--greedy-seeds``.
@@ -39,6 +41,7 @@ from tqdm import tqdm
 from baselines.base import make
 from baselines.filter_compare import NEES_HIGH, NEES_LOW, position_nees
 from baselines.render_episode import scenario, target_policies
+from multiseek.benchmark import machine
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
 from multiseek.rollout import rollout
@@ -46,7 +49,8 @@ from multiseek.rollout import rollout
 OUT = Path(__file__).resolve().parents[1] / "docs" / "belief_study.json"
 #: the filters compared (config overrides); the last is the reference of the paired differences
 FILTERS: dict[str, dict[str, Any]] = {
-    "default_2k": {},
+    "default_2k": {},  # the Rao-Blackwellised filter since 2026-12-22
+    "regularised_2k": {"particle_filter": "regularised"},  # the default before
     "bootstrap_2k": {"particle_filter": "bootstrap"},
     "bootstrap_10k": {"particle_filter": "bootstrap", "n_particles": 10_000},
     "bootstrap_50k": {"particle_filter": "bootstrap", "n_particles": 50_000},
@@ -116,6 +120,8 @@ def episodes(
         "per_episode": errors,
         "resets": resets,
         "wall_s": time.perf_counter() - started,
+        "machine": machine(),
+        "date": time.strftime("%Y-%m-%d"),
     }
     if nees:
         out["nees_in_bounds"] = inside
@@ -211,6 +217,12 @@ def main() -> None:
     parser.add_argument("--section", default=None, help="JSON section (default: the study)")
     parser.add_argument("--reference", default=REFERENCE, help="filter of the paired diffs")
     parser.add_argument("--out", type=Path, default=OUT, help="the JSON file")
+    parser.add_argument(
+        "--merge",
+        action="store_true",
+        help="evaluation/tuning: run only --filters and keep the section's other stored runs "
+        "(on the same seeds) in its tables",
+    )
     args = parser.parse_args()
     start = 0 if args.study == "evaluation" else 10_000
     threshold = ScenarioConfig().localize_threshold
@@ -243,13 +255,18 @@ def main() -> None:
         print(motion_table(result))
         return
     seeds_of = {"circle": args.seeds, "greedy": args.greedy_seeds, "first": start}
+    if args.merge and args.out.is_file():
+        stored = json.loads(args.out.read_text()).get(args.section or args.study, {})
+        if stored.get("seeds", seeds_of) != seeds_of:
+            raise SystemExit(f"--merge: the stored section has seeds {stored['seeds']}")
+        raw = stored.get("runs", {})
+        result = stored.get("summary", {})
     for controller in args.controllers:
         count = args.greedy_seeds if controller == "greedy" else args.seeds
         seeds = range(start, start + count)
         for target in args.targets:
-            runs: dict[str, Any] = {}
             key = f"{controller}/{target}"
-            raw[key] = runs
+            runs: dict[str, Any] = raw.setdefault(key, {})
             for name, kw in variants.items():
                 runs[name] = episodes(
                     controller, target, seeds, overrides=kw, label=f"{controller} {target} {name}"

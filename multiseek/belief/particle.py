@@ -10,14 +10,18 @@ every particle finds the reading impossible), ``resample`` (every step, or when 
 sample size falls under ``resample_ess * N``). Randomness comes only from the per-environment
 generators passed in.
 
-Two filters (``ScenarioConfig.particle_filter``, docs/belief.md): ``"bootstrap"``, the paper's
-(the steps above, re-drawn at the first reading more than 6 sigma from every particle), and
-the default ``"regularised"``: before each predict Musso's kernel jitter ``N(0, h^2 C)`` (``C``
+Three filters (``ScenarioConfig.particle_filter``, docs/belief.md): ``"bootstrap"``, the
+paper's (the steps above, re-drawn at the first reading more than 6 sigma from every
+particle); ``"regularised"``: before each predict Musso's kernel jitter ``N(0, h^2 C)`` (``C``
 the particle covariance, ``h = regularisation_bandwidth * musso_bandwidth(N)``), folded into
 the predict noise (``F (x + j) + w`` has covariance ``F h^2 C F^T + Q``: one 4x4 Cholesky
 factor per filter, ``kernels._jitter_factor``, applied to the same standard normals); an
 outlier floor in the bearing likelihood (``BearingSensor.outlier_cap``); and re-drawing only
-after ``reset_after`` inconsistent steps in a row.
+after ``reset_after`` inconsistent steps in a row; and the default ``"rao_blackwellised"``:
+the regularised filter whose particles carry the mean of a Gaussian velocity, of variance
+``velocity_variance`` shared by a filter's particles, marginalised in predict (``Q`` replaced
+by the marginalised step's covariance, ``kernels._rao_blackwellised_factor``; jitter bandwidth
+``rao_blackwellised_bandwidth``).
 
 Speed: every pass runs over chunks of environments (about ``CHUNK_PARTICLES`` particles each,
 so that a chunk's working set stays in the core's cache), and at large ``B`` the chunks run on
