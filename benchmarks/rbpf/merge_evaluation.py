@@ -34,7 +34,7 @@ def main() -> None:
     doc = json.loads(path.read_text())
     section = doc["evaluation"]
     here = machine()
-    for key, runs in section["runs"].items():
+    for runs in section["runs"].values():
         if "regularised_2k" not in runs and "machine" not in runs.get("default_2k", {}):
             runs.pop("default_2k", None)  # the regularised filter's run of 2026-12-15
         for run in runs.values():
