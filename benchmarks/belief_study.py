@@ -19,8 +19,6 @@ table):
 Run from the repository root, e.g.::
 
     PYTHONPATH=$PWD python benchmarks/belief_study.py evaluation --seeds 100 --greedy-seeds 100
-    PYTHONPATH=$PWD python benchmarks/belief_study.py evaluation --seeds 100 --greedy-seeds 100 \
-        --filters default_2k regularised_2k --merge     # those rows again, the others kept
     PYTHONPATH=$PWD python benchmarks/belief_study.py motion --seeds 100
 
 Greedy at 50,000 particles takes about 4 s per episode: size ``--greedy-seeds``.
@@ -217,12 +215,6 @@ def main() -> None:
     parser.add_argument("--section", default=None, help="JSON section (default: the study)")
     parser.add_argument("--reference", default=REFERENCE, help="filter of the paired diffs")
     parser.add_argument("--out", type=Path, default=OUT, help="the JSON file")
-    parser.add_argument(
-        "--merge",
-        action="store_true",
-        help="evaluation/tuning: run only --filters and keep the section's other stored runs "
-        "(on the same seeds) in its tables",
-    )
     args = parser.parse_args()
     start = 0 if args.study == "evaluation" else 10_000
     threshold = ScenarioConfig().localize_threshold
@@ -255,18 +247,13 @@ def main() -> None:
         print(motion_table(result))
         return
     seeds_of = {"circle": args.seeds, "greedy": args.greedy_seeds, "first": start}
-    if args.merge and args.out.is_file():
-        stored = json.loads(args.out.read_text()).get(args.section or args.study, {})
-        if stored.get("seeds", seeds_of) != seeds_of:
-            raise SystemExit(f"--merge: the stored section has seeds {stored['seeds']}")
-        raw = stored.get("runs", {})
-        result = stored.get("summary", {})
     for controller in args.controllers:
         count = args.greedy_seeds if controller == "greedy" else args.seeds
         seeds = range(start, start + count)
         for target in args.targets:
+            runs: dict[str, Any] = {}
             key = f"{controller}/{target}"
-            runs: dict[str, Any] = raw.setdefault(key, {})
+            raw[key] = runs
             for name, kw in variants.items():
                 runs[name] = episodes(
                     controller, target, seeds, overrides=kw, label=f"{controller} {target} {name}"

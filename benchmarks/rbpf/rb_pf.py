@@ -75,7 +75,6 @@ class RBParticleBelief(ParticleBelief):
     def _predict_chunk(self, lo: int, hi: int, rngs: Any, dt: float, calls: Any = None) -> None:
         c = self.config
         st = self.state[:, lo:hi]  # (4, b, T, N) float32
-        k = hi - lo
         draws = 6 if self.jitter_h > 0 else 2
         noise = standard_normal_f32(rngs, (draws, *st.shape[2:])).transpose(1, 0, 2, 3)
         x64 = st.astype(np.float64)
@@ -100,7 +99,6 @@ class RBParticleBelief(ParticleBelief):
         reflect_at_walls(pos, vel, c.area_size)
         st[:2] = pos.astype(DTYPE)
         st[2:] = vel.astype(DTYPE)
-        _ = k
 
     def covariance(self) -> Any:
         """The mixture's covariance: the particles' plus ``p`` on the velocity diagonal."""

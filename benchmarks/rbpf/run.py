@@ -98,8 +98,10 @@ def main() -> None:
             run = belief_study.episodes(
                 args.controller, target, seeds, overrides=overrides, nees=True, label=name
             )
-            times = {rb_pf.RBParticleBelief: rb_pf.TIMES}.get(cls)
-            times = tempered_pf.TIMES if cls is tempered_pf.TemperedParticleBelief else times
+            times = {
+                rb_pf.RBParticleBelief: rb_pf.TIMES,
+                tempered_pf.TemperedParticleBelief: tempered_pf.TIMES,
+            }.get(cls)
             if times is not None:
                 run["step_us"] = 1e6 * times["step_s"] / max(times["steps"], 1)
                 run["times"] = dict(times)
