@@ -97,6 +97,16 @@ fi
 if want belief; then
     python benchmarks/belief_study.py evaluation --seeds "$episodes" --greedy-seeds "$episodes"
     python benchmarks/belief_study.py motion --seeds 50
+    # docs/belief.md, "Less position noise with a few manoeuvring slots" (the table there is
+    # written by hand from these JSON files' summaries)
+    python benchmarks/belief_study.py motion --seeds 50 --out benchmarks/results/motion_mixtures_rb.json \
+        --variants '{"pn0.35_man0.05_0.5": {"position_noise": 0.35, "motion_model": "manoeuvre", "manoeuvre_fraction": 0.05, "manoeuvre_velocity_noise": 0.5},
+         "pn0.5_man0.05_0.5": {"position_noise": 0.5, "motion_model": "manoeuvre", "manoeuvre_fraction": 0.05, "manoeuvre_velocity_noise": 0.5},
+         "pn0.35_man0.1_0.5": {"position_noise": 0.35, "motion_model": "manoeuvre", "manoeuvre_fraction": 0.1, "manoeuvre_velocity_noise": 0.5},
+         "pn0.35_man0.05_1.0": {"position_noise": 0.35, "motion_model": "manoeuvre", "manoeuvre_fraction": 0.05, "manoeuvre_velocity_noise": 1.0},
+         "pn0.35_man0.2_0.5": {"position_noise": 0.35, "motion_model": "manoeuvre", "manoeuvre_fraction": 0.2, "manoeuvre_velocity_noise": 0.5}}'
+    python benchmarks/belief_study.py motion --seeds 100 --out benchmarks/results/motion_mixtures_rb_100.json \
+        --variants '{"pn0.35_man0.05_0.5": {"position_noise": 0.35, "motion_model": "manoeuvre", "manoeuvre_fraction": 0.05, "manoeuvre_velocity_noise": 0.5}}'
 fi
 # docs/team.md and README: teams of 1-4 seekers (about an hour on 2 cores at 100 seeds;
 # TEAM_SEEDS=0-19 runs the first 20)
