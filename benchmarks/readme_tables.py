@@ -415,6 +415,55 @@ def bench_table(path: Path) -> str:
     return "\n".join(lines)
 
 
+def first_version_table(path: Path) -> str:
+    """The speed of the first version against this tree's, from the folder that
+    ``benchmarks/against_first_version.sh`` writes (``first_version_<k>.json``,
+    ``head_<k>.json``: ``multiseek bench --json`` runs interleaved; ``cpu_min.jsonl``)."""
+    count = 0
+    while (path / f"head_{count + 1}.json").is_file():
+        count += 1
+    names = ("first_version", "head")
+    runs = {
+        (name, k): json.loads((path / f"{name}_{k}.json").read_text())
+        for name in names
+        for k in range(1, count + 1)
+    }
+    least: dict[str, list[float]] = {name: [] for name in names}
+    cpu = path / "cpu_min.jsonl"
+    if cpu.is_file():
+        for line in cpu.read_text().splitlines():
+            if line.strip():
+                row = json.loads(line)
+                least[row["name"]].append(row["single_us_cpu_min"])
+    order = " / ".join(str(k) for k in range(1, count + 1))
+
+    def cells(key: str, fmt: str) -> str:
+        return " | ".join(
+            " / ".join(
+                format(runs[name, k].get(key) or float("nan"), fmt) for k in range(1, count + 1)
+            )
+            for name in names
+        )
+
+    lines = [
+        f"| figure | first version (da30a06), rounds {order} | this tree, rounds {order} |",
+        "|---|---:|---:|",
+        "| PettingZoo env, 1 seeker, 2000 particles (steps/s) "
+        f"| {cells('single_env_steps_per_s', ',.0f')} |",
+        f"| pyfebol 0.5.4 loop, same run (steps/s) | {cells('peer_steps_per_s', ',.0f')} |",
+        f"| ratio to pyfebol (same run) | {cells('single_env_vs_peer', '.2f')} |",
+        f"| batched core, B = 256 (env-steps/s) | {cells('batched_env_steps_per_s', ',.0f')} |",
+        f"| load average at the end of the run | {cells('load_average', '.2f')} |",
+    ]
+    if all(least.values()):
+        lines.append(
+            "| PettingZoo env, least us CPU per step (`cpu_min.py`) | "
+            + " | ".join(" / ".join(f"{v:.1f}" for v in least[name]) for name in names)
+            + " |"
+        )
+    return "\n".join(lines)
+
+
 def sampling_table(path: Path) -> str:
     """The TorchRL sampling figures of ``benchmarks/torchrl_sampling.py``'s JSON."""
     d = json.loads(path.read_text())
@@ -438,6 +487,7 @@ TABLES = {
     "compare": compare_table,
     "sampling": sampling_table,
     "bench": bench_table,
+    "first_version": first_version_table,
     "learned_seeds": learned_seeds_tables,
     "team": team_table,
     "team_pivot": team_pivot_table,

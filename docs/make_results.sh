@@ -48,6 +48,8 @@ if want bench; then
     # the load-robust least CPU time per step (the PettingZoo env; the batched core at B = 256)
     { python benchmarks/cpu_min.py single; python benchmarks/cpu_min.py batched 256; } \
         > benchmarks/results/cpu_min.jsonl
+    # the first version (da30a06) and this tree interleaved (README "Speed")
+    bash benchmarks/against_first_version.sh benchmarks/results/first_version
 fi
 # README: the seekers on the paper's scenario (CIs, localised share, paired differences vs circle)
 if want compare; then
