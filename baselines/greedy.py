@@ -18,7 +18,11 @@ taken from the poses reached by ``a``, ``C_ij`` the belief mass of target ``j`` 
 standoff_margin``. The collision mass alone is flat once a seeker is deep inside the safe
 distance (every one-step action still ends inside it), so the stand-off term, linear in the
 distance, keeps telling the actions apart there and the seeker leaves; the separation term
-keeps the seekers apart (they all start at one point).
+keeps the seekers apart (they all start at one point). With ``standoff_horizon = H > 1`` the
+stand-off term is the mean of that expectation over the steps ``1 .. H`` with each action held
+(the seekers moved by the env's kinematics, the particles by their mean motion): in a corner
+that a target walks into, every one-step move out passes near it and holding wins the one-step
+cost, while a few steps ahead the way out along the wall is the clear one.
 
 The particles are first predicted one step with their mean motion (``TargetMotionModel``). The
 expectation over readings is a Monte Carlo average over ``K`` readings, each drawn by picking a
@@ -71,10 +75,15 @@ class Greedy(Controller):
         min_separation: float = 10.0,
         exact_rows: int = 4096,
         sweeps: int = 2,
+        standoff_horizon: int = 1,
     ) -> None:
         super().__init__(config, seed)
         self.check_parameters(
-            POSITIVE_INTEGER, samples=samples, sweeps=sweeps, exact_rows=exact_rows
+            POSITIVE_INTEGER,
+            samples=samples,
+            sweeps=sweeps,
+            exact_rows=exact_rows,
+            standoff_horizon=standoff_horizon,
         )
         self.check_parameters(
             NON_NEGATIVE,
@@ -90,6 +99,7 @@ class Greedy(Controller):
         self.min_separation = float(min_separation)
         self.exact_rows = exact_rows
         self.sweeps = sweeps
+        self.standoff_horizon = standoff_horizon
         #: the belief's target motion (the prediction of the particles)
         self.motion = TargetMotionModel.from_config(config)
         #: the expected team costs ``(S, 13)`` of the last decision: row ``i`` over seeker
@@ -173,12 +183,7 @@ class Greedy(Controller):
         state = predicted.transpose(2, 0, 1)[:, None]  # (4, 1, T, N)
         flat = poses.reshape(1, n_seekers * n_actions, 3)
         mass = grid.mass_within(state, weights[None], flat, c.safe_distance)[0]  # (S A, T)
-        dist = np.hypot(
-            predicted[None, :, :, 0] - flat[0, :, None, None, 0],
-            predicted[None, :, :, 1] - flat[0, :, None, None, 1],
-        )  # (S A, T, N)
-        inside = np.maximum(0.0, 1.0 - dist / self.standoff_radius)
-        standoff = np.einsum("atn,tn->at", inside, weights)
+        standoff = self._standoff(poses, predicted, weights)  # (S A, T)
         own = c.collision_weight * mass.sum(axis=-1) + self.standoff_weight * standoff.sum(-1)
         own = own.reshape(n_seekers, n_actions)
 
@@ -208,6 +213,36 @@ class Greedy(Controller):
         if n_actions**n_seekers * k_samples <= self.exact_rows:
             return self._exact(n_seekers, costs_of)
         return self._coordinate_descent(n_seekers, costs_of)
+
+    def _standoff(
+        self,
+        poses: NDArray[np.float64],
+        predicted: NDArray[np.float32],
+        weights: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """The stand-off term ``(S A, T)`` of each seeker's candidate poses ``(S, A, 3)``
+        against the particles ``predicted`` one step ``(T, N, 4)`` (normalised ``weights``
+        ``(T, N)``): ``E_j[max(0, 1 - r / R)]`` after one step, averaged over the steps
+        ``1 .. standoff_horizon`` when each action is held that long (the seekers move by the
+        env's kinematics, the particles by their mean motion; metres)."""
+        c = self.config
+        n_seekers, n_actions = poses.shape[:2]
+        velocities = np.broadcast_to(
+            DISCRETE_VELOCITIES[None, :, :], (n_seekers, n_actions, 2)
+        ).reshape(n_seekers * n_actions, 1, 2)
+        flat = poses.reshape(n_seekers * n_actions, 1, 3)
+        total = np.zeros((n_seekers * n_actions, predicted.shape[0]))
+        for step in range(self.standoff_horizon):
+            if step > 0:
+                flat = dynamics.move_seekers(flat, velocities, c)
+                predicted = self.motion.predict_mean(predicted, c.dt)
+            dist = np.hypot(
+                predicted[None, :, :, 0] - flat[:, :, None, 0],
+                predicted[None, :, :, 1] - flat[:, :, None, 1],
+            )  # (S A, T, N)
+            inside = np.maximum(0.0, 1.0 - dist / self.standoff_radius)
+            total = total + np.einsum("atn,tn->at", inside, weights)
+        return total if self.standoff_horizon == 1 else total / self.standoff_horizon
 
     def _exact(self, n_seekers: int, costs_of: Any) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
         """Every joint action scored: the best and its team costs ``(S, 13)``."""

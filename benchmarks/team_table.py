@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 from _common import step_ms_per_seeker
 
+from baselines.base import make
 from baselines.evaluate import build_controller
 from baselines.render_episode import scenario, target_policies
 from multiseek.benchmark import machine
@@ -69,9 +70,11 @@ def run_episodes(
     n_seekers: int,
     seeds: Sequence[int],
     action_mode: str = "discrete",
+    variants: dict[str, dict[str, Any]] | None = None,
 ) -> dict[str, Any]:
     """Episodes ``seeds`` of ``controller`` with ``n_seekers`` seekers against ``target``
-    (the seekers' ``action_mode``):
+    (the seekers' ``action_mode``; a name of ``variants`` is its ``"controller"`` built with
+    the other entries as constructor settings):
     per episode the SPEC 4 metrics, the decision times (ms per seeker per step) and the solver
     fallbacks; ``{"error": reason}`` when the controller cannot be built for this team."""
     try:
@@ -83,7 +86,11 @@ def run_episodes(
     config = scenario(target, n_seekers, action_mode=action_mode)
     try:
         env = MultiSeekEnv(config=config)
-        policy = build_controller(controller, config)
+        settings = dict((variants or {}).get(controller, {}))
+        name = settings.pop("controller", controller)
+        policy = build_controller(name, config)
+        if settings:  # checked by the constructor (a ValueError names the field)
+            policy = make(name, config, **settings)
     except ValueError as err:
         return {"error": str(err)}
     policies: dict[str, Any] = dict.fromkeys(env.seekers, policy)
@@ -243,6 +250,14 @@ def main(argv: Sequence[str] | None = None) -> None:
         help="the seekers' actions (discrete: the paper's 12 headings and hold)",
     )
     parser.add_argument(
+        "--variants",
+        type=json.loads,
+        default={},
+        help="named controller settings, rows of their own: "
+        '\'{"greedy_h3": {"controller": "greedy", "standoff_horizon": 3}}\' '
+        "(then --controllers greedy,greedy_h3)",
+    )
+    parser.add_argument(
         "--merge",
         action="store_true",
         help="keep the rows of --json that this run does not measure (the same seeds and "
@@ -278,10 +293,13 @@ def main(argv: Sequence[str] | None = None) -> None:
 
     if args.workers == 1:
         for task in tasks:
-            collect(task, run_episodes(*task, args.action_mode))
+            collect(task, run_episodes(*task, args.action_mode, args.variants))
     else:
         with ProcessPoolExecutor(args.workers) as pool:
-            futures = {pool.submit(run_episodes, *task, args.action_mode): task for task in tasks}
+            futures = {
+                pool.submit(run_episodes, *task, args.action_mode, args.variants): task
+                for task in tasks
+            }
             for future in as_completed(futures):
                 collect(futures[future], future.result())
     bar.close()

@@ -108,6 +108,47 @@ def test_joint_greedy_is_the_least_joint_cost() -> None:
     assert finite.size >= 13 and best <= finite.min() + 1e-9
 
 
+@pytest.mark.parametrize("horizon", [1, 2, 3])
+def test_greedy_standoff_horizon_known_answer(horizon: int) -> None:
+    """The stand-off term of each action: ``max(0, 1 - r / R)`` (``R`` = safe distance +
+    margin = 20 m) for a one-particle belief 12 m north of the seeker moving east at 1 m/s,
+    averaged over the steps ``1 .. horizon`` with the action held (5 m a step) and the
+    particle moving on (1 m a step); away from the walls, so nothing is clipped."""
+    config = ScenarioConfig(n_particles=1)
+    greedy = Greedy(config, seed=0, standoff_horizon=horizon)
+    seeker = np.array([100.0, 100.0, 0.0])
+    poses = greedy.candidate_poses(seeker)[None]  # (1, 13, 3)
+    particle = np.array([[[112.0, 100.0, 0.0, 1.0]]], dtype=np.float32)  # (T, N, 4)
+    predicted = greedy.motion.predict_mean(particle, config.dt)  # as _plan_team passes it
+    term = greedy._standoff(poses, predicted, np.ones((1, 1)))[:, 0]  # (13,)
+    expected = np.zeros(13)
+    for k in range(1, horizon + 1):
+        seeker_k = seeker[:2] + k * config.seeker_speed * config.dt * DISCRETE_VELOCITIES
+        target_k = np.array([112.0, 100.0 + k * 1.0])
+        r = np.hypot(*(seeker_k - target_k).T)
+        expected += np.maximum(0.0, 1.0 - r / 20.0) / horizon
+    np.testing.assert_allclose(term, expected, rtol=1e-6)
+
+
+def test_greedy_standoff_horizon_one_is_the_one_step_planner() -> None:
+    """``standoff_horizon=1`` (the default) plans exactly as the one-step planner: the same
+    costs, bit for bit, as a planner built without the argument; 0 is refused by name."""
+    config = ScenarioConfig(n_seekers=2, n_particles=500)
+    rng = np.random.default_rng(5)
+    particles = np.zeros((500, 4))
+    particles[:, :2] = rng.normal([110.0, 100.0], [6.0, 3.0], (500, 2))
+    particles[:, 2:] = rng.normal(0.0, 1.0, (500, 2))
+    view = team_view(config, [[100.0, 100.0, 0.0], [96.0, 104.0, 1.0]], particles)
+    default, one = Greedy(config, seed=3), Greedy(config, seed=3, standoff_horizon=1)
+    np.testing.assert_array_equal(default.plan(view), one.plan(view))
+    np.testing.assert_array_equal(default.team_costs, one.team_costs)
+    longer = Greedy(config, seed=3, standoff_horizon=4)
+    longer.plan(view)
+    assert not np.array_equal(longer.team_costs, default.team_costs)  # the term does change
+    with pytest.raises(ValueError, match="standoff_horizon"):
+        Greedy(config, standoff_horizon=0)
+
+
 # ------------------------------------------------------------------------------- circle
 @pytest.mark.parametrize("mode", ["continuous", "discrete"])
 def test_circle_spreads_the_team_in_phase(mode: str) -> None:
@@ -370,6 +411,21 @@ def test_team_table_runs_either_action_mode() -> None:
     for metrics in out.values():
         assert 0 < metrics["tracking_error_settled"] < 10
     assert "error" in module.run_episodes("mappo", "patrol", 3, [3], "continuous")
+
+
+def test_team_table_variants_build_the_named_settings() -> None:
+    """``--variants``: a named row is its controller built with the settings (the default
+    settings reproduce the plain row's episode exactly); a bad setting is that row's reason."""
+    module = load_benchmark("team_table")
+    plain = module.run_episodes("greedy", "patrol", 1, [3])["episodes"][0]["metrics"]
+    variants = {
+        "greedy_h1": {"controller": "greedy", "standoff_horizon": 1},
+        "greedy_h0": {"controller": "greedy", "standoff_horizon": 0},
+    }
+    same = module.run_episodes("greedy_h1", "patrol", 1, [3], "discrete", variants)
+    assert same["episodes"][0]["metrics"] == plain
+    bad = module.run_episodes("greedy_h0", "patrol", 1, [3], "discrete", variants)
+    assert "standoff_horizon" in bad["error"]
 
 
 def test_team_table_merge_replaces_measured_rows_and_keeps_the_rest() -> None:
