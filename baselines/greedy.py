@@ -183,7 +183,7 @@ class Greedy(Controller):
         state = predicted.transpose(2, 0, 1)[:, None]  # (4, 1, T, N)
         flat = poses.reshape(1, n_seekers * n_actions, 3)
         mass = grid.mass_within(state, weights[None], flat, c.safe_distance)[0]  # (S A, T)
-        standoff = self._standoff(poses, predicted, weights)  # (S A, T)
+        standoff = self._standoff(poses, predicted, weights, self.standoff_horizon)  # (S A, T)
         own = c.collision_weight * mass.sum(axis=-1) + self.standoff_weight * standoff.sum(-1)
         own = own.reshape(n_seekers, n_actions)
 
@@ -219,12 +219,13 @@ class Greedy(Controller):
         poses: NDArray[np.float64],
         predicted: NDArray[np.float32],
         weights: NDArray[np.float64],
+        horizon: int,
     ) -> NDArray[np.float64]:
         """The stand-off term ``(S A, T)`` of each seeker's candidate poses ``(S, A, 3)``
         against the particles ``predicted`` one step ``(T, N, 4)`` (normalised ``weights``
         ``(T, N)``): ``E_j[max(0, 1 - r / R)]`` after one step, averaged over the steps
-        ``1 .. standoff_horizon`` when each action is held that long (the seekers move by the
-        env's kinematics, the particles by their mean motion; metres)."""
+        ``1 .. horizon`` when each action is held that long (the seekers move by the env's
+        kinematics, the particles by their mean motion; metres)."""
         c = self.config
         n_seekers, n_actions = poses.shape[:2]
         velocities = np.broadcast_to(
@@ -232,7 +233,7 @@ class Greedy(Controller):
         ).reshape(n_seekers * n_actions, 1, 2)
         flat = poses.reshape(n_seekers * n_actions, 1, 3)
         total = np.zeros((n_seekers * n_actions, predicted.shape[0]))
-        for step in range(self.standoff_horizon):
+        for step in range(horizon):
             if step > 0:
                 flat = dynamics.move_seekers(flat, velocities, c)
                 predicted = self.motion.predict_mean(predicted, c.dt)
@@ -242,7 +243,7 @@ class Greedy(Controller):
             )  # (S A, T, N)
             inside = np.maximum(0.0, 1.0 - dist / self.standoff_radius)
             total = total + np.einsum("atn,tn->at", inside, weights)
-        return total if self.standoff_horizon == 1 else total / self.standoff_horizon
+        return total if horizon == 1 else total / horizon
 
     def _exact(self, n_seekers: int, costs_of: Any) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
         """Every joint action scored: the best and its team costs ``(S, 13)``."""

@@ -120,7 +120,7 @@ def test_greedy_standoff_horizon_known_answer(horizon: int) -> None:
     poses = greedy.candidate_poses(seeker)[None]  # (1, 13, 3)
     particle = np.array([[[112.0, 100.0, 0.0, 1.0]]], dtype=np.float32)  # (T, N, 4)
     predicted = greedy.motion.predict_mean(particle, config.dt)  # as _plan_team passes it
-    term = greedy._standoff(poses, predicted, np.ones((1, 1)))[:, 0]  # (13,)
+    term = greedy._standoff(poses, predicted, np.ones((1, 1)), horizon)[:, 0]  # (13,)
     expected = np.zeros(13)
     for k in range(1, horizon + 1):
         seeker_k = seeker[:2] + k * config.seeker_speed * config.dt * DISCRETE_VELOCITIES
