@@ -208,13 +208,16 @@ def _one_line(err: BaseException) -> str:
     return text[0] if text else type(err).__name__
 
 
-def build_controller(name: str, config: ScenarioConfig, seed: int | None = None) -> Controller:
-    """The controller ``name`` for ``config``; a one-line ValueError with the reason (unknown
-    name, a missing model or package, an unsupported action mode) if it can't be built."""
+def build_controller(
+    name: str, config: ScenarioConfig, seed: int | None = None, **settings: Any
+) -> Controller:
+    """The controller ``name`` for ``config`` (``settings``: its constructor's keyword
+    arguments); a one-line ValueError with the reason (unknown name, a missing model or
+    package, an unsupported action mode, a bad setting) if it can't be built."""
     if name not in available():
         raise ValueError(f"unknown controller {name!r}; available: {', '.join(available())}")
     try:
-        return make(name, config, seed=seed)
+        return make(name, config, seed=seed, **settings)
     except Exception as err:
         raise ValueError(f"controller {name!r} is unavailable: {_one_line(err)}") from err
 

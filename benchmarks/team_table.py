@@ -36,7 +36,6 @@ from typing import Any
 import numpy as np
 from _common import step_ms_per_seeker
 
-from baselines.base import make
 from baselines.evaluate import build_controller
 from baselines.render_episode import scenario, target_policies
 from multiseek.benchmark import machine
@@ -87,10 +86,7 @@ def run_episodes(
     try:
         env = MultiSeekEnv(config=config)
         settings = dict((variants or {}).get(controller, {}))
-        name = settings.pop("controller", controller)
-        policy = build_controller(name, config)
-        if settings:  # checked by the constructor (a ValueError names the field)
-            policy = make(name, config, **settings)
+        policy = build_controller(settings.pop("controller", controller), config, **settings)
     except ValueError as err:
         return {"error": str(err)}
     policies: dict[str, Any] = dict.fromkeys(env.seekers, policy)
