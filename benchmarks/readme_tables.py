@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -357,31 +358,49 @@ def learned_seeds_tables(path: Path) -> str:
     return "\n\n".join([b.strip() for b in blocks if b.startswith("|")][:2])
 
 
+def _interleaved_runs(
+    path: Path, names: tuple[str, str], pattern: str
+) -> tuple[int, dict[tuple[str, int], dict[str, Any]]]:
+    """The ``multiseek bench --json`` runs of the folder ``path``, files ``pattern.format(name=,
+    k=)`` for ``k = 1, 2, ...`` while the first name's exist: their count and the runs by
+    ``(name, k)``."""
+    count = 0
+    while (path / pattern.format(name=names[0], k=count + 1)).is_file():
+        count += 1
+    runs = {
+        (name, k): json.loads((path / pattern.format(name=name, k=k)).read_text())
+        for name in names
+        for k in range(1, count + 1)
+    }
+    return count, runs
+
+
+def _run_cells(
+    runs: dict[tuple[str, int], dict[str, Any]], names: tuple[str, str], count: int
+) -> Callable[[str, str], str]:
+    """``cells(key, fmt)``: one table cell per name, its runs' ``key`` joined by `` / ``."""
+
+    def cells(key: str, fmt: str) -> str:
+        return " | ".join(
+            " / ".join(
+                format(runs[name, k].get(key) or float("nan"), fmt) for k in range(1, count + 1)
+            )
+            for name in names
+        )
+
+    return cells
+
+
 def bench_table(path: Path) -> str:
     """The README's speed table from the interleaved ``multiseek bench --json`` runs in the
     folder ``path`` (``bench_reg_<k>.json``: the default filter, ``bench_boot_<k>.json``: the
     bootstrap filter, ``k = 1, 2, ...``) and the least CPU time per step (``cpu_min.jsonl``)."""
-    count = 0
-    while (path / f"bench_reg_{count + 1}.json").is_file():
-        count += 1
-    runs = {
-        (kind, k): json.loads((path / f"bench_{kind}_{k}.json").read_text())
-        for kind in ("reg", "boot")
-        for k in range(1, count + 1)
-    }
+    names = ("reg", "boot")
+    count, runs = _interleaved_runs(path, names, "bench_{name}_{k}.json")
     order = " / ".join(str(k) for k in range(1, count + 1))
     # the default filter of the runs (before 2026-12-22 the JSON did not record it: regularised)
     default = runs["reg", 1].get("particle_filter", "regularised").replace("_", "-")
-
-    def cells(key: str, fmt: str) -> str:
-        values = [
-            " / ".join(
-                format(runs[kind, k].get(key) or float("nan"), fmt) for k in range(1, count + 1)
-            )
-            for kind in ("reg", "boot")
-        ]
-        return " | ".join(values)
-
+    cells = _run_cells(runs, names, count)
     lines = [
         f"| figure | {default} (default), runs {order} | bootstrap, runs {order} |",
         "|---|---:|---:|",
@@ -419,15 +438,8 @@ def first_version_table(path: Path) -> str:
     """The speed of the first version against this tree's, from the folder that
     ``benchmarks/against_first_version.sh`` writes (``first_version_<k>.json``,
     ``head_<k>.json``: ``multiseek bench --json`` runs interleaved; ``cpu_min.jsonl``)."""
-    count = 0
-    while (path / f"head_{count + 1}.json").is_file():
-        count += 1
     names = ("first_version", "head")
-    runs = {
-        (name, k): json.loads((path / f"{name}_{k}.json").read_text())
-        for name in names
-        for k in range(1, count + 1)
-    }
+    count, runs = _interleaved_runs(path, names, "{name}_{k}.json")
     least: dict[str, list[float]] = {name: [] for name in names}
     cpu = path / "cpu_min.jsonl"
     if cpu.is_file():
@@ -436,15 +448,7 @@ def first_version_table(path: Path) -> str:
                 row = json.loads(line)
                 least[row["name"]].append(row["single_us_cpu_min"])
     order = " / ".join(str(k) for k in range(1, count + 1))
-
-    def cells(key: str, fmt: str) -> str:
-        return " | ".join(
-            " / ".join(
-                format(runs[name, k].get(key) or float("nan"), fmt) for k in range(1, count + 1)
-            )
-            for name in names
-        )
-
+    cells = _run_cells(runs, names, count)
     lines = [
         f"| figure | first version (da30a06), rounds {order} | this tree, rounds {order} |",
         "|---|---:|---:|",
