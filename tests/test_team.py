@@ -428,6 +428,24 @@ def test_team_table_variants_build_the_named_settings() -> None:
     assert "standoff_horizon" in bad["error"]
 
 
+def test_trace_episode_lists_the_steps_inside_the_safe_distance(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``benchmarks/trace_episode.py``: seed 96 of the constant-velocity target starts 6.0 m
+    from the seekers, so the start (step 0) is a row, and every row's least distance is under
+    the 15 m safe distance."""
+    module = load_benchmark("trace_episode")
+    argv = ["trace_episode.py", "--controller", "circle", "--n-seekers", "2", "--seed", "96"]
+    monkeypatch.setattr("sys.argv", argv)
+    module.main()
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("seed 96: the target starts 6.0 m from the seekers")
+    rows = [line.split(" | ") for line in lines[3:]]
+    assert rows and rows[0][0] == "| 0"
+    for row in rows:
+        assert min(float(d) for d in row[1].split(" / ")) < 15.0
+
+
 def test_team_table_merge_replaces_measured_rows_and_keeps_the_rest() -> None:
     """``--merge``: a row this run measures replaces its old one, the others stay, new ones
     are appended; another action mode or other seeds are refused."""
