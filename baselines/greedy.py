@@ -46,7 +46,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from baselines.base import NON_NEGATIVE, POSITIVE, POSITIVE_INTEGER, Controller, register
+from baselines.base import (
+    NON_NEGATIVE,
+    POSITIVE,
+    POSITIVE_INTEGER,
+    UNIT_INTERVAL,
+    Controller,
+    register,
+)
 from multiseek.belief import grid
 from multiseek.config import ScenarioConfig
 from multiseek.views import BeliefView
@@ -76,6 +83,8 @@ class Greedy(Controller):
         exact_rows: int = 4096,
         sweeps: int = 2,
         standoff_horizon: int = 1,
+        escape_mass: float = 0.5,
+        escape_horizon: int = 3,
     ) -> None:
         super().__init__(config, seed)
         self.check_parameters(
@@ -84,7 +93,9 @@ class Greedy(Controller):
             sweeps=sweeps,
             exact_rows=exact_rows,
             standoff_horizon=standoff_horizon,
+            escape_horizon=escape_horizon,
         )
+        self.check_parameters(UNIT_INTERVAL, escape_mass=escape_mass)
         self.check_parameters(
             NON_NEGATIVE,
             standoff_weight=standoff_weight,
@@ -100,6 +111,8 @@ class Greedy(Controller):
         self.exact_rows = exact_rows
         self.sweeps = sweeps
         self.standoff_horizon = standoff_horizon
+        self.escape_mass = float(escape_mass)
+        self.escape_horizon = escape_horizon
         #: the belief's target motion (the prediction of the particles)
         self.motion = TargetMotionModel.from_config(config)
         #: the expected team costs ``(S, 13)`` of the last decision: row ``i`` over seeker
@@ -107,6 +120,8 @@ class Greedy(Controller):
         self.team_costs: NDArray[np.float64] = np.zeros((config.n_seekers, N_DISCRETE_ACTIONS))
         #: the chosen joint action ``(S,)`` of the last decision
         self.joint_action: NDArray[np.intp] = np.full(config.n_seekers, -1)
+        #: the seekers that the escape rule moved in the last decision ``(S,)``
+        self.escaping: NDArray[np.bool_] = np.zeros(config.n_seekers, dtype=bool)
         self._key: tuple[int, bytes, bytes] | None = None
 
     @property
@@ -186,6 +201,7 @@ class Greedy(Controller):
         standoff = self._standoff(poses, predicted, weights, self.standoff_horizon)  # (S A, T)
         own = c.collision_weight * mass.sum(axis=-1) + self.standoff_weight * standoff.sum(-1)
         own = own.reshape(n_seekers, n_actions)
+        self.escaping = self._escape(poses, predicted, weights, mass, own)
 
         def costs_of(i: int, fixed: dict[int, int]) -> NDArray[np.float64]:
             """Team costs ``(13,)`` over seeker ``i``'s actions, the seekers in ``fixed``
@@ -213,6 +229,28 @@ class Greedy(Controller):
         if n_actions**n_seekers * k_samples <= self.exact_rows:
             return self._exact(n_seekers, costs_of)
         return self._coordinate_descent(n_seekers, costs_of)
+
+    def _escape(
+        self,
+        poses: NDArray[np.float64],
+        predicted: NDArray[np.float32],
+        weights: NDArray[np.float64],
+        mass: NDArray[np.float64],
+        own: NDArray[np.float64],
+    ) -> NDArray[np.bool_]:
+        """The escape rule: each seeker whose every candidate pose of ``poses (S, A, 3)`` has
+        more than ``escape_mass`` of the belief within the safe distance (``mass (S A, T)``,
+        summed over targets) is left one action in ``own (S, A)``, its costs' other entries
+        set to infinity: the action of least stand-off term over ``escape_horizon`` steps.
+        Returns which seekers escape ``(S,)``."""
+        n_seekers, n_actions = poses.shape[:2]
+        if self.escape_mass >= 1.0:  # the rule off (a mass summed in floats may pass 1)
+            return np.zeros(n_seekers, dtype=bool)
+        trapped = mass.sum(axis=-1).reshape(n_seekers, n_actions).min(axis=1) > self.escape_mass
+        for i in np.nonzero(trapped)[0]:
+            way_out = self._standoff(poses[i : i + 1], predicted, weights, self.escape_horizon)
+            own[i, np.arange(n_actions) != int(np.argmin(way_out.sum(axis=-1)))] = np.inf
+        return np.asarray(trapped)
 
     def _standoff(
         self,

@@ -8,6 +8,10 @@ For studies on the tuning seeds (10,000 and up by default)::
     PYTHONPATH=$PWD python benchmarks/controller_variants.py --controller mpc --n-seekers 2 \\
         --target constant_velocity --variants '{"default": {}, "scale2": \\
         {"uncertainty_scale": 2.0}}' --seeds 10000-10099 --workers 2 --json /tmp/mpc.json
+
+``--start-within D`` keeps only the seeds of the range whose target starts within ``D`` metres
+of a seeker (a property of the scenario's draw, known before any controller acts: the
+episodes that a rule for a start inside the safe distance is for).
 """
 
 from __future__ import annotations
@@ -40,6 +44,20 @@ def run(task: tuple[str, str, dict[str, Any], int, str, list[int]]) -> dict[str,
     return {"variant": name, "episodes": episodes}
 
 
+def seeds_starting_within(
+    target: str, n_seekers: int, seeds: list[int], distance: float
+) -> list[int]:
+    """The ``seeds`` whose episode (``n_seekers`` seekers, ``target``) starts with a target
+    within ``distance`` metres of a seeker."""
+    env = MultiSeekEnv(config=scenario(target, n_seekers))
+    kept = []
+    for seed in seeds:
+        env.reset(seed=seed)
+        if float(env.simulator.true_distance[0].min()) < distance:
+            kept.append(seed)
+    return kept
+
+
 def summarize(runs: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
     """A row per variant (in the given order): ``safety_row``'s figures and, after the
     first, the paired difference of the settled error to the first."""
@@ -49,6 +67,8 @@ def summarize(runs: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
         episodes = sorted(episodes, key=lambda e: e["seed"])
         settled = [e["settled_m"] for e in episodes]
         row: dict[str, Any] = {"variant": name, "episodes": len(episodes), **safety_row(episodes)}
+        worst = max(episodes, key=lambda e: e["collision_rate"])
+        row["worst_episode_seed"] = worst["seed"]
         if first is None:
             first = settled
         else:
@@ -69,6 +89,12 @@ def main() -> None:
     parser.add_argument("--n-seekers", type=int, default=1)
     parser.add_argument("--target", default="patrol")
     parser.add_argument("--seeds", default="10000-10099", help="first-last, inclusive")
+    parser.add_argument(
+        "--start-within",
+        type=float,
+        default=None,
+        help="metres: only the seeds whose target starts this near a seeker",
+    )
     parser.add_argument("--chunk", type=int, default=10, help="episodes per task")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", type=Path, default=None)
@@ -76,6 +102,9 @@ def main() -> None:
     variants: dict[str, dict[str, Any]] = json.loads(args.variants)
     first, last = (int(x) for x in args.seeds.split("-"))
     seeds = list(range(first, last + 1))
+    if args.start_within is not None:
+        seeds = seeds_starting_within(args.target, args.n_seekers, seeds, args.start_within)
+        print(f"{len(seeds)} seeds start within {args.start_within:g} m: {seeds}")
     chunks = [seeds[i : i + args.chunk] for i in range(0, len(seeds), args.chunk)]
     tasks = [
         (args.controller, name, settings, args.n_seekers, args.target, chunk)
@@ -93,8 +122,13 @@ def main() -> None:
             "n_seekers": args.n_seekers,
             "target": args.target,
             "seeds": [first, last],
+            "start_within_m": args.start_within,
+            "episode_seeds": seeds,
             "variants": variants,
             "rows": rows,
+            "per_episode": {
+                name: sorted(episodes, key=lambda e: e["seed"]) for name, episodes in runs.items()
+            },
         }
         args.json.write_text(json.dumps(payload, indent=1) + "\n")
     print(markdown(rows))

@@ -149,6 +149,59 @@ def test_greedy_standoff_horizon_one_is_the_one_step_planner() -> None:
         Greedy(config, standoff_horizon=0)
 
 
+@pytest.mark.parametrize("horizon", [1, 3])
+def test_greedy_escape_rule_flies_straight_out(horizon: int) -> None:
+    """A one-particle belief 4 m due north of a lone seeker in the open: every action ends
+    inside the safe distance (at most 9 m from the target), so the escape rule fires and the
+    seeker flies due south, the action of least stand-off term, although the entropy term
+    alone would pick another one; with the rule off (``escape_mass = 1``) it does not."""
+    config = ScenarioConfig(n_particles=200)
+    particles = np.zeros((200, 4))
+    particles[:, 0] = 104.0 + np.random.default_rng(1).normal(0.0, 0.05, 200)
+    particles[:, 1] = 100.0
+    view = team_view(config, [[100.0, 100.0, 0.0]], particles)
+    greedy = Greedy(config, seed=0, escape_horizon=horizon)
+    action = int(greedy.plan(view)[0])
+    assert greedy.escaping.tolist() == [True]
+    np.testing.assert_allclose(DISCRETE_VELOCITIES[action], [-1.0, 0.0], atol=1e-12)
+    assert np.isfinite(greedy.team_costs[0]).sum() == 1  # the other actions are ruled out
+    off = Greedy(config, seed=0, escape_mass=1.0)
+    off.plan(view)
+    assert off.escaping.tolist() == [False] and np.isfinite(off.team_costs[0]).all()
+
+
+def test_greedy_escape_rule_leaves_a_spread_belief_alone() -> None:
+    """The prior (particles over the whole area) puts little mass near any pose: no seeker
+    escapes, and the plan is the rule-free planner's, bit for bit; bad settings are refused by
+    name."""
+    config = ScenarioConfig(n_seekers=2, n_particles=500)
+    particles = np.zeros((500, 4))
+    particles[:, :2] = np.random.default_rng(2).uniform(0.0, config.area_size, (500, 2))
+    view = team_view(config, [[100.0, 100.0, 0.0], [100.0, 100.0, 0.0]], particles)
+    default, off = Greedy(config, seed=4), Greedy(config, seed=4, escape_mass=1.0)
+    np.testing.assert_array_equal(default.plan(view), off.plan(view))
+    np.testing.assert_array_equal(default.team_costs, off.team_costs)
+    assert not default.escaping.any()
+    with pytest.raises(ValueError, match="escape_mass"):
+        Greedy(config, escape_mass=1.5)
+    with pytest.raises(ValueError, match="escape_horizon"):
+        Greedy(config, escape_horizon=0)
+
+
+def test_greedy_team_escape_plans_the_others_around_the_escaping_seeker() -> None:
+    """Two seekers, one 4 m south of a tight belief (trapped) and one 40 m east of it: the
+    trapped one flies due south, the other is planned jointly (a finite choice of its 13)."""
+    config = ScenarioConfig(n_seekers=2, n_particles=300)
+    particles = np.zeros((300, 4))
+    particles[:, :2] = np.random.default_rng(3).normal([104.0, 100.0], 0.05, (300, 2))
+    view = team_view(config, [[100.0, 100.0, 0.0], [104.0, 140.0, 0.0]], particles)
+    greedy = Greedy(config, seed=0)
+    joint = greedy.plan(view)
+    assert greedy.escaping.tolist() == [True, False]
+    np.testing.assert_allclose(DISCRETE_VELOCITIES[joint[0]], [-1.0, 0.0], atol=1e-12)
+    assert np.isfinite(greedy.team_costs[1]).all()
+
+
 # ------------------------------------------------------------------------------- circle
 @pytest.mark.parametrize("mode", ["continuous", "discrete"])
 def test_circle_spreads_the_team_in_phase(mode: str) -> None:
