@@ -84,7 +84,7 @@ class Greedy(Controller):
         sweeps: int = 2,
         standoff_horizon: int = 1,
         escape_mass: float = 0.5,
-        escape_horizon: int = 3,
+        escape_horizon: int = 5,
     ) -> None:
         super().__init__(config, seed)
         self.check_parameters(
