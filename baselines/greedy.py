@@ -24,6 +24,17 @@ stand-off term is the mean of that expectation over the steps ``1 .. H`` with ea
 that a target walks into, every one-step move out passes near it and holding wins the one-step
 cost, while a few steps ahead the way out along the wall is the clear one.
 
+The escape rule: where every one of a seeker's 13 actions ends with more than ``escape_mass``
+of the belief within the safe distance, the one-step costs no longer tell the ways out apart
+(the collision mass is flat, and the entropy term pays for staying near the target, where the
+bearings change fastest), so that seeker takes the action of least stand-off term over the
+steps ``1 .. escape_horizon`` (each action held, as above) and the team is planned around it.
+A belief still spread over the area (the prior, before the first readings) never triggers it:
+there no way is known to be out. ``escape_mass = 1`` turns the rule off. The settings were
+chosen on seeds 10,000+ (docs/team.md, "Greedy's escape rule";
+``benchmarks/results/greedy_escape/``): of horizons 1, 3 and 5, five steps see past a target
+that walks into the seeker's corner.
+
 The particles are first predicted one step with their mean motion (``TargetMotionModel``). The
 expectation over readings is a Monte Carlo average over ``K`` readings, each drawn by picking a
 particle from the belief (the "true" target of that draw) and adding the sensor's noise, from
