@@ -27,8 +27,11 @@ cost, while a few steps ahead the way out along the wall is the clear one.
 The escape rule: where every one of a seeker's 13 actions ends with more than ``escape_mass``
 of the belief within the safe distance, the one-step costs no longer tell the ways out apart
 (the collision mass is flat, and the entropy term pays for staying near the target, where the
-bearings change fastest), so that seeker takes the action of least stand-off term over the
-steps ``1 .. escape_horizon`` (each action held, as above) and the team is planned around it.
+bearings change fastest), so that seeker takes the action of least stand-off term plus
+``escape_collision_weight`` times the collision mass (the expected share of the steps spent
+inside) over the steps ``1 .. escape_horizon`` (each action held, as above), and the team is
+planned around it. The stand-off term alone, averaged over the steps, would trade steps
+inside now for distance later (a sideways way out from a target that moves the seeker's way).
 A belief still spread over the area (the prior, before the first readings) never triggers it:
 there no way is known to be out. ``escape_mass = 1`` turns the rule off. The settings were
 chosen on seeds 10,000+ (docs/team.md, "Greedy's escape rule";
@@ -96,6 +99,7 @@ class Greedy(Controller):
         standoff_horizon: int = 1,
         escape_mass: float = 0.5,
         escape_horizon: int = 5,
+        escape_collision_weight: float = 1.0,
     ) -> None:
         super().__init__(config, seed)
         self.check_parameters(
@@ -112,6 +116,7 @@ class Greedy(Controller):
             standoff_weight=standoff_weight,
             standoff_margin=standoff_margin,
             separation_weight=separation_weight,
+            escape_collision_weight=escape_collision_weight,
         )
         self.check_parameters(POSITIVE, min_separation=min_separation)
         self.samples = samples
@@ -124,6 +129,7 @@ class Greedy(Controller):
         self.standoff_horizon = standoff_horizon
         self.escape_mass = float(escape_mass)
         self.escape_horizon = escape_horizon
+        self.escape_collision_weight = float(escape_collision_weight)
         #: the belief's target motion (the prediction of the particles)
         self.motion = TargetMotionModel.from_config(config)
         #: the expected team costs ``(S, 13)`` of the last decision: row ``i`` over seeker
@@ -252,14 +258,21 @@ class Greedy(Controller):
         """The escape rule: each seeker whose every candidate pose of ``poses (S, A, 3)`` has
         more than ``escape_mass`` of the belief within the safe distance (``mass (S A, T)``,
         summed over targets) is left one action in ``own (S, A)``, its costs' other entries
-        set to infinity: the action of least stand-off term over ``escape_horizon`` steps.
+        set to infinity: the action of least stand-off term plus ``escape_collision_weight``
+        times the collision mass over ``escape_horizon`` steps.
         Returns which seekers escape ``(S,)``."""
         n_seekers, n_actions = poses.shape[:2]
         if self.escape_mass >= 1.0:  # the rule off (a mass summed in floats may pass 1)
             return np.zeros(n_seekers, dtype=bool)
         trapped = mass.sum(axis=-1).reshape(n_seekers, n_actions).min(axis=1) > self.escape_mass
         for i in np.nonzero(trapped)[0]:
-            way_out = self._standoff(poses[i : i + 1], predicted, weights, self.escape_horizon)
+            way_out = self._standoff(
+                poses[i : i + 1],
+                predicted,
+                weights,
+                self.escape_horizon,
+                self.escape_collision_weight,
+            )
             own[i, np.arange(n_actions) != int(np.argmin(way_out.sum(axis=-1)))] = np.inf
         return np.asarray(trapped)
 
@@ -269,12 +282,15 @@ class Greedy(Controller):
         predicted: NDArray[np.float32],
         weights: NDArray[np.float64],
         horizon: int,
+        collision_weight: float = 0.0,
     ) -> NDArray[np.float64]:
         """The stand-off term ``(S A, T)`` of each seeker's candidate poses ``(S, A, 3)``
         against the particles ``predicted`` one step ``(T, N, 4)`` (normalised ``weights``
         ``(T, N)``): ``E_j[max(0, 1 - r / R)]`` after one step, averaged over the steps
         ``1 .. horizon`` when each action is held that long (the seekers move by the env's
-        kinematics, the particles by their mean motion; metres)."""
+        kinematics, the particles by their mean motion; metres). A ``collision_weight`` adds
+        that weight times the belief mass within the safe distance, ``E_j[r < safe_distance]``,
+        at each step: the expected share of the steps spent inside."""
         c = self.config
         n_seekers, n_actions = poses.shape[:2]
         velocities = np.broadcast_to(
@@ -291,6 +307,8 @@ class Greedy(Controller):
                 predicted[None, :, :, 1] - flat[:, :, None, 1],
             )  # (S A, T, N)
             inside = np.maximum(0.0, 1.0 - dist / self.standoff_radius)
+            if collision_weight:
+                inside = inside + collision_weight * (dist < c.safe_distance)
             total = total + np.einsum("atn,tn->at", inside, weights)
         return total if horizon == 1 else total / horizon
 

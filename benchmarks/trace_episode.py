@@ -1,7 +1,7 @@
 """One episode of a team, step by step: the steps on which a seeker is inside the safe
 distance of the true target, with each seeker's distance (m), the estimate's error (m) and the
 positions ``[north, east]`` (m) of the target and the seekers (docs/team.md, "where the tails
-come from")::
+come from") and, for ``greedy``, the seekers its escape rule moved on the way to that step::
 
     PYTHONPATH=$PWD python benchmarks/trace_episode.py --controller greedy --n-seekers 3 \\
         --target constant_velocity --seed 2 [--settings '{"standoff_horizon": 3}']
@@ -38,10 +38,12 @@ def main() -> None:
         target, seekers = sim.state.targets[0, 0], sim.state.seekers[0]
         distances = sim.true_distance[0, :, 0]
         if distances.min() < config.safe_distance:
+            escaping = getattr(policy, "escaping", None)
+            escaped = "" if escaping is None else ", ".join(str(i) for i in np.nonzero(escaping)[0])
             rows.append(
                 f"| {int(sim.state.step[0])} | {' / '.join(f'{d:.1f}' for d in distances)} "
                 f"| {sim.tracking_error[0, 0]:.1f} | {np.round(target[:2], 1).tolist()} "
-                f"| {np.round(seekers[:, :2], 1).tolist()} |"
+                f"| {np.round(seekers[:, :2], 1).tolist()} | {escaped} |"
             )
 
     env.reset(seed=args.seed)  # the start alone; rollout resets to the same start
@@ -58,8 +60,10 @@ def main() -> None:
         f"collision steps {100 * metrics['collision_rate']:.0f} %, settled "
         f"{metrics['tracking_error_settled']:.3f} m"
     )
-    print("| step | seeker distances (m) | estimate error (m) | target (m) | seekers (m) |")
-    print("|---:|---|---:|---|---|")
+    print(
+        "| step | seeker distances (m) | estimate error (m) | target (m) | seekers (m) | escaping |"
+    )
+    print("|---:|---|---:|---|---|---|")
     print("\n".join(rows))
 
 

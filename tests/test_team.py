@@ -108,25 +108,28 @@ def test_joint_greedy_is_the_least_joint_cost() -> None:
     assert finite.size >= 13 and best <= finite.min() + 1e-9
 
 
+@pytest.mark.parametrize("collision_weight", [0.0, 2.0])
 @pytest.mark.parametrize("horizon", [1, 2, 3])
-def test_greedy_standoff_horizon_known_answer(horizon: int) -> None:
+def test_greedy_standoff_horizon_known_answer(horizon: int, collision_weight: float) -> None:
     """The stand-off term of each action: ``max(0, 1 - r / R)`` (``R`` = safe distance +
-    margin = 20 m) for a one-particle belief 12 m north of the seeker moving east at 1 m/s,
-    averaged over the steps ``1 .. horizon`` with the action held (5 m a step) and the
-    particle moving on (1 m a step); away from the walls, so nothing is clipped."""
+    margin = 20 m) plus ``collision_weight`` where ``r`` < 15 m (the escape rule's score), for
+    a one-particle belief 12 m north of the seeker moving east at 1 m/s, averaged over the
+    steps ``1 .. horizon`` with the action held (5 m a step) and the particle moving on (1 m a
+    step); away from the walls, so nothing is clipped."""
     config = ScenarioConfig(n_particles=1)
     greedy = Greedy(config, seed=0, standoff_horizon=horizon)
     seeker = np.array([100.0, 100.0, 0.0])
     poses = greedy.candidate_poses(seeker)[None]  # (1, 13, 3)
     particle = np.array([[[112.0, 100.0, 0.0, 1.0]]], dtype=np.float32)  # (T, N, 4)
     predicted = greedy.motion.predict_mean(particle, config.dt)  # as _plan_team passes it
-    term = greedy._standoff(poses, predicted, np.ones((1, 1)), horizon)[:, 0]  # (13,)
+    weights = np.ones((1, 1))
+    term = greedy._standoff(poses, predicted, weights, horizon, collision_weight)[:, 0]  # (13,)
     expected = np.zeros(13)
     for k in range(1, horizon + 1):
         seeker_k = seeker[:2] + k * config.seeker_speed * config.dt * DISCRETE_VELOCITIES
         target_k = np.array([112.0, 100.0 + k * 1.0])
         r = np.hypot(*(seeker_k - target_k).T)
-        expected += np.maximum(0.0, 1.0 - r / 20.0) / horizon
+        expected += (np.maximum(0.0, 1.0 - r / 20.0) + collision_weight * (r < 15.0)) / horizon
     np.testing.assert_allclose(term, expected, rtol=1e-6)
 
 
