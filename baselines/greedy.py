@@ -60,14 +60,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from baselines.base import (
-    NON_NEGATIVE,
-    POSITIVE,
-    POSITIVE_INTEGER,
-    UNIT_INTERVAL,
-    Controller,
-    register,
-)
+from baselines import base
+from baselines.base import NON_NEGATIVE, POSITIVE, POSITIVE_INTEGER, Controller, register
 from multiseek.belief import grid
 from multiseek.config import ScenarioConfig
 from multiseek.views import BeliefView
@@ -110,7 +104,7 @@ class Greedy(Controller):
             standoff_horizon=standoff_horizon,
             escape_horizon=escape_horizon,
         )
-        self.check_parameters(UNIT_INTERVAL, escape_mass=escape_mass)
+        self.check_parameters(base.UNIT_INTERVAL, escape_mass=escape_mass)
         self.check_parameters(
             NON_NEGATIVE,
             standoff_weight=standoff_weight,
@@ -218,7 +212,11 @@ class Greedy(Controller):
         standoff = self._standoff(poses, predicted, weights, self.standoff_horizon)  # (S A, T)
         own = c.collision_weight * mass.sum(axis=-1) + self.standoff_weight * standoff.sum(-1)
         own = own.reshape(n_seekers, n_actions)
-        self.escaping = self._escape(poses, predicted, weights, mass, own)
+        # the escape rule: a trapped seeker keeps only its way out
+        self.escaping = self._trapped(mass.sum(axis=-1).reshape(n_seekers, n_actions))
+        for seeker in np.nonzero(self.escaping)[0]:
+            way_out = self._way_out(poses[seeker], predicted, weights)
+            own[seeker, np.arange(n_actions) != way_out] = np.inf
 
         def costs_of(i: int, fixed: dict[int, int]) -> NDArray[np.float64]:
             """Team costs ``(13,)`` over seeker ``i``'s actions, the seekers in ``fixed``
@@ -247,34 +245,25 @@ class Greedy(Controller):
             return self._exact(n_seekers, costs_of)
         return self._coordinate_descent(n_seekers, costs_of)
 
-    def _escape(
-        self,
-        poses: NDArray[np.float64],
-        predicted: NDArray[np.float32],
-        weights: NDArray[np.float64],
-        mass: NDArray[np.float64],
-        own: NDArray[np.float64],
-    ) -> NDArray[np.bool_]:
-        """The escape rule: each seeker whose every candidate pose of ``poses (S, A, 3)`` has
-        more than ``escape_mass`` of the belief within the safe distance (``mass (S A, T)``,
-        summed over targets) is left one action in ``own (S, A)``, its costs' other entries
-        set to infinity: the action of least stand-off term plus ``escape_collision_weight``
-        times the collision mass over ``escape_horizon`` steps.
-        Returns which seekers escape ``(S,)``."""
-        n_seekers, n_actions = poses.shape[:2]
+    def _trapped(self, mass: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Which seekers ``(S,)`` the escape rule moves: those whose every candidate pose has
+        more than ``escape_mass`` of the belief within the safe distance (``mass (S, A)``,
+        summed over targets); none with ``escape_mass = 1``."""
         if self.escape_mass >= 1.0:  # the rule off (a mass summed in floats may pass 1)
-            return np.zeros(n_seekers, dtype=bool)
-        trapped = mass.sum(axis=-1).reshape(n_seekers, n_actions).min(axis=1) > self.escape_mass
-        for i in np.nonzero(trapped)[0]:
-            way_out = self._standoff(
-                poses[i : i + 1],
-                predicted,
-                weights,
-                self.escape_horizon,
-                self.escape_collision_weight,
-            )
-            own[i, np.arange(n_actions) != int(np.argmin(way_out.sum(axis=-1)))] = np.inf
-        return np.asarray(trapped)
+            return np.zeros(mass.shape[0], dtype=bool)
+        return np.asarray(mass.min(axis=1) > self.escape_mass)
+
+    def _way_out(
+        self, poses: NDArray[np.float64], belief: NDArray[np.float32], weights: NDArray[np.float64]
+    ) -> int:
+        """A trapped seeker's action: the index of its candidate pose of ``poses (A, 3)`` with
+        the least stand-off term plus ``escape_collision_weight`` times the collision mass,
+        over ``escape_horizon`` steps with the action held (the particles ``belief (T, N, 4)``
+        predicted one step, normalised ``weights (T, N)``)."""
+        score = self._standoff(
+            poses[None], belief, weights, self.escape_horizon, self.escape_collision_weight
+        )
+        return int(np.argmin(score.sum(axis=-1)))
 
     def _standoff(
         self,
