@@ -63,6 +63,12 @@ def parse_seeds(text: str) -> list[int]:
     return [int(x) for x in text.split(",") if x]
 
 
+def portable(reason: str) -> str:
+    """``reason`` with the repository's absolute path taken off a package file's name (the
+    JSON and the tables do not name the machine's folders)."""
+    return re.sub(r"'[^']*/(multiseek/models/[^']+)'", r"'\1'", reason)
+
+
 def run_episodes(
     controller: str,
     target: str,
@@ -88,7 +94,7 @@ def run_episodes(
         settings = dict((variants or {}).get(controller, {}))
         policy = build_controller(settings.pop("controller", controller), config, **settings)
     except ValueError as err:
-        return {"error": str(err)}
+        return {"error": portable(str(err))}
     policies: dict[str, Any] = dict.fromkeys(env.seekers, policy)
     policies.update(target_policies(env, target))
     episodes = []
@@ -167,8 +173,7 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     lines = [head, "|" + "---|" * 11]
     for r in rows:
         if "error" in r:
-            # the reason, with the repository's absolute path taken off a package file's name
-            reason = re.sub(r"'[^']*/(multiseek/models/[^']+)'", r"'\1'", str(r["error"]))
+            reason = portable(str(r["error"]))
             lines.append(
                 f"| {r['target']} | {r['controller']} | {r['n_seekers']} | {reason} | | | | | | | |"
             )
