@@ -210,10 +210,11 @@ class Greedy(Controller):
         flat = poses.reshape(1, n_seekers * n_actions, 3)
         mass = grid.mass_within(state, weights[None], flat, c.safe_distance)[0]  # (S A, T)
         standoff = self._standoff(poses, predicted, weights, self.standoff_horizon)  # (S A, T)
-        own = c.collision_weight * mass.sum(axis=-1) + self.standoff_weight * standoff.sum(-1)
+        collision = mass.sum(axis=-1)  # (S A,): summed over targets
+        own = c.collision_weight * collision + self.standoff_weight * standoff.sum(-1)
         own = own.reshape(n_seekers, n_actions)
         # the escape rule: a trapped seeker keeps only its way out
-        self.escaping = self._trapped(mass.sum(axis=-1).reshape(n_seekers, n_actions))
+        self.escaping = self._trapped(collision.reshape(n_seekers, n_actions))
         for seeker in np.nonzero(self.escaping)[0]:
             way_out = self._way_out(poses[seeker], predicted, weights)
             own[seeker, np.arange(n_actions) != way_out] = np.inf
