@@ -98,11 +98,30 @@ def available() -> list[str]:
     return sorted(_REGISTRY)
 
 
-def make(name: str, config: ScenarioConfig, seed: int | None = None, **kwargs: Any) -> Controller:
-    """The controller ``name`` for ``config``; an unknown name is a ValueError."""
+#: the name suffix of a shielded controller: ``make("mappo+shield", config)`` is ``mappo``
+#: behind ``baselines.shield.Shield``
+SHIELD_SUFFIX = "+shield"
+
+
+def is_known(name: str) -> bool:
+    """Whether ``make`` builds ``name``: a registered controller, or one with
+    ``SHIELD_SUFFIX``."""
     _load_builtin()
-    if name not in _REGISTRY:
+    return name in _REGISTRY or (
+        name.endswith(SHIELD_SUFFIX) and name[: -len(SHIELD_SUFFIX)] in _REGISTRY
+    )
+
+
+def make(name: str, config: ScenarioConfig, seed: int | None = None, **kwargs: Any) -> Controller:
+    """The controller ``name`` for ``config``; an unknown name is a ValueError. ``<name>+shield``
+    is ``<name>`` behind a safety shield (``baselines.shield``; keywords ``shield_<setting>``
+    go to the shield)."""
+    if not is_known(name):
         raise ValueError(f"unknown controller {name!r}; available: {', '.join(sorted(_REGISTRY))}")
+    if name not in _REGISTRY:  # "<name>+shield"
+        from baselines.shield import shielded
+
+        return shielded(name[: -len(SHIELD_SUFFIX)], config, seed=seed, **kwargs)
     return _REGISTRY[name](config, seed=seed, **kwargs)
 
 

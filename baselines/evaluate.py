@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from baselines.base import Controller, available, make
+from baselines.base import SHIELD_SUFFIX, Controller, available, is_known, make
 from baselines.render_episode import scenario, target_policies
 from multiseek.bounds import episode_bound_settled
 from multiseek.config import ScenarioConfig
@@ -214,8 +214,11 @@ def build_controller(
     """The controller ``name`` for ``config`` (``settings``: its constructor's keyword
     arguments); a one-line ValueError with the reason (unknown name, a missing model or
     package, an unsupported action mode, a bad setting) if it can't be built."""
-    if name not in available():
-        raise ValueError(f"unknown controller {name!r}; available: {', '.join(available())}")
+    if not is_known(name):
+        raise ValueError(
+            f"unknown controller {name!r}; available: {', '.join(available())} "
+            f"(and any of them with {SHIELD_SUFFIX!r})"
+        )
     try:
         return make(name, config, seed=seed, **settings)
     except Exception as err:

@@ -60,12 +60,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from baselines import base
+from baselines import base, safety
 from baselines.base import NON_NEGATIVE, POSITIVE, POSITIVE_INTEGER, Controller, register
 from multiseek.belief import grid
 from multiseek.config import ScenarioConfig
 from multiseek.views import BeliefView
-from multiseek.world import dynamics
 from multiseek.world.dynamics import DISCRETE_VELOCITIES, N_DISCRETE_ACTIONS
 from multiseek.world.motion import TargetMotionModel
 from multiseek.world.sensors import BearingSensor, Sensor
@@ -146,10 +145,8 @@ class Greedy(Controller):
 
     def candidate_poses(self, seeker: NDArray[np.floating]) -> NDArray[np.float64]:
         """The pose ``[n, e, h]`` reached by each discrete action from ``seeker (3,)``:
-        ``(13, 3)`` (the env's own kinematics: clipped to the area, heading kept on hold)."""
-        start = np.broadcast_to(np.asarray(seeker, dtype=np.float64), (N_DISCRETE_ACTIONS, 1, 3))
-        moved = dynamics.move_seekers(start, DISCRETE_VELOCITIES[:, None, :], self.config)
-        return moved[:, 0]
+        ``(13, 3)`` (``safety.candidate_poses``)."""
+        return safety.candidate_poses(seeker, self.config)
 
     def action_costs(self, view: BeliefView) -> NDArray[np.float64]:
         """Expected team cost of the next step over the asking seeker's 13 actions, the others
@@ -260,11 +257,17 @@ class Greedy(Controller):
         """A trapped seeker's action: the index of its candidate pose of ``poses (A, 3)`` with
         the least stand-off term plus ``escape_collision_weight`` times the collision mass,
         over ``escape_horizon`` steps with the action held (the particles ``belief (T, N, 4)``
-        predicted one step, normalised ``weights (T, N)``)."""
-        score = self._standoff(
-            poses[None], belief, weights, self.escape_horizon, self.escape_collision_weight
+        predicted one step, normalised ``weights (T, N)``; ``safety.way_out``)."""
+        return safety.way_out(
+            poses,
+            belief,
+            weights,
+            self.escape_horizon,
+            self.motion,
+            self.config,
+            self.standoff_radius,
+            self.escape_collision_weight,
         )
-        return int(np.argmin(score.sum(axis=-1)))
 
     def _standoff(
         self,
@@ -274,33 +277,18 @@ class Greedy(Controller):
         horizon: int,
         collision_weight: float = 0.0,
     ) -> NDArray[np.float64]:
-        """The stand-off term ``(S A, T)`` of each seeker's candidate poses ``(S, A, 3)``
-        against the particles ``predicted`` one step ``(T, N, 4)`` (normalised ``weights``
-        ``(T, N)``): ``E_j[max(0, 1 - r / R)]`` after one step, averaged over the steps
-        ``1 .. horizon`` when each action is held that long (the seekers move by the env's
-        kinematics, the particles by their mean motion; metres). A ``collision_weight`` adds
-        that weight times the belief mass within the safe distance, ``E_j[r < safe_distance]``,
-        at each step: the expected share of the steps spent inside."""
-        c = self.config
-        n_seekers, n_actions = poses.shape[:2]
-        velocities = np.broadcast_to(
-            DISCRETE_VELOCITIES[None, :, :], (n_seekers, n_actions, 2)
-        ).reshape(n_seekers * n_actions, 1, 2)
-        flat = poses.reshape(n_seekers * n_actions, 1, 3)
-        total = np.zeros((n_seekers * n_actions, predicted.shape[0]))
-        for step in range(horizon):
-            if step > 0:
-                flat = dynamics.move_seekers(flat, velocities, c)
-                predicted = self.motion.predict_mean(predicted, c.dt)
-            dist = np.hypot(
-                predicted[None, :, :, 0] - flat[:, :, None, 0],
-                predicted[None, :, :, 1] - flat[:, :, None, 1],
-            )  # (S A, T, N)
-            inside = np.maximum(0.0, 1.0 - dist / self.standoff_radius)
-            if collision_weight:
-                inside = inside + collision_weight * (dist < c.safe_distance)
-            total = total + np.einsum("atn,tn->at", inside, weights)
-        return total if horizon == 1 else total / horizon
+        """The stand-off term ``(S A, T)`` of the candidate poses ``(S, A, 3)``
+        (``safety.horizon_score`` with this planner's stand-off radius)."""
+        return safety.horizon_score(
+            poses,
+            predicted,
+            weights,
+            horizon,
+            self.motion,
+            self.config,
+            self.standoff_radius,
+            collision_weight,
+        )
 
     def _exact(self, n_seekers: int, costs_of: Any) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
         """Every joint action scored: the best and its team costs ``(S, 13)``."""

@@ -2,7 +2,8 @@
 error (mean and 95 % interval, metres), collision steps (%), the worst episode's collision
 share (%) and the paired difference of the settled error to the first variant, for one team
 size and target motion. A variant's ``"config"`` entry, if any, is a dict of scenario fields
-(``ScenarioConfig``) for that variant's episodes, e.g. ``{"config": {"n_particles": 10000}}``.
+(``ScenarioConfig``) for that variant's episodes, e.g. ``{"config": {"n_particles": 10000}}``;
+its ``"controller"`` entry, if any, runs another controller (``"mappo+shield"``) in its place.
 For studies on the tuning seeds (10,000 and up by default)::
 
     PYTHONPATH=$PWD python benchmarks/controller_variants.py --controller mpc --n-seekers 2 \\
@@ -38,7 +39,7 @@ def run(task: tuple[str, str, dict[str, Any], int, str, list[int]]) -> dict[str,
     settings = dict(settings)
     config = scenario(target, n_seekers, **settings.pop("config", {}))
     env = MultiSeekEnv(config=config)
-    policy = make(controller, config, seed=0, **settings)
+    policy = make(settings.pop("controller", controller), config, seed=0, **settings)
     policies = dict.fromkeys(env.seekers, policy) | target_policies(env, target)
     episodes = play(env, policies, seeds)
     return {"variant": name, "episodes": episodes}
