@@ -60,13 +60,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from baselines import base, safety
+from baselines import base
 from baselines.base import NON_NEGATIVE, POSITIVE, POSITIVE_INTEGER, Controller, register
+from baselines.safety import Prediction, SafetyGeometry
 from multiseek.belief import grid
 from multiseek.config import ScenarioConfig
 from multiseek.views import BeliefView
 from multiseek.world.dynamics import DISCRETE_VELOCITIES, N_DISCRETE_ACTIONS
-from multiseek.world.motion import TargetMotionModel
 from multiseek.world.sensors import BearingSensor, Sensor
 
 
@@ -123,8 +123,10 @@ class Greedy(Controller):
         self.escape_mass = float(escape_mass)
         self.escape_horizon = escape_horizon
         self.escape_collision_weight = float(escape_collision_weight)
+        #: the safety geometry of the stand-off term and the escape rule
+        self.safety = SafetyGeometry(config, self.standoff_radius)
         #: the belief's target motion (the prediction of the particles)
-        self.motion = TargetMotionModel.from_config(config)
+        self.motion = self.safety.motion
         #: the expected team costs ``(S, 13)`` of the last decision: row ``i`` over seeker
         #: ``i``'s actions with the others at their chosen actions
         self.team_costs: NDArray[np.float64] = np.zeros((config.n_seekers, N_DISCRETE_ACTIONS))
@@ -145,8 +147,8 @@ class Greedy(Controller):
 
     def candidate_poses(self, seeker: NDArray[np.floating]) -> NDArray[np.float64]:
         """The pose ``[n, e, h]`` reached by each discrete action from ``seeker (3,)``:
-        ``(13, 3)`` (``safety.candidate_poses``)."""
-        return safety.candidate_poses(seeker, self.config)
+        ``(13, 3)`` (``SafetyGeometry.candidate_poses``)."""
+        return self.safety.candidate_poses(seeker)
 
     def action_costs(self, view: BeliefView) -> NDArray[np.float64]:
         """Expected team cost of the next step over the asking seeker's 13 actions, the others
@@ -206,14 +208,15 @@ class Greedy(Controller):
         state = predicted.transpose(2, 0, 1)[:, None]  # (4, 1, T, N)
         flat = poses.reshape(1, n_seekers * n_actions, 3)
         mass = grid.mass_within(state, weights[None], flat, c.safe_distance)[0]  # (S A, T)
-        standoff = self._standoff(poses, predicted, weights, self.standoff_horizon)  # (S A, T)
+        belief = Prediction(predicted, weights)
+        standoff = self.safety.horizon_score(poses, belief, self.standoff_horizon)  # (S A, T)
         collision = mass.sum(axis=-1)  # (S A,): summed over targets
         own = c.collision_weight * collision + self.standoff_weight * standoff.sum(-1)
         own = own.reshape(n_seekers, n_actions)
         # the escape rule: a trapped seeker keeps only its way out
         self.escaping = self._trapped(collision.reshape(n_seekers, n_actions))
         for seeker in np.nonzero(self.escaping)[0]:
-            way_out = self._way_out(poses[seeker], predicted, weights)
+            way_out = self._way_out(poses[seeker], belief)
             own[seeker, np.arange(n_actions) != way_out] = np.inf
 
         def costs_of(i: int, fixed: dict[int, int]) -> NDArray[np.float64]:
@@ -251,44 +254,10 @@ class Greedy(Controller):
             return np.zeros(mass.shape[0], dtype=bool)
         return np.asarray(mass.min(axis=1) > self.escape_mass)
 
-    def _way_out(
-        self, poses: NDArray[np.float64], belief: NDArray[np.float32], weights: NDArray[np.float64]
-    ) -> int:
-        """A trapped seeker's action: the index of its candidate pose of ``poses (A, 3)`` with
-        the least stand-off term plus ``escape_collision_weight`` times the collision mass,
-        over ``escape_horizon`` steps with the action held (the particles ``belief (T, N, 4)``
-        predicted one step, normalised ``weights (T, N)``; ``safety.way_out``)."""
-        return safety.way_out(
-            poses,
-            belief,
-            weights,
-            self.escape_horizon,
-            self.motion,
-            self.config,
-            self.standoff_radius,
-            self.escape_collision_weight,
-        )
-
-    def _standoff(
-        self,
-        poses: NDArray[np.float64],
-        predicted: NDArray[np.float32],
-        weights: NDArray[np.float64],
-        horizon: int,
-        collision_weight: float = 0.0,
-    ) -> NDArray[np.float64]:
-        """The stand-off term ``(S A, T)`` of the candidate poses ``(S, A, 3)``
-        (``safety.horizon_score`` with this planner's stand-off radius)."""
-        return safety.horizon_score(
-            poses,
-            predicted,
-            weights,
-            horizon,
-            self.motion,
-            self.config,
-            self.standoff_radius,
-            collision_weight,
-        )
+    def _way_out(self, poses: NDArray[np.float64], belief: Prediction) -> int:
+        """A trapped seeker's action (``SafetyGeometry.way_out`` over ``escape_horizon`` steps
+        with ``escape_collision_weight``) among its candidate poses ``poses (A, 3)``."""
+        return self.safety.way_out(poses, belief, self.escape_horizon, self.escape_collision_weight)
 
     def _exact(self, n_seekers: int, costs_of: Any) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
         """Every joint action scored: the best and its team costs ``(S, 13)``."""

@@ -14,6 +14,7 @@ from script_helpers import load_benchmark
 from baselines.base import make
 from baselines.greedy import Greedy
 from baselines.mpc import MPC
+from baselines.safety import Prediction
 from baselines.simple import Circle
 from multiseek.belief import grid
 from multiseek.config import ScenarioConfig
@@ -123,7 +124,8 @@ def test_greedy_standoff_horizon_known_answer(horizon: int, collision_weight: fl
     particle = np.array([[[112.0, 100.0, 0.0, 1.0]]], dtype=np.float32)  # (T, N, 4)
     predicted = greedy.motion.predict_mean(particle, config.dt)  # as _plan_team passes it
     weights = np.ones((1, 1))
-    term = greedy._standoff(poses, predicted, weights, horizon, collision_weight)[:, 0]  # (13,)
+    belief = Prediction(predicted, weights)
+    term = greedy.safety.horizon_score(poses, belief, horizon, collision_weight)[:, 0]
     expected = np.zeros(13)
     for k in range(1, horizon + 1):
         seeker_k = seeker[:2] + k * config.seeker_speed * config.dt * DISCRETE_VELOCITIES
