@@ -4,6 +4,8 @@ the substitute and the way out, proposals let through, determinism, bad settings
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +16,7 @@ from baselines.evaluate import build_controller
 from baselines.safety import SafetyGeometry
 from baselines.shield import Shield
 from baselines.simple import Hover
+from multiseek.cli import main
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
 from multiseek.world.dynamics import DISCRETE_VELOCITIES, HOLD_ACTION
@@ -180,3 +183,15 @@ def test_view_is_not_changed() -> None:
     before = dataclasses.replace(view, particles=view.particles.copy())
     shield(config, 1).act(OBS, view)
     np.testing.assert_array_equal(view.particles, before.particles)
+
+
+def test_compare_runs_a_shielded_controller(tmp_path: Path) -> None:
+    """``multiseek compare --controllers circle,circle+shield`` end to end: both rows, on the
+    same episodes, with a collision rate in [0, 1]."""
+    out = tmp_path / "c.json"
+    argv = ["compare", "--controllers", "circle,circle+shield", "--episodes", "1"]
+    argv += ["--workers", "1", "--no-floor", "--no-progress", "--target", "constant_velocity"]
+    assert main([*argv, "--json", str(out)]) == 0
+    results = json.loads(out.read_text())["results"]
+    for name in ("circle", "circle+shield"):
+        assert 0.0 <= results[name]["collision_rate"] <= 1.0
