@@ -27,6 +27,17 @@ done
 if [[ " $only " == *" tuning "* ]]; then
     python benchmarks/tune_controllers.py --json docs/tuning.json --markdown docs/tuning.md
     python benchmarks/tune_circle_escape.py --json docs/circle_escape.json  # docs/team.md
+    # docs/team.md, "The safety shield": its mass and horizon for the learned pair and circle
+    shield='{"off": {}, "m0.25_h1": {"controller": "CTRL+shield", "shield_mass": 0.25, "shield_horizon": 1},
+             "m0.1_h3": {"controller": "CTRL+shield", "shield_mass": 0.1, "shield_horizon": 3},
+             "m0.05_h3": {"controller": "CTRL+shield", "shield_mass": 0.05, "shield_horizon": 3}}'
+    for ctrl in mappo circle; do
+        for target in patrol constant_velocity; do
+            python benchmarks/controller_variants.py --controller "$ctrl" --n-seekers 2 --target "$target" \
+                --seeds 10000-10099 --workers 2 --chunk 10 --variants "${shield//CTRL/$ctrl}" \
+                --json "benchmarks/results/shield/${ctrl}_s2_${target}_rerun.json"
+        done
+    done
 fi
 if [[ " $only " == *" belief_tuning "* ]]; then  # docs/belief.md, "Tuning"
     python benchmarks/belief_study.py tuning --seeds "$episodes" --controllers circle \
@@ -113,11 +124,11 @@ fi
 # docs/team.md and README: teams of 1-4 seekers (about an hour on 2 cores at 100 seeds;
 # TEAM_SEEDS=0-19 runs the first 20)
 if want team; then
-    python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo,mappo_mixed \
+    python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo,mappo_mixed,circle+shield,mappo+shield \
         --targets patrol,constant_velocity --seekers 1,2,3,4 --seeds "${TEAM_SEEDS:-0-$((episodes - 1))}" \
         --workers 2 --json docs/team.json --png docs/team.png
     # teams of two and three with velocity actions (docs/team.md, "Velocity actions")
-    python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo,mappo_mixed \
+    python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo,mappo_mixed,circle+shield,mappo+shield,mappo_mixed+shield \
         --targets patrol,constant_velocity --seekers 2,3 --seeds "${TEAM_SEEDS:-0-$((episodes - 1))}" \
         --workers 2 --action-mode continuous --json docs/team_continuous.json \
         --png docs/team_continuous.png
