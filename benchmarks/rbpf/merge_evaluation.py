@@ -1,12 +1,15 @@
-"""Put the Rao-Blackwellised study's evaluation runs (benchmarks/rbpf/run.py --evaluation, seeds
-0-99) into docs/belief_study.json's ``evaluation`` section, which docs/belief.md's table reads.
+"""Put the evaluation runs of this machine (seeds 0-99) into docs/belief_study.json's
+``evaluation`` section, which docs/belief.md's table reads.
 
 The runs are what ``belief_study.py evaluation`` computes for those filters (the same
 ``belief_study.episodes`` on the same seeds): ``default_2k`` (the Rao-Blackwellised default,
 ``rao_blackwellised_2k`` there), ``regularised_2k`` (the default before) and circle's
-``bootstrap_50k``. The section's other runs (the bootstrap filter at 2,000 and 10,000
-particles, greedy's 50,000-particle reference: about 40 s an episode here) are kept from the
-run of 2026-12-15 on the Intel machine and stamped so. Every run names its machine.
+``bootstrap_50k`` (``benchmarks/rbpf/run.py --evaluation``: ``evaluation_circle.json``,
+``evaluation_greedy.json``, 2026-12-22); the bootstrap filter at 2,000 and 10,000 particles
+(``evaluation_bootstrap.json``) and greedy's 50,000-particle reference
+(``evaluation_greedy50k.json``, about 25 s an episode), both joined from pieces by
+``combine_runs.py`` (2026-12-23). A run no file replaces is kept from the run of 2026-12-15 on
+the Intel machine and stamped so. Every run names its machine.
 
     PYTHONPATH=$PWD python benchmarks/rbpf/merge_evaluation.py
 """
@@ -27,6 +30,14 @@ from multiseek.config import ScenarioConfig  # noqa: E402
 STUDY = ROOT / "benchmarks" / "results" / "rbpf"
 EARLIER = "Intel Xeon (AVX-512), 2 cores, 2026-12-15 (the run before this change)"
 NAMES = {"rao_blackwellised_2k": "default_2k", "regularised_2k": "regularised_2k"}
+#: the runs of this machine, in the order they are put in (a later file's run replaces an
+#: earlier one's)
+SOURCES = (
+    "evaluation_circle.json",
+    "evaluation_greedy.json",
+    "evaluation_bootstrap.json",
+    "evaluation_greedy50k.json",
+)
 
 
 def main() -> None:
@@ -39,13 +50,13 @@ def main() -> None:
             runs.pop("default_2k", None)  # the regularised filter's run of 2026-12-15
         for run in runs.values():
             run.setdefault("machine", EARLIER)
-    for name in ("evaluation_circle.json", "evaluation_greedy.json"):
+    for name in SOURCES:
         new = json.loads((STUDY / name).read_text())["runs"]
         for key, runs in new.items():
             target = section["runs"][key]
             for source, run in runs.items():
                 label = NAMES.get(source, source)
-                if source == "bootstrap_50k" or source in NAMES:
+                if source.startswith("bootstrap_") or source in NAMES:
                     target[label] = {**run, "machine": run.get("machine", here)}
     order = ["default_2k", "regularised_2k", "bootstrap_2k", "bootstrap_10k", "bootstrap_50k"]
     threshold = ScenarioConfig().localize_threshold
