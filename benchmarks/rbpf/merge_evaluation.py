@@ -51,6 +51,9 @@ def main() -> None:
         for run in runs.values():
             run.setdefault("machine", EARLIER)
     for name in SOURCES:
+        if not (STUDY / name).exists():
+            print(f"{name}: not there, its runs are kept as they are")
+            continue
         new = json.loads((STUDY / name).read_text())["runs"]
         for key, runs in new.items():
             target = section["runs"][key]
