@@ -62,7 +62,7 @@ from numpy.typing import NDArray
 
 from baselines import base
 from baselines.base import NON_NEGATIVE, POSITIVE, POSITIVE_INTEGER, Controller, register
-from baselines.safety import Prediction, SafetyGeometry
+from baselines.safety import ESCAPE_COLLISION_WEIGHT, ESCAPE_HORIZON, Prediction, SafetyGeometry
 from multiseek.belief import grid
 from multiseek.config import ScenarioConfig
 from multiseek.views import BeliefView
@@ -91,8 +91,8 @@ class Greedy(Controller):
         sweeps: int = 2,
         standoff_horizon: int = 1,
         escape_mass: float = 0.5,
-        escape_horizon: int = 5,
-        escape_collision_weight: float = 1.0,
+        escape_horizon: int = ESCAPE_HORIZON,
+        escape_collision_weight: float = ESCAPE_COLLISION_WEIGHT,
     ) -> None:
         super().__init__(config, seed)
         self.check_parameters(
@@ -172,10 +172,9 @@ class Greedy(Controller):
         n_actions = N_DISCRETE_ACTIONS
         n_seekers = len(view.seekers)
         poses = np.stack([self.candidate_poses(x) for x in view.seekers])  # (S, A, 3)
-        predicted = self.motion.predict_mean(view.particles, c.dt)  # (T, N, 4) float32
+        one_step = self.safety.predict(view)
+        predicted, weights = one_step.particles, one_step.weights  # (T, N, 4) float32, (T, N)
         n_targets, n_particles = predicted.shape[:2]
-        weights = np.asarray(view.weights, dtype=np.float64)
-        weights = weights / weights.sum(axis=-1, keepdims=True)
         # the particles of each target sorted by grid bin (the costs do not depend on their
         # order): every candidate's binned entropy is then one reduceat
         order, bins = self._bins(predicted)

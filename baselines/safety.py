@@ -20,6 +20,10 @@ from multiseek.world.dynamics import DISCRETE_VELOCITIES, N_DISCRETE_ACTIONS
 from multiseek.world.motion import TargetMotionModel
 
 Array = NDArray[np.float64]
+#: the way out's look-ahead (steps, each action held) and collision weight: greedy's escape
+#: rule defaults, tuned on seeds 10,000+ (docs/team.md), and the shield's way out
+ESCAPE_HORIZON = 5
+ESCAPE_COLLISION_WEIGHT = 1.0
 
 
 @dataclass(frozen=True)
@@ -91,7 +95,11 @@ class SafetyGeometry:
         return total if horizon == 1 else total / horizon
 
     def way_out(
-        self, poses: Array, belief: Prediction, horizon: int, collision_weight: float = 1.0
+        self,
+        poses: Array,
+        belief: Prediction,
+        horizon: int = ESCAPE_HORIZON,
+        collision_weight: float = ESCAPE_COLLISION_WEIGHT,
     ) -> int:
         """A trapped seeker's action: the index of its candidate pose of ``poses (13, 3)`` with
         the least ``horizon_score`` (stand-off term plus ``collision_weight`` times the

@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 
 from baselines.base import FRACTION, POSITIVE_INTEGER, Controller
 from baselines.safety import Array, Prediction, SafetyGeometry
+from multiseek.actions import parse_action
 from multiseek.config import ScenarioConfig
 from multiseek.views import BeliefView
 from multiseek.world import dynamics
@@ -70,8 +71,9 @@ class Shield(Controller):
         proposal = self.inner(observation, view)
         if self.mass >= 1.0:
             return proposal
-        velocity = self.proposed_velocity(proposal)
-        seeker = np.asarray(view.seekers[max(view.seeker_index, 0)], dtype=np.float64)
+        index = max(view.seeker_index, 0)
+        velocity = self.proposed_velocity(proposal, f"seeker_{index}")
+        seeker = np.asarray(view.seekers[index], dtype=np.float64)
         belief = self.safety.predict(view)
         inside = self.safety.mass_inside_along(seeker, velocity[None], belief, self.horizon)
         if inside[0] <= self.mass:
@@ -89,16 +91,14 @@ class Shield(Controller):
         g = self.safety
         inside = g.mass_inside_along(seeker, DISCRETE_VELOCITIES, belief, self.horizon)
         if not (inside <= self.mass).any():
-            return g.way_out(g.candidate_poses(seeker), belief, 5)
+            return g.way_out(g.candidate_poses(seeker), belief)
         gap = np.hypot(*(DISCRETE_VELOCITIES - velocity).T)
         return int(np.argmin(np.where(inside <= self.mass, gap, np.inf)))
 
-    def proposed_velocity(self, action: Any) -> NDArray[np.float64]:
-        """The velocity ``[north, east]`` (fraction of full speed, norm at most 1) that an
-        action of the config's mode asks for."""
-        if self.config.action_mode == "discrete":
-            return np.asarray(DISCRETE_VELOCITIES[int(action)], dtype=np.float64)
-        return dynamics.clip_norm(np.asarray(action, dtype=np.float64))
+    def proposed_velocity(self, action: Any, agent: str) -> NDArray[np.float64]:
+        """The velocity ``[north, east]`` (fraction of full speed, norm at most 1) that
+        ``agent``'s action asks for (``multiseek.actions.parse_action``, as the env reads it)."""
+        return dynamics.clip_norm(parse_action(agent, action, self.config.action_mode))
 
     def __getattr__(self, name: str) -> Any:
         # the wrapped controller's own figures (``fallbacks``, ``team_costs``, ...)
