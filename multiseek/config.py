@@ -352,14 +352,15 @@ def belief_bytes(config: ScenarioConfig, batch_size: int = 1) -> int:
     spare copy (32), weights float64 (8), the compiled path's scratch (radius, angle and cosine
     float32 ``(B, 2 T N)``, log-weights, resampling uniforms: 36), the log-likelihood,
     normalisation and resampling temporaries of the numpy passes and of the ESS-threshold path
-    (about 84), per seeker the north/east offsets float32 ``(B, S, T, N)`` (8), and with
+    (about 84), per seeker the north/east offsets and their bearings float32 ``(B, S, T, N)``
+    (12), and with
     ``obs_mode="rich"`` the position spread's float64 deviations ``(2, B, T, N)`` (16).
     EKF/UKF, per sample: weights (8), the float32 samples (16), their float64 construction
     and einsum temporaries (64) and the collision mass's float64 copy (32), plus per seeker its
     two float64 offsets and the mask ``(B, S, T, N)`` (17)."""
     s, t, n = config.n_seekers, config.n_targets, config.n_particles
     if config.belief == "particle":
-        per_particle = 32 + 8 + 36 + 84 + s * 8 + (16 if config.obs_mode == "rich" else 0)
+        per_particle = 32 + 8 + 36 + 84 + s * 12 + (16 if config.obs_mode == "rich" else 0)
     else:
         per_particle = 8 + 16 + 64 + 32 + s * 17
     return int(batch_size) * t * n * per_particle

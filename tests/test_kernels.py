@@ -231,6 +231,38 @@ def test_kernel_draws_are_numpys_draws() -> None:
     np.testing.assert_array_equal([r.random() for r in mine], [r.random() for r in ref])
 
 
+def test_kernel_arctan2_gives_numpys_bits() -> None:
+    """``kernels.arctan2_f32`` is numpy's float32 ``arctan2`` bit for bit, over six decades,
+    all quadrants, the argument reduction's bounds, and the zeros, infinities and NaN that
+    the loop hands back to numpy; in place too. Where the loop is not fdlibm's (numpy's
+    AVX-512 arctan2) the probe says so and numpy runs."""
+    rng = np.random.default_rng(7)
+    shape = (3, 5, 4001)
+    y = (rng.standard_normal(shape) * 10.0 ** rng.uniform(-4, 4, shape)).astype(np.float32)
+    x = (rng.standard_normal(shape) * 10.0 ** rng.uniform(-4, 4, shape)).astype(np.float32)
+    bounds = np.array([0.4375, 0.6875, 1.1875, 2.4375, 2.0**25], dtype=np.float32)
+    near = (bounds.view(np.int32)[:, None] + np.arange(-3, 4, dtype=np.int32)).view(np.float32)
+    y[0, 0, : near.size] = 2 * near.ravel()  # |y / x| right at each bound, x = +-2
+    x[0, 0, : near.size] = 2.0
+    x[0, 1, : near.size] = -2.0
+    y[0, 1, : near.size] = -2 * near.ravel()
+    specials = np.array([0.0, -0.0, np.inf, -np.inf, np.nan, 1.0, -1.0, 1e-45], np.float32)
+    pairs = np.array([(a, b) for a in specials for b in specials], dtype=np.float32)
+    y[1, 0, : len(pairs)], x[1, 0, : len(pairs)] = pairs.T
+    expected = np.arctan2(y, x)
+    out = kernels.arctan2_f32(y, x, np.empty_like(y))
+    np.testing.assert_array_equal(out.view(np.int32), expected.view(np.int32))
+    in_place = y.copy()
+    kernels.arctan2_f32(in_place, x, out=in_place)
+    np.testing.assert_array_equal(in_place.view(np.int32), expected.view(np.int32))
+    if kernels.arctan2_matches_numpy():  # the loop itself, not numpy's fallback
+        finite = np.abs(x[2].ravel()) > 0
+        mine = np.empty(int(finite.sum()), dtype=np.float32)
+        outside = kernels.get()["arctan2_f32"](y[2].ravel()[finite], x[2].ravel()[finite], mine)
+        assert outside == 0
+        np.testing.assert_array_equal(mine, expected[2].ravel()[finite])
+
+
 @pytest.mark.parametrize(
     "kind", [np.random.PCG64, np.random.PCG64DXSM, np.random.MT19937, np.random.Philox]
 )

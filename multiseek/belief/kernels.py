@@ -12,8 +12,11 @@ bearing likelihood's offsets (the predict kernel implements
 impossible-reading gate, the relative weights, and one resampling kernel for the
 normalisation, the cumulative weights, the stratified or systematic counts, the indices, the
 gather, the entropy grid, the mean and the collision mass. The transcendental functions stay in
-numpy (``log``, ``cos``, ``sin``, ``exp``, and the sensor's ``arctan2``): its SIMD loops are
-faster here than numba's scalar libm calls, and they set the bits.
+numpy (``log``, ``cos``, ``sin``, ``exp``): its SIMD loops are faster here than numba's scalar
+libm calls, and they set the bits. The sensor's float32 ``arctan2`` is the exception where
+numpy has no SIMD loop of its own (x86 without AVX-512, where it calls fdlibm's ``atan2f`` per
+element): ``arctan2_f32`` runs fdlibm's algorithm as a vectorised loop, the same bits, used
+only where ``arctan2_matches_numpy`` finds it equal to numpy's on a probe.
 
 The numpy passes stay the reference: every kernel performs the IEEE operations of the pass it
 replaces, in the same order and precision (no fast-math, no fused multiply-add), so an episode
@@ -35,6 +38,7 @@ the chunks of a batch run on ``particle``'s thread pool.
 from __future__ import annotations
 
 import ctypes
+import math
 import os
 from collections.abc import Sequence
 from typing import Any
@@ -82,6 +86,55 @@ def get() -> dict[str, Any]:
     if kernels is None:
         raise RuntimeError(f"numba kernels unavailable: {_import_error}")
     return kernels
+
+
+_arctan2_same: bool | None = None
+
+
+def arctan2_matches_numpy() -> bool:
+    """True when the compiled ``arctan2_f32`` gives numpy's float32 ``arctan2`` bit for bit on
+    this machine (numba installed, numpy's loop fdlibm's, as on x86 without AVX-512), probed
+    once: 2^16 random pairs over six decades and every float within 64 ulps of each bound of
+    the argument reduction, in all four quadrants. Where numpy runs a SIMD loop of its own
+    (AVX-512) the probe differs and the filter keeps numpy's ``arctan2``."""
+    global _arctan2_same
+    if _arctan2_same is None:
+        _arctan2_same = False
+        if (compiled := _load()) is not None:
+            rng = np.random.default_rng(0)
+            magnitude = rng.standard_normal((2, 1 << 16)) * 10.0 ** rng.uniform(-3, 3, (2, 1 << 16))
+            y, x = magnitude.astype(np.float32)
+            near = np.concatenate(
+                [
+                    (np.float32(b).view(np.int32) + np.arange(-64, 65, dtype=np.int32)).view(
+                        np.float32
+                    )
+                    for b in _ATAN_BOUNDS
+                ]
+            )
+            y = np.concatenate([y, 2 * near, -2 * near, 2 * near, -2 * near])
+            x = np.concatenate([x, *[np.full(near.size, v, np.float32) for v in (2, 2, -2, -2)]])
+            out = np.empty_like(y)
+            compiled["arctan2_f32"](y, x, out)
+            reference = np.arctan2(y, x)
+            _arctan2_same = bool(np.array_equal(out.view(np.int32), reference.view(np.int32)))
+    return _arctan2_same
+
+
+def arctan2_f32(
+    y: NDArray[np.float32], x: NDArray[np.float32], out: NDArray[np.float32]
+) -> NDArray[np.float32]:
+    """numpy's ``arctan2(y, x, out=out)`` for C-contiguous float32 arrays of one shape, by the
+    compiled loop where ``arctan2_matches_numpy()`` (the same bits, 2-3x faster than numpy's
+    scalar loop), else by numpy. ``out`` may be ``y``, but then the loop cannot vectorise and
+    runs no faster than numpy's."""
+    if not arctan2_matches_numpy():
+        return np.asarray(np.arctan2(y, x, out=out))
+    flat_y, flat_x, flat_out = y.reshape(-1), x.reshape(-1), out.reshape(-1)
+    if get()["arctan2_f32"](flat_y, flat_x, flat_out):  # zeros, infinities or NaN of x, y
+        rest = np.flatnonzero(~((np.abs(flat_x) > 0) & np.isfinite(flat_x) & np.isfinite(flat_y)))
+        flat_out[rest] = np.arctan2(flat_y[rest], flat_x[rest])
+    return out
 
 
 #: numpy's bit generators whose ``random_raw`` words are their ``next_uint64`` (not MT19937,
@@ -200,6 +253,7 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
         "relative_log_weights",
         "bearing_log_weights",
         "resample",
+        "arctan2_f32",
     )
     return {n: jit(_PYTHON[f"_{n}"]) for n in names}
 
@@ -844,6 +898,82 @@ def _resample(
                 mass[b, s, j] = inside / nf
 
 
+# fdlibm's single-precision arctangent (``e_atan2f.c``, ``s_atanf.c``), the one glibc's
+# ``atan2f`` runs and numpy's float32 ``arctan2`` calls where it has no SIMD loop of its own
+# (its baseline on x86 without AVX-512): the same float32 operations in the same order, with
+# the argument reduction's five branches as selects so that the loop vectorises. Used only
+# where ``arctan2_matches_numpy`` found it equal to numpy's ``arctan2`` on this machine.
+_F32 = np.float32
+_ATAN_HI = (_F32(4.6364760399e-01), _F32(7.8539812565e-01), _F32(9.8279368877e-01))
+_ATAN_LO = (_F32(5.0121582440e-09), _F32(3.7748947079e-08), _F32(3.4473217170e-08))
+_ATAN_HI3, _ATAN_LO3 = _F32(1.5707962513e00), _F32(7.5497894159e-08)
+_AT = tuple(
+    _F32(v)
+    for v in (
+        3.3333334327e-01,
+        -2.0000000298e-01,
+        1.4285714924e-01,
+        -1.1111110449e-01,
+        9.0908870101e-02,
+        -7.6918758452e-02,
+        6.6610731184e-02,
+        -5.8335702866e-02,
+        4.9768779427e-02,
+        -3.6531571299e-02,
+        1.6285819933e-02,
+    )
+)
+_PI_F32, _PI_LO_F32 = _F32(3.1415927410e00), _F32(-8.7422776573e-08)
+# the reduction's bounds (|y / x|): 7/16, 11/16, 19/16, 39/16, and 2^25 beyond which the
+# arctangent is its limit
+_ATAN_BOUNDS = (_F32(0.4375), _F32(0.6875), _F32(1.1875), _F32(2.4375), _F32(2.0**25))
+_F32_MAX = _F32(np.finfo(np.float32).max)
+
+
+def _arctan2_f32(y: NDArray[np.float32], x: NDArray[np.float32], out: NDArray[np.float32]) -> int:
+    """``out = arctan2(y, x)`` (1-d float32, ``out`` may be ``y``) for finite ``y`` and finite
+    nonzero ``x``; returns how many elements lie outside that domain, whose ``out`` holds
+    ``y`` (``arctan2_f32`` recomputes them by numpy)."""
+    zero, one, two, half3 = _F32(0.0), _F32(1.0), _F32(2.0), _F32(1.5)
+    b0, b1, b2, b3, b_limit = _ATAN_BOUNDS
+    h0, h1, h2 = _ATAN_HI
+    l0, l1, l2 = _ATAN_LO
+    a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10 = _AT
+    outside = 0
+    for i in range(y.size):
+        yv = y[i]
+        xv = x[i]
+        ax = abs(xv)
+        ay = abs(yv)
+        t = ay / ax
+        small = t < b0
+        c0 = t < b1
+        c1 = t < b2
+        c2 = t < b3
+        # the reduced argument (p t + q) / (r + s t): t itself below 7/16, then
+        # (2t - 1) / (2 + t), (t - 1) / (t + 1), (t - 1.5) / (1 + 1.5 t) and -1 / t
+        p = one if small else (two if c0 else (one if c1 else (one if c2 else zero)))
+        q = zero if small else (-one if c0 else (-one if c1 else (-half3 if c2 else -one)))
+        r = one if small else (two if c0 else (one if c1 else (one if c2 else zero)))
+        s = zero if small else (one if c0 else (one if c1 else (half3 if c2 else one)))
+        hi = zero if small else (h0 if c0 else (h1 if c1 else (h2 if c2 else _ATAN_HI3)))
+        lo = zero if small else (l0 if c0 else (l1 if c1 else (l2 if c2 else _ATAN_LO3)))
+        u = (p * t + q) / (r + s * t)
+        z = u * u
+        w = z * z
+        s1 = z * (a0 + w * (a2 + w * (a4 + w * (a6 + w * (a8 + w * a10)))))
+        s2 = w * (a1 + w * (a3 + w * (a5 + w * (a7 + w * a9))))
+        poly = u * (s1 + s2)
+        angle = (u - poly) if small else (hi - ((poly - lo) - u))
+        angle = (_ATAN_HI3 + _ATAN_LO3) if t >= b_limit else angle
+        # quadrants: pi - (a - pi_lo) for x < 0, the sign of y (fdlibm's four cases)
+        angle = (_PI_F32 - (angle - _PI_LO_F32)) if xv < zero else angle
+        inside = ax > zero and ax <= _F32_MAX and ay <= _F32_MAX
+        outside += not inside
+        out[i] = math.copysign(angle, yv) if inside else yv  # y kept for the numpy pass
+    return outside
+
+
 #: the kernels as plain Python functions (``_build`` compiles these)
 _PYTHON: dict[str, Any] = {
     f.__name__: f
@@ -865,5 +995,6 @@ _PYTHON: dict[str, Any] = {
         _relative_log_weights,
         _bearing_log_weights,
         _resample,
+        _arctan2_f32,
     )
 }

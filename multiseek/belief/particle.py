@@ -403,6 +403,7 @@ class ParticleBelief:
                 "cosine": np.empty((m, 2 * t * n), dtype=DTYPE),
                 "north": np.empty((m, s, t, n), dtype=DTYPE),
                 "east": np.empty((m, s, t, n), dtype=DTYPE),
+                "bearing": np.empty((m, s, t, n), dtype=DTYPE),
                 "log_weights": np.empty((m, t, n), dtype=DTYPE),
                 "peak": np.empty((m, t), dtype=DTYPE),
                 "bad": np.empty((m, t), dtype=bool),
@@ -740,7 +741,13 @@ class ParticleBelief:
         k = kernels.get()
         buf = self._scratch(lo, hi)
         self._predict_compiled(lo, hi, rngs, dt, calls, seekers)
-        bearing = sensor.bearings_of_offsets(buf["north"], buf["east"])
+        # the sensor's bearings_of_offsets (numpy's arctan2 of the offsets) by the kernel's
+        # arctan2 where that gives numpy's bits here (into its own buffer: a loop whose output
+        # is its input does not vectorise)
+        if kernels.arctan2_matches_numpy():
+            bearing = kernels.arctan2_f32(buf["east"], buf["north"], out=buf["bearing"])
+        else:
+            bearing = sensor.bearings_of_offsets(buf["north"], buf["east"])
         key, constants = self._residual_cache
         if key != (sensor, seekers.shape[1]):
             key = (sensor, seekers.shape[1])
