@@ -46,6 +46,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.world.sensors import bearing_of
+
 _enabled = os.environ.get("MULTISEEK_KERNELS", "1") != "0"
 _compiled: dict[str, Any] | None = None
 _import_error: str | None = None
@@ -116,7 +118,7 @@ def arctan2_matches_numpy() -> bool:
             x = np.concatenate([x, *[np.full(near.size, v, np.float32) for v in (2, 2, -2, -2)]])
             out = np.empty_like(y)
             compiled["arctan2_f32"](y, x, out)
-            reference = np.arctan2(y, x)
+            reference = bearing_of(x, y)  # numpy's arctan2(y, x)
             _arctan2_same = bool(np.array_equal(out.view(np.int32), reference.view(np.int32)))
     return _arctan2_same
 
@@ -124,16 +126,17 @@ def arctan2_matches_numpy() -> bool:
 def arctan2_f32(
     y: NDArray[np.float32], x: NDArray[np.float32], out: NDArray[np.float32]
 ) -> NDArray[np.float32]:
-    """numpy's ``arctan2(y, x, out=out)`` for C-contiguous float32 arrays of one shape, by the
-    compiled loop where ``arctan2_matches_numpy()`` (the same bits, 2-3x faster than numpy's
-    scalar loop), else by numpy. ``out`` may be ``y``, but then the loop cannot vectorise and
-    runs no faster than numpy's."""
+    """numpy's ``arctan2(y, x, out=out)`` (``world.sensors.bearing_of(x, y, out)``, the bearing
+    of the offset ``[x, y]``) for C-contiguous float32 arrays of one shape, by the compiled loop
+    where ``arctan2_matches_numpy()`` (the same bits, 2-3x faster than numpy's scalar loop),
+    else by numpy. ``out`` may be ``y``, but then the loop cannot vectorise and runs no faster
+    than numpy's."""
     if not arctan2_matches_numpy():
-        return np.asarray(np.arctan2(y, x, out=out))
+        return np.asarray(bearing_of(x, y, out=out))
     flat_y, flat_x, flat_out = y.reshape(-1), x.reshape(-1), out.reshape(-1)
     if get()["arctan2_f32"](flat_y, flat_x, flat_out):  # zeros, infinities or NaN of x, y
         rest = np.flatnonzero(~((np.abs(flat_x) > 0) & np.isfinite(flat_x) & np.isfinite(flat_y)))
-        flat_out[rest] = np.arctan2(flat_y[rest], flat_x[rest])
+        flat_out[rest] = bearing_of(flat_x[rest], flat_y[rest])
     return out
 
 
