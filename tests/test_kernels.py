@@ -126,6 +126,21 @@ def test_kernels_equal_numpy_passes_bit_for_bit(kwargs: dict, batch: int, kernel
     _assert_same_steps(reference, compiled)
 
 
+def test_kernel_path_with_numpys_arctan2_is_the_same(kernels_flag, monkeypatch) -> None:
+    """The compiled step with numpy's arctan2 (what runs where the probe finds the kernel's
+    unlike numpy's) gives the episode the compiled arctangent gives, and the numpy passes'."""
+    config = ScenarioConfig(max_steps=40, n_seekers=2)
+    kernels_flag(True)
+    with_kernel = _episode(config, 3, 20)
+    monkeypatch.setattr(kernels, "_arctan2_same", False)
+    assert not kernels.arctan2_matches_numpy()
+    with_numpy = _episode(config, 3, 20)
+    kernels_flag(False)
+    reference = _episode(config, 3, 20)
+    _assert_same_steps(with_numpy, with_kernel)
+    _assert_same_steps(reference, with_kernel)
+
+
 def test_kernels_on_threads_equal_one_thread(kernels_flag, monkeypatch) -> None:
     """Chunks of a few environments on the pool give what one thread gives."""
     kernels_flag(True)
