@@ -70,14 +70,16 @@ def set_enabled(flag: bool) -> None:
 
 
 def describe() -> str:
-    """``"numba X.Y"`` when the kernels run, otherwise why not."""
+    """``"numba X.Y (arctan2: compiled|numpy)"`` when the kernels run (whose float32
+    arctangent the filter takes, ``arctan2_matches_numpy``), otherwise why not."""
     if _load() is None:
         return f"off (numba not importable: {_import_error})"
     if not _enabled:
         return "off (MULTISEEK_KERNELS=0 or set_enabled(False))"
     import numba
 
-    return f"numba {numba.__version__}"
+    arctan2 = "compiled" if arctan2_matches_numpy() else "numpy"
+    return f"numba {numba.__version__} (arctan2: {arctan2})"
 
 
 def get() -> dict[str, Any]:
