@@ -672,6 +672,7 @@ class ParticleBelief:
         if whole:
             seekers64 = np.ascontiguousarray(seekers, dtype=np.float64)
             z64 = np.ascontiguousarray(z, dtype=np.float64)
+            kernels.arctan2_matches_numpy()  # probed once, here rather than on the pool's threads
 
         def weigh_and_resample(lo: int, hi: int) -> None:  # into _spare, summaries into out
             r = rngs[lo:hi]
