@@ -2,7 +2,8 @@
 target, random discrete actions), the batched core at B = 256, and one particle-filter update
 (predict, weight, resample) at 2000 particles. Wall-clock figures on this machine; with
 ``repeats`` the median of that many runs. ``peer_steps_per_s`` runs the source paper's own
-simulator (the PyPI package ``pyfebol``, if installed) on the same scenario in a subprocess."""
+simulator (the PyPI package ``pyfebol``, if installed) on the same scenario in a subprocess
+(``peer_error`` in the figures when it does not run)."""
 
 from __future__ import annotations
 
@@ -155,9 +156,10 @@ print(f"{n / (time.perf_counter() - t0):.1f}")
 """
 
 
-def peer_steps_per_s(particles: int = 2000, episodes: int = 5) -> float | None:
-    """Steps per second of the pyfebol loop (the source paper's simulator), or None when the
-    package is not installed."""
+def peer_loop(particles: int = 2000, episodes: int = 5) -> tuple[float | None, str | None]:
+    """Steps per second of the pyfebol loop (the source paper's simulator) and None, or None
+    and why it does not run here (the last line of its error: pyfebol or one of its
+    dependencies missing, say)."""
     proc = subprocess.run(
         [sys.executable, "-c", PEER_LOOP, str(particles), str(episodes)],
         capture_output=True,
@@ -166,8 +168,9 @@ def peer_steps_per_s(particles: int = 2000, episodes: int = 5) -> float | None:
     )
     lines = proc.stdout.strip().splitlines()
     if proc.returncode != 0 or not lines:
-        return None
-    return float(lines[-1])
+        errors = proc.stderr.strip().splitlines()
+        return None, errors[-1] if errors else f"exit status {proc.returncode}, no output"
+    return float(lines[-1]), None
 
 
 def run(
@@ -178,16 +181,19 @@ def run(
     peer: bool = False,
 ) -> dict[str, Any]:
     """Every figure of ``multiseek bench`` as the SPEC's JSON (medians over ``repeats`` runs);
-    with ``peer`` also the pyfebol loop and the ratio of the single env to it."""
+    with ``peer`` also the pyfebol loop and the ratio of the single env to it (and
+    ``peer_error``, the reason, when the loop does not run)."""
     config = config or ScenarioConfig()
     single, batched, peer_runs = [], [], []
+    peer_error = None
     for _ in range(repeats):
         single.append(single_env_steps_per_s(config, episodes))
         batched.append(batched_env_steps_per_s(config, batch_size))
         if peer:
-            figure = peer_steps_per_s(config.n_particles)
+            figure, failure = peer_loop(config.n_particles)
             if figure is not None:
                 peer_runs.append(figure)
+            peer_error = peer_error or failure
     result: dict[str, Any] = {
         "single_env_steps_per_s": statistics.median(single),
         "batched_env_steps_per_s": statistics.median(batched),
@@ -215,4 +221,6 @@ def run(
         result["single_env_vs_peer"] = (
             result["single_env_steps_per_s"] / result["peer_steps_per_s"] if peer_runs else None
         )
+        if not peer_runs:  # why not (pip install pyfebol==0.5.4 and its dependencies)
+            result["peer_error"] = peer_error
     return result

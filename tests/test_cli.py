@@ -76,6 +76,24 @@ def test_bench_without_kernels_reports_it(tmp_path: Path, capsys: pytest.Capture
     assert data["kernels"].startswith("off")
 
 
+def test_bench_peer_says_why_it_did_not_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A pyfebol loop that fails (a missing dependency, as pyfebol 0.5.4 without
+    fast_histogram) leaves no figure and the reason in ``peer_error``."""
+    from multiseek import benchmark
+
+    monkeypatch.setattr(benchmark, "PEER_LOOP", "import fast_histogram_missing_for_the_test")
+    out = tmp_path / "bench.json"
+    argv = ["bench", "--peer", "--episodes", "1", "--batch-size", "4", "--json", str(out)]
+    assert main(argv) == 0
+    data = json.loads(out.read_text())
+    assert data["peer_steps_per_s"] is None and data["single_env_vs_peer"] is None
+    assert "ModuleNotFoundError" in data["peer_error"], data["peer_error"]
+    assert "fast_histogram_missing_for_the_test" in data["peer_error"]
+    assert "peer_error" in capsys.readouterr().out
+
+
 def test_bench_on_the_torch_backend(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     pytest.importorskip("torch")
     out = tmp_path / "bench.json"
