@@ -62,7 +62,13 @@ from numpy.typing import NDArray
 
 from baselines import base
 from baselines.base import NON_NEGATIVE, POSITIVE, POSITIVE_INTEGER, Controller, register
-from baselines.safety import ESCAPE_COLLISION_WEIGHT, ESCAPE_HORIZON, Prediction, SafetyGeometry
+from baselines.safety import (
+    ESCAPE_COLLISION_WEIGHT,
+    ESCAPE_HORIZON,
+    STANDOFF_MARGIN,
+    Prediction,
+    SafetyGeometry,
+)
 from multiseek.belief import grid
 from multiseek.config import ScenarioConfig
 from multiseek.views import BeliefView
@@ -84,7 +90,7 @@ class Greedy(Controller):
         seed: int | None = None,
         samples: int = 16,
         standoff_weight: float = 1.0,
-        standoff_margin: float = 5.0,
+        standoff_margin: float = STANDOFF_MARGIN,
         separation_weight: float = 1.0,
         min_separation: float = 10.0,
         exact_rows: int = 4096,

@@ -24,6 +24,9 @@ Array = NDArray[np.float64]
 #: rule defaults, tuned on seeds 10,000+ (docs/team.md), and the shield's way out
 ESCAPE_HORIZON = 5
 ESCAPE_COLLISION_WEIGHT = 1.0
+#: how far beyond the safe distance the stand-off term reaches (m): greedy's default
+#: ``standoff_margin``, and the margin of the shield's way out
+STANDOFF_MARGIN = 5.0
 
 
 @dataclass(frozen=True)
@@ -68,8 +71,8 @@ class SafetyGeometry:
     ) -> Array:
         """The stand-off term ``(S A, T)`` of each seeker's candidate poses ``(S, A, 3)`` (``A``
         the discrete actions, in order) against the ``belief`` predicted one step: ``E_j[max(0,
-        1 - r / standoff_radius)]`` after
-        one step, averaged over the steps ``1 .. horizon`` when each action is held that long
+        1 - r / standoff_radius)]`` after one step, averaged over the steps ``1 .. horizon``
+        when each action is held that long
         (the seekers move by the env's kinematics, the particles by their mean motion). A
         ``collision_weight`` adds that weight times the belief mass within the safe distance,
         ``E_j[r < safe_distance]``, at each step: the expected share of the steps inside."""

@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from baselines.base import FRACTION, POSITIVE_INTEGER, Controller
-from baselines.safety import Array, Prediction, SafetyGeometry
+from baselines.safety import STANDOFF_MARGIN, Array, Prediction, SafetyGeometry
 from multiseek.actions import parse_action
 from multiseek.config import ScenarioConfig
 from multiseek.views import BeliefView
@@ -57,7 +57,7 @@ class Shield(Controller):
         self.inner = inner
         self.mass = float(mass)
         self.horizon = horizon
-        self.safety = SafetyGeometry(config, config.safe_distance + 5.0)
+        self.safety = SafetyGeometry(config, config.safe_distance + STANDOFF_MARGIN)
         #: the decisions the shield changed since the last ``reset``
         self.interventions = 0
         #: the training scenario of a learned inner controller (None for a scripted one)
@@ -89,11 +89,11 @@ class Shield(Controller):
         speed) of the seeker at pose ``seeker (3,)``: the safe one nearest it, or the way out
         (five steps ahead) when none is safe, against the ``belief`` predicted one step."""
         g = self.safety
-        inside = g.mass_inside_along(seeker, DISCRETE_VELOCITIES, belief, self.horizon)
-        if not (inside <= self.mass).any():
+        safe = g.mass_inside_along(seeker, DISCRETE_VELOCITIES, belief, self.horizon) <= self.mass
+        if not safe.any():
             return g.way_out(g.candidate_poses(seeker), belief)
         gap = np.hypot(*(DISCRETE_VELOCITIES - velocity).T)
-        return int(np.argmin(np.where(inside <= self.mass, gap, np.inf)))
+        return int(np.argmin(np.where(safe, gap, np.inf)))
 
     def proposed_velocity(self, action: Any, agent: str) -> NDArray[np.float64]:
         """The velocity ``[north, east]`` (fraction of full speed, norm at most 1) that
