@@ -6,16 +6,11 @@
 #     bash benchmarks/ab_cpu.sh BASE_COMMIT OUT.jsonl
 set -euo pipefail
 cd "$(dirname "$0")/.."
-here=$PWD
-base=$1
+source benchmarks/_worktree.sh
 out=$(realpath -m "$2")
-tree=$(mktemp -d)/base
-git worktree add --detach "$tree" "$base" > /dev/null
-trap 'git -C "$here" worktree remove --force "$tree"' EXIT
+checkout_worktree "$1" base
 : > "$out"
-for root in "$tree" "$here"; do  # compile both trees' kernels before timing anything
-    (cd "$root" && PYTHONPATH="$root" python -m multiseek.cli bench --episodes 2 > /dev/null)
-done
+warm_kernels
 for round in 1 2 3 4; do
     for name in base head; do
         root=$here

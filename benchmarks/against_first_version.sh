@@ -6,13 +6,10 @@
 #     bash benchmarks/against_first_version.sh [OUT_DIR]   (default benchmarks/results/first_version)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-here=$PWD
+source benchmarks/_worktree.sh
 out=$(realpath -m "${1:-benchmarks/results/first_version}")
-first=da30a06
 mkdir -p "$out"
-tree=$(mktemp -d)/first_version
-git worktree add --detach "$tree" "$first" > /dev/null
-trap 'git -C "$here" worktree remove --force "$tree"' EXIT
+checkout_worktree da30a06 first_version
 : > "$out/cpu_min.jsonl"
 : > "$out/sitting.log"
 run() {  # run NAME TREE ROUND
@@ -23,10 +20,7 @@ run() {  # run NAME TREE ROUND
     (cd "$root" && PYTHONPATH="$root" python "$here/benchmarks/cpu_min.py" single |
         sed "s/^{/{\"name\": \"$name\", \"round\": $round, /" >> "$out/cpu_min.jsonl")
 }
-# compile both trees' kernels before timing anything
-for root in "$tree" "$here"; do
-    (cd "$root" && PYTHONPATH="$root" python -m multiseek.cli bench --episodes 2 > /dev/null)
-done
+warm_kernels
 for round in 1 2 3; do
     run first_version "$tree" "$round"
     run head "$here" "$round"
