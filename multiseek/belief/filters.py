@@ -9,6 +9,11 @@ relative to each seeker's heading, radians.
 Seeds: ``ParticleFilter(seed=s)`` draws from ``numpy.random.default_rng(s)`` exactly as the
 Simulator's belief of an environment whose ``belief_seeds[b]`` is ``s`` does (initialise, then
 per step predict, update, resample), so that a replayed log reproduces an env's estimates.
+
+Speed: ``predict`` is carried out lazily. An ``update`` that follows it runs predict, weight
+and resample in one pass (``ParticleBelief.advance``, as the env's step does: the same draws
+and the same numbers as the three separate calls); anything that reads the belief before the
+update (``estimate``, ``cov``, ``particles``, ...) runs the pending predict first.
 """
 
 from __future__ import annotations
@@ -61,13 +66,29 @@ class ParticleFilter:
             raise ValueError("give ParticleFilter a seed or an rng, not both")
         self.rng = rng if rng is not None else np.random.default_rng(seed)
         self.sensor: Sensor = make_sensor(self.config)
-        self.belief = ParticleBelief(self.config, 1)
-        self.belief.initialize([self.rng])
+        self._belief = ParticleBelief(self.config, 1)
+        self._belief.initialize([self.rng])
+        self._pending_dt: float | None = None  # a predict not yet carried out, seconds
         self.resets = 0
 
+    @property
+    def belief(self) -> ParticleBelief:
+        """The batched belief underneath (``B = 1``, ``T = 1``), any pending predict done."""
+        self._settle()
+        return self._belief
+
+    def _settle(self) -> None:
+        """Carry out a pending ``predict``."""
+        if self._pending_dt is not None:
+            dt, self._pending_dt = self._pending_dt, None
+            self._belief.predict([self.rng], dt)
+
     def predict(self, dt: float = 1.0) -> None:
-        """Propagate the particles by ``dt`` seconds (the belief's motion model)."""
-        self.belief.predict([self.rng], check_dt(dt))
+        """Propagate the particles by ``dt`` seconds (the belief's motion model); carried out
+        with the next ``update``, or when the belief is next read."""
+        dt = check_dt(dt)
+        self._settle()
+        self._pending_dt = dt
 
     def update(self, z: Any, seeker_poses: Any, sensor: Sensor | None = None) -> bool:
         """Weight by readings ``z (S,)`` from ``seeker_poses (S, 3)`` and resample. ``sensor``
@@ -75,8 +96,16 @@ class ParticleFilter:
         Returns True when the filter re-initialised from the prior (an impossible reading)."""
         zz, poses = check_measurements(z, seeker_poses)
         sensor = self.sensor if sensor is None else sensor
-        flags = self.belief.update([self.rng], zz.reshape(1, -1, 1), poses[None], sensor)
-        self.belief.resample([self.rng])
+        readings, seekers = zz.reshape(1, -1, 1), poses[None]
+        if self._pending_dt is not None:  # predict, weight and resample in one pass
+            dt, self._pending_dt = self._pending_dt, None
+            self._belief.advance(
+                [self.rng], dt, readings, seekers, sensor, self.config.safe_distance
+            )
+            flags = self._belief.reset_flags
+        else:
+            flags = self._belief.update([self.rng], readings, seekers, sensor)
+            self._belief.resample([self.rng])
         reset = bool(flags[0, 0])
         self.resets += int(reset)
         return reset

@@ -359,7 +359,7 @@ class ParticleBelief:
         ``kernels.bit_generator_calls`` when known; with ``seekers (B, S, 3)`` also the
         offsets of the bearing likelihood, into the chunk's ``north``/``east`` buffers."""
         k = kernels.get()
-        buf = self._scratch(lo, hi)
+        buf = self._scratch(lo, hi, None if seekers is None else seekers.shape[1])
         radius, angle, cosine = buf["radius"], buf["angle"], buf["cosine"]
         half = radius.shape[1]
         calls = calls or kernels.bit_generator_calls(rngs)
@@ -390,12 +390,19 @@ class ParticleBelief:
             self.velocity_variance,
         )
 
-    def _scratch(self, lo: int, hi: int) -> dict[str, NDArray]:
-        """Scratch arrays of the kernels for the chunk ``lo:hi`` (made once, reused)."""
+    def _scratch(self, lo: int, hi: int, n_seekers: int | None = None) -> dict[str, NDArray]:
+        """Scratch arrays of the kernels for the chunk ``lo:hi`` (made once, reused), the
+        bearing offsets' for ``n_seekers`` seekers (default ``config.n_seekers``; a standalone
+        filter may be given readings from any number of seekers)."""
         buf = self._chunk_buffers.get((lo, hi))
+        if buf is not None and n_seekers is not None and buf["north"].shape[1] != n_seekers:
+            shape = (hi - lo, n_seekers, *buf["north"].shape[2:])
+            for name in ("north", "east", "bearing"):
+                buf[name] = np.empty(shape, dtype=DTYPE)
         if buf is None:
             c = self.config
-            m, s, t, n = hi - lo, c.n_seekers, c.n_targets, c.n_particles
+            m, t, n = hi - lo, c.n_targets, c.n_particles
+            s = c.n_seekers if n_seekers is None else n_seekers
             per_row = self._counts[1] if self._counts is not None else None
             buf = {
                 "radius": np.empty((m, 2 * t * n), dtype=DTYPE),
@@ -740,7 +747,7 @@ class ParticleBelief:
         numpy's ``log``/``cos``/``sin``, ``arctan2`` and ``exp``: the same numbers. Returns the
         chunk's relative weights ``(hi - lo, T, N)`` float32 (a reused buffer)."""
         k = kernels.get()
-        buf = self._scratch(lo, hi)
+        buf = self._scratch(lo, hi, seekers.shape[1])
         self._predict_compiled(lo, hi, rngs, dt, calls, seekers)
         # the sensor's bearings_of_offsets (numpy's arctan2 of the offsets) by the kernel's
         # arctan2 where that gives numpy's bits here (into its own buffer: a loop whose output
