@@ -26,6 +26,7 @@ configs = st.fixed_dictionaries(
         "resampler": st.sampled_from(["stratified", "systematic", "multinomial", "residual"]),
         "resample_ess": st.sampled_from([1.0, 0.5]),
         "motion_model": st.sampled_from(["cv", "manoeuvre"]),
+        "particle_filter": st.sampled_from(["rao_blackwellised", "regularised", "bootstrap"]),
         "entropy_bins": st.integers(5, 30),
         "max_steps": st.integers(1, 30),
         "bearing_sigma_deg": st.floats(0.5, 30.0),
