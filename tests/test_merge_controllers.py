@@ -4,8 +4,7 @@ others stay as they were, and the merge is recorded; files of other episodes are
 from __future__ import annotations
 
 import pytest
-
-from tests.script_helpers import load_benchmark
+from script_helpers import load_benchmark
 
 merge_controllers = load_benchmark("merge_controllers")
 
