@@ -358,6 +358,14 @@ def learned_seeds_tables(path: Path) -> str:
     return "\n\n".join([b.strip() for b in blocks if b.startswith("|")][:2])
 
 
+def learned_seeds_all_tables(path: Path) -> str:
+    """``learned_seeds_tables`` and the table of every run (the models' card)."""
+    from learned_seeds import markdown as learned_markdown
+
+    blocks = str(learned_markdown(json.loads(path.read_text()))).split("\n\n")
+    return "\n\n".join(b.strip() for b in blocks if b.startswith("|"))
+
+
 def _interleaved_runs(
     path: Path, names: tuple[str, str], pattern: str
 ) -> tuple[int, dict[tuple[str, int], dict[str, Any]]]:
@@ -493,6 +501,7 @@ TABLES = {
     "bench": bench_table,
     "first_version": first_version_table,
     "learned_seeds": learned_seeds_tables,
+    "learned_seeds_runs": learned_seeds_all_tables,
     "team": team_table,
     "team_pivot": team_pivot_table,
     "circle_escape": circle_escape_table,

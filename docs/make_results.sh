@@ -176,4 +176,4 @@ if want rllib; then
 fi
 python benchmarks/readme_tables.py results docs/results.md
 # every table marked "<!-- table: KIND SOURCE -->" in the README and docs/, from its JSON
-python benchmarks/readme_tables.py fill README.md docs/*.md
+python benchmarks/readme_tables.py fill README.md docs/*.md multiseek/models/README.md
