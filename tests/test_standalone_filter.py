@@ -77,6 +77,21 @@ def test_lazy_predict_gives_the_separate_calls_numbers(
     assert np.array_equal(fused_particles, separate_particles)
 
 
+def test_lazy_predict_with_the_fov_sensor_gives_the_separate_calls_numbers() -> None:
+    """The same with the field-of-view antenna (readings 0 or 1), whose likelihood the
+    one-pass step weighs through the sensor rather than the bearing kernels."""
+    config = ScenarioConfig(sensor="fov", n_particles=500)
+    lazy, eager = ParticleFilter(config=config, seed=2), SeparateCalls(config=config, seed=2)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        z = rng.integers(0, 2, size=2).astype(float)
+        for f in (lazy, eager):
+            f.predict(1.0)
+            f.update(z, POSES[:2])
+        assert np.array_equal(lazy.estimate, eager.estimate)
+    assert np.array_equal(lazy.particles, eager.particles)
+
+
 def test_reading_the_belief_between_predict_and_update_sees_the_prediction() -> None:
     """``estimate`` after ``predict`` is the predicted belief's (the pending predict runs
     then), and the update after it, or after two predicts in a row, is the separate calls'."""
