@@ -106,10 +106,11 @@ def distance_to_wall(pose: NDArray[np.floating], bearing: float, area: float) ->
 def condition_covariance(p: NDArray[np.float64]) -> NDArray[np.float64] | None:
     """The symmetrised ``p``, its eigenvalues floored if it is not positive definite; None when
     it is not finite or has blown up (divergence)."""
-    if not np.all(np.isfinite(p)):
+    # the ufuncs' reductions, not np.all / np.max: those wrappers cost more than the 4x4 work
+    if not np.logical_and.reduce(np.isfinite(p), axis=None):
         return None
     p = 0.5 * (p + p.T)
-    if np.max(np.diag(p)) > _VAR_LIMIT:
+    if np.maximum.reduce(p.diagonal()) > _VAR_LIMIT:
         return None
     try:
         np.linalg.cholesky(p)
@@ -229,11 +230,12 @@ class GaussianBearingFilter(ABC):
         covariance; False on divergence (non-finite, or a variance over the limit)."""
         cond = condition_covariance(np.asarray(p, dtype=np.float64))
         x = np.asarray(x, dtype=np.float64)
-        if cond is None or not np.all(np.isfinite(x)):
+        if cond is None or not np.logical_and.reduce(np.isfinite(x), axis=None):
             return False
         x = x.reshape(4).copy()
-        x[:2] = np.clip(x[:2], 0.0, self.area)
-        x[2:] = np.clip(x[2:], -self.vmax, self.vmax)
+        # np.clip's bounds by maximum then minimum (the same numbers for a finite mean)
+        x[:2] = np.minimum(np.maximum(x[:2], 0.0), self.area)
+        x[2:] = np.minimum(np.maximum(x[2:], -self.vmax), self.vmax)
         self._filter.x = x.reshape(self._x_shape)
         self._filter.P = cond
         return True
