@@ -7,17 +7,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source benchmarks/_worktree.sh
-out=$(realpath -m "$2")
-checkout_worktree "$1" base
-: > "$out"
+start_ab "$1" "$2"
 warm_kernels
 for round in 1 2 3 4; do
     for name in base head; do
-        root=$here
-        [ "$name" = base ] && root=$tree
         for mode in single batched; do
-            (cd "$root" && PYTHONPATH="$root" python "$here/benchmarks/cpu_min.py" $mode |
-                sed "s/^{/{\"name\": \"$name\", \"commit\": \"$(git -C "$root" rev-parse --short HEAD)\", \"round\": $round, \"mode\": \"$mode\", \"load\": $(cut -d' ' -f1 /proc/loadavg), /" >> "$out")
+            measure "$name" "$round" cpu_min.py "$mode"
         done
     done
 done
