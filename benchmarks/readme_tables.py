@@ -6,8 +6,9 @@ the settled error against the ``--vs`` controller); ``filters docs/filters.json`
 table; ``bound docs/bound_check.json`` the bound check; ``suite docs/suite.json`` the suite's
 two tables; ``results docs/results.md`` writes the
 results page from every JSON that ``docs/make_results.sh`` regenerated (a section whose JSON is
-missing fails); ``fill README.md docs/*.md`` rewrites every table marked ``<!-- table: KIND
-SOURCE -->`` ... ``<!-- /table -->`` in those files from its JSON. Nothing here computes a
+missing fails); ``fill [FILE ...]`` rewrites every table marked ``<!-- table: KIND SOURCE
+-->`` ... ``<!-- /table -->`` in those files (default ``PAGES``: the README, docs/ and the
+models' cards) from its JSON. Nothing here computes a
 figure: it formats what the commands measured.
 """
 
@@ -24,6 +25,13 @@ from typing import Any
 ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT / "benchmarks") not in sys.path:
     sys.path.insert(0, str(ROOT / "benchmarks"))
+#: the pages whose marked tables ``fill`` rewrites by default: the README, docs/ and the
+#: shipped models' cards
+PAGES = [
+    ROOT / "README.md",
+    *sorted((ROOT / "docs").glob("*.md")),
+    *sorted((ROOT / "multiseek" / "models").glob("*.md")),
+]
 
 
 def _ci(row: dict[str, Any], key: str, scale: float = 1.0, digits: int = 2) -> str:
@@ -349,21 +357,24 @@ def team_pivot_table(path: Path) -> str:
     return "\n".join(lines)
 
 
-def learned_seeds_tables(path: Path) -> str:
-    """The README's two tables of ``benchmarks/learned_seeds.py evaluate --json``: each
-    algorithm over its training seeds, and the paired differences between algorithms."""
+def _learned_seeds_blocks(path: Path) -> list[str]:
+    """The markdown tables of ``benchmarks/learned_seeds.py evaluate --json``, in order: each
+    algorithm over its training seeds, the paired differences, every run."""
     from learned_seeds import markdown as learned_markdown
 
     blocks = str(learned_markdown(json.loads(path.read_text()))).split("\n\n")
-    return "\n\n".join([b.strip() for b in blocks if b.startswith("|")][:2])
+    return [b.strip() for b in blocks if b.startswith("|")]
+
+
+def learned_seeds_tables(path: Path) -> str:
+    """The README's two tables of ``benchmarks/learned_seeds.py evaluate --json``: each
+    algorithm over its training seeds, and the paired differences between algorithms."""
+    return "\n\n".join(_learned_seeds_blocks(path)[:2])
 
 
 def learned_seeds_all_tables(path: Path) -> str:
     """``learned_seeds_tables`` and the table of every run (the models' card)."""
-    from learned_seeds import markdown as learned_markdown
-
-    blocks = str(learned_markdown(json.loads(path.read_text()))).split("\n\n")
-    return "\n\n".join(b.strip() for b in blocks if b.startswith("|"))
+    return "\n\n".join(_learned_seeds_blocks(path))
 
 
 def _interleaved_runs(
@@ -568,9 +579,9 @@ def fill(path: Path, root: Path) -> int:
 
 
 def main(argv: list[str]) -> int:
-    if len(argv) >= 2 and argv[0] == "fill":
-        for name in argv[1:]:
-            print(f"{name}: {fill(Path(name), ROOT)} tables")
+    if argv[:1] == ["fill"]:
+        for page in [Path(name) for name in argv[1:]] or PAGES:
+            print(f"{page}: {fill(page, ROOT)} tables")
         return 0
     if len(argv) != 2 or argv[0] not in (*TABLES, "results"):
         print(__doc__)

@@ -175,5 +175,6 @@ if want rllib; then
     python benchmarks/rllib/eval_pair.py shipped "$filter_episodes" docs/rllib_eval_pair.json
 fi
 python benchmarks/readme_tables.py results docs/results.md
-# every table marked "<!-- table: KIND SOURCE -->" in the README and docs/, from its JSON
-python benchmarks/readme_tables.py fill README.md docs/*.md multiseek/models/README.md
+# every table marked "<!-- table: KIND SOURCE -->" in the README, docs/ and the models' cards,
+# from its JSON
+python benchmarks/readme_tables.py fill

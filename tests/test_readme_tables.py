@@ -23,17 +23,8 @@ def _markers(path: Path) -> list[tuple[str, str]]:
     return out
 
 
-#: the pages with marked tables: the README, docs/ and the shipped models' cards
-PAGES = [
-    ROOT / "README.md",
-    *sorted((ROOT / "docs").glob("*.md")),
-    *sorted((ROOT / "multiseek" / "models").glob("*.md")),
-]
-
-
 def test_every_marked_table_names_a_known_kind_and_an_existing_json() -> None:
-    files = PAGES
-    marked = [(f, *m) for f in files for m in _markers(f)]
+    marked = [(f, *m) for f in readme_tables.PAGES for m in _markers(f)]
     assert len(marked) >= 10  # the README's six and the docs' tables
     for path, kind, source in marked:
         assert kind in readme_tables.TABLES, (path.name, kind)
@@ -75,7 +66,7 @@ def test_fill_refuses_an_unknown_kind_or_a_missing_end(
 def test_the_committed_tables_are_those_their_json_gives(tmp_path: Path) -> None:
     """Every marked table of the README, docs/ and the models' cards is what ``fill`` writes
     from the committed JSON: no table was edited by hand or left behind by a rerun."""
-    for k, source in enumerate(PAGES):
+    for k, source in enumerate(readme_tables.PAGES):
         if not _markers(source):
             continue
         copy = tmp_path / f"{k}_{source.name}"
