@@ -20,11 +20,11 @@ from pathlib import Path
 from typing import Any
 
 
-def _results(document: dict[str, Any]) -> list[dict[str, Any]]:
-    """The ``results`` dicts of a document: one per target of a suite, else its own."""
+def _results(document: dict[str, Any]) -> dict[str | None, dict[str, Any]]:
+    """The ``results`` dicts of a document by target (a suite's), or its own under None."""
     if "targets" in document:
-        return [document["targets"][t]["results"] for t in document["targets"]]
-    return [document["results"]]
+        return {t: document["targets"][t]["results"] for t in document["targets"]}
+    return {None: document["results"]}
 
 
 def merge(base: dict[str, Any], new: dict[str, Any], why: str, command: str) -> dict[str, Any]:
@@ -34,22 +34,16 @@ def merge(base: dict[str, Any], new: dict[str, Any], why: str, command: str) -> 
             raise ValueError(f"{key} differs: {base.get(key)!r} against {new.get(key)!r}")
     if ("targets" in base) != ("targets" in new):
         raise ValueError("one file is a suite table and the other is not")
-    if "targets" in base and set(new["targets"]) - set(base["targets"]):
-        raise ValueError(
-            f"targets not in the earlier file: {set(new['targets']) - set(base['targets'])}"
-        )
     out = json.loads(json.dumps(base))
+    old_results, new_results = _results(out), _results(new)
+    if missing := set(new_results) - set(old_results):
+        raise ValueError(f"targets not in the earlier file: {missing}")
     names: list[str] = []
-    if "targets" in new:
-        pairs = [
-            (out["targets"][t]["results"], new["targets"][t]["results"]) for t in new["targets"]
-        ]
-    else:
-        pairs = [(out["results"], new["results"])]
-    for old_rows, new_rows in pairs:
-        for name, row in new_rows.items():
-            old_rows[name] = row
-            names = names if name in names else [*names, name]
+    for target, rows in new_results.items():
+        for name, row in rows.items():
+            old_results[target][name] = row
+            if name not in names:
+                names.append(name)
     record = {
         "date": datetime.date.today().isoformat(),
         "controllers": names,
@@ -73,16 +67,13 @@ def main() -> None:
     p.add_argument("--command", required=True, help="the command that produced NEW")
     args = p.parse_args()
     text = args.base.read_text()
-    out = merge(json.loads(text), json.loads(args.new.read_text()), args.why, args.command)
+    new = json.loads(args.new.read_text())
+    out = merge(json.loads(text), new, args.why, args.command)
     lines = text.splitlines()
     indent = len(lines[1]) - len(lines[1].lstrip()) if len(lines) > 1 else 1
     args.base.write_text(json.dumps(out, indent=indent or None) + "\n")
-    names = ", ".join(sorted(_controllers(args.new)))
-    print(f"{args.base}: {names} merged")
-
-
-def _controllers(path: Path) -> set[str]:
-    return {name for rows in _results(json.loads(path.read_text())) for name in rows}
+    names = sorted({name for rows in _results(new).values() for name in rows})
+    print(f"{args.base}: {', '.join(names)} merged")
 
 
 if __name__ == "__main__":
