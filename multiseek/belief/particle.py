@@ -749,13 +749,10 @@ class ParticleBelief:
         k = kernels.get()
         buf = self._scratch(lo, hi, seekers.shape[1])
         self._predict_compiled(lo, hi, rngs, dt, calls, seekers)
-        # the sensor's bearings_of_offsets (numpy's arctan2 of the offsets) by the kernel's
-        # arctan2 where that gives numpy's bits here (into its own buffer: a loop whose output
-        # is its input does not vectorise)
-        if kernels.arctan2_matches_numpy():
-            bearing = kernels.arctan2_f32(buf["east"], buf["north"], out=buf["bearing"])
-        else:
-            bearing = sensor.bearings_of_offsets(buf["north"], buf["east"])
+        # the offsets' absolute bearings, numpy's arctan2 (by the compiled loop where that gives
+        # numpy's bits here), into their own buffer: a loop whose output is its input does not
+        # vectorise
+        bearing = kernels.arctan2_f32(buf["east"], buf["north"], out=buf["bearing"])
         key, constants = self._residual_cache
         if key != (sensor, seekers.shape[1]):
             key = (sensor, seekers.shape[1])

@@ -322,13 +322,6 @@ class BearingSensor(BearingGeometry):
         per m^2 at offset ``[dn, de]`` (floats, numpy arrays or CasADi symbols)."""
         return bearing_information_terms(dn, de, range_sq, self.sigma)
 
-    def bearings_of_offsets(
-        self, north: NDArray[np.float32], east: NDArray[np.float32]
-    ) -> NDArray[np.float32]:
-        """Absolute bearings of particle offsets ``north``, ``east`` (metres, any shape) from
-        the seekers, written over ``east`` (the compiled path's step between kernels)."""
-        return np.asarray(bearing_of(north, east, out=east))
-
 
 class FovSensor(BearingGeometry):
     """Dressel's field-of-view antenna: 1 with probability ``1 - alpha`` when the target lies in
