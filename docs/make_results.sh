@@ -28,18 +28,24 @@ if [[ " $only " == *" tuning "* ]]; then
     python benchmarks/tune_controllers.py --json docs/tuning.json --markdown docs/tuning.md
     python benchmarks/tune_circle_escape.py --json docs/circle_escape.json  # docs/team.md
     # docs/team.md, "The safety shield": its mass and horizon for the learned pair and circle
-    # (every variant of docs/team.md's tuning table, for both controllers and targets)
-    shield='{"off": {}, "m0.25_h1": {"controller": "CTRL+shield", "shield_mass": 0.25, "shield_horizon": 1},
-             "m0.1_h1": {"controller": "CTRL+shield", "shield_mass": 0.1, "shield_horizon": 1},
-             "m0.25_h3": {"controller": "CTRL+shield", "shield_mass": 0.25, "shield_horizon": 3},
-             "m0.1_h3": {"controller": "CTRL+shield", "shield_mass": 0.1, "shield_horizon": 3},
-             "m0.1_h5": {"controller": "CTRL+shield", "shield_mass": 0.1, "shield_horizon": 5},
-             "m0.05_h3": {"controller": "CTRL+shield", "shield_mass": 0.05, "shield_horizon": 3}}'
+    # (every variant of docs/team.md's tuning table, for both controllers and targets; that table
+    # was made before the spacing rule, so these variants turn it off)
+    shield='{"off": {}, "m0.25_h1": {"controller": "CTRL+shield", "shield_spacing": 0.0, "shield_mass": 0.25, "shield_horizon": 1},
+             "m0.1_h1": {"controller": "CTRL+shield", "shield_spacing": 0.0, "shield_mass": 0.1, "shield_horizon": 1},
+             "m0.25_h3": {"controller": "CTRL+shield", "shield_spacing": 0.0, "shield_mass": 0.25, "shield_horizon": 3},
+             "m0.1_h3": {"controller": "CTRL+shield", "shield_spacing": 0.0, "shield_mass": 0.1, "shield_horizon": 3},
+             "m0.1_h5": {"controller": "CTRL+shield", "shield_spacing": 0.0, "shield_mass": 0.1, "shield_horizon": 5},
+             "m0.05_h3": {"controller": "CTRL+shield", "shield_spacing": 0.0, "shield_mass": 0.05, "shield_horizon": 3}}'
     for ctrl in mappo circle; do
         for target in patrol constant_velocity; do
             python benchmarks/controller_variants.py --controller "$ctrl" --n-seekers 2 --target "$target" \
                 --seeds 10000-10099 --workers 2 --chunk 10 --variants "${shield//CTRL/$ctrl}" \
                 --json "benchmarks/results/shield/${ctrl}_s2_${target}_rerun.json"
+            # its spacing rule, on and off (docs/team.md, "The spacing rule")
+            python benchmarks/controller_variants.py --controller "$ctrl+shield" --n-seekers 2 \
+                --target "$target" --seeds 10000-10099 --workers 2 --chunk 10 \
+                --variants '{"spacing0": {"shield_spacing": 0.0}, "spacing5": {"shield_spacing": 5.0}}' \
+                --json "benchmarks/results/shield_spacing/${ctrl}_s2_${target}.json"
         done
     done
 fi

@@ -120,6 +120,36 @@ def test_longer_horizon_sees_a_closing_target() -> None:
     assert moved != HOLD_ACTION
 
 
+def test_substitutes_of_seekers_at_one_point_part_them() -> None:
+    """Two seekers at (100, 100), a target localised 18 m due north, both proposing 30
+    degrees (unsafe): seeker 0 gets the nearest safe heading, 60 degrees; seeker 1, asked next
+    in the same step, gets a safe action that ends at least ``spacing`` (5 m) from where seeker
+    0 is going. With ``spacing=0`` it is given seeker 0's substitute, and the two stay
+    together; the next step starts over (its first seeker is not kept out of anyone's way)."""
+    config = ScenarioConfig(n_seekers=2)
+    view = team_view(
+        config, [[100.0, 100.0, 0.0], [100.0, 100.0, 0.0]], localised_at(config, 118.0, 100.0)
+    )
+    second = dataclasses.replace(view, seeker_index=1)
+    geometry = SafetyGeometry(config, 20.0)
+    ends = geometry.candidate_poses(view.seekers[0])[:, :2]
+    target = np.array([118.0, 100.0])
+    for spacing in (5.0, 0.0):
+        guard = shield(config, 1, spacing=spacing)
+        assert guard.act(OBS, view) == 2
+        other = guard.act(OBS, second)
+        assert guard.interventions == 2
+        assert np.hypot(*(ends[other] - target)) > config.safe_distance + 0.5
+        if spacing:
+            assert np.hypot(*(ends[other] - ends[2])) >= spacing
+        else:
+            assert other == 2
+    guard = shield(config, 1)
+    assert guard.act(OBS, view) == 2
+    later = dataclasses.replace(view, step=view.step + 1)
+    assert guard.act(OBS, later) == 2  # a new step: seeker 0 decides first again
+
+
 def test_mass_one_lets_every_proposal_through() -> None:
     config = ScenarioConfig()
     view = team_view(config, [[100.0, 100.0, 0.0]], localised_at(config, 100.0, 104.0))
@@ -162,6 +192,7 @@ def test_shield_forwards_the_inner_controllers_figures() -> None:
         ({"shield_mass": 0.0}, "mass"),
         ({"shield_mass": 1.5}, "mass"),
         ({"shield_horizon": 0}, "horizon"),
+        ({"shield_spacing": -1.0}, "spacing"),
     ],
 )
 def test_bad_shield_settings_are_refused_by_name(settings: dict, field: str) -> None:
