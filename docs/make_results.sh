@@ -101,10 +101,10 @@ if want filters; then
 fi
 # README: the two-seeker comparison with mappo, and the MPC's decision time at S = 2
 if want team2; then
-    multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo --episodes "$episodes" \
+    multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo,mappo+shield --episodes "$episodes" \
         --seed 0 --vs circle --workers 2 --json docs/compare_team2.json --plot docs/compare_team2.png
     # the same with velocity actions: the learned team flies unquantised, as it was trained
-    multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo,mappo_mixed \
+    multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo,mappo_mixed,mappo+shield,mappo_mixed+shield \
         --episodes "$episodes" --seed 0 --vs circle --workers 2 --action-mode continuous \
         --json docs/compare_team2_continuous.json --plot docs/compare_team2_continuous.png
     python benchmarks/mpc_decision.py --n-seekers 2 --seeds 0-4 > benchmarks/results/mpc_decision_s2.json
