@@ -150,28 +150,31 @@ RESULTS_SECTIONS: tuple[tuple[str, str, str], ...] = (
     ),
     (
         "Two seekers",
-        "multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo --episodes 100 "
-        "--seed 0 --vs circle --json docs/compare_team2.json",
+        "multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo,mappo+shield "
+        "--episodes 100 --seed 0 --vs circle --json docs/compare_team2.json",
         "compare:docs/compare_team2.json",
     ),
     (
         "Teams of 1-4 seekers (patrol and constant-velocity targets)",
-        "python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo,mappo_mixed "
+        "python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo,mappo_mixed,"
+        "circle+shield,mappo+shield "
         "--targets patrol,constant_velocity --seekers 1,2,3,4 --seeds 0-99 --workers 2 "
         "--json docs/team.json --png docs/team.png",
         "team:docs/team.json",
     ),
     (
         "Two seekers with velocity actions",
-        "multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo,mappo_mixed "
+        "multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo,mappo_mixed,"
+        "mappo+shield,mappo_mixed+shield "
         "--episodes 100 --seed 0 --vs circle --action-mode continuous "
         "--json docs/compare_team2_continuous.json",
         "compare:docs/compare_team2_continuous.json",
     ),
     (
-        "Pairs with velocity actions (patrol and constant-velocity targets)",
-        "python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo,mappo_mixed "
-        "--targets patrol,constant_velocity --seekers 2 --seeds 0-99 --workers 2 "
+        "Teams of two and three with velocity actions (patrol and constant-velocity targets)",
+        "python benchmarks/team_table.py --controllers circle,greedy,mpc,mappo,mappo_mixed,"
+        "circle+shield,mappo+shield,mappo_mixed+shield "
+        "--targets patrol,constant_velocity --seekers 2,3 --seeds 0-99 --workers 2 "
         "--action-mode continuous "
         "--json docs/team_continuous.json --png docs/team_continuous.png",
         "team:docs/team_continuous.json",
