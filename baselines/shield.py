@@ -10,17 +10,17 @@ summed over targets) within the safe distance at one of those steps. Then:
 - the substitute is the discrete action (12 headings at full speed and hold) that is safe by
   the same test and whose velocity is nearest the proposed one (Euclidean, in fractions of
   full speed: minimal interference), among those that do not end within ``spacing`` metres
-  of where a seeker already decided this step is going (when there are such: two seekers
-  at one point, given the same substitute, would stay together and see the target along one
-  line);
+  of where a seeker of lower index, already decided this step, is going (when there are
+  such: two seekers at one point, given the same substitute, would stay together and see the
+  target along one line);
 - when no discrete action is safe (the seeker is trapped: every way ends inside), it takes the
   way out of ``SafetyGeometry.way_out``: the least stand-off term plus collision mass over the next
   ``escape_horizon`` steps, each action held (greedy's escape rule).
 
 The shield draws no random numbers and the wrapped controller is called exactly as without it,
 so an episode in which the shield never intervenes is the same episode bit for bit. Each seeker
-is shielded on its own; of the team it knows only where the seekers decided before it in the
-same step are going (the env asks its seekers in order), and uses that only to keep a
+is shielded on its own; of the team it knows only where the seekers of lower index decided in
+the same step are going (the env asks its seekers in order), and uses that only to keep a
 substitute out of their way (``spacing = 0``: not at all). ``interventions``
 counts the decisions it changed since the last ``reset``; ``mass = 1`` lets every proposal
 through. The defaults (``mass`` 0.05 over ``horizon`` 3 steps, ``spacing`` 5 m) were chosen
@@ -72,9 +72,10 @@ class Shield(Controller):
         self.mass = float(mass)
         self.horizon = horizon
         self.spacing = float(spacing)
-        #: the step being decided and the next positions ``[n, e]`` (m) of the seekers
-        #: decided in it so far (their actions as the shield let them through or replaced them)
-        self._decided: tuple[int, list[NDArray[np.float64]]] = (-1, [])
+        #: the step being decided and the next positions ``[n, e]`` (m) of the seekers decided
+        #: in it so far, by seeker index (their actions as the shield let them through or
+        #: replaced them)
+        self._decided: tuple[int, dict[int, NDArray[np.float64]]] = (-1, {})
         self.safety = SafetyGeometry(config, config.safe_distance + STANDOFF_MARGIN)
         #: the decisions the shield changed since the last ``reset``
         self.interventions = 0
@@ -84,7 +85,7 @@ class Shield(Controller):
     def reset(self, seed: int | None = None) -> None:
         self.inner.reset(seed)
         self.interventions = 0
-        self._decided = (-1, [])
+        self._decided = (-1, {})
 
     def act(self, observation: NDArray[np.float32], view: BeliefView) -> Any:
         proposal = self.inner(observation, view)
@@ -94,17 +95,19 @@ class Shield(Controller):
         velocity = self.proposed_velocity(proposal, f"seeker_{index}")
         seeker = np.asarray(view.seekers[index], dtype=np.float64)
         step, decided = self._decided
-        if step != view.step or index == 0:  # a new step: nobody decided yet
-            decided = []
+        if step != view.step:  # a new step: nobody decided yet
+            decided = {}
             self._decided = (view.step, decided)
         belief = self.safety.predict(view)
         inside = self.safety.mass_inside_along(seeker, velocity[None], belief, self.horizon)
         if inside[0] <= self.mass:
-            decided.append(self._next_position(seeker, velocity))
+            decided[index] = self._next_position(seeker, velocity)
             return proposal
         self.interventions += 1
-        choice = self.substitute(velocity, seeker, belief, np.array(decided).reshape(-1, 2))
-        decided.append(self._next_position(seeker, DISCRETE_VELOCITIES[choice]))
+        # the seekers before this one in the env's order (the same answer when asked again)
+        before = [decided[k] for k in sorted(decided) if k < index]
+        choice = self.substitute(velocity, seeker, belief, np.array(before).reshape(-1, 2))
+        decided[index] = self._next_position(seeker, DISCRETE_VELOCITIES[choice])
         if self.config.action_mode == "discrete":
             return choice
         return DISCRETE_VELOCITIES[choice].astype(np.float32)

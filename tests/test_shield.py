@@ -146,8 +146,11 @@ def test_substitutes_of_seekers_at_one_point_part_them() -> None:
             assert other == 2
     guard = shield(config, 1)
     assert guard.act(OBS, view) == 2
-    later = dataclasses.replace(view, step=view.step + 1)
-    assert guard.act(OBS, later) == 2  # a new step: seeker 0 decides first again
+    parted = guard.act(OBS, second)
+    assert guard.act(OBS, second) == parted  # asked again: the same answer
+    assert guard.act(OBS, view) == 2  # seeker 0 keeps out of no one's way
+    later = dataclasses.replace(second, step=view.step + 1)
+    assert guard.act(OBS, later) == 2  # a new step: nobody decided yet
 
 
 def test_mass_one_lets_every_proposal_through() -> None:
