@@ -52,7 +52,7 @@ class Shield(Controller):
     way out is greedy's escape rule at its defaults: five steps, stand-off radius
     ``safe_distance`` + 5 m, collision weight 1. ``spacing`` (metres, default the
     separation metric's 5 m): a substitute keeps that far from the next positions of the
-    seekers decided earlier in the step, where some safe action does."""
+    seekers of lower index decided in the same step, where some safe action does."""
 
     name = "shield"
 
