@@ -15,19 +15,21 @@ warm_kernels() {
     done
 }
 # `start_ab BASE_COMMIT OUT`: BASE_COMMIT checked out as the tree "base", OUT (a JSON-lines
-# file, emptied) in $out, for `measure`.
+# file, emptied) in $out and $measured, for `measure`.
 start_ab() {
     out=$(realpath -m "$2")
+    measured=$out
     checkout_worktree "$1" base
     : > "$out"
 }
 # `measure NAME ROUND SCRIPT [ARGS...]`: this tree's benchmarks/SCRIPT run on the tree NAME
-# (base or head) with its package on PYTHONPATH; its JSON line, tagged with the name, commit,
-# round, arguments and load average, appended to $out.
+# ("head": this one; any other name: the worktree) with its package on PYTHONPATH; its JSON
+# line, tagged with the name, commit, round, arguments and load average, appended to the
+# JSON-lines file $measured.
 measure() {
-    local name=$1 round=$2 script=$3 root=$here
+    local name=$1 round=$2 script=$3 root=$tree
     shift 3
-    [ "$name" = base ] && root=$tree
+    [ "$name" = head ] && root=$here
     (cd "$root" && PYTHONPATH="$root" python "$here/benchmarks/$script" "$@" |
-        sed "s/^{/{\"name\": \"$name\", \"commit\": \"$(git -C "$root" rev-parse --short HEAD)\", \"round\": $round, \"args\": \"$*\", \"load\": $(cut -d' ' -f1 \/proc\/loadavg), /" >> "$out")
+        sed "s/^{/{\"name\": \"$name\", \"commit\": \"$(git -C "$root" rev-parse --short HEAD)\", \"round\": $round, \"args\": \"$*\", \"load\": $(cut -d' ' -f1 \/proc\/loadavg), /" >> "$measured")
 }

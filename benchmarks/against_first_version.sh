@@ -10,15 +10,15 @@ source benchmarks/_worktree.sh
 out=$(realpath -m "${1:-benchmarks/results/first_version}")
 mkdir -p "$out"
 checkout_worktree da30a06 first_version
-: > "$out/cpu_min.jsonl"
+measured="$out/cpu_min.jsonl"
+: > "$measured"
 : > "$out/sitting.log"
 run() {  # run NAME TREE ROUND
     local name=$1 root=$2 round=$3
     echo "$(date -u +%FT%TZ) round $round $name load $(cut -d' ' -f1-3 /proc/loadavg)" >> "$out/sitting.log"
     (cd "$root" && PYTHONPATH="$root" python -m multiseek.cli bench --repeats 3 --peer \
         --json "$out/${name}_$round.json" > /dev/null)
-    (cd "$root" && PYTHONPATH="$root" python "$here/benchmarks/cpu_min.py" single |
-        sed "s/^{/{\"name\": \"$name\", \"round\": $round, /" >> "$out/cpu_min.jsonl")
+    measure "$name" "$round" cpu_min.py single
 }
 warm_kernels
 for round in 1 2 3; do
