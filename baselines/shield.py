@@ -72,10 +72,10 @@ class Shield(Controller):
         self.mass = float(mass)
         self.horizon = horizon
         self.spacing = float(spacing)
-        #: the step being decided and the next positions ``[n, e]`` (m) of the seekers decided
-        #: in it so far, by seeker index (their actions as the shield let them through or
-        #: replaced them)
-        self._decided: tuple[int, dict[int, NDArray[np.float64]]] = (-1, {})
+        #: the step being decided and, by seeker index, the pose and velocity (fraction of full
+        #: speed) of each seeker decided in it so far (as the shield let it through or
+        #: replaced it); their next positions are worked out only when a substitute needs them
+        self._decided: tuple[int, dict[int, tuple[Array, Array]]] = (-1, {})
         self.safety = SafetyGeometry(config, config.safe_distance + STANDOFF_MARGIN)
         #: the decisions the shield changed since the last ``reset``
         self.interventions = 0
@@ -101,13 +101,14 @@ class Shield(Controller):
         belief = self.safety.predict(view)
         inside = self.safety.mass_inside_along(seeker, velocity[None], belief, self.horizon)
         if inside[0] <= self.mass:
-            decided[index] = self._next_position(seeker, velocity)
+            decided[index] = (seeker, velocity)
             return proposal
         self.interventions += 1
         # the seekers before this one in the env's order (the same answer when asked again)
-        before = [decided[k] for k in sorted(decided) if k < index]
-        choice = self.substitute(velocity, seeker, belief, np.array(before).reshape(-1, 2))
-        decided[index] = self._next_position(seeker, DISCRETE_VELOCITIES[choice])
+        before = [decided[k] for k in sorted(decided) if k < index] if self.spacing > 0 else []
+        others = np.array([self._next_position(*d) for d in before]).reshape(-1, 2)
+        choice = self.substitute(velocity, seeker, belief, others)
+        decided[index] = (seeker, DISCRETE_VELOCITIES[choice])
         if self.config.action_mode == "discrete":
             return choice
         return DISCRETE_VELOCITIES[choice].astype(np.float32)
