@@ -77,10 +77,15 @@ class ParticleFilter:
         self._settle()
         return self._belief
 
+    def _take_pending(self) -> float | None:
+        """The pending ``predict``'s ``dt`` (seconds), now no longer pending, or None."""
+        dt, self._pending_dt = self._pending_dt, None
+        return dt
+
     def _settle(self) -> None:
         """Carry out a pending ``predict``."""
-        if self._pending_dt is not None:
-            dt, self._pending_dt = self._pending_dt, None
+        dt = self._take_pending()
+        if dt is not None:
             self._belief.predict([self.rng], dt)
 
     def predict(self, dt: float = 1.0) -> None:
@@ -97,8 +102,8 @@ class ParticleFilter:
         zz, poses = check_measurements(z, seeker_poses)
         sensor = self.sensor if sensor is None else sensor
         readings, seekers = zz.reshape(1, -1, 1), poses[None]
-        if self._pending_dt is not None:  # predict, weight and resample in one pass
-            dt, self._pending_dt = self._pending_dt, None
+        dt = self._take_pending()
+        if dt is not None:  # predict, weight and resample in one pass
             self._belief.advance(
                 [self.rng], dt, readings, seekers, sensor, self.config.safe_distance
             )
