@@ -30,7 +30,8 @@ def discrete_action_index(agent: str, action: Any) -> int:
         k = action
     else:
         arr = np.asarray(action)
-        if arr.size != 1 or arr.dtype.kind not in "iu" or isinstance(action, bool):
+        # an int or an integer scalar (numpy's, or a 0-d array), as Discrete.contains takes it
+        if arr.ndim != 0 or arr.dtype.kind not in "iu" or isinstance(action, bool):
             raise ValueError(
                 f"action of {agent!r} must be an integer in [0, {N_DISCRETE_ACTIONS}), "
                 f"got {action!r}"
@@ -49,9 +50,12 @@ def parse_action(agent: str, action: Any, mode: str) -> NDArray[np.float64]:
     if mode == "discrete":
         return DISCRETE_VELOCITIES[discrete_action_index(agent, action)].copy()
     try:
-        arr = np.asarray(action, dtype=np.float64)
+        raw = np.asarray(action)
     except (TypeError, ValueError) as err:
         raise ValueError(f"action of {agent!r} must be 2 numbers, got {action!r}") from err
+    if raw.dtype.kind not in "iuf":  # strings, booleans and objects are not velocities
+        raise ValueError(f"action of {agent!r} must be 2 numbers, got {action!r}")
+    arr = raw.astype(np.float64)
     if arr.shape != (2,):
         raise ValueError(f"action of {agent!r} must have shape (2,), got {arr.shape}: {action!r}")
     if not np.all(np.isfinite(arr)):

@@ -12,6 +12,8 @@ import os
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 TARGET_MOTIONS = (
     "patrol",
     "constant_velocity",
@@ -140,12 +142,16 @@ def one_of(default: str | None, choices: tuple[str, ...], *, optional: bool = Fa
 def check_fields(settings: Any) -> None:
     """A ValueError naming the field and its value for the first field of the dataclass
     instance ``settings`` that breaks its rule (declared with ``number``, ``positive``,
-    ``non_negative``, ``within`` or ``one_of``); fields without a rule are not checked."""
+    ``non_negative``, ``within`` or ``one_of``); fields without a rule are not checked. A numpy
+    number is stored as the Python number of the same value."""
     for f in dataclasses.fields(settings):
         rule = f.metadata.get(RULE)
         if rule is None:
             continue
         value = getattr(settings, f.name)
+        if isinstance(value, np.generic) and value.dtype.kind in "iuf":
+            value = value.item()  # numpy's numbers (a sweep's np.int64) as Python's
+            object.__setattr__(settings, f.name, value)
         problem = rule.problem(value)
         if problem is not None:
             raise ValueError(f"{type(settings).__name__}.{f.name} must {problem}, got {value!r}")
@@ -207,7 +213,8 @@ class ScenarioConfig:
     #: consecutive steps whose readings the whole belief finds inconsistent before it is
     #: re-drawn from the prior
     reset_after: int = number(3, integer=True, minimum=1)
-    entropy_bins: int = positive(50, integer=True)
+    #: cells per axis of the entropy grid (at least 2: the entropy is normalised by log(bins^2))
+    entropy_bins: int = number(50, integer=True, minimum=2)
     # reward (SPEC 4)
     safe_distance: float = positive(15.0)
     collision_weight: float = non_negative(1.0)

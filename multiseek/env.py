@@ -18,14 +18,16 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 from numpy.typing import NDArray
 from pettingzoo import ParallelEnv
-from pettingzoo.utils import parallel_to_aec
+from pettingzoo.utils.conversions import parallel_to_aec_wrapper
 from pettingzoo.utils.env import AECEnv
+from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
 from multiseek import observations as obs_lib
 from multiseek.actions import action_space, discrete_action_index, parse_action
 from multiseek.config import ScenarioConfig
 from multiseek.infos import AgentID, agent_infos
-from multiseek.sim import Simulator
+from multiseek.rng import check_seed
+from multiseek.sim import Simulator, reset_options
 from multiseek.views import BeliefView, belief_view
 from multiseek.world.dynamics import DISCRETE_VELOCITIES
 
@@ -58,13 +60,15 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
         self.targets = c.target_names
         self.possible_agents = self.seekers + self.targets
         self.agents: list[AgentID] = []
-        seeker_obs = obs_lib.seeker_observation_space(c)
-        self.observation_spaces = {a: seeker_obs for a in self.seekers}
+        # one space object per agent (seeding one agent's space leaves the others' alone)
+        self.observation_spaces = {a: obs_lib.seeker_observation_space(c) for a in self.seekers}
         self.action_spaces = {a: action_space(c.action_mode) for a in self.seekers}
         if self.targets:
-            target_obs = obs_lib.target_observation_space(c)
-            self.observation_spaces.update({a: target_obs for a in self.targets})
+            self.observation_spaces.update(
+                {a: obs_lib.target_observation_space(c) for a in self.targets}
+            )
             self.action_spaces.update({a: action_space(c.target_actions) for a in self.targets})
+        self.state_space = state_space(c)
         self._sim = Simulator(c, 1)
         self._has_reset = False
         self._history: collections.deque[NDArray[np.float64]] = collections.deque(
@@ -76,20 +80,31 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
 
     # ------------------------------------------------------------------ spaces
     def observation_space(self, agent: AgentID) -> spaces.Space[Any]:
+        if agent not in self.observation_spaces:
+            raise ValueError(f"unknown agent {agent!r}; the agents are {self.possible_agents}")
         return self.observation_spaces[agent]
 
     def action_space(self, agent: AgentID) -> spaces.Space[Any]:
+        if agent not in self.action_spaces:
+            raise ValueError(f"unknown agent {agent!r}; the agents are {self.possible_agents}")
         return self.action_spaces[agent]
+
+    def check_action(self, agent: AgentID, action: Any) -> None:
+        """A ValueError naming ``agent`` and the value if ``action`` is not one of its actions
+        (or ``agent`` not an agent); changes nothing."""
+        if agent not in self.action_spaces:
+            raise ValueError(f"unknown agent {agent!r}; the agents are {self.possible_agents}")
+        mode = self.config.action_mode if agent in self.seekers else self.config.target_actions
+        parse_action(agent, action, mode)
 
     # ------------------------------------------------------------------- reset
     def reset(
         self, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[AgentID, NDArray[np.float32]], dict[AgentID, dict[str, Any]]]:
+        seed = check_seed(seed)
+        fixed = reset_options(self.config, options)  # checked before anything changes
         if seed is not None:
             self.np_random, self._np_random_seed = seeding.np_random(seed)
-        fixed: dict[str, Any] = {
-            k: options[k] for k in ("seekers", "targets") if options and k in options
-        }
         self._sim.reset([self.np_random], fixed)
         self._has_reset = True
         self.agents = self.possible_agents[:]
@@ -187,8 +202,9 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
         return self._sim
 
     def state(self) -> NDArray[np.float32]:
-        """The global true state (for centralised critics): seekers ``[n, e, h]`` then
-        targets ``[n, e, vn, ve]``, flattened."""
+        """The global true state (for centralised critics, in ``state_space``): seekers
+        ``[n, e, h]`` then targets ``[n, e, vn, ve]``, flattened (metres, radians east of
+        north, m/s)."""
         st = self._sim.state
         return np.concatenate([st.seekers[0].ravel(), st.targets[0].ravel()]).astype(np.float32)
 
@@ -199,6 +215,8 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
 
             gymnasium.logger.warn("render() called without a render_mode; pass render_mode=...")
             return None
+        if not self._has_reset:
+            raise ValueError("render() called before reset(); call reset() first")
         if self._renderer is None:
             from multiseek.render import FrameRenderer  # matplotlib, only when rendering
 
@@ -230,11 +248,34 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
         self._renderer = None
 
 
+def state_space(config: ScenarioConfig) -> spaces.Box:
+    """The space of ``MultiSeekEnv.state()``: positions in ``[0, area_size]`` m, headings in
+    ``[0, 2 pi]`` rad, target velocity components in ``[-target_speed, target_speed]`` m/s."""
+    area, speed = config.area_size, config.target_speed
+    seeker_low, seeker_high = [0.0, 0.0, 0.0], [area, area, 2 * np.pi]
+    target_low, target_high = [0.0, 0.0, -speed, -speed], [area, area, speed, speed]
+    low = np.array(seeker_low * config.n_seekers + target_low * config.n_targets, np.float32)
+    high = np.array(seeker_high * config.n_seekers + target_high * config.n_targets, np.float32)
+    return spaces.Box(low, high, dtype=np.float32)
+
+
+class _CheckedAEC(parallel_to_aec_wrapper):  # type: ignore[misc]
+    """``parallel_to_aec`` that checks each agent's action when it is given, so that a bad
+    action raises at once (naming the agent) and is not stored."""
+
+    def step(self, action: Any) -> None:
+        agent = self.agent_selection
+        if not (self.terminations.get(agent) or self.truncations.get(agent)):
+            self.env.check_action(agent, action)
+        super().step(action)
+
+
 def parallel_env(render_mode: str | None = None, **kwargs: Any) -> MultiSeekEnv:
     """The PettingZoo ``ParallelEnv``; keywords are ``ScenarioConfig`` fields or ``config=``."""
     return MultiSeekEnv(render_mode=render_mode, **kwargs)
 
 
 def env(render_mode: str | None = None, **kwargs: Any) -> AECEnv[AgentID, Any, Any]:
-    """The AEC form (``parallel_to_aec``) of ``parallel_env``."""
-    return parallel_to_aec(parallel_env(render_mode=render_mode, **kwargs))
+    """The AEC form (``parallel_to_aec``, each action checked as it is given) of
+    ``parallel_env``."""
+    return OrderEnforcingWrapper(_CheckedAEC(parallel_env(render_mode=render_mode, **kwargs)))

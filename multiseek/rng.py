@@ -20,6 +20,17 @@ from numpy.typing import DTypeLike, NDArray
 Generators = Sequence[np.random.Generator]
 
 
+def check_seed(seed: object, name: str = "seed") -> int | None:
+    """``seed`` as an int (None stays None), or a ValueError naming ``name`` and the value:
+    a seed is a non-negative integer, as ``gymnasium.utils.seeding.np_random`` takes it."""
+    if seed is None:
+        return None
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
+        if seed >= 0:
+            return int(seed)
+    raise ValueError(f"{name} must be None or a non-negative integer, got {seed!r}")
+
+
 def as_generators(rng: np.random.Generator | Generators, batch: int) -> list[np.random.Generator]:
     """A list of ``batch`` generators: a sequence is checked, a single generator serves B = 1."""
     if isinstance(rng, np.random.Generator):

@@ -91,7 +91,10 @@ class StepResult:
 
 
 def _check_states(name: str, value: Any, shape: tuple[int, int], area: float) -> NDArray:
-    arr = np.asarray(value, dtype=np.float64)
+    try:
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"reset option {name!r} must be numbers, got {value!r}") from err
     if arr.shape != shape:
         raise ValueError(f"reset option {name!r} must have shape {shape}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
@@ -102,6 +105,36 @@ def _check_states(name: str, value: Any, shape: tuple[int, int], area: float) ->
             f"reset option {name!r} positions must lie in [0, {area}], got {pos.tolist()}"
         )
     return arr
+
+
+def reset_options(config: ScenarioConfig, options: Any) -> dict[str, NDArray[np.float64]]:
+    """The checked initial ``seekers`` ``(S, 3)`` (heading wrapped to ``[0, 2 pi)``) and
+    ``targets`` ``(T, 4)`` of ``reset``'s ``options`` (a mapping or None; other keys are left
+    to the faces), as new arrays, or a ValueError naming the option and the value. The faces
+    call it before they re-seed, so that a refused reset changes nothing."""
+    if options is None:
+        return {}
+    if not isinstance(options, Mapping):
+        raise ValueError(f"reset options must be a dict or None, got {options!r}")
+    fixed: dict[str, NDArray[np.float64]] = {}
+    if options.get("seekers") is not None:
+        seekers = _check_states(
+            "seekers", options["seekers"], (config.n_seekers, 3), config.area_size
+        )
+        seekers[:, 2] = np.mod(seekers[:, 2], 2 * np.pi)
+        fixed["seekers"] = seekers
+    if options.get("targets") is not None:
+        targets = _check_states(
+            "targets", options["targets"], (config.n_targets, 4), config.area_size
+        )
+        speed = np.hypot(targets[:, 2], targets[:, 3])
+        if np.any(speed > config.target_speed * (1 + 1e-9)):
+            raise ValueError(
+                f"reset option 'targets' velocities must not exceed target_speed "
+                f"{config.target_speed} m/s, got speeds {speed.tolist()}"
+            )
+        fixed["targets"] = targets
+    return fixed
 
 
 class Simulator:
@@ -141,13 +174,8 @@ class Simulator:
         rngs = list(rngs)
         if len(rngs) != len(ids):
             raise ValueError(f"expected {len(ids)} generators, got {len(rngs)}")
-        options = options or {}
-        seekers = targets = None
-        if options.get("seekers") is not None:
-            seekers = _check_states("seekers", options["seekers"], (c.n_seekers, 3), c.area_size)
-            seekers[:, 2] = np.mod(seekers[:, 2], 2 * np.pi)
-        if options.get("targets") is not None:
-            targets = _check_states("targets", options["targets"], (c.n_targets, 4), c.area_size)
+        fixed = reset_options(c, options)
+        seekers, targets = fixed.get("seekers"), fixed.get("targets")
         st = self.state
         for rng, b in zip(rngs, ids, strict=True):
             self.rngs[b] = rng

@@ -34,7 +34,8 @@ from multiseek.actions import action_space
 from multiseek.config import ScenarioConfig
 from multiseek.infos import agent_infos, single_agent_info
 from multiseek.observations import seeker_observation_space, seeker_observations
-from multiseek.sim import Simulator
+from multiseek.rng import check_seed
+from multiseek.sim import Simulator, reset_options
 from multiseek.world.dynamics import DISCRETE_VELOCITIES, N_DISCRETE_ACTIONS
 
 __all__ = ["SeekerBatch", "SeekerVecEnv", "SeekerVectorEnv"]
@@ -73,6 +74,8 @@ class SeekerBatch:
     ) -> list[dict[str, Any]]:
         """Start episodes in ``ids``; returns their reset infos (of ``seeker_0``)."""
         ids = list(ids)
+        seeds = [check_seed(seed) for seed in seeds]
+        fixed = reset_options(self.config, options)  # checked before any generator changes
         rngs = []
         for i, seed in zip(ids, seeds, strict=True):
             rng = self._rngs[i]
@@ -81,9 +84,6 @@ class SeekerBatch:
                 rng, _ = gym.utils.seeding.np_random(seed)
                 self._rngs[i] = rng
             rngs.append(rng)
-        fixed: dict[str, Any] = {
-            k: options[k] for k in ("seekers", "targets") if options and k in options
-        }
         self.sim.reset(rngs, fixed, env_ids=ids)
         self.episode_returns[ids] = 0.0
         self.episode_started[ids] = time.perf_counter()
@@ -104,7 +104,10 @@ class SeekerBatch:
                 raise ValueError(f"actions must lie in [0, {N_DISCRETE_ACTIONS}), got {a}")
             u[:, 0] = DISCRETE_VELOCITIES[a]
         else:
-            a = np.asarray(actions, dtype=np.float64)
+            a = np.asarray(actions)
+            if a.dtype.kind not in "iuf":
+                raise ValueError(f"actions must be numbers, got {actions!r}")
+            a = a.astype(np.float64)
             if a.shape != (k, 2):
                 raise ValueError(f"actions must have shape ({k}, 2), got {a.shape}")
             if not np.all(np.isfinite(a)) or np.any(np.abs(a) > 1.0):
@@ -206,18 +209,30 @@ class SeekerVectorEnv(VectorEnv[NDArray[np.float32], Any, NDArray[Any]]):
             seed = self._seed
         if seed is None:
             seeds: list[int | None] = [None] * n
-        elif isinstance(seed, (int, np.integer)):
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
             seeds = [int(seed) + i for i in range(n)]
-        else:
+        elif isinstance(seed, (Sequence, np.ndarray)) and not isinstance(seed, (str, bytes)):
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(f"expected {n} seeds, got {len(seeds)}")
+        else:
+            raise ValueError(f"seed must be None, an integer or {n} integers, got {seed!r}")
+        seeds = [check_seed(s, "seed") for s in seeds]
+        reset_options(self.config, options)  # a bad option raises before anything changes
+        mask = None if options is None else options.get("reset_mask")
+        if mask is None:
+            ids = list(range(n))
+        else:
+            mask_array = np.asarray(mask)
+            if mask_array.shape != (n,) or mask_array.dtype != np.bool_:
+                raise ValueError(f"reset_mask must be {n} booleans (shape ({n},)), got {mask!r}")
+            if not mask_array.any():
+                raise ValueError(f"reset_mask must have at least one True, got {mask!r}")
+            if not self._has_reset:
+                raise ValueError("reset_mask needs a full reset() first")
+            ids = np.nonzero(mask_array)[0].tolist()
         if seed is not None:
             super().reset(seed=seeds[0])
-        mask = None if options is None else options.get("reset_mask")
-        ids = list(range(n)) if mask is None else np.nonzero(np.asarray(mask, bool))[0].tolist()
-        if mask is not None and not self._has_reset:
-            raise ValueError("reset_mask needs a full reset() first")
         reset_infos = self._batch.reset(ids, [seeds[i] for i in ids], options)
         self._autoreset[ids] = False
         self._has_reset = True
@@ -234,6 +249,7 @@ class SeekerVectorEnv(VectorEnv[NDArray[np.float32], Any, NDArray[Any]]):
         if not self._has_reset:
             raise ValueError("step() called before reset(); call reset() first")
         batch = self._batch
+        batch.velocities(actions)  # a bad action raises here, before the autoreset below
         restart = np.nonzero(self._autoreset)[0].tolist()
         if restart:  # next_step: these sub-envs start over now; the step must not draw for them
             actions = np.array(actions, copy=True)

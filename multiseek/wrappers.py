@@ -19,6 +19,8 @@ from multiseek.actions import velocity_to_action
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
 from multiseek.infos import single_agent_info
+from multiseek.rng import check_seed
+from multiseek.sim import reset_options
 from multiseek.views import BeliefView
 from multiseek.world.dynamics import HOLD_ACTION
 
@@ -60,6 +62,8 @@ class _SingleAgentEnv(gym.Env[NDArray[np.float32], Any]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        seed = check_seed(seed)
+        reset_options(self.config, options)  # a refused reset re-seeds nothing
         super().reset(seed=seed)
         if seed is None and not hasattr(self, "_seeded"):
             seed = int(self.np_random.integers(0, 2**31))
@@ -73,6 +77,13 @@ class _SingleAgentEnv(gym.Env[NDArray[np.float32], Any]):
         return self._obs[self.agent], single_agent_info(infos[self.agent])
 
     def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        # checked before the embedded policies act (they may draw), so a refused step changes
+        # nothing
+        if not self._obs:
+            raise ValueError("step() called before reset(); call reset() first")
+        if not self.env.agents:
+            raise ValueError("step() called after the episode ended; call reset() first")
+        self.env.check_action(self.agent, action)
         actions = {a: p(self._obs[a], self.env.belief_view(a)) for a, p in self.policies.items()}
         actions[self.agent] = action
         self._obs, rewards, terms, truncs, infos = self.env.step(actions)

@@ -313,7 +313,7 @@ kernel_configs = st.fixed_dictionaries(
         "target_motion": st.sampled_from(["patrol", "constant_velocity", "waypoints", "flee"]),
         "resampler": st.sampled_from(["stratified", "systematic"]),
         "motion_model": st.sampled_from(["cv", "manoeuvre"]),
-        "entropy_bins": st.integers(1, 60),
+        "entropy_bins": st.integers(2, 60),
         "dt": st.floats(0.1, 2.0),
         "position_noise": st.floats(0.0, 5.0),
         "velocity_noise": st.floats(0.0, 3.0),

@@ -222,6 +222,15 @@ def test_batched_env_rejects_bad_input() -> None:
     td["seeker", "action"] = torch.tensor([[[0.0, 2.0]], [[0.0, 0.0]]])
     with pytest.raises(ValueError, match="continuous actions"):
         cont.step(td)
+    # a wrong shape (a one-hot, a third velocity component) is named, not a broadcasting error
+    td = env.reset()
+    td["seeker", "action"] = torch.zeros((2, 1, 13), dtype=torch.int64)
+    with pytest.raises(ValueError, match=r"\('seeker', 'action'\) must have shape \(2, 1\)"):
+        env.step(td)
+    td = cont.reset()
+    td["seeker", "action"] = torch.zeros((2, 1, 3))
+    with pytest.raises(ValueError, match=r"must have shape \(2, 1, 2\)"):
+        cont.step(td)
 
 
 def test_batched_env_reproduces_from_its_seed() -> None:

@@ -214,18 +214,25 @@ class MultiSeekTorchEnv(EnvBase):
     # ------------------------------------------------------------------- step
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         c = self.config
-        seeker_u = self._velocities(tensordict.get((SEEKER_GROUP, "action")), c.action_mode)
+        seeker_u = self._velocities(tensordict, SEEKER_GROUP, c.action_mode)
         target_u = None
         if c.learned_target:
-            target_u = self._velocities(tensordict.get((TARGET_GROUP, "action")), c.target_actions)
+            target_u = self._velocities(tensordict, TARGET_GROUP, c.target_actions)
         result = self._sim.step(seeker_u, target_u)
         rewards = {SEEKER_GROUP: result.seeker_rewards, TARGET_GROUP: result.target_rewards}
         return self._output(result.truncated, rewards)
 
-    def _velocities(self, action: torch.Tensor, mode: str) -> NDArray[np.float64]:
+    def _velocities(self, tensordict: TensorDictBase, group: str, mode: str) -> NDArray[np.float64]:
         """Velocity fractions ``(B, n, 2)`` of a group's actions; a ValueError for an action
-        outside its spec (an index not in ``[0, 13)``, a value outside ``[-1, 1]`` or NaN)."""
-        a = action.detach().cpu().numpy()
+        outside its spec (a wrong shape, an index not in ``[0, 13)``, a value outside
+        ``[-1, 1]`` or NaN)."""
+        a = tensordict.get((group, "action")).detach().cpu().numpy()
+        n = self.config.n_seekers if group == SEEKER_GROUP else self.config.n_targets
+        shape = (self.num_envs, n) if mode == "discrete" else (self.num_envs, n, 2)
+        if a.shape != shape:
+            raise ValueError(
+                f"({group!r}, 'action') must have shape {shape} ({mode} actions), got {a.shape}"
+            )
         if mode == "discrete":
             if a.dtype.kind not in "iu" or np.any((a < 0) | (a >= N_DISCRETE_ACTIONS)):
                 raise ValueError(
