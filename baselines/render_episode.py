@@ -47,6 +47,8 @@ def render_episode(
     from multiseek.rollout import rollout
     from multiseek.tracklog import LogRecorder
 
+    if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
+        raise ValueError(f"frames must be a positive integer, got {frames!r}")
     config = scenario(target, n_seekers)
     env = MultiSeekEnv(render_mode="rgb_array", config=config)
     ctl = make(controller, config, seed=seed)
@@ -70,7 +72,7 @@ def render_episode(
         images[0].save(out, save_all=True, append_images=images[1:], duration=150, loop=0)
         count = len(images)
     else:
-        pick = np.linspace(0, len(shots) - 1, max(frames, 1)).round().astype(int)
+        pick = np.linspace(0, len(shots) - 1, frames).round().astype(int)
         strip = np.concatenate([shots[i] for i in pick], axis=1)
         Image.fromarray(strip).save(out)
         count = len(pick)

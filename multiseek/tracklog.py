@@ -104,13 +104,28 @@ class BearingLog:
     def belief_seed(self) -> int | None:
         """The recorded seed of the simulator's belief stream, if any."""
         value = self.metadata.get("belief_seed")
-        return None if value is None else int(value)
+        if value is None:
+            return None
+        try:
+            return int(value)
+        except ValueError as err:
+            raise ValueError(
+                f"the log's '# belief_seed=' line must be an integer, got {value!r}"
+            ) from err
 
     @property
     def config(self) -> ScenarioConfig | None:
         """The recorded scenario, if any."""
         text = self.metadata.get("config")
-        return None if text is None else ScenarioConfig(**json.loads(text))
+        if text is None:
+            return None
+        try:
+            fields = json.loads(text)
+        except json.JSONDecodeError as err:
+            raise ValueError(f"the log's '# config=' line is not JSON: {err}") from err
+        if not isinstance(fields, dict):
+            raise ValueError(f"the log's '# config=' line must be a JSON object, got {text!r}")
+        return ScenarioConfig.from_kwargs(None, **fields)  # an unknown field: a ValueError
 
 
 # ------------------------------------------------------------------------------------ reading
@@ -549,7 +564,7 @@ def write_estimates(path: str | Path, est: TrackEstimates) -> None:
     writer.writerow(columns)
     std = est.std
     for k in range(len(est.time)):
-        row: list[Any] = [f"{est.time[k]:.6g}"]
+        row: list[Any] = [repr(float(est.time[k]))]  # the log's times, digit for digit
         row += [f"{v:.6f}" for v in est.state[k]]
         row += [f"{v:.6f}" for v in std[k]]
         row += [f"{est.cov[k, 0, 1]:.6f}", int(est.resets[k])]

@@ -141,3 +141,13 @@ def test_console_script_runs() -> None:
         [sys.executable, "-m", "multiseek.cli", "--help"], capture_output=True, text=True
     )
     assert result.returncode == 0 and "render" in result.stdout
+
+
+def test_render_frames_must_be_positive(tmp_path: Path) -> None:
+    from baselines.render_episode import render_episode
+
+    with pytest.raises(ValueError, match="frames must be a positive integer, got 0"):
+        render_episode("circle", "patrol", 0, tmp_path / "x.png", frames=0)
+    with pytest.raises(SystemExit) as exit_info:  # argparse's refusal of the flag
+        main(["render", "--frames", "0", "--out", str(tmp_path / "x.png")])
+    assert exit_info.value.code == 2

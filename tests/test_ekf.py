@@ -29,10 +29,12 @@ def test_prior_comes_from_the_first_bearing_not_the_target() -> None:
     pose = np.array([[100.0, 100.0, 0.0]])
     f.update([np.pi / 2], pose)  # due east of a seeker at the centre facing north
     est = f.estimate
-    # range prior along the bearing: mean 2/3 of the 100 m to the east wall
+    # range prior along the bearing: mean 2/3 of its length, the longest way to the east wall
+    # over the bearings within 3 sigma (5 deg) of the reading, 100 m / cos(15 deg)
+    length = 100.0 / np.cos(np.radians(15.0))
     assert est[0] == pytest.approx(100.0, abs=1e-6)
-    assert est[1] == pytest.approx(100.0 + 200.0 / 3.0, abs=1e-6)
-    assert f.cov[1, 1] == pytest.approx(100.0**2 / 18.0)
+    assert est[1] == pytest.approx(100.0 + 2.0 * length / 3.0, abs=1e-6)
+    assert f.cov[1, 1] == pytest.approx(length**2 / 18.0)
     assert f.cov[1, 1] > 10 * f.cov[0, 0]  # long along the bearing, thin across
     assert f.cov[2, 2] == pytest.approx(4.0 / 3.0)  # the PF's uniform [-2, 2] velocity prior
 

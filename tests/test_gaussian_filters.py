@@ -201,3 +201,32 @@ def test_bad_inputs_raise_value_error_naming_the_argument(
         filter_class(area_size=-1.0)
     with pytest.raises(ValueError, match="config must be a ScenarioConfig"):
         filter_class(config="default")  # type: ignore[arg-type]
+
+
+def test_a_first_reading_just_out_of_the_area_from_a_wall_starts_a_wide_range_prior(
+    filter_class: type[GaussianBearingFilter],
+) -> None:
+    # the seeker on the south wall; the target at (2, 150) reads 87.7 deg, a noisy 92 deg
+    # points out of the area: the range prior runs along the bearings within 3 sigma that
+    # point in, not a metre from the seeker
+    f = filter_class()
+    f.update([np.radians(92.0)], [[0.0, 100.0, 0.0]])
+    error = f.estimate[:2] - np.array([2.0, 150.0])
+    nees = float(error @ np.linalg.solve(f.cov[:2, :2], error))
+    assert np.sqrt(f.cov[1, 1]) > 10.0  # metres of range spread, not centimetres
+    assert nees < 13.8  # inside the 99.9 % bound of chi^2 with 2 dof
+    assert np.linalg.norm(error) < 30.0
+
+
+def test_gaussian_filters_refuse_the_fov_sensor_and_predict_by_config_dt(
+    filter_class: type[GaussianBearingFilter],
+) -> None:
+    with pytest.raises(ValueError, match="supports only the bearing sensor, got sensor='fov'"):
+        filter_class(config=ScenarioConfig(sensor="fov"))
+    quarter, one = filter_class(config=ScenarioConfig(dt=0.25)), filter_class()
+    for f in (quarter, one):
+        f.update([0.3], [[100.0, 100.0, 0.0]])
+    quarter.predict()  # config.dt = 0.25 s
+    one.predict(0.25)
+    np.testing.assert_array_equal(quarter.estimate, one.estimate)
+    np.testing.assert_array_equal(quarter.cov, one.cov)

@@ -142,3 +142,27 @@ def test_advance_with_more_seekers_than_the_config_matches_the_separate_calls() 
     assert mass.shape == (1, 3, 1)
     assert np.array_equal(fused.particles, separate.particles)
     assert np.array_equal(mass, separate.mass_within(seekers, 40.0))
+
+
+def test_fov_readings_must_be_zero_or_one() -> None:
+    pf = ParticleFilter(config=ScenarioConfig(sensor="fov"), seed=0)
+    before = pf.particles
+    for z in (0.3, 7.0):
+        with pytest.raises(ValueError, match="fov readings must be 0 or 1"):
+            pf.update([z], [[100.0, 100.0, 0.0]])
+    np.testing.assert_array_equal(pf.particles, before)
+    pf.update([1.0], [[100.0, 100.0, 0.0]])
+
+
+def test_the_particle_filter_takes_the_gaussian_filters_keywords_and_names() -> None:
+    pf = ParticleFilter(entropy_bins=10, seed=0)
+    assert pf.config.entropy_bins == 10
+    pf.update([0.3], [[100.0, 100.0, 0.0]])
+    np.testing.assert_array_equal(pf.P, pf.cov)
+    quarter = ParticleFilter(config=ScenarioConfig(dt=0.25), seed=0)
+    one = ParticleFilter(seed=0)
+    quarter.predict()  # config.dt
+    one.predict(0.25)
+    for f in (quarter, one):
+        f.update([0.3], [[100.0, 100.0, 0.0]])
+    np.testing.assert_array_equal(quarter.particles, one.particles)

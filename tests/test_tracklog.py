@@ -200,3 +200,33 @@ def test_compare_filters_reports_both_filters(tmp_path: Path) -> None:
         assert 0.0 <= figures["nees_in_bounds"] <= 1.0
     assert data["particle_replay_deviation_m"] < 1e-9
     assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_track_keeps_the_logs_times_and_names_a_bad_config_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from multiseek.cli import main
+
+    times = [1700000000.0 + 0.5 * k for k in range(11)] + [1234.0625]
+    log_path = tmp_path / "LOG.csv"
+    log_path.write_text(
+        "time,seeker_n,seeker_e,heading_deg,bearing_deg\n"
+        + "".join(f"{t!r},60,100,0,{3.0 * k % 360}\n" for k, t in enumerate(sorted(times)))
+    )
+    out = tmp_path / "EST.csv"
+    assert main(["track", str(log_path), "--filter", "ekf", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    written = [float(line.split(",")[0]) for line in out.read_text().splitlines()[1:]]
+    assert written == sorted(times)  # every digit, epoch seconds included
+    table = printed[printed.index("estimates") :]
+    shown = [line.split()[1] for line in table.splitlines() if line.startswith("│")]
+    assert shown[-1] == "1700000005.0" and shown.count("1700000005.0") == 1  # the last, once
+    assert shown[0] == "1234.0625" and "1700000000.5" in shown
+    bad = tmp_path / "BAD.csv"
+    bad.write_text('# config={"foo": 1}\n' + log_path.read_text())
+    assert main(["track", str(bad)]) == 2
+    assert "unknown ScenarioConfig field(s): foo" in capsys.readouterr().err
+    seed = tmp_path / "SEED.csv"
+    seed.write_text("# belief_seed=abc\n" + log_path.read_text())
+    assert main(["track", str(seed)]) == 2
+    assert "belief_seed" in capsys.readouterr().err

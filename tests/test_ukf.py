@@ -72,7 +72,7 @@ def test_ukf_prior_and_first_reading_are_the_ekfs() -> None:
     ekf.update([np.pi / 2], pose)
     np.testing.assert_allclose(ukf.estimate, ekf.estimate, rtol=0, atol=1e-12)
     np.testing.assert_allclose(ukf.cov, ekf.cov, rtol=1e-12, atol=1e-12)
-    assert ukf.estimate[1] == pytest.approx(100.0 + 200.0 / 3.0)
+    assert ukf.estimate[1] == pytest.approx(100.0 + 2.0 / 3.0 * 100.0 / np.cos(np.radians(15.0)))
     assert ukf.entropy() == pytest.approx(ekf.entropy())
     # before a reading, predict leaves the prior alone (as the EKF)
     fresh = BearingUKF(area_size=300.0)

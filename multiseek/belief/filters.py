@@ -35,7 +35,8 @@ class ParticleFilter:
 
     Keyword parameters override the matching ``config`` fields (``n_particles``, ``area_size``
     m, ``bearing_sigma_deg``, ``position_noise`` m and ``velocity_noise`` m/s per step,
-    ``prior_velocity`` m/s, ``resampler``). ``seed`` (or ``rng``) fixes every draw.
+    ``prior_velocity`` m/s, ``resampler``, ``entropy_bins``), as the Gaussian filters' do.
+    ``seed`` (or ``rng``) fixes every draw.
     """
 
     def __init__(
@@ -47,6 +48,7 @@ class ParticleFilter:
         velocity_noise: float | None = None,
         prior_velocity: float | None = None,
         resampler: str | None = None,
+        entropy_bins: int | None = None,
         seed: int | None = None,
         config: ScenarioConfig | None = None,
         rng: np.random.Generator | None = None,
@@ -60,6 +62,7 @@ class ParticleFilter:
             velocity_noise=velocity_noise,
             prior_velocity=prior_velocity,
             resampler=resampler,
+            entropy_bins=entropy_bins,
         )
         self.config = cfg.replace(n_targets=1) if cfg.n_targets != 1 else cfg
         if rng is not None and seed is not None:
@@ -88,10 +91,10 @@ class ParticleFilter:
         if dt is not None:
             self._belief.predict([self.rng], dt)
 
-    def predict(self, dt: float = 1.0) -> None:
-        """Propagate the particles by ``dt`` seconds (the belief's motion model); carried out
-        with the next ``update``, or when the belief is next read."""
-        dt = check_dt(dt)
+    def predict(self, dt: float | None = None) -> None:
+        """Propagate the particles by ``dt`` seconds (default ``config.dt``; the belief's
+        motion model); carried out with the next ``update``, or when the belief is next read."""
+        dt = check_dt(self.config.dt if dt is None else dt)
         self._settle()
         self._pending_dt = dt
 
@@ -101,6 +104,7 @@ class ParticleFilter:
         Returns True when the filter re-initialised from the prior (an impossible reading)."""
         zz, poses = check_measurements(z, seeker_poses)
         sensor = self.sensor if sensor is None else sensor
+        sensor.check_readings(zz)
         readings, seekers = zz.reshape(1, -1, 1), poses[None]
         dt = self._take_pending()
         if dt is not None:  # predict, weight and resample in one pass
@@ -127,8 +131,13 @@ class ParticleFilter:
 
     @property
     def cov(self) -> NDArray[np.float64]:
-        """Weighted covariance ``(4, 4)``."""
+        """Weighted covariance ``(4, 4)`` of ``[n, e, vn, ve]`` (m^2, m^2/s, m^2/s^2)."""
         return self.belief.covariance()[0, 0].copy()
+
+    @property
+    def P(self) -> NDArray[np.float64]:
+        """Alias of ``cov`` (filterpy's name, as the Gaussian filters have it)."""
+        return self.cov
 
     def entropy(self) -> float:
         """Entropy (nats) of the particles binned on the ``entropy_bins`` grid."""

@@ -12,7 +12,8 @@ to the seeker's heading, radians. Also the input checks of every standalone filt
   centre, ``area^2 / 12`` per axis, velocity variance ``v^2 / 3``). The first reading
   initialises the filter from what the seeker knows: its bearing and the range prior that a
   uniform target over the area implies along that bearing (density ``~ r`` on ``[0, L]``,
-  ``L`` the distance to the wall: mean ``2 L / 3``, variance ``L^2 / 18``), never the target.
+  ``L`` the distance to the wall, the longest over the bearings within 3 sigma of the
+  reading: mean ``2 L / 3``, variance ``L^2 / 18``), never the target.
 * Divergence (a non-finite mean or covariance, or one that is not positive definite): the
   filter re-initialises from the reading at hand and reports it (``update`` returns True).
 """
@@ -103,6 +104,17 @@ def distance_to_wall(pose: NDArray[np.floating], bearing: float, area: float) ->
     return max(best, 1.0) if math.isfinite(best) else area
 
 
+def range_prior_length(
+    pose: NDArray[np.floating], bearing: float, area: float, sigma: float
+) -> float:
+    """Length (m) of the range prior along a reading of absolute ``bearing`` (radians east of
+    north) with noise ``sigma`` (radians): the longest ``distance_to_wall`` over the bearings
+    within 3 sigma of it. A reading from a seeker at a wall that points just out of the area
+    is then not read as a target within a metre of the seeker (the true bearing, within its
+    noise, points in)."""
+    return max(distance_to_wall(pose, bearing + k * sigma, area) for k in (-3, -2, -1, 0, 1, 2, 3))
+
+
 def condition_covariance(p: NDArray[np.float64]) -> NDArray[np.float64] | None:
     """The symmetrised ``p``, its eigenvalues floored if it is not positive definite; None when
     it is not finite or has blown up (divergence)."""
@@ -158,6 +170,10 @@ class GaussianBearingFilter(ABC):
             entropy_bins=entropy_bins,
         )
         c = self.config
+        if c.sensor != "bearing":
+            raise ValueError(
+                f"{type(self).__name__} supports only the bearing sensor, got sensor={c.sensor!r}"
+            )
         self.area = float(c.area_size)
         #: the measurement model (bearing, residual, Jacobian) and the motion model (F, Q,
         #: prior), shared with the particle filter and the bound
@@ -241,11 +257,12 @@ class GaussianBearingFilter(ABC):
         return True
 
     # --------------------------------------------------------------- predict
-    def predict(self, dt: float = 1.0) -> None:
-        """Propagate by ``dt`` seconds (the motion model's ``F`` and ``Q``).
+    def predict(self, dt: float | None = None) -> None:
+        """Propagate by ``dt`` seconds (default ``config.dt``; the motion model's ``F`` and
+        ``Q``).
 
         Before the first reading the belief stays the uninformed prior."""
-        dt = check_dt(dt)
+        dt = check_dt(self.config.dt if dt is None else dt)
         if not self.initialized:
             return
         with np.errstate(all="ignore"):
@@ -288,7 +305,7 @@ class GaussianBearingFilter(ABC):
     def _initialize_from(self, z: float, pose: NDArray[np.float64]) -> None:
         """Mean and covariance from one bearing and the range prior along it."""
         bearing = float(pose[2]) + z
-        length = distance_to_wall(pose, bearing, self.area)
+        length = range_prior_length(pose, bearing, self.area, self.sigma)
         mean_r = 2.0 * length / 3.0
         var_r = length * length / 18.0
         var_cross = self.sigma**2 * (length * length / 2.0)

@@ -18,7 +18,7 @@ def add_parser(new_parser: common.NewParser) -> None:
     p.add_argument("--controller", default="circle")
     p.add_argument("--target", default="patrol", choices=[*TARGET_MOTIONS, "evasive"])
     p.add_argument("--n-seekers", type=int, default=1)
-    p.add_argument("--frames", type=int, default=6, help="frames in a PNG strip")
+    p.add_argument("--frames", type=common.positive_int, default=6, help="frames in a PNG strip")
     p.add_argument("--log", metavar="LOG.csv", help="also write the episode's bearing log")
     p.set_defaults(func=run)
 

@@ -43,9 +43,13 @@ def run(args: argparse.Namespace) -> int:
     every = max(len(est.time) // 10, 1)
     std = est.std
     err = est.error
-    rows: list[list[float | None]] = []
-    for k in [*range(0, len(est.time), every), len(est.time) - 1][:12]:
-        row: list[float | None] = [float(est.time[k]), *map(float, est.state[k])]
+    rows: list[list[str | float | None]] = []
+    shown = list(range(0, len(est.time), every))[:11]
+    if shown[-1] != len(est.time) - 1:
+        shown.append(len(est.time) - 1)  # the last row, once
+    for k in shown:
+        # the log's time as written there (an epoch time keeps its fraction)
+        row: list[str | float | None] = [repr(float(est.time[k])), *map(float, est.state[k])]
         row += [float(std[k, 0]), float(std[k, 1])]
         row.append(None if err is None else float(err[k]))
         rows.append(row)

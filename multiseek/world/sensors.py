@@ -134,6 +134,11 @@ class Sensor(Protocol):
         """Readings ``(B, S, T)`` for seekers ``(B, S, 3)`` and targets ``(B, T, 4)``."""
         ...
 
+    def check_readings(self, z: NDArray[np.floating]) -> None:
+        """A ValueError naming the values if finite readings ``z`` are not readings of this
+        sensor (the standalone filters' check of what a user hands them)."""
+        ...
+
     def log_likelihood(
         self, z: NDArray[np.floating], seekers: NDArray[np.floating], particles: NDArray
     ) -> NDArray[np.floating]:
@@ -189,6 +194,9 @@ class BearingSensor(BearingGeometry):
         self._log_norm = -math.log(self.sigma * math.sqrt(2 * math.pi))
         # a reading more than 6 sigma from every particle is treated as impossible
         self.gate_log_likelihood = self._log_norm - 0.5 * 6.0**2
+
+    def check_readings(self, z: NDArray[np.floating]) -> None:
+        """Every finite bearing (radians, any multiple of 2 pi) is a reading."""
 
     def sample(
         self, rng: RandomSource, seekers: NDArray[np.floating], targets: NDArray[np.floating]
@@ -339,6 +347,12 @@ class FovSensor(BearingGeometry):
         self.alpha = float(alpha)
         low = min(alpha, 1 - alpha, 0.5)
         self.gate_log_likelihood = math.log(low) - 1e-9 if low > 0 else -math.inf
+
+    def check_readings(self, z: NDArray[np.floating]) -> None:
+        """A reading is 0 (no detection) or 1 (detection)."""
+        z = np.asarray(z)
+        if not np.all((z == 0) | (z == 1)):
+            raise ValueError(f"fov readings must be 0 or 1, got {z.tolist()}")
 
     def probability_one(self, relative: NDArray[np.floating]) -> NDArray[np.floating]:
         """P(z = 1) for a bearing relative to the heading (radians)."""
