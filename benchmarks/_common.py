@@ -12,6 +12,9 @@ from multiseek.env import MultiSeekEnv
 from multiseek.metrics import Z_95, mean_interval
 from multiseek.rollout import Episode, rollout
 
+#: an episode whose settled error is over this (m) is lost (the team table's rule)
+LOST_M = 10.0
+
 
 def step_ms_per_seeker(episode: Episode, n_seekers: int) -> list[float]:
     """The decision time of each step of ``episode`` in milliseconds per seeker: the sum of the

@@ -23,7 +23,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from _common import difference_cell, paired_difference, play, safety_row, safety_table
+from _common import LOST_M, difference_cell, paired_difference, play, safety_row, safety_table
 from tqdm import tqdm
 
 from baselines.base import make
@@ -68,6 +68,7 @@ def summarize(runs: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
         episodes = sorted(episodes, key=lambda e: e["seed"])
         settled = [e["settled_m"] for e in episodes]
         row: dict[str, Any] = {"variant": name, "episodes": len(episodes), **safety_row(episodes)}
+        row["lost_episodes"] = int(sum(s > LOST_M for s in settled))
         worst = max(episodes, key=lambda e: e["collision_rate"])
         row["worst_episode_seed"] = worst["seed"]
         if first is None:
@@ -79,8 +80,11 @@ def summarize(runs: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
 
 
 def markdown(rows: list[dict[str, Any]]) -> str:
-    cells = [([r["variant"]], r, [difference_cell(r, "diff_m", 3)]) for r in rows]
-    return safety_table(["variant"], ["paired diff (m)"], cells, 3)
+    cells = [
+        ([r["variant"]], r, [str(r["lost_episodes"]), difference_cell(r, "diff_m", 3)])
+        for r in rows
+    ]
+    return safety_table(["variant"], ["lost", "paired diff (m)"], cells, 3)
 
 
 def main() -> None:

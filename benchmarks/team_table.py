@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _common import step_ms_per_seeker
+from _common import LOST_M, step_ms_per_seeker
 
 from baselines.evaluate import build_controller
 from baselines.render_episode import scenario, target_policies
@@ -45,7 +45,6 @@ from multiseek.metrics import summarize_episodes
 from multiseek.rollout import rollout
 
 #: an episode whose settled error (m) is over this lost the target
-LOST_M = 10.0
 #: the issue's targets per team size: settled error (m) at most; every team: collision steps
 #: at most 0.5 %, no episode over 5 % collision steps, no lost episode
 TARGETS = {2: 1.0, 3: 0.8}

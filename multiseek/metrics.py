@@ -2,7 +2,8 @@
 
 ``tracking_error``: mean over steps of the distance (metres) between the true and estimated
 target positions (averaged over targets); ``tracking_error_settled``: the same over steps
-``settle_steps + 1 .. max_steps``; ``collision_rate``: fraction of steps on which some seeker
+``settle_steps + 1 .. max_steps`` (the last step's error alone when an episode has no more
+than ``settle_steps`` steps); ``collision_rate``: fraction of steps on which some seeker
 is within ``safe_distance`` of a true target; ``average_cost``: mean seeker reward;
 ``time_to_localize``: first step after which the error stays under ``localize_threshold``;
 ``paper_settled_error``: the paper's Table 2 figure, the error summed over steps
