@@ -8,6 +8,7 @@ Controllers are callables ``controller(observation, view) -> action``, so they p
 
 from __future__ import annotations
 
+import inspect
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from typing import Any, ClassVar, TypeVar
@@ -122,7 +123,28 @@ def make(name: str, config: ScenarioConfig, seed: int | None = None, **kwargs: A
         from baselines.shield import shielded
 
         return shielded(name[: -len(SHIELD_SUFFIX)], config, seed=seed, **kwargs)
-    return _REGISTRY[name](config, seed=seed, **kwargs)
+    factory = _REGISTRY[name]
+    _check_keywords(name, factory, kwargs)
+    return factory(config, seed=seed, **kwargs)
+
+
+def _check_keywords(name: str, factory: Callable[..., Any], kwargs: dict[str, Any]) -> None:
+    """A ValueError naming the keywords that controller ``name``'s ``factory`` does not take
+    (and those it does), before it is called."""
+    try:
+        params = inspect.signature(factory).parameters
+    except (TypeError, ValueError):  # no signature to read: the call itself will tell
+        return
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return
+    taken = [k for k, p in params.items() if p.kind is not inspect.Parameter.VAR_POSITIONAL]
+    unknown = sorted(set(kwargs) - set(taken))
+    if unknown:
+        accepted = ", ".join(k for k in taken if k not in ("config", "seed")) or "none"
+        raise ValueError(
+            f"controller {name!r} takes no setting {', '.join(map(repr, unknown))}; "
+            f"its settings: {accepted}"
+        )
 
 
 def _load_builtin() -> None:

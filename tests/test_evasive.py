@@ -255,6 +255,12 @@ def test_train_target_cli_rejects_bad_input(tmp_path: Path) -> None:
     )
     with pytest.raises(ValueError, match="unknown controller"):
         evasive.alternate("no-such-seeker", timesteps=10, episodes=1, out=tmp_path / "t.zip")
+    # the round table must not overwrite the model's sidecar (nor the round report)
+    for clash in ("t.json", "t.rounds.json"):
+        argv = ["train-target", "--seeker", "circle", "--out", str(tmp_path / "t.zip")]
+        assert main([*argv, "--json", str(tmp_path / clash)]) == 2
+    assert main([*argv, "--max-collisions", "-3"]) == 2
+    assert main([*argv, "--eval-seed", "-5"]) == 2
 
 
 # -------------------------------------------------------------------------------- zigzag

@@ -76,6 +76,21 @@ def test_linear_decay_noise() -> None:
     assert samples.std() == pytest.approx(0.1, rel=0.1)
 
 
+def test_each_env_of_a_vector_run_draws_its_own_noise() -> None:
+    # SB3 would deep-copy one noise per env, so every env would draw the same numbers
+    td3 = learned.preset("td3")
+    vectorised = learned.make_noise(td3, 10_000, 100, n_envs=4, seed=3)
+    rows = vectorised()
+    assert rows.shape == (4, 2) and len({tuple(r) for r in rows}) == 4
+    again = learned.make_noise(td3, 10_000, 100, n_envs=4, seed=3)
+    np.testing.assert_array_equal(again(), rows)  # seeded
+    single = learned.make_noise(td3, 10_000, 100, n_envs=1, seed=3)
+    assert isinstance(single, learned.LinearDecayNoise)  # one env: as before, bit for bit
+    np.testing.assert_array_equal(
+        single(), learned.LinearDecayNoise(2, *td3.noise, single.decay_steps, seed=3)()
+    )
+
+
 @pytest.mark.parametrize("mode", ["paper", "rich"])
 def test_observation_from_view_matches_env(mode: str) -> None:
     env = MultiSeekEnv(config=ScenarioConfig(obs_mode=mode, n_seekers=2, **SMALL))
@@ -154,6 +169,12 @@ def test_cli_train_tiny_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture
     meta = json.loads(out.with_suffix(".json").read_text())
     assert meta["timesteps"] == 400
     assert make("dqn", ScenarioConfig(), path=out)
+    # resumed into a new --out with no evaluation after the resume (--eval-every over the run):
+    # the best so far (the model before the resume) becomes the new --out
+    other = tmp_path / "resumed.zip"
+    resumed = [*args[:4], "100", "--eval-every", "1000", *args[7:9], "--out", str(other)]
+    assert main([*resumed, "--no-progress", "--resume", str(tmp_path / "m.last.zip")]) == 0
+    assert other.is_file() and make("dqn", ScenarioConfig(), path=other)
 
 
 def test_cli_train_n_envs(tmp_path: Path) -> None:
@@ -166,6 +187,9 @@ def test_cli_train_n_envs(tmp_path: Path) -> None:
 
 def test_cli_train_errors(tmp_path: Path) -> None:
     base = ["train", "--algo", "td3", "--timesteps", "10", "--no-progress"]
+    for flag, value in (("--eval-every", "-5"), ("--max-minutes", "-1")):
+        with pytest.raises(SystemExit):  # argparse's one-line refusal
+            main([*base, "--out", str(tmp_path / "m.zip"), flag, value])
     assert main([*base, "--out", str(tmp_path / "missing" / "m.zip")]) == 2
     assert main([*base, "--out", str(tmp_path / "m.zip"), "--resume", "no.zip"]) == 2
     try:

@@ -89,6 +89,8 @@ def test_resume_needs_a_checkpoint(tmp_path: Path) -> None:
 def test_team_config_rejects_bad_fields() -> None:
     with pytest.raises(ValueError, match="num_envs"):
         TeamConfig(num_envs=0)
+    with pytest.raises(ValueError, match="eval_envs"):
+        TeamConfig(eval_envs=0)
     with pytest.raises(ValueError, match="obs_mode"):
         TeamConfig(scenario={"obs_mode": "paper"})
     with pytest.raises(ValueError, match="gamma"):

@@ -130,3 +130,5 @@ def test_bad_settings_are_refused() -> None:
         ImitationConfig(target_motions=("sideways",))
     with pytest.raises(ValueError, match="standoff_margin"):
         ImitationConfig(expert_settings={"standoff_margin": -1.0})
+    with pytest.raises(ValueError, match="takes no setting 'bogus'"):
+        ImitationConfig(expert_settings={"bogus": 1})

@@ -20,8 +20,10 @@ PAPER_EPS_STEPS = 3 * PAPER_EPS_DECAY
 
 try:  # the registry must import without the rl extra; loading a model then says what is missing
     from stable_baselines3.common.noise import ActionNoise as _NoiseBase
+    from stable_baselines3.common.noise import VectorizedActionNoise
 except ModuleNotFoundError:  # pragma: no cover - depends on the install
     _NoiseBase = object  # type: ignore[assignment,misc]
+    VectorizedActionNoise = None  # type: ignore[assignment,misc]
 
 
 class LinearDecayNoise(_NoiseBase):  # type: ignore[misc,valid-type]
@@ -35,7 +37,7 @@ class LinearDecayNoise(_NoiseBase):  # type: ignore[misc,valid-type]
         sigma_start: float = 0.9,
         sigma_end: float = 0.1,
         decay_steps: int = PAPER_EPS_STEPS,
-        seed: int | None = None,
+        seed: int | np.random.SeedSequence | None = None,
         start_step: int = 0,
     ) -> None:
         if sigma_start < 0 or sigma_end < 0 or decay_steps < 0:
@@ -213,10 +215,12 @@ def make_noise(
     n_envs: int = 1,
     seed: int | None = 0,
     done_steps: int = 0,
-) -> LinearDecayNoise | None:
+) -> LinearDecayNoise | VectorizedActionNoise | None:
     """The decaying Gaussian noise of a DDPG/TD3 preset for a run of ``timesteps`` env steps
-    (all envs together); ``done_steps`` of them already taken (resume). SB3 copies it per env
-    when ``n_envs > 1``, so the decay is counted per env."""
+    (all envs together); ``done_steps`` of them already taken (resume). With ``n_envs > 1`` one
+    noise per env, each on its own stream (``SeedSequence(seed).spawn``; SB3's own
+    vectorisation deep-copies one noise, so every env would draw the same numbers), the decay
+    counted per env."""
     if p.noise is None:
         return None
     noisy = max(timesteps - learning_starts, 1)
@@ -226,4 +230,13 @@ def make_noise(
         steps = int((p.noise_fraction or 0.0) * noisy)
     steps = max(steps // n_envs, 0)
     done = max(done_steps - learning_starts, 0) // n_envs
-    return LinearDecayNoise(2, p.noise[0], p.noise[1], steps, seed=seed, start_step=done)
+    if n_envs == 1:
+        return LinearDecayNoise(2, p.noise[0], p.noise[1], steps, seed=seed, start_step=done)
+    streams = np.random.SeedSequence(seed).spawn(n_envs)
+    noises: list[Any] = [
+        LinearDecayNoise(2, p.noise[0], p.noise[1], steps, seed=stream, start_step=done)
+        for stream in streams
+    ]
+    vectorised = VectorizedActionNoise(noises[0], n_envs)
+    vectorised.noises = noises
+    return vectorised

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -221,6 +222,15 @@ def train(
     model.save_replay_buffer(replay_path)
     if not history or eval_every <= 0:
         save_model(model, out)
+    elif not out.is_file() and resume is not None:
+        # no evaluation of this run beat the best before the resume: that best is ``out``
+        earlier = Path(str(resume.with_suffix("")).removesuffix(".last") + ".zip")
+        if earlier.is_file():
+            shutil.copyfile(earlier, out)
+            log(f"no evaluation beat the best before the resume; {out} is {earlier}")
+        else:
+            save_model(model, out)
+            log(f"no evaluation beat the best before the resume ({earlier} is gone): {out} is last")
     steps_run = int(model.num_timesteps) - done_before
     best = load_model(out, algo)
     final = evaluate_policy(model_policy(best), cfg, final_episodes or eval_episodes)

@@ -37,7 +37,7 @@ def add_parser(new_parser: common.NewParser) -> None:
         ),
         (
             "--eval-every",
-            int,
+            common.non_negative_int,
             10_000,
             "env steps between evaluations (0: none; the last model is kept)",
         ),
@@ -58,7 +58,7 @@ def add_parser(new_parser: common.NewParser) -> None:
         ("--target", None, None, "target_motion (default: patrol)"),
         (
             "--max-minutes",
-            float,
+            common.positive_float,
             None,
             "wall-time budget: stop (after one last evaluation) once spent",
         ),

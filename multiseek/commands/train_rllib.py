@@ -78,7 +78,7 @@ def add_parser(new_parser: common.NewParser) -> None:
     )
     p.add_argument(
         "--max-minutes",
-        type=float,
+        type=common.positive_float,
         default=None,
         help="stop after the iteration that passes this wall-clock budget",
     )

@@ -4,6 +4,7 @@ optionally alternating best responses with the seeker side (``--rounds K``)."""
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from multiseek.commands import common
 
@@ -97,6 +98,20 @@ def run(args: argparse.Namespace) -> int:
     assert out is not None
     if args.rounds < 0:
         raise ValueError(f"--rounds must be >= 0, got {args.rounds}")
+    if not 0.0 <= args.max_collisions <= 1.0:
+        raise ValueError(f"--max-collisions must lie in [0, 1], got {args.max_collisions}")
+    if args.eval_seed < 0:
+        raise ValueError(f"--eval-seed must be >= 0, got {args.eval_seed}")
+    if json_path is not None:
+        # the model sidecars and the round report that --out writes
+        stem = out.with_suffix("")
+        written = {out.with_suffix(".json"), Path(f"{stem}.rounds.json")}
+        written |= {Path(f"{stem}.round{k}.json") for k in range(args.rounds + 1)}
+        if json_path.resolve() in {path.resolve() for path in written}:
+            raise ValueError(
+                f"--json {json_path} is a file that --out {out} writes (its sidecar or round "
+                "report); give another path"
+            )
     out.parent.mkdir(parents=True, exist_ok=True)
     from baselines import evasive
     from multiseek.config import ScenarioConfig

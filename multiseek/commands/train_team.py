@@ -10,13 +10,13 @@ from multiseek.commands import common
 
 DESCRIPTION = """MAPPO (TorchRL's ClipPPOLoss): one actor shared by the seekers, acting on its
 own rich observation with continuous velocity actions, and a centralised critic, trained on the
-batched env. Every --eval-every iterations the deterministic actor is evaluated on the default
-scenario (seeds 10,000+); the best goes to --out as a policy for the controller mappo (torch
-only). With --co-train-target the training scenario has a learned target, trained by a second
-PPO learner in the same batches (the evaluation stays against the scripted target); its policy
-goes beside --out as <stem>.target.pt. --init starts the actor from a team policy (e.g. from
-imitate-team), --critic-warmup holds it while the critic learns. Prints a table of the
-iterations."""
+batched env. Every --eval-every iterations the actor, sampling as the controller mappo does, is
+evaluated on the default scenario (seeds 10,000+); the best goes to --out as a policy for the
+controller mappo (torch only). With --co-train-target the training scenario has a learned
+target, trained by a second PPO learner in the same batches (the evaluation stays against the
+scripted target); its policy goes beside --out as <stem>.target.pt. --init starts the actor
+from a team policy (e.g. from imitate-team), --critic-warmup holds it while the critic learns.
+Prints a table of the iterations."""
 
 
 def add_parser(new_parser: common.NewParser) -> None:

@@ -499,7 +499,15 @@ def train(
         algo_config = build_config(env_config, ppo)
         trainer = algo_config.build_algo()
         if restore is not None:
-            trainer.restore_from_path(str(Path(restore).resolve()))
+            try:
+                trainer.restore_from_path(str(Path(restore).resolve()))
+            except (RuntimeError, KeyError, ValueError) as err:  # another setup's networks
+                trainer.stop()
+                first = str(err).strip().splitlines()[0] if str(err).strip() else repr(err)
+                raise ValueError(
+                    f"--restore {restore} was written by another setup (seekers, observation, "
+                    f"network sizes) than this run's: {first}"
+                ) from err
         run = TrainingRun(
             meta={
                 "algo": ppo.algo,

@@ -10,13 +10,14 @@ Follows TorchRL's multi-agent PPO tutorial (``tutorials/sphinx-tutorials/multiag
 - ``GAE`` advantages, ``ClipPPOLoss``, a ``Collector`` of ``num_envs * steps_per_env`` env
   steps per iteration, a replay buffer with ``SamplerWithoutReplacement`` for the minibatches.
 
-Every ``eval_every`` iterations the deterministic actor (the ``TanhNormal``'s ``tanh(loc)``)
-flies ``eval_envs`` episodes of the evaluation scenario (the default scenario with the team's
-seekers, observation and action modes: ``collision_weight`` and the particle count of the
-training config do not apply) from seeds ``eval_seed + i`` (default 10,000+, never the
-comparison seeds 0-99); the best evaluated actor (lowest settled tracking error among those
-with at most ``max_collision`` collision steps, else the lowest collision rate) is exported
-to ``out`` in the ``multiseek.policies`` format (``module_id`` ``mappo_seeker``, action
+Every ``eval_every`` iterations the actor, sampling its ``TanhNormal`` as the controller
+``mappo`` does (noise from a generator seeded by ``eval_seed``, so the evaluation is
+reproducible), flies ``eval_envs`` episodes of the evaluation scenario (the default scenario
+with the team's seekers, observation and action modes: ``collision_weight`` and the particle
+count of the training config do not apply) from seeds ``eval_seed + i`` (default 10,000+, never
+the comparison seeds 0-99); the best evaluated actor (lowest settled tracking error among those
+with at most ``max_collision`` collision steps, else the lowest collision rate) is exported to
+``out`` in the ``multiseek.policies`` format (``module_id`` ``mappo_seeker``, action
 ``tanh_box``) for ``baselines.mappo``. A checkpoint (networks, optimiser, history) is written
 after every iteration so that ``resume=True`` continues a killed run.
 
@@ -153,7 +154,7 @@ class TeamConfig:
     depth: int = non_negative(2, integer=True)
     seed: int = 0
     eval_every: int = non_negative(10, integer=True)
-    eval_envs: int = non_negative(64, integer=True)
+    eval_envs: int = positive(64, integer=True)
     eval_seed: int = 10_000
     max_collision: float = 0.01
     #: torch's intra-op threads (1: small MLPs on a shared machine run far faster)
