@@ -117,20 +117,48 @@ def make(name: str, config: ScenarioConfig, seed: int | None = None, **kwargs: A
     """The controller ``name`` for ``config``; an unknown name is a ValueError. ``<name>+shield``
     is ``<name>`` behind a safety shield (``baselines.shield``; keywords ``shield_<setting>``
     go to the shield)."""
-    if not is_known(name):
-        raise ValueError(f"unknown controller {name!r}; available: {', '.join(sorted(_REGISTRY))}")
+    if not isinstance(name, str) or not is_known(name):
+        raise ValueError(
+            f"unknown controller {name!r}; available: {', '.join(sorted(_REGISTRY))} "
+            f"(and any of them with {SHIELD_SUFFIX!r})"
+        )
     if name not in _REGISTRY:  # "<name>+shield"
         from baselines.shield import shielded
 
         return shielded(name[: -len(SHIELD_SUFFIX)], config, seed=seed, **kwargs)
     factory = _REGISTRY[name]
-    _check_keywords(name, factory, kwargs)
+    check_keywords(name, factory, kwargs)
     return factory(config, seed=seed, **kwargs)
 
 
-def _check_keywords(name: str, factory: Callable[..., Any], kwargs: dict[str, Any]) -> None:
-    """A ValueError naming the keywords that controller ``name``'s ``factory`` does not take
-    (and those it does), before it is called."""
+def takes_setting(name: str, setting: str) -> bool:
+    """Whether the registered controller ``name`` takes the keyword ``setting`` (a
+    ``<name>+shield`` takes its controller's and ``shield_<setting>`` keywords)."""
+    if not isinstance(name, str) or not is_known(name):
+        return False
+    if name not in _REGISTRY:
+        from baselines.shield import Shield
+
+        if setting.startswith("shield_"):
+            return _takes(Shield, setting[len("shield_") :])
+        return takes_setting(name[: -len(SHIELD_SUFFIX)], setting)
+    return _takes(_REGISTRY[name], setting)
+
+
+def _takes(factory: Callable[..., Any], setting: str) -> bool:
+    try:
+        params = inspect.signature(factory).parameters
+    except (TypeError, ValueError):
+        return True
+    kinds = {p.kind for p in params.values()}
+    return setting in params or inspect.Parameter.VAR_KEYWORD in kinds
+
+
+def check_keywords(
+    name: str, factory: Callable[..., Any], kwargs: dict[str, Any], prefix: str = ""
+) -> None:
+    """A ValueError naming the keywords (``prefix`` + key, as the caller wrote them) that
+    controller ``name``'s ``factory`` does not take, and those it does, before it is called."""
     try:
         params = inspect.signature(factory).parameters
     except (TypeError, ValueError):  # no signature to read: the call itself will tell
@@ -138,12 +166,13 @@ def _check_keywords(name: str, factory: Callable[..., Any], kwargs: dict[str, An
     if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
         return
     taken = [k for k, p in params.items() if p.kind is not inspect.Parameter.VAR_POSITIONAL]
+    fixed = ("config", "seed", "controller", "inner")  # given by make and shielded
     unknown = sorted(set(kwargs) - set(taken))
     if unknown:
-        accepted = ", ".join(k for k in taken if k not in ("config", "seed")) or "none"
+        accepted = ", ".join(prefix + k for k in taken if k not in fixed) or "none"
         raise ValueError(
-            f"controller {name!r} takes no setting {', '.join(map(repr, unknown))}; "
-            f"its settings: {accepted}"
+            f"controller {name!r} takes no setting "
+            f"{', '.join(repr(prefix + k) for k in unknown)}; its settings: {accepted}"
         )
 
 

@@ -87,11 +87,11 @@ class MPC(Controller):
     ) -> None:
         super().__init__(config, seed)
         self.check_parameters(POSITIVE_INTEGER, horizon=horizon, restart_every=restart_every)
+        self.check_parameters(NumberRule(integer=True, minimum=0), max_iter=max_iter)
         self.check_parameters(
             NON_NEGATIVE,
             margin=margin,
             uncertainty_scale=uncertainty_scale,
-            max_iter=max_iter,
             slack_weight=slack_weight,
             effort_weight=effort_weight,
         )

@@ -72,7 +72,9 @@ def render_episode(
         images[0].save(out, save_all=True, append_images=images[1:], duration=150, loop=0)
         count = len(images)
     else:
-        pick = np.linspace(0, len(shots) - 1, frames).round().astype(int)
+        # at most one frame per step: more would repeat frames
+        pick = np.unique(np.linspace(0, len(shots) - 1, min(frames, len(shots))).round())
+        pick = pick.astype(int)
         strip = np.concatenate([shots[i] for i in pick], axis=1)
         Image.fromarray(strip).save(out)
         count = len(pick)

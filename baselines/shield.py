@@ -161,9 +161,10 @@ def shielded(
 ) -> Controller:
     """The controller ``name`` (registered) behind a ``Shield``; keyword arguments
     ``shield_<setting>`` go to the shield, the others to the controller."""
-    from baselines.base import make
+    from baselines.base import check_keywords, make
 
     shield_settings = {k[len("shield_") :]: v for k, v in kwargs.items() if k.startswith("shield_")}
     inner_settings = {k: v for k, v in kwargs.items() if not k.startswith("shield_")}
+    check_keywords(f"{name}+shield", Shield, shield_settings, prefix="shield_")
     inner = make(name, config, seed=seed, **inner_settings)
     return Shield(config, inner, **shield_settings)

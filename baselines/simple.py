@@ -130,7 +130,7 @@ class Circle(Controller):
         super().__init__(config, seed)
         self.check_parameters(POSITIVE, radius=radius)
         self.check_parameters(
-            NON_NEGATIVE, lead=lead, wall_margin=wall_margin, phase_gain=phase_gain
+            NON_NEGATIVE, gain=gain, lead=lead, wall_margin=wall_margin, phase_gain=phase_gain
         )
         self.check_parameters(FRACTION, team_speed=team_speed)
         self.check_parameters(UNIT_INTERVAL, exit_fraction=exit_fraction)

@@ -1,5 +1,6 @@
 """Two seekers against the patrolling target: the scripted ``circle``, ``greedy`` and ``mpc``
-controllers (each seeker runs its own copy) and the learned MAPPO team ``mappo``, on common
+controllers (one controller serves both seekers and plans for the team) and the learned MAPPO
+team ``mappo``, on common
 episodes (episode ``k`` uses seed ``k``). What ``multiseek compare --n-seekers 2 --controllers
 circle,greedy,mpc,mappo`` runs.
 

@@ -151,3 +151,13 @@ def test_render_frames_must_be_positive(tmp_path: Path) -> None:
     with pytest.raises(SystemExit) as exit_info:  # argparse's refusal of the flag
         main(["render", "--frames", "0", "--out", str(tmp_path / "x.png")])
     assert exit_info.value.code == 2
+
+
+def test_a_folder_as_json_is_refused_before_the_run(tmp_path: Path, capsys) -> None:
+    folder = tmp_path / "adir"
+    folder.mkdir()
+    argv = ["compare", "--episodes", "1", "--controllers", "hover", "--json", str(folder)]
+    assert main(argv) == 2
+    assert "is a folder" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # argparse names the flag
+        main(["compare", "--episodes", "1", "--seed", "-1"])

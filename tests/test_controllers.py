@@ -256,3 +256,22 @@ def test_circle_reverses_at_the_wall() -> None:
         seeker[:2] = np.clip(seeker[:2] + u * config.seeker_speed * config.dt, 0, 200)
         lowest = min(lowest, float(np.linalg.norm(seeker[:2] - [10.0, 100.0])))
     assert lowest > config.safe_distance
+
+
+def test_make_names_a_setting_a_controller_does_not_take() -> None:
+    from baselines.base import takes_setting
+
+    config = ScenarioConfig()
+    with pytest.raises(ValueError, match="controller 'circle' takes no setting 'bogus'"):
+        make("circle", config, bogus=1)
+    with pytest.raises(ValueError, match="takes no setting 'shield_bogus'; its settings: shield_"):
+        make("circle+shield", config, shield_bogus=1)
+    with pytest.raises(ValueError, match="unknown controller None"):
+        make(None, config)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="gain"):
+        make("circle", config, gain=float("nan"))
+    with pytest.raises(ValueError, match="max_iter"):
+        make("mpc", config, max_iter=2.5)
+    assert takes_setting("circle", "radius") and takes_setting("circle+shield", "radius")
+    assert takes_setting("circle+shield", "shield_mass")
+    assert not takes_setting("greedy", "radius") and not takes_setting("nobody", "radius")

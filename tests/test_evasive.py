@@ -293,3 +293,11 @@ def test_zigzag_turns_sixty_degrees_alternately_every_ten_steps() -> None:
         assert period_turns, "at least one +-60 deg turn"
         for k in period_turns:
             assert abs(abs(turns[k - 1]) - ZIGZAG_TURN_DEG) < 1e-6
+
+
+def test_respond_tune_needs_an_orbit_seeker_before_round_zero_trains(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="needs a seeker with an orbit radius, got 'greedy'"):
+        # would train round 0 (timesteps 10**9) before the check if it came late
+        evasive.alternate(
+            "greedy", rounds=1, respond="tune", timesteps=10**9, episodes=1, out=tmp_path / "t.zip"
+        )

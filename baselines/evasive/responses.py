@@ -7,7 +7,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from baselines import learned
-from baselines.base import make
+from baselines.base import make, takes_setting
 from baselines.evasive.seekers import Seeker, evaluate
 from baselines.evasive.target import target_scenario
 from multiseek.config import ScenarioConfig
@@ -54,6 +54,13 @@ def train_seeker(
     return seeker
 
 
+def check_tunable(name: str) -> None:
+    """A ValueError unless the seeker ``name`` is a controller with an orbit ``radius`` (what
+    ``--respond tune`` tunes)."""
+    if not takes_setting(name, "radius"):
+        raise ValueError(f"--respond tune needs a seeker with an orbit radius, got {name!r}")
+
+
 def tune_seeker(
     name: str,
     config: ScenarioConfig,
@@ -69,12 +76,7 @@ def tune_seeker(
     ``episodes`` tuning episodes (seeds 10000 + k, never the evaluation seeds) among those whose
     collision rate is at most ``max_collisions`` (the lowest collision rate if none is)."""
     cfg = target_scenario(config, algo)
-    try:
-        make(name, cfg, seed=seed, radius=float(radii[0]))
-    except TypeError as err:
-        raise ValueError(
-            f"--respond tune needs a seeker with an orbit radius, got {name!r}"
-        ) from err
+    check_tunable(name)
     search = []
     for r in radii:
 

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from baselines import learned
-from baselines.evasive.responses import RESPONSES, train_seeker, tune_seeker
+from baselines.evasive.responses import RESPONSES, check_tunable, train_seeker, tune_seeker
 from baselines.evasive.seekers import Seeker, evaluate, named_seeker
 from baselines.evasive.target import (
     TARGET_REWARDS,
@@ -70,6 +70,8 @@ def alternate(
         raise ValueError(f"unknown response {respond!r}; choose from {RESPONSES}")
     if reward not in TARGET_REWARDS:
         raise ValueError(f"unknown target reward {reward!r}; choose from {TARGET_REWARDS}")
+    if respond == "tune" and rounds > 0:
+        check_tunable(seeker_name)  # before round 0 trains, not after
     out = Path(out)
     stem = out.with_suffix("")
     base_cfg = ScenarioConfig.from_kwargs(base, target_reward=reward)

@@ -50,7 +50,7 @@ def plot_flag(help: str, metavar: str = "PATH") -> argparse.ArgumentParser:
 def seed_flag(default: int | None = 0, help: str | None = None) -> argparse.ArgumentParser:
     """``--seed N``."""
     parent = _parent()
-    parent.add_argument("--seed", type=int, default=default, help=help)
+    parent.add_argument("--seed", type=non_negative_int, default=default, help=help)
     return parent
 
 
@@ -185,6 +185,8 @@ def writable_path(path: str | None, what: str) -> Path | None:
         return None
     p = Path(path)
     folder = p.parent if str(p.parent) else Path(".")
+    if p.is_dir():
+        raise ValueError(f"{what} {path!r} is a folder; give a file path")
     if not folder.is_dir():
         raise ValueError(f"{what} {path!r}: folder {str(folder)!r} does not exist")
     if not os.access(folder, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):

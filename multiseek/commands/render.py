@@ -34,7 +34,13 @@ def run(args: argparse.Namespace) -> int:
     info = render_episode(
         out=out, log=log, **common.flag_values(args, "controller target seed n_seekers frames")
     )
-    print(f"wrote {out} ({info['frames']} frames); episode: {info['metrics']}")
+    common.print_table(
+        f"multiseek render --controller {args.controller} --target {args.target} "
+        f"--seed {args.seed}: the episode",
+        ["metric", "value"],
+        list(info["metrics"].items()),
+    )
+    print(f"wrote {out} ({info['frames']} frames)")
     if log is not None:
         print(f"wrote the bearing log {log}")
     return 0
