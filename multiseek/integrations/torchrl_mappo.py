@@ -323,7 +323,14 @@ def load_actor_layers(actor: ProbabilisticActor, payload: dict[str, Any], label:
     shapes = [tuple(params[str(i), "weight"].shape) for i in indices]
     given = [tuple(w.shape) for w, _ in layers]
     if shapes != given:
-        raise ValueError(f"{label} has layers {given}, the actor {shapes} (--hidden, depth)")
+        # the first layer's input is the observation (the seekers and the observation mode);
+        # the rest are the hidden sizes (--hidden) and the depth
+        what = (
+            "another observation size (seekers, obs mode)"
+            if given and shapes and given[0][1] != shapes[0][1]
+            else "other hidden sizes or depth (--hidden)"
+        )
+        raise ValueError(f"{label} has layers {given}, the actor {shapes}: {what}")
     with torch.no_grad():
         for i, (w, b) in zip(indices, layers, strict=True):
             params[str(i), "weight"].copy_(torch.as_tensor(w))
