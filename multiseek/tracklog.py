@@ -32,10 +32,10 @@ import io
 import itertools
 import json
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,6 +45,8 @@ from multiseek.belief.filters import ParticleFilter
 from multiseek.belief.ukf import BearingUKF
 from multiseek.config import ScenarioConfig
 from multiseek.world.sensors import bearing_of
+
+T = TypeVar("T")
 
 #: float64 arrays (times in seconds, positions in metres, bearings in radians)
 FloatArray = NDArray[np.float64]
@@ -103,29 +105,31 @@ class BearingLog:
     @property
     def belief_seed(self) -> int | None:
         """The recorded seed of the simulator's belief stream, if any."""
-        value = self.metadata.get("belief_seed")
-        if value is None:
-            return None
-        try:
-            return int(value)
-        except ValueError as err:
-            raise ValueError(
-                f"the log's '# belief_seed=' line must be an integer, got {value!r}"
-            ) from err
+        return self._header("belief_seed", int, "an integer")
 
     @property
     def config(self) -> ScenarioConfig | None:
         """The recorded scenario, if any."""
-        text = self.metadata.get("config")
+        return self._header("config", _config_from_json, "a JSON object of ScenarioConfig fields")
+
+    def _header(self, key: str, parse: Callable[[str], T], what: str) -> T | None:
+        """The ``# key=`` header line parsed, None without one; a ValueError naming the line
+        when it is not ``what``."""
+        text = self.metadata.get(key)
         if text is None:
             return None
         try:
-            fields = json.loads(text)
-        except json.JSONDecodeError as err:
-            raise ValueError(f"the log's '# config=' line is not JSON: {err}") from err
-        if not isinstance(fields, dict):
-            raise ValueError(f"the log's '# config=' line must be a JSON object, got {text!r}")
-        return ScenarioConfig.from_kwargs(None, **fields)  # an unknown field: a ValueError
+            return parse(text)
+        except ValueError as err:
+            raise ValueError(f"the log's '# {key}=' line must be {what}: {err}") from err
+
+
+def _config_from_json(text: str) -> ScenarioConfig:
+    """A ``ScenarioConfig`` from its JSON fields (an unknown field is a ValueError)."""
+    fields = json.loads(text)  # a JSONDecodeError is a ValueError
+    if not isinstance(fields, dict):
+        raise ValueError(f"got {text!r}")
+    return ScenarioConfig.from_kwargs(None, **fields)
 
 
 # ------------------------------------------------------------------------------------ reading

@@ -24,13 +24,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multiseek.belief import grid
-from multiseek.belief.gaussian import check_dt, check_measurements, config_with_overrides
+from multiseek.belief.gaussian import (
+    FilterpyNames,
+    check_dt,
+    check_measurements,
+    config_with_overrides,
+)
 from multiseek.belief.particle import ParticleBelief
 from multiseek.config import ScenarioConfig
 from multiseek.world.sensors import Sensor, make_sensor
 
 
-class ParticleFilter:
+class ParticleFilter(FilterpyNames):
     """The SPEC 3 particle filter for one target, standalone.
 
     Keyword parameters override the matching ``config`` fields (``n_particles``, ``area_size``
@@ -125,19 +130,9 @@ class ParticleFilter:
         return self.belief.estimate()[0, 0].copy()
 
     @property
-    def x(self) -> NDArray[np.float64]:
-        """Alias of ``estimate`` (filterpy's name)."""
-        return self.estimate
-
-    @property
     def cov(self) -> NDArray[np.float64]:
         """Weighted covariance ``(4, 4)`` of ``[n, e, vn, ve]`` (m^2, m^2/s, m^2/s^2)."""
         return self.belief.covariance()[0, 0].copy()
-
-    @property
-    def P(self) -> NDArray[np.float64]:
-        """Alias of ``cov`` (filterpy's name, as the Gaussian filters have it)."""
-        return self.cov
 
     def entropy(self) -> float:
         """Entropy (nats) of the particles binned on the ``entropy_bins`` grid."""

@@ -137,7 +137,32 @@ def condition_covariance(p: NDArray[np.float64]) -> NDArray[np.float64] | None:
     return 0.5 * (p + p.T)
 
 
-class GaussianBearingFilter(ABC):
+class FilterpyNames:
+    """filterpy's names of a standalone filter's moments: ``x`` for ``estimate`` ``(4,)`` and
+    ``P`` for ``cov`` ``(4, 4)`` (``[n, e, vn, ve]``; m, m/s)."""
+
+    @property
+    @abstractmethod
+    def estimate(self) -> NDArray[np.float64]:
+        """Mean ``(4,)``."""
+
+    @property
+    @abstractmethod
+    def cov(self) -> NDArray[np.float64]:
+        """Covariance ``(4, 4)``."""
+
+    @property
+    def x(self) -> NDArray[np.float64]:
+        """Alias of ``estimate``."""
+        return self.estimate
+
+    @property
+    def P(self) -> NDArray[np.float64]:
+        """Alias of ``cov``."""
+        return self.cov
+
+
+class GaussianBearingFilter(FilterpyNames, ABC):
     """A Gaussian belief of one target from bearing readings (filterpy underneath).
 
     ``predict(dt)`` (seconds), ``update(z, seeker_poses)`` (``z (S,)`` relative bearings in
@@ -219,19 +244,9 @@ class GaussianBearingFilter(ABC):
         return np.asarray(self._filter.x, dtype=np.float64).reshape(4).copy()
 
     @property
-    def x(self) -> NDArray[np.float64]:
-        """Alias of ``estimate`` (filterpy's name)."""
-        return self.estimate
-
-    @property
     def cov(self) -> NDArray[np.float64]:
         """Covariance ``(4, 4)`` of ``[n, e, vn, ve]`` (m^2, m^2/s, m^2/s^2)."""
         return np.array(self._filter.P, dtype=np.float64)
-
-    @property
-    def P(self) -> NDArray[np.float64]:
-        """Alias of ``cov`` (filterpy's name)."""
-        return self.cov
 
     def entropy(self) -> float:
         """Entropy (nats) of the Gaussian's position mass on the ``entropy_bins`` grid."""
