@@ -146,12 +146,20 @@ def takes_setting(name: str, setting: str) -> bool:
 
 
 def _takes(factory: Callable[..., Any], setting: str) -> bool:
+    names = _keywords(factory)
+    return names is None or setting in names
+
+
+def _keywords(factory: Callable[..., Any]) -> list[str] | None:
+    """The keyword names ``factory`` takes, in order; None when it takes any (``**kwargs``)
+    or has no signature to read."""
     try:
         params = inspect.signature(factory).parameters
     except (TypeError, ValueError):
-        return True
-    kinds = {p.kind for p in params.values()}
-    return setting in params or inspect.Parameter.VAR_KEYWORD in kinds
+        return None
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return None
+    return [k for k, p in params.items() if p.kind is not inspect.Parameter.VAR_POSITIONAL]
 
 
 def check_keywords(
@@ -159,13 +167,9 @@ def check_keywords(
 ) -> None:
     """A ValueError naming the keywords (``prefix`` + key, as the caller wrote them) that
     controller ``name``'s ``factory`` does not take, and those it does, before it is called."""
-    try:
-        params = inspect.signature(factory).parameters
-    except (TypeError, ValueError):  # no signature to read: the call itself will tell
+    taken = _keywords(factory)
+    if taken is None:  # any keyword, or no signature to read: the call itself will tell
         return
-    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
-        return
-    taken = [k for k, p in params.items() if p.kind is not inspect.Parameter.VAR_POSITIONAL]
     fixed = ("config", "seed", "controller", "inner")  # given by make and shielded
     unknown = sorted(set(kwargs) - set(taken))
     if unknown:

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from PIL import Image
 
-from baselines.base import make
+from baselines.base import POSITIVE_INTEGER, make
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
 
@@ -47,7 +47,7 @@ def render_episode(
     from multiseek.rollout import rollout
     from multiseek.tracklog import LogRecorder
 
-    if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
+    if POSITIVE_INTEGER.problem(frames) is not None:
         raise ValueError(f"frames must be a positive integer, got {frames!r}")
     config = scenario(target, n_seekers)
     env = MultiSeekEnv(render_mode="rgb_array", config=config)

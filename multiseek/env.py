@@ -79,21 +79,23 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
         self.np_random, self._np_random_seed = seeding.np_random()
 
     # ------------------------------------------------------------------ spaces
-    def observation_space(self, agent: AgentID) -> spaces.Space[Any]:
-        if agent not in self.observation_spaces:
+    def _check_agent(self, agent: AgentID) -> None:
+        """A ValueError naming ``agent`` unless it is one of ``possible_agents``."""
+        if agent not in self.possible_agents:
             raise ValueError(f"unknown agent {agent!r}; the agents are {self.possible_agents}")
+
+    def observation_space(self, agent: AgentID) -> spaces.Space[Any]:
+        self._check_agent(agent)
         return self.observation_spaces[agent]
 
     def action_space(self, agent: AgentID) -> spaces.Space[Any]:
-        if agent not in self.action_spaces:
-            raise ValueError(f"unknown agent {agent!r}; the agents are {self.possible_agents}")
+        self._check_agent(agent)
         return self.action_spaces[agent]
 
     def check_action(self, agent: AgentID, action: Any) -> None:
         """A ValueError naming ``agent`` and the value if ``action`` is not one of its actions
         (or ``agent`` not an agent); changes nothing."""
-        if agent not in self.action_spaces:
-            raise ValueError(f"unknown agent {agent!r}; the agents are {self.possible_agents}")
+        self._check_agent(agent)
         mode = self.config.action_mode if agent in self.seekers else self.config.target_actions
         parse_action(agent, action, mode)
 
@@ -185,8 +187,8 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
         """A read-only view of the belief for a controller (never the true targets)."""
         if not self._has_reset:
             raise ValueError("belief_view() called before reset()")
-        if agent is not None and agent not in self.possible_agents:
-            raise ValueError(f"unknown agent {agent!r}")
+        if agent is not None:
+            self._check_agent(agent)
         index = self.seekers.index(agent) if agent in self.seekers else -1
         return belief_view(self._sim, 0, index)
 

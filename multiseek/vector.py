@@ -118,7 +118,14 @@ class SeekerBatch:
     def step(
         self, actions: Any
     ) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], list[dict[str, Any]]]:
-        result = self.sim.step(self.velocities(actions))
+        """One step of every sub-env with ``seeker_0``'s ``actions`` (``velocities``)."""
+        return self.step_velocities(self.velocities(actions))
+
+    def step_velocities(
+        self, u: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], list[dict[str, Any]]]:
+        """One step with the seekers' velocities ``u (K, S, 2)`` (fractions of full speed)."""
+        result = self.sim.step(u)
         rewards = result.seeker_rewards[:, 0].copy()
         self.episode_returns += rewards
         truncated = result.truncated.copy()
@@ -249,13 +256,15 @@ class SeekerVectorEnv(VectorEnv[NDArray[np.float32], Any, NDArray[Any]]):
         if not self._has_reset:
             raise ValueError("step() called before reset(); call reset() first")
         batch = self._batch
-        batch.velocities(actions)  # a bad action raises here, before the autoreset below
+        u = batch.velocities(actions)  # a bad action raises here, before the autoreset below
         restart = np.nonzero(self._autoreset)[0].tolist()
         if restart:  # next_step: these sub-envs start over now; the step must not draw for them
-            actions = np.array(actions, copy=True)
-            actions[restart] = 0 if batch.config.action_mode == "discrete" else 0.0
+            # they fly action 0 (heading north, or zero velocity) in the discarded step
+            u[restart, 0] = (
+                DISCRETE_VELOCITIES[0] if batch.config.action_mode == "discrete" else 0.0
+            )
             states = batch.generator_states(restart)
-        obs, rewards, truncated, step_infos = batch.step(actions)
+        obs, rewards, truncated, step_infos = batch.step_velocities(u)
         terminated = np.zeros(self.num_envs, dtype=bool)
         infos: dict[str, Any] = {}
         if restart:

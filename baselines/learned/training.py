@@ -197,7 +197,8 @@ def train(
         if resume_replay.is_file():
             model.load_replay_buffer(resume_replay)
             log(f"resumed replay buffer {resume_replay} ({model.replay_buffer.size()} transitions)")
-        old_hist = Path(str(resume.with_suffix("")).removesuffix(".last") + ".history.json")
+        resumed_stem = str(resume.with_suffix("")).removesuffix(".last")  # NAME of NAME.last.zip
+        old_hist = Path(resumed_stem + ".history.json")
         if old_hist.is_file():
             history = json.loads(old_hist.read_text()).get("history", [])
         model.action_noise = make_noise(
@@ -224,7 +225,7 @@ def train(
         save_model(model, out)
     elif not out.is_file() and resume is not None:
         # no evaluation of this run beat the best before the resume: that best is ``out``
-        earlier = Path(str(resume.with_suffix("")).removesuffix(".last") + ".zip")
+        earlier = Path(resumed_stem + ".zip")
         if earlier.is_file():
             shutil.copyfile(earlier, out)
             log(f"no evaluation beat the best before the resume; {out} is {earlier}")
