@@ -111,6 +111,12 @@ class MPC(Controller):
         self.restart_every = restart_every
         self.slack_weight = float(slack_weight)
         self.effort_weight = float(effort_weight)
+        if ipopt_options is not None and not (
+            isinstance(ipopt_options, dict) and all(isinstance(k, str) for k in ipopt_options)
+        ):
+            raise ValueError(
+                f"mpc ipopt_options must be a dict of Ipopt option names, got {ipopt_options!r}"
+            )
         self.ipopt_options = dict(ipopt_options or {})
         #: the stand-off radius (m) of each target in the last plan
         self.standoff = np.full(config.n_targets, config.safe_distance + self.margin)
@@ -127,7 +133,15 @@ class MPC(Controller):
         self._count = 0
         #: the bearing sensor whose information the plan maximises
         self.sensor = BearingSensor(config.bearing_sigma)
-        self._cold, self._warm = self._build()
+        try:
+            self._cold, self._warm = self._build()
+        except RuntimeError as error:  # CasADi/Ipopt refused an option: say which, in one line
+            if not self.ipopt_options:
+                raise
+            reason = str(error).strip().splitlines()[-1][:200]
+            raise ValueError(
+                f"mpc ipopt_options {self.ipopt_options!r} rejected by Ipopt: {reason}"
+            ) from error
 
     # ----------------------------------------------------------------- the problem
     def _build(self) -> tuple[ca.Function, ca.Function]:

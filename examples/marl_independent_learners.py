@@ -23,6 +23,7 @@ from gymnasium.spaces import Box, Discrete
 from torch import nn
 
 import multiseek
+from multiseek.rng import training_seed
 
 
 class Learner:
@@ -91,7 +92,8 @@ def main() -> None:
     t0 = time.time()
     print(f"{'episode':>7} {'seeker return':>14} {'target return':>14} {'settled error m':>16}")
     for episode in range(args.episodes):
-        observations, _ = env.reset(seed=args.seed + episode)
+        # training episodes on seeds of their own, apart from the evaluation seeds 0-99
+        observations, _ = env.reset(seed=training_seed(args.seed, episode))
         while env.agents:
             actions = {a: learners[a].act(observations[a]) for a in env.agents}
             observations, rewards, _, _, _ = env.step(actions)

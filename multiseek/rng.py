@@ -31,6 +31,26 @@ def check_seed(seed: object, name: str = "seed") -> int | None:
     raise ValueError(f"{name} must be None or a non-negative integer, got {seed!r}")
 
 
+#: episode seeds of training runs: training seed ``s`` takes ``TRAINING_SEED_BASE +
+#: TRAINING_SEED_STRIDE * s + start`` (sub-env ``i``: plus ``i``), clear of the evaluation
+#: seeds 0-99 and the tuning and selection seeds 10,000+ that evaluations use
+TRAINING_SEED_BASE = 1_000_000
+TRAINING_SEED_STRIDE = 1_000_000_000
+
+
+def training_seed(seed: int, start: int = 0) -> int:
+    """The first episode seed of training seed ``seed``'s envs (sub-env ``i`` takes it plus
+    ``i``); ``start`` (under ``TRAINING_SEED_STRIDE``) moves a resumed run past the seeds of
+    the run it continues, so it does not replay that run's episodes."""
+    if check_seed(seed, "training seed") is None:
+        raise ValueError("training seed must be a non-negative integer, got None")
+    if not 0 <= start < TRAINING_SEED_STRIDE:
+        raise ValueError(
+            f"training seed start must lie in [0, {TRAINING_SEED_STRIDE}), got {start}"
+        )
+    return TRAINING_SEED_BASE + TRAINING_SEED_STRIDE * int(seed) + int(start)
+
+
 def as_generators(rng: np.random.Generator | Generators, batch: int) -> list[np.random.Generator]:
     """A list of ``batch`` generators: a sequence is checked, a single generator serves B = 1."""
     if isinstance(rng, np.random.Generator):

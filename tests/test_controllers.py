@@ -144,6 +144,20 @@ def settled_view(config: ScenarioConfig) -> BeliefView:
     return belief_view(config, [100.0, 100.0, 0.0], particles)
 
 
+@pytest.mark.parametrize(
+    ("options", "words"),
+    [
+        ({"no_such_option": 1}, "No such IPOPT option: no_such_option"),
+        ({"max_iter": "many"}, "type mismatch"),
+        ([("tol", 1e-3)], "must be a dict"),
+    ],
+)
+def test_mpc_names_a_bad_ipopt_option(options: object, words: str) -> None:
+    with pytest.raises(ValueError, match="mpc ipopt_options") as caught:
+        MPC(ScenarioConfig(), ipopt_options=options)  # type: ignore[arg-type]
+    assert words in str(caught.value)
+
+
 def test_mpc_cold_start_and_stand_off() -> None:
     config = ScenarioConfig()
     mpc = MPC(config, seed=0)

@@ -206,3 +206,46 @@ def test_shipped_rllib_seeker_acts_without_ray() -> None:
     target = rllib_seeker.DEFAULT_PATH.with_name("rllib_target.pt")
     assert rllib_seeker.load_policy(target)["module_id"] == "target"
     _acts_in_both_modes("rllib")
+
+
+@pytest.mark.parametrize("n_envs", [1, 2])
+def test_training_episodes_never_use_evaluation_seeds(
+    n_envs: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """SB3 seeds a model's env with the model's seed (sub-env i: seed + i, an evaluation
+    seed); ``train`` re-seeds it so the episodes start from ``training_seed``, and a resumed run
+    starts past the seeds of the run it continues."""
+    from multiseek import vector
+    from multiseek.rng import training_seed
+
+    seeds: list[int | None] = []
+    batch_reset = vector.SeekerBatch.reset
+    env_reset = MultiSeekEnv.reset
+
+    def record_batch(self: Any, ids: Any, given: Any, options: Any = None) -> Any:
+        seeds.extend(given)
+        return batch_reset(self, ids, given, options)
+
+    def record_env(self: Any, seed: int | None = None, options: Any = None) -> Any:
+        seeds.append(seed)
+        return env_reset(self, seed=seed, options=options)
+
+    monkeypatch.setattr(vector.SeekerBatch, "reset", record_batch)
+    monkeypatch.setattr(MultiSeekEnv, "reset", record_env)
+    out = tmp_path / "m.zip"
+    common = dict(algo="dqn", timesteps=120, seed=1, n_envs=n_envs, out=out, eval_every=0)
+    learned.train(**common, config_overrides=SMALL, final_episodes=1, log=lambda _: None)
+    first = training_seed(1)
+    assert seeds[:n_envs] == [first + i for i in range(n_envs)]
+    seeds.clear()
+    resumed = dict(common, timesteps=60, out=tmp_path / "r.zip")
+    learned.train(
+        **resumed,
+        resume=tmp_path / "m.last.zip",
+        config_overrides=SMALL,
+        final_episodes=1,
+        log=lambda _: None,
+    )
+    done = 120 if n_envs == 1 else 120 - 120 % n_envs
+    assert seeds[:n_envs] == [training_seed(1, done) + i for i in range(n_envs)]
+    assert not {s for s in seeds if s is not None} & set(range(100))

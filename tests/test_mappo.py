@@ -81,6 +81,28 @@ def test_train_team_writes_json_plot_model_and_resumes(tmp_path: Path) -> None:
     assert code == 2
 
 
+def test_training_episodes_start_from_the_training_seeds(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The training envs start at ``training_seed`` (not the evaluation seeds 0-99), and a
+    resumed run past the sub-envs' seeds of the iterations before it."""
+    from multiseek.rng import training_seed
+
+    seeds: list[int | None] = []
+    init = MultiSeekTorchEnv.__init__
+
+    def record(self: Any, *args: Any, seed: int | None = None, **kwargs: Any) -> None:
+        seeds.append(seed)
+        init(self, *args, seed=seed, **kwargs)
+
+    monkeypatch.setattr(MultiSeekTorchEnv, "__init__", record)
+    assert _train(tmp_path, 1, "--eval-every", "0")[0] == 0
+    assert seeds[0] == training_seed(0)
+    seeds.clear()
+    assert _train(tmp_path, 2, "--eval-every", "0", "--resume")[0] == 0
+    assert seeds[0] == training_seed(0, 1 * 4)  # one iteration of 4 sub-envs before
+
+
 def test_resume_needs_a_checkpoint(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="--resume"):
         train_team(TeamConfig(iterations=1), tmp_path / "t.pt", tmp_path / "none.ckpt", True)

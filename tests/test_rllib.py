@@ -93,6 +93,15 @@ def _state(algo: Any, module_id: str) -> dict[str, torch.Tensor]:
     return {k: torch.as_tensor(v) for k, v in algo.get_module(module_id).state_dict().items()}
 
 
+def test_env_runners_are_seeded_from_the_training_seeds() -> None:
+    """RLlib seeds env runner w's envs with config.seed + w: from ``training_seed``, not the
+    evaluation seeds 0-99."""
+    from multiseek.rng import training_seed
+
+    assert adapter.build_config(SMALL, seed=3).seed == training_seed(3)
+    assert adapter.build_config(SMALL, seed=None).seed is None
+
+
 def test_two_iterations_on_two_cpus_and_the_checkpoint_restores(tmp_path: Path) -> None:
     import ray
     from ray.rllib.algorithms.algorithm import Algorithm

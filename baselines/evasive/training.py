@@ -7,6 +7,7 @@ from typing import Any
 from baselines import learned
 from baselines.evasive.seekers import Seeker
 from baselines.evasive.target import TARGET_ALGOS, target_scenario
+from multiseek.rng import training_seed
 from multiseek.wrappers import TargetEnv
 
 #: SB3 keywords of the target's TD3/DDPG beside the ``tuned`` seeker preset: a 13-float
@@ -43,7 +44,6 @@ def train_target(
         raise ValueError(f"unknown target algorithm {algo!r}; choose from {TARGET_ALGOS}")
     cfg = target_scenario(seeker.config, algo)
     env: Any = Monitor(TargetEnv(seeker_policy=seeker.policy(cfg), config=cfg))
-    env.reset(seed=seed)
     p = learned.preset(algo, "tuned")
     if model is None:
         model = learned.build_model(
@@ -58,5 +58,8 @@ def train_target(
         if algo != "dqn":
             model.action_noise = learned.make_noise(p, timesteps, 0, 1, seed)
         reset = False
+    # the episodes' own seeds (SB3 seeded the env with the model's seed, an evaluation seed;
+    # a continued model starts past its steps so far)
+    model.get_env().seed(training_seed(seed, 0 if reset else int(model.num_timesteps)))
     model.learn(timesteps, progress_bar=progress_bar, reset_num_timesteps=reset)
     return model

@@ -21,21 +21,20 @@ from baselines.model_io import load_model, load_trainable, save_model, write_sid
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
 from multiseek.metrics import summarize_episodes
+from multiseek.rng import training_seed
 from multiseek.rollout import rollout
 from multiseek.views import BeliefView
 from multiseek.wrappers import Policy, hold_policy, keep_velocity_policy
 
 #: evaluation seeds used while training (never the compare seeds 0..99)
 EVAL_SEED_BASE = 10_000
-#: training episodes of training seed ``s`` start from episode seed ``TRAIN_SEED_BASE + 1000 s``
-#: (sub-env ``i`` from ``+ i``), apart from the compare seeds 0..99 and the selection seeds
-#: 10000 and up
-TRAIN_SEED_BASE = 1_000_000
 
 
-def training_episode_seed(seed: int) -> int:
-    """The first episode seed of the training envs for training seed ``seed``."""
-    return TRAIN_SEED_BASE + 1000 * seed
+def training_episode_seed(seed: int, done_steps: int = 0) -> int:
+    """The first episode seed of the training envs for training seed ``seed``
+    (``multiseek.rng.training_seed``; a run resumed after ``done_steps`` env steps starts
+    past the seeds of the run it continues)."""
+    return training_seed(seed, done_steps)
 
 
 def evaluate_policy(
@@ -185,7 +184,7 @@ def train(
     last_path = Path(f"{stem}.last.zip")
     replay_path = Path(f"{stem}.last_replay.pkl")
     history_path = Path(f"{stem}.history.json")
-    env = _make_env(cfg, n_envs, training_episode_seed(seed))
+    env = _make_env(cfg, n_envs)
     history: list[dict[str, Any]] = []
     t0 = time.time()
     done_before = 0
@@ -207,6 +206,9 @@ def train(
         log(f"resumed {algo} from {resume} at {done_before} steps")
     else:
         model = build_model(p, env, timesteps, seed, n_envs, tensorboard, **(sb3_overrides or {}))
+    # SB3 seeds the env with the model's seed when it builds or loads a model (sub-env i's
+    # first episode would be seed + i: an evaluation seed); the training episodes' own seeds
+    model.get_env().seed(training_episode_seed(seed, done_before))
     max_seconds = None if max_minutes is None else 60.0 * max_minutes
     callback = _make_callback(
         cfg, eval_every, eval_episodes, out, history, t0, log, history_path, max_seconds
@@ -239,7 +241,7 @@ def train(
         "algo": algo,
         "preset": preset_name,
         "seed": seed,
-        "train_episode_seed": training_episode_seed(seed),
+        "train_episode_seed": training_episode_seed(seed, done_before),
         "timesteps": int(model.num_timesteps),
         "n_envs": n_envs,
         "wall_time_s": round(wall, 1),
@@ -272,9 +274,10 @@ def _write_history(
     path.write_text(json.dumps(data, indent=2) + "\n")
 
 
-def _make_env(cfg: ScenarioConfig, n_envs: int, seed: int) -> Any:
+def _make_env(cfg: ScenarioConfig, n_envs: int) -> Any:
     """One monitored ``SeekerEnv``, or for ``n_envs > 1`` the batched ``SeekerVecEnv``
-    (``multiseek.vector``, all sub-envs in one Simulator) under a ``VecMonitor``."""
+    (``multiseek.vector``, all sub-envs in one Simulator) under a ``VecMonitor``; unseeded
+    (``train`` seeds the model's env with the training episodes' seeds)."""
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import VecMonitor
 
@@ -282,7 +285,5 @@ def _make_env(cfg: ScenarioConfig, n_envs: int, seed: int) -> Any:
     from multiseek.wrappers import SeekerEnv
 
     if n_envs <= 1:
-        env: Any = Monitor(SeekerEnv(config=cfg))
-        env.reset(seed=seed)
-        return env
-    return VecMonitor(SeekerVecEnv(n_envs, config=cfg, seed=seed))
+        return Monitor(SeekerEnv(config=cfg))
+    return VecMonitor(SeekerVecEnv(n_envs, config=cfg))

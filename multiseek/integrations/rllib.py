@@ -45,6 +45,7 @@ from multiseek.config import (
 )
 from multiseek.env import MultiSeekEnv
 from multiseek.integrations.curves import curve_panels, table_row
+from multiseek.rng import training_seed
 
 ENV_NAME = "multiseek"
 SEEKER_POLICY = "seeker"
@@ -275,7 +276,9 @@ def build_config(
             vf_clip_param=math.inf,
         )
         .callbacks(EpisodeMetricsCallback)
-        .debugging(seed=ppo.seed)
+        # RLlib seeds env runner w's envs with seed + w: from training_seed, not the
+        # evaluation seeds 0-99
+        .debugging(seed=None if ppo.seed is None else training_seed(ppo.seed))
     )
 
 

@@ -66,6 +66,7 @@ from multiseek.policies import (
     tanh_box_payload,
     tanh_normal_action,
 )
+from multiseek.rng import training_seed
 
 __all__ = [
     "ITERATION_COLUMNS",
@@ -552,8 +553,12 @@ def _train(
         )
         torch.manual_seed(cfg.seed + len(history))
     start_iteration = len(history)
+    # training episodes from training_seed (apart from the evaluation seeds 0-99 and the
+    # selection seeds 10,000+); a resumed run starts past the sub-envs' seeds before it
     env = MultiSeekTorchEnv(
-        cfg.num_envs, config=train_config, seed=cfg.seed + start_iteration * cfg.num_envs
+        cfg.num_envs,
+        config=train_config,
+        seed=training_seed(cfg.seed, start_iteration * cfg.num_envs),
     )
     actor = build_actor(env, cfg)
     critic = build_critic(env, cfg)
