@@ -40,16 +40,18 @@ def render_episode(
     n_seekers: int = 1,
     frames: int = 6,
     log: Path | None = None,
+    action_mode: str = "discrete",
 ) -> dict[str, Any]:
     """Play one episode and write it; with ``log``, also the bearing log of the episode (with
-    the true target in extra columns, readable by ``multiseek track``). Returns the frame
-    count and the episode metrics."""
+    the true target in extra columns, readable by ``multiseek track``). ``action_mode``: the
+    seekers' (``ScenarioConfig.action_mode``). Returns the frame count and the episode
+    metrics."""
     from multiseek.rollout import rollout
     from multiseek.tracklog import LogRecorder
 
     if POSITIVE_INTEGER.problem(frames) is not None:
         raise ValueError(f"frames must be a positive integer, got {frames!r}")
-    config = scenario(target, n_seekers)
+    config = scenario(target, n_seekers, action_mode=action_mode)
     env = MultiSeekEnv(render_mode="rgb_array", config=config)
     ctl = make(controller, config, seed=seed)
     policies: dict[str, Any] = dict.fromkeys(env.seekers, ctl)

@@ -129,3 +129,7 @@ def test_bound_check_cli_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixtur
         assert len(row["per_step_rms"]) == len(row["per_step_bound"]) == 100
     assert "efficiency" in capsys.readouterr().out
     assert main(["bound-check", "--episodes", "1"]) == 2
+    argv = ["bound-check", "--controllers", "circle", "--episodes", "2", "--oracle-particles"]
+    argv += ["0", "--action-mode", "continuous", "--no-progress", "--json", str(out)]
+    assert main(argv) == 0
+    assert json.loads(out.read_text())["config"]["action_mode"] == "continuous"

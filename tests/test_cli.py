@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from PIL import Image
 
@@ -117,6 +118,24 @@ def test_render_png_strip_and_gif(tmp_path: Path) -> None:
     gif = tmp_path / "ep.gif"
     assert main(["render", "--controller", "random", "--target", "flee", "--out", str(gif)]) == 0
     assert Image.open(gif).n_frames == 101
+
+
+def test_render_flies_the_action_mode_asked_for(tmp_path: Path) -> None:
+    """circle asks for velocities: with --action-mode continuous it flies them unquantised,
+    so its seekers' headings leave the 12 discrete ones."""
+    headings = {}
+    for mode in ("discrete", "continuous"):
+        log = tmp_path / f"{mode}.csv"
+        argv = ["render", "--controller", "circle", "--action-mode", mode, "--frames", "2"]
+        assert main([*argv, "--out", str(tmp_path / f"{mode}.png"), "--log", str(log)]) == 0
+        rows = [line.split(",") for line in log.read_text().splitlines() if line[:1].isdigit()]
+        headings[mode] = np.array([float(row[4]) for row in rows])  # heading_deg
+
+    def off_grid(h: np.ndarray) -> float:
+        return float(np.max(np.abs((h / 30.0) - np.rint(h / 30.0))))
+
+    assert off_grid(headings["discrete"]) < 1e-6
+    assert off_grid(headings["continuous"]) > 0.1
 
 
 @pytest.mark.parametrize(

@@ -12,7 +12,7 @@ def add_parser(new_parser: common.NewParser) -> None:
     p = new_parser(
         "bound-check",
         help="controllers against a Bayesian tracking bound that holds by construction",
-        parents=common.evaluation_flags("write the figures as JSON"),
+        parents=[*common.evaluation_flags("write the figures as JSON"), common.action_mode_flag()],
     )
     p.add_argument(
         "--controllers",
@@ -29,7 +29,7 @@ def add_parser(new_parser: common.NewParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from baselines.bound_check import run_bound_check, table_rows
+    from baselines.bound_check import BOUND_CHECK_CONFIG, run_bound_check, table_rows
 
     if args.episodes is None or args.episodes < 2:
         raise ValueError(f"--episodes must be an integer of at least 2, got {args.episodes}")
@@ -41,12 +41,14 @@ def run(args: argparse.Namespace) -> int:
         names,
         episodes=args.episodes,
         seed=args.seed,
+        config=BOUND_CHECK_CONFIG.replace(action_mode=args.action_mode),
         oracle_particles=args.oracle_particles or None,
         progress=not args.no_progress,
     )
     columns, rows = table_rows(result)
     common.print_table(
-        f"multiseek bound-check: {args.episodes} episodes, regular_prior target, seed {args.seed}"
+        f"multiseek bound-check: {args.episodes} episodes, regular_prior target, seed {args.seed},"
+        f" {args.action_mode} actions"
         " (efficiency = RMS error / Bayesian bound; >= 1 up to sampling error)",
         columns,
         rows,

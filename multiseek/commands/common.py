@@ -54,6 +54,21 @@ def seed_flag(default: int | None = 0, help: str | None = None) -> argparse.Argu
     return parent
 
 
+def action_mode_flag() -> argparse.ArgumentParser:
+    """``--action-mode {discrete,continuous}``: the seekers' actions (``ScenarioConfig``)."""
+    from multiseek.config import ACTION_MODES
+
+    parent = _parent()
+    parent.add_argument(
+        "--action-mode",
+        choices=ACTION_MODES,
+        default="discrete",
+        help="the seekers' actions: the paper's 12 headings and hold, or velocities "
+        "(a continuous-action controller such as mappo flies unquantised)",
+    )
+    return parent
+
+
 def episodes_flag(
     default: int, help: str | None = None, type: Callable[[str], int] | None = None
 ) -> argparse.ArgumentParser:

@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 
 from multiseek.commands import common
-from multiseek.config import ACTION_MODES
 
 TARGETS_HELP = (
     "patrol|patrol_random|constant_velocity|stationary|waypoints|flee|zigzag|regular_prior|evasive"
@@ -21,9 +20,12 @@ def add_parser(new_parser: common.NewParser) -> None:
     p = new_parser(
         "compare",
         help="compare seekers on common episodes",
-        parents=common.evaluation_flags(
-            "write the comparison as JSON", "a figure file (.png, .pdf, .svg, ...)"
-        ),
+        parents=[
+            *common.evaluation_flags(
+                "write the comparison as JSON", "a figure file (.png, .pdf, .svg, ...)"
+            ),
+            common.action_mode_flag(),
+        ],
     )
     p.add_argument(
         "--controllers",
@@ -33,13 +35,6 @@ def add_parser(new_parser: common.NewParser) -> None:
     )
     p.add_argument("--target", default="patrol", help=TARGETS_HELP)
     p.add_argument("--n-seekers", type=int, default=1)
-    p.add_argument(
-        "--action-mode",
-        choices=ACTION_MODES,
-        default="discrete",
-        help="the seekers' actions: the paper's 12 headings and hold, or velocities "
-        "(a continuous-action controller such as mappo flies unquantised)",
-    )
     p.add_argument("--workers", type=int, default=None, help="processes (default min(2, cores))")
     p.add_argument(
         "--no-floor",

@@ -13,7 +13,11 @@ def add_parser(new_parser: common.NewParser) -> None:
     p = new_parser(
         "render",
         help="render an episode of a controller to a GIF or PNG",
-        parents=[common.seed_flag(0), common.out_flag("FILE.gif or FILE.png", required=True)],
+        parents=[
+            common.seed_flag(0),
+            common.out_flag("FILE.gif or FILE.png", required=True),
+            common.action_mode_flag(),
+        ],
     )
     p.add_argument("--controller", default="circle")
     p.add_argument("--target", default="patrol", choices=[*TARGET_MOTIONS, "evasive"])
@@ -32,7 +36,9 @@ def run(args: argparse.Namespace) -> int:
     if out.suffix.lower() not in (".gif", ".png"):
         raise ValueError(f"--out must end in .gif or .png, got {args.out!r}")
     info = render_episode(
-        out=out, log=log, **common.flag_values(args, "controller target seed n_seekers frames")
+        out=out,
+        log=log,
+        **common.flag_values(args, "controller target seed n_seekers frames action_mode"),
     )
     common.print_table(
         f"multiseek render --controller {args.controller} --target {args.target} "
