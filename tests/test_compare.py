@@ -161,6 +161,21 @@ def test_unavailable_controller_fails_at_once(
     ]
 
 
+def test_a_controller_named_with_its_model_file_flies_that_file() -> None:
+    """``NAME=PATH`` is the learned controller NAME flying the model PATH: the shipped file
+    given by its path flies the same episodes as the shipped controller."""
+    pytest.importorskip("stable_baselines3")
+    from baselines.learned import MODELS_DIR
+
+    spec = f"dqn={MODELS_DIR / 'dqn.zip'}"
+    result = compare(["dqn", spec], episodes=2, workers=1, floor=False, progress=False)
+    for a, b in zip(result.records["dqn"], result.records[spec], strict=True):
+        assert a.metrics == b.metrics
+    for bad, words in (("circle=x.zip", "needs a learned controller"), ("dqn=", "no model path")):
+        with pytest.raises(ValueError, match=words):
+            compare([bad], episodes=1, workers=1, floor=False, progress=False)
+
+
 def test_unavailable_evasive_target_fails_at_once(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture, no_episodes: None
 ) -> None:

@@ -30,7 +30,8 @@ def add_parser(new_parser: common.NewParser) -> None:
     p.add_argument(
         "--controllers",
         default=None,
-        help="comma-separated names, e.g. hover,random,circle,greedy,mpc,dqn,ddpg,td3 "
+        help="comma-separated names, e.g. hover,random,circle,greedy,mpc,dqn,ddpg,td3; "
+        "NAME=PATH flies a model file (td3=runs/td3/td3.zip) "
         "(default: every registered controller that can be built)",
     )
     p.add_argument("--target", default="patrol", help=TARGETS_HELP)
