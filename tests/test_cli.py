@@ -162,14 +162,17 @@ def test_console_script_runs() -> None:
     assert result.returncode == 0 and "render" in result.stdout
 
 
-def test_render_frames_must_be_positive(tmp_path: Path) -> None:
+def test_render_frames_must_be_positive(tmp_path: Path, capsys) -> None:
     from baselines.render_episode import render_episode
 
     with pytest.raises(ValueError, match="frames must be a positive integer, got 0"):
         render_episode("circle", "patrol", 0, tmp_path / "x.png", frames=0)
-    with pytest.raises(SystemExit) as exit_info:  # argparse's refusal of the flag
-        main(["render", "--frames", "0", "--out", str(tmp_path / "x.png")])
-    assert exit_info.value.code == 2
+    for value in ("0", "2.5", "many"):
+        with pytest.raises(SystemExit) as exit_info:  # argparse's refusal of the flag
+            main(["render", "--frames", value, "--out", str(tmp_path / "x.png")])
+        assert exit_info.value.code == 2
+        last = capsys.readouterr().err.strip().splitlines()[-1]
+        assert last.endswith(f"argument --frames: expected a positive integer, got {value!r}")
 
 
 def test_a_folder_as_json_is_refused_before_the_run(tmp_path: Path, capsys) -> None:

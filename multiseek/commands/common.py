@@ -247,28 +247,32 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
+def _number(text: str, kind: type, what: str, ok: Callable[[float], bool]) -> Any:
+    """``text`` as a ``kind`` for which ``ok`` holds, or argparse's one-line refusal naming
+    ``what`` was expected and what was given (``argument --frames: expected a positive
+    integer, got '0'``)."""
+    try:
+        value = kind(text)
+    except ValueError:
+        value = None
+    if value is None or not ok(value):
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+    return value
+
+
 def positive_int(text: str) -> int:
     """An argparse type: an integer above zero."""
-    value = int(text)
-    if value <= 0:
-        raise ValueError(f"expected a positive integer, got {text}")
-    return value
+    return int(_number(text, int, "a positive integer", lambda v: v > 0))
 
 
 def non_negative_int(text: str) -> int:
     """An argparse type: an integer at least zero."""
-    value = int(text)
-    if value < 0:
-        raise ValueError(f"expected a non-negative integer, got {text}")
-    return value
+    return int(_number(text, int, "a non-negative integer", lambda v: v >= 0))
 
 
 def positive_float(text: str) -> float:
     """An argparse type: a finite number above zero."""
-    value = float(text)
-    if not (value > 0 and math.isfinite(value)):
-        raise ValueError(f"expected a positive number, got {text}")
-    return value
+    return float(_number(text, float, "a positive number", lambda v: v > 0 and math.isfinite(v)))
 
 
 def name_list(text: str) -> tuple[str, ...]:
