@@ -500,6 +500,12 @@ def train(
         ppo = settings or PPOSettings()
         ppo = replace(ppo, minibatch_size=min(ppo.minibatch_size, ppo.train_batch_size))
         algo_config = build_config(env_config, ppo)
+        if algo_config.seed is not None:
+            # the learner builds its networks in this process, which RLlib does not seed (its
+            # env runners it does): the same seed, the same initial weights
+            from ray.rllib.utils.debug import update_global_seed_if_necessary
+
+            update_global_seed_if_necessary("torch", algo_config.seed)
         trainer = algo_config.build_algo()
         if restore is not None:
             try:
