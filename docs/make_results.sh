@@ -115,6 +115,14 @@ if want team2; then
                      "seed0_continuous": {"config": {"action_mode": "continuous"}},
                      "seed1_continuous": {"path": "benchmarks/results/mappo_seed1/team_iter635.pt",
                                           "config": {"action_mode": "continuous"}}}'
+    # docs/training_seeds.md: the learned pair on seeds 200-299, which no training touched, and
+    # the checks of the training-seed mend (the runs before it: learned_seeds_before.json)
+    multiseek compare --n-seekers 2 --controllers greedy,mappo --episodes "$episodes" --seed 200 \
+        --workers 2 --no-floor --json benchmarks/results/training_seeds/team2_seeds200.json
+    python benchmarks/training_seeds.py --before benchmarks/results/training_seeds/learned_seeds_before.json \
+        --after docs/learned_seeds.json --circle docs/compare_patrol.json --team docs/compare_team2.json \
+        --team-heldout benchmarks/results/training_seeds/team2_seeds200.json \
+        --json benchmarks/results/training_seeds/summary.json
 fi
 # docs/belief.md: the default filter against the bootstrap and the 50,000-particle filter
 if want belief; then
