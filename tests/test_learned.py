@@ -134,7 +134,7 @@ def test_missing_and_corrupt_model_files(tmp_path: Path) -> None:
     missing = tmp_path / "nope.zip"
     with pytest.raises(ValueError, match=r"nope\.zip"):
         learned.load_model(missing, "td3")
-    with pytest.raises(ValueError, match="nope"):
+    with pytest.raises(ValueError, match=r"model '.*nope\.zip' does not exist"):
         make("td3", ScenarioConfig(), path=missing)
     corrupt = tmp_path / "bad.zip"
     corrupt.write_bytes(b"not a zip at all")

@@ -72,6 +72,8 @@ class LearnedController(Controller):
         if model is None:
             if path is None:
                 raise ValueError("LearnedController needs a model path or a model")
+            if not Path(path).is_file():  # named before its sidecar, which it would lack too
+                raise ValueError(f"model {str(path)!r} does not exist")
             meta = read_sidecar(path, required=train_config is None or algo is None)
             algo = algo or meta.get("algo")
             if train_config is None:
