@@ -106,8 +106,11 @@ SHIELD_SUFFIX = "+shield"
 
 def is_known(name: str) -> bool:
     """Whether ``make`` builds ``name``: a registered controller, or one with
-    ``SHIELD_SUFFIX``."""
+    ``SHIELD_SUFFIX``, or ``NAME=PATH`` of a known ``NAME`` that flies a model file."""
     _load_builtin()
+    if isinstance(name, str) and "=" in name:
+        base = name.split("=", 1)[0]
+        return is_known(base) and takes_setting(base, "path")
     return name in _REGISTRY or (
         name.endswith(SHIELD_SUFFIX) and name[: -len(SHIELD_SUFFIX)] in _REGISTRY
     )
@@ -116,7 +119,19 @@ def is_known(name: str) -> bool:
 def make(name: str, config: ScenarioConfig, seed: int | None = None, **kwargs: Any) -> Controller:
     """The controller ``name`` for ``config``; an unknown name is a ValueError. ``<name>+shield``
     is ``<name>`` behind a safety shield (``baselines.shield``; keywords ``shield_<setting>``
-    go to the shield)."""
+    go to the shield). ``NAME=PATH`` is the learned controller ``NAME`` flying the model file
+    ``PATH`` (its ``path`` keyword: ``td3=runs/td3/td3.zip``, ``mappo=runs/team/team.pt``)."""
+    if isinstance(name, str) and "=" in name:
+        base, path = name.split("=", 1)
+        if not (is_known(base) and takes_setting(base, "path")):
+            fliers = ", ".join(n for n in available() if takes_setting(n, "path"))
+            raise ValueError(
+                f"controller {name!r}: NAME=PATH needs a learned controller NAME that flies a "
+                f"model file (one of {fliers})"
+            )
+        if not path:
+            raise ValueError(f"controller {name!r}: no model path after '='")
+        return make(base, config, seed=seed, path=path, **kwargs)
     if not isinstance(name, str) or not is_known(name):
         raise ValueError(
             f"unknown controller {name!r}; available: {', '.join(sorted(_REGISTRY))} "

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from baselines.base import SHIELD_SUFFIX, Controller, available, is_known, make, takes_setting
+from baselines.base import SHIELD_SUFFIX, Controller, available, is_known, make
 from baselines.render_episode import scenario, target_policies
 from multiseek.bounds import episode_bound_settled
 from multiseek.config import ScenarioConfig
@@ -216,21 +216,9 @@ def build_controller(
     package, an unsupported action mode, a bad setting) if it can't be built. ``NAME=PATH``
     is controller ``NAME`` flying the model file ``PATH`` (a learned controller's ``path``:
     ``td3=runs/td3/td3.zip``, ``mappo=runs/team/team.pt``)."""
-    if "=" in name:
-        base, path = name.split("=", 1)
-        if not is_known(base) or not takes_setting(base, "path"):
-            fliers = ", ".join(n for n in available() if takes_setting(n, "path"))
-            raise ValueError(
-                f"controller {name!r}: NAME=PATH needs a learned controller NAME that flies a "
-                f"model file (one of {fliers})"
-            )
-        if not path:
-            raise ValueError(f"controller {name!r}: no model path after '='")
-        try:
-            return make(base, config, seed=seed, path=path, **settings)
-        except Exception as err:
-            raise ValueError(f"controller {name!r} is unavailable: {_one_line(err)}") from err
     if not is_known(name):
+        if "=" in name:
+            make(name, config)  # a NAME that flies no model file: make's own refusal
         raise ValueError(
             f"unknown controller {name!r}; available: {', '.join(available())} "
             f"(and any of them with {SHIELD_SUFFIX!r})"

@@ -171,6 +171,11 @@ def test_a_controller_named_with_its_model_file_flies_that_file() -> None:
     result = compare(["dqn", spec], episodes=2, workers=1, floor=False, progress=False)
     for a, b in zip(result.records["dqn"], result.records[spec], strict=True):
         assert a.metrics == b.metrics
+    # make itself takes the form, so every command that builds controllers by name does
+    from baselines.learned import LearnedController
+
+    built = make(spec, scenario("patrol"))
+    assert isinstance(built, LearnedController) and built.path == MODELS_DIR / "dqn.zip"
     for bad, words in (("circle=x.zip", "needs a learned controller"), ("dqn=", "no model path")):
         with pytest.raises(ValueError, match=words):
             compare([bad], episodes=1, workers=1, floor=False, progress=False)
