@@ -104,16 +104,43 @@ def available() -> list[str]:
 SHIELD_SUFFIX = "+shield"
 
 
+def _model_file(name: str) -> tuple[str, str] | None:
+    """``(NAME, PATH)`` of a name of the form ``NAME=PATH``; None for any other name."""
+    if isinstance(name, str) and "=" in name:
+        base, path = name.split("=", 1)
+        return base, path
+    return None
+
+
+def name_problem(name: str) -> str | None:
+    """Why ``make`` cannot build ``name`` (None: it can): an unknown controller, or a
+    ``NAME=PATH`` whose ``NAME`` flies no model file or that gives no path."""
+    _load_builtin()
+    form = _model_file(name)
+    if form is not None:
+        base, path = form
+        if not (is_known(base) and takes_setting(base, "path")):
+            fliers = ", ".join(n for n in available() if takes_setting(n, "path"))
+            return (
+                f"controller {name!r}: NAME=PATH needs a learned controller NAME that flies a "
+                f"model file (one of {fliers})"
+            )
+        return None if path else f"controller {name!r}: no model path after '='"
+    if isinstance(name, str) and (
+        name in _REGISTRY
+        or (name.endswith(SHIELD_SUFFIX) and name[: -len(SHIELD_SUFFIX)] in _REGISTRY)
+    ):
+        return None
+    return (
+        f"unknown controller {name!r}; available: {', '.join(available())} "
+        f"(and any of them with {SHIELD_SUFFIX!r})"
+    )
+
+
 def is_known(name: str) -> bool:
     """Whether ``make`` builds ``name``: a registered controller, or one with
     ``SHIELD_SUFFIX``, or ``NAME=PATH`` of a known ``NAME`` that flies a model file."""
-    _load_builtin()
-    if isinstance(name, str) and "=" in name:
-        base = name.split("=", 1)[0]
-        return is_known(base) and takes_setting(base, "path")
-    return name in _REGISTRY or (
-        name.endswith(SHIELD_SUFFIX) and name[: -len(SHIELD_SUFFIX)] in _REGISTRY
-    )
+    return name_problem(name) is None
 
 
 def make(name: str, config: ScenarioConfig, seed: int | None = None, **kwargs: Any) -> Controller:
@@ -121,22 +148,12 @@ def make(name: str, config: ScenarioConfig, seed: int | None = None, **kwargs: A
     is ``<name>`` behind a safety shield (``baselines.shield``; keywords ``shield_<setting>``
     go to the shield). ``NAME=PATH`` is the learned controller ``NAME`` flying the model file
     ``PATH`` (its ``path`` keyword: ``td3=runs/td3/td3.zip``, ``mappo=runs/team/team.pt``)."""
-    if isinstance(name, str) and "=" in name:
-        base, path = name.split("=", 1)
-        if not (is_known(base) and takes_setting(base, "path")):
-            fliers = ", ".join(n for n in available() if takes_setting(n, "path"))
-            raise ValueError(
-                f"controller {name!r}: NAME=PATH needs a learned controller NAME that flies a "
-                f"model file (one of {fliers})"
-            )
-        if not path:
-            raise ValueError(f"controller {name!r}: no model path after '='")
-        return make(base, config, seed=seed, path=path, **kwargs)
-    if not isinstance(name, str) or not is_known(name):
-        raise ValueError(
-            f"unknown controller {name!r}; available: {', '.join(sorted(_REGISTRY))} "
-            f"(and any of them with {SHIELD_SUFFIX!r})"
-        )
+    problem = name_problem(name)
+    if problem is not None:
+        raise ValueError(problem)
+    form = _model_file(name)
+    if form is not None:
+        return make(form[0], config, seed=seed, path=form[1], **kwargs)
     if name not in _REGISTRY:  # "<name>+shield"
         from baselines.shield import shielded
 
@@ -151,6 +168,9 @@ def takes_setting(name: str, setting: str) -> bool:
     ``<name>+shield`` takes its controller's and ``shield_<setting>`` keywords)."""
     if not isinstance(name, str) or not is_known(name):
         return False
+    form = _model_file(name)
+    if form is not None:  # "NAME=PATH" takes NAME's settings
+        return takes_setting(form[0], setting)
     if name not in _REGISTRY:
         from baselines.shield import Shield
 

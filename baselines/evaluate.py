@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from baselines.base import SHIELD_SUFFIX, Controller, available, is_known, make
+from baselines.base import Controller, available, make, name_problem
 from baselines.render_episode import scenario, target_policies
 from multiseek.bounds import episode_bound_settled
 from multiseek.config import ScenarioConfig
@@ -216,13 +216,9 @@ def build_controller(
     package, an unsupported action mode, a bad setting) if it can't be built. ``NAME=PATH``
     is controller ``NAME`` flying the model file ``PATH`` (a learned controller's ``path``:
     ``td3=runs/td3/td3.zip``, ``mappo=runs/team/team.pt``)."""
-    if not is_known(name):
-        if "=" in name:
-            make(name, config)  # a NAME that flies no model file: make's own refusal
-        raise ValueError(
-            f"unknown controller {name!r}; available: {', '.join(available())} "
-            f"(and any of them with {SHIELD_SUFFIX!r})"
-        )
+    problem = name_problem(name)  # make's own refusal, not wrapped as "unavailable"
+    if problem is not None:
+        raise ValueError(problem)
     try:
         return make(name, config, seed=seed, **settings)
     except Exception as err:
