@@ -10,7 +10,7 @@ algorithm and training seed, every run at the same budget of env steps through t
         [--ship multiseek/models]
 
 Training selects each run's checkpoint on the selection seeds 10000-10019 (``train``'s
-evaluation) and trains on episode seeds from 1,000,000 up (``training_episode_seed``); the
+evaluation) and trains on episode seeds from 1,000,000 up (``multiseek.rng.training_seed``); the
 evaluation here runs the compare episodes, seeds 0-99, patrol target, in the default
 (discrete-action) env, through the shared ``multiseek.rollout`` loop.
 

@@ -11,7 +11,6 @@ from baselines.base import make, takes_setting
 from baselines.evasive.seekers import Seeker, evaluate
 from baselines.evasive.target import target_scenario
 from multiseek.config import ScenarioConfig
-from multiseek.rng import training_seed
 from multiseek.wrappers import Policy, SeekerEnv
 
 RESPONSES = ("policy", "belief", "both", "tune")
@@ -41,7 +40,7 @@ def train_seeker(
     starts = max(1, min(int(p.kwargs.get("learning_starts", 0)), timesteps // 5))
     overrides = {"learning_starts": starts, **(sb3_overrides or {})}
     model = learned.build_model(p, env, timesteps, seed=seed, **overrides)
-    model.get_env().seed(training_seed(seed))  # not the evaluation seeds SB3 would give it
+    learned.seed_training_episodes(model, seed)
     model.learn(timesteps, progress_bar=progress_bar)
 
     def factory(run_cfg: ScenarioConfig) -> Policy:

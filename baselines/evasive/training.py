@@ -7,7 +7,6 @@ from typing import Any
 from baselines import learned
 from baselines.evasive.seekers import Seeker
 from baselines.evasive.target import TARGET_ALGOS, target_scenario
-from multiseek.rng import training_seed
 from multiseek.wrappers import TargetEnv
 
 #: SB3 keywords of the target's TD3/DDPG beside the ``tuned`` seeker preset: a 13-float
@@ -58,8 +57,6 @@ def train_target(
         if algo != "dqn":
             model.action_noise = learned.make_noise(p, timesteps, 0, 1, seed)
         reset = False
-    # the episodes' own seeds (SB3 seeded the env with the model's seed, an evaluation seed;
-    # a continued model starts past its steps so far)
-    model.get_env().seed(training_seed(seed, 0 if reset else int(model.num_timesteps)))
+    learned.seed_training_episodes(model, seed, 0 if reset else int(model.num_timesteps))
     model.learn(timesteps, progress_bar=progress_bar, reset_num_timesteps=reset)
     return model

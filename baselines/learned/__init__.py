@@ -46,6 +46,7 @@ from baselines.learned.presets import (
     build_model,
     make_noise,
     preset,
+    seed_training_episodes,
     training_config,
 )
 from baselines.learned.training import EVAL_SEED_BASE, TrainResult, evaluate_policy, train
@@ -85,6 +86,7 @@ __all__ = [
     "preset",
     "read_sidecar",
     "save_model",
+    "seed_training_episodes",
     "sidecar_path",
     "train",
     "training_config",

@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 
 from baselines.model_io import algo_class
 from multiseek.config import ScenarioConfig
+from multiseek.rng import training_seed
 
 PRESETS = ("paper", "tuned")
 #: the paper's exponential exploration decay constant (steps) and its linear equivalent
@@ -206,6 +207,14 @@ def build_model(
         verbose=verbose,
         **kwargs,
     )
+
+
+def seed_training_episodes(model: Any, seed: int, done_steps: int = 0) -> None:
+    """Start the training envs of SB3 ``model`` at ``training_seed(seed, done_steps)`` (sub-env
+    ``i`` plus ``i``; ``done_steps``: the env steps of the run it continues). SB3 seeds a
+    model's env with the model's seed when it builds or loads the model, which would start
+    sub-env ``i`` on seed ``seed + i``, an evaluation seed."""
+    model.get_env().seed(training_seed(seed, done_steps))
 
 
 def make_noise(

@@ -16,7 +16,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from baselines.learned.controller import model_policy
-from baselines.learned.presets import build_model, make_noise, preset, training_config
+from baselines.learned.presets import (
+    build_model,
+    make_noise,
+    preset,
+    seed_training_episodes,
+    training_config,
+)
 from baselines.model_io import load_model, load_trainable, save_model, write_sidecar
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
@@ -28,13 +34,6 @@ from multiseek.wrappers import Policy, hold_policy, keep_velocity_policy
 
 #: evaluation seeds used while training (never the compare seeds 0..99)
 EVAL_SEED_BASE = 10_000
-
-
-def training_episode_seed(seed: int, done_steps: int = 0) -> int:
-    """The first episode seed of the training envs for training seed ``seed``
-    (``multiseek.rng.training_seed``; a run resumed after ``done_steps`` env steps starts
-    past the seeds of the run it continues)."""
-    return training_seed(seed, done_steps)
 
 
 def evaluate_policy(
@@ -163,7 +162,7 @@ def train(
     evaluation ran) with its sidecar JSON, ``<out stem>.last.zip`` plus its replay buffer
     ``<out stem>.last_replay.pkl`` (to resume from), and ``<out stem>.history.json`` (the
     evaluation history, for learning curves). Training episodes start from seed
-    ``training_episode_seed(seed)``; evaluation uses seeds 10000 + k. With
+    ``multiseek.rng.training_seed(seed)``; evaluation uses seeds 10000 + k. With
     ``max_minutes`` training stops (after one last evaluation) once that wall time is spent.
     """
     import torch
@@ -206,9 +205,7 @@ def train(
         log(f"resumed {algo} from {resume} at {done_before} steps")
     else:
         model = build_model(p, env, timesteps, seed, n_envs, tensorboard, **(sb3_overrides or {}))
-    # SB3 seeds the env with the model's seed when it builds or loads a model (sub-env i's
-    # first episode would be seed + i: an evaluation seed); the training episodes' own seeds
-    model.get_env().seed(training_episode_seed(seed, done_before))
+    seed_training_episodes(model, seed, done_before)
     max_seconds = None if max_minutes is None else 60.0 * max_minutes
     callback = _make_callback(
         cfg, eval_every, eval_episodes, out, history, t0, log, history_path, max_seconds
@@ -241,7 +238,7 @@ def train(
         "algo": algo,
         "preset": preset_name,
         "seed": seed,
-        "train_episode_seed": training_episode_seed(seed, done_before),
+        "train_episode_seed": training_seed(seed, done_before),
         "timesteps": int(model.num_timesteps),
         "n_envs": n_envs,
         "wall_time_s": round(wall, 1),
