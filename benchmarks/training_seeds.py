@@ -100,21 +100,20 @@ def main() -> None:
     p.add_argument("--team-heldout", required=True)
     p.add_argument("--json", required=True)
     args = p.parse_args()
-    load = lambda path: json.loads(Path(path).read_text())  # noqa: E731
+
+    def load(path: str) -> dict[str, Any]:
+        return dict(json.loads(Path(path).read_text()))
+
     before, after = load(args.before), load(args.after)
     circle = _per_episode(load(args.circle)["results"]["circle"]["per_episode"])
-    summary = {
-        "metric": METRIC,
+    checks = {
         "seen": seen_check(before, circle),
         "retrained": retrained_check(before, after),
-        "team": team_check(load(args.team), load(args.team_heldout)),
+        "team": {"mappo - greedy": team_check(load(args.team), load(args.team_heldout))},
     }
+    summary = {"metric": METRIC, **checks, "team": checks["team"]["mappo - greedy"]}
     Path(args.json).write_text(json.dumps(summary, indent=2) + "\n")
-    for name, rows in summary.items():
-        if isinstance(rows, dict) and "diff" in rows:
-            rows = {"mappo - greedy": rows}
-        if not isinstance(rows, dict):
-            continue
+    for name, rows in checks.items():
         for key, row in rows.items():
             lo, hi = row["ci95"]
             print(f"{name:10s} {key:15s} {row['diff']:+.3f} m [{lo:+.3f}, {hi:+.3f}]")
