@@ -132,7 +132,7 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
         if c.action_mode == "discrete":
             # one table lookup for every seeker (parse_action checks each action first)
             index = [discrete_action_index(a, actions[a]) for a in self.seekers]
-            seeker_u = DISCRETE_VELOCITIES[index]
+            seeker_u = DISCRETE_VELOCITIES.take(index, axis=0)
         else:
             seeker_u = np.stack([parse_action(a, actions[a], c.action_mode) for a in self.seekers])
         target_u = None

@@ -88,18 +88,20 @@ class EpisodeMetrics:
         """Record step ``step (B,)`` (1-based) of each environment; ``seekers (B, S, 3)`` the
         seekers' poses after the step (None: no separation violation recorded)."""
         col = np.asarray(step) - 1
-        close = np.zeros(len(col), dtype=bool) if seekers is None else seekers_too_close(seekers)
+        # one seeker (or none given): never too close, as reset() left too_close
+        close = None if seekers is None or seekers.shape[1] < 2 else seekers_too_close(seekers)
         if col.max() < self.error.shape[1]:  # every environment within its max_steps
             rows: NDArray[np.intp] = self._rows
         else:  # steps past max_steps are not kept
             rows = np.nonzero(col < self.error.shape[1])[0]
             col = col[rows]
             error, collided, reward = (np.asarray(x)[rows] for x in (error, collided, reward))
-            close = close[rows]
+            close = None if close is None else close[rows]
         self.error[rows, col] = error
         self.collided[rows, col] = collided
         self.reward[rows, col] = reward
-        self.too_close[rows, col] = close
+        if close is not None:
+            self.too_close[rows, col] = close
 
     def summary(self, env: int, steps: int | None = None) -> dict[str, Any]:
         """The metrics of environment ``env`` over its first ``steps`` steps."""

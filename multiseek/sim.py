@@ -20,9 +20,10 @@ from multiseek.belief.particle import ParticleBelief
 from multiseek.config import ScenarioConfig, check_belief_memory
 from multiseek.metrics import EpisodeMetrics
 from multiseek.rewards import seeker_rewards, target_rewards
-from multiseek.rng import Generators
+from multiseek.rng import Generators, standard_normal
 from multiseek.world import dynamics
-from multiseek.world.sensors import Sensor, make_sensor
+from multiseek.world import kernels as world_kernels
+from multiseek.world.sensors import BearingSensor, Sensor, make_sensor, reading_draws
 from multiseek.world.state import WorldState
 
 
@@ -147,6 +148,8 @@ class Simulator:
         self.config = config
         self.batch_size = batch_size
         self.sensor: Sensor = make_sensor(config)
+        # the bearing sensor's noise (radians) where the world's step may run compiled
+        self._bearing_sigma = self.sensor.sigma if type(self.sensor) is BearingSensor else None
         self.state = WorldState.empty(batch_size, config.n_seekers, config.n_targets)
         self.belief = make_belief(config, batch_size)
         self.metrics = EpisodeMetrics(config, batch_size)
@@ -218,22 +221,43 @@ class Simulator:
             target_vel, st.waypoints = dynamics.scripted_target_velocity(
                 st.targets, st.seekers, st.waypoints, rngs, c, st.motion
             )
-        st.seekers = dynamics.move_seekers(st.seekers, seeker_u, c)
-        st.targets = dynamics.move_targets(st.targets, target_vel, c)
+        z: NDArray[np.float64]
+        sigma = self._bearing_sigma if world_kernels.enabled() else None
+        if sigma is not None:  # the same arithmetic in one compiled call
+            # the sensor's draws, as BearingSensor.sample makes them (shapes only)
+            noise = reading_draws(standard_normal, rngs, st.seekers, st.targets)
+            seekers, targets = np.empty_like(st.seekers), np.empty_like(st.targets)
+            z = np.empty(noise.shape)
+            world_kernels.get()["move_and_read"](
+                st.seekers,
+                np.ascontiguousarray(seeker_u, dtype=np.float64),
+                st.targets,
+                np.ascontiguousarray(target_vel, dtype=np.float64),
+                noise,
+                c.seeker_speed,
+                c.dt,
+                c.area_size,
+                sigma,
+                seekers,
+                targets,
+                z,
+            )
+            st.seekers, st.targets = seekers, targets
+        else:
+            st.seekers = dynamics.move_seekers(st.seekers, seeker_u, c)
+            st.targets = dynamics.move_targets(st.targets, target_vel, c)
+            z = self.sensor.sample(rngs, st.seekers, st.targets)
         st.step = st.step + 1
-        z = self.sensor.sample(rngs, st.seekers, st.targets)
         self.measurements = z
         belief = self.belief
         belief_rngs = self.belief_rngs
         collision = belief.advance(belief_rngs, c.dt, z, st.seekers, self.sensor, c.safe_distance)
         self._refresh(None, collision)
-        near = self.true_distance < c.safe_distance  # (B, S, T)
-        collided = np.logical_or.reduce(near.reshape(near.shape[0], -1), axis=1)
         error, reward = self.tracking_error, self.seeker_reward  # means as sum / count
         self.metrics.record(
             st.step,
             np.add.reduce(error, axis=1) / error.shape[1],
-            collided,
+            self.collided,
             np.add.reduce(reward, axis=1) / reward.shape[1],
             st.seekers,
         )
@@ -242,8 +266,10 @@ class Simulator:
     def _refresh(
         self, env_ids: NDArray[np.integer] | None, collision: NDArray[np.float64] | None = None
     ) -> None:
-        """Recompute the scores of the current state and belief (``collision``: the belief
-        mass within ``safe_distance`` of each seeker, when already known)."""
+        """Recompute the scores of the current state and belief: the tracking error, the true
+        distances, ``collided`` (some seeker within ``safe_distance`` of a true target) and the
+        rewards (``collision``: the belief mass within ``safe_distance`` of each seeker, when
+        already known)."""
         c = self.config
         st = self.state
         self.entropy = self.belief.entropy()
@@ -252,13 +278,31 @@ class Simulator:
         self.collision = collision
         est = self.belief.estimate()
         targets, seekers = st.targets, st.seekers
-        self.tracking_error = np.hypot(
-            targets[..., 0] - est[..., 0], targets[..., 1] - est[..., 1]
-        )  # (B, T)
-        self.true_distance = np.hypot(
-            targets[:, None, :, 0] - seekers[:, :, None, 0],
-            targets[:, None, :, 1] - seekers[:, :, None, 1],
-        )  # (B, S, T)
+        self.tracking_error: NDArray[np.float64]
+        self.true_distance: NDArray[np.float64]
+        if self._bearing_sigma is not None and world_kernels.enabled():
+            self.tracking_error = np.empty(targets.shape[:2])
+            self.true_distance = np.empty((*seekers.shape[:2], targets.shape[1]))
+            self.collided = np.empty(targets.shape[0], dtype=bool)
+            world_kernels.get()["distances"](
+                seekers,
+                targets,
+                est,
+                c.safe_distance,
+                self.tracking_error,
+                self.true_distance,
+                self.collided,
+            )
+        else:
+            self.tracking_error = np.hypot(
+                targets[..., 0] - est[..., 0], targets[..., 1] - est[..., 1]
+            )  # (B, T)
+            self.true_distance = np.hypot(
+                targets[:, None, :, 0] - seekers[:, :, None, 0],
+                targets[:, None, :, 1] - seekers[:, :, None, 1],
+            )  # (B, S, T)
+            near = self.true_distance < c.safe_distance  # (B, S, T)
+            self.collided = np.logical_or.reduce(near.reshape(near.shape[0], -1), axis=1)
         if env_ids is None:
             self.seeker_reward = seeker_rewards(self.entropy, self.collision, c)
             self.target_reward = target_rewards(self.entropy, self.tracking_error, c)

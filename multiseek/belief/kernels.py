@@ -46,6 +46,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.world import kernels as world_kernels
 from multiseek.world.sensors import bearing_of
 
 _enabled = os.environ.get("MULTISEEK_KERNELS", "1") != "0"
@@ -64,9 +65,11 @@ def enabled() -> bool:
 
 
 def set_enabled(flag: bool) -> None:
-    """Use the kernels (when numba is installed) or the numpy passes; results are the same."""
+    """Use the kernels (when numba is installed) or the numpy passes, the filter's and the
+    world's (``world.kernels``); results are the same."""
     global _enabled
     _enabled = bool(flag)
+    world_kernels.set_enabled(flag)
 
 
 def describe() -> str:
@@ -79,7 +82,8 @@ def describe() -> str:
     import numba
 
     arctan2 = "compiled" if arctan2_matches_numpy() else "numpy"
-    return f"numba {numba.__version__} (arctan2: {arctan2})"
+    world = "compiled" if world_kernels.enabled() else "numpy"
+    return f"numba {numba.__version__} (arctan2: {arctan2}, world step: {world})"
 
 
 def get() -> dict[str, Any]:

@@ -1,0 +1,212 @@
+"""Compiled (numba) kernels of the world's step, bit-identical to its numpy functions.
+
+The batched simulator runs one environment step's world arithmetic through two kernels when
+numba is installed (``pip install "multiseek[fast]"``): ``move_and_read`` (``dynamics.
+move_seekers``, ``dynamics.move_targets`` and ``BearingSensor.readings_from_noise``) and
+``distances`` (the tracking error and the true seeker-target distances of
+``Simulator._refresh``). At ``B = 1`` those numpy functions are some 40 calls on arrays of one
+to six numbers, each costing more than its arithmetic; one compiled call does the same work.
+
+The numpy functions stay the reference: each kernel performs their IEEE operations, element by
+element, in the same order and precision (no fast-math, no fused multiply-add), so an episode is
+the same with and without numba, bit for bit (``tests/test_world_kernels.py``). The random
+draws stay in numpy (the sensor noise is drawn before the kernel, in the reference's order).
+The kernels call the C library's ``atan2`` and ``hypot`` and take Python's float ``%``, as
+numpy's float64 loops do on x86 without AVX-512; ``matches_numpy`` probes that once, and the
+simulator keeps the numpy functions where it fails (numpy's own SIMD loops).
+``MULTISEEK_KERNELS=0`` or ``set_enabled(False)`` (also ``belief.kernels.set_enabled``) turns
+them off.
+
+Arrays are batch-first: seekers ``(B, S, 3)`` ``[n, e, h]`` (metres, radians east of north),
+targets ``(B, T, 4)`` ``[n, e, vn, ve]`` (metres, m/s), readings ``(B, S, T)`` radians.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+_enabled = os.environ.get("MULTISEEK_KERNELS", "1") != "0"
+_compiled: dict[str, Any] | None = None
+_import_error: str | None = None
+_same: bool | None = None
+
+
+def set_enabled(flag: bool) -> None:
+    """Use the kernels (when numba is installed and they match numpy) or the numpy functions."""
+    global _enabled
+    _enabled = bool(flag)
+
+
+def enabled() -> bool:
+    """True when the simulator runs the world's step through the kernels."""
+    return _enabled and matches_numpy()
+
+
+def matches_numpy() -> bool:
+    """True when the kernels' ``atan2``, ``hypot`` and floating ``mod`` give numpy's float64
+    ``arctan2``, ``hypot`` and ``mod`` bit for bit on this machine, probed once on random
+    pairs over twelve decades, signed zeros and the multiples of 2 pi."""
+    global _same
+    if _same is None:
+        _same = False
+        if (compiled := _load()) is not None:
+            rng = np.random.default_rng(0)
+            y, x = rng.standard_normal((2, 1 << 15)) * 10.0 ** rng.uniform(-6, 6, (2, 1 << 15))
+            special = np.array([0.0, -0.0, 1.0, -1.0, np.pi, -np.pi, 2 * np.pi, -2 * np.pi])
+            y = np.concatenate([y, np.repeat(special, special.size), 2 * np.pi * np.arange(-9, 9)])
+            x = np.concatenate([x, np.tile(special, special.size), np.ones(18)])
+            out = np.empty((3, y.size))
+            compiled["probe"](y, x, out)
+            reference = np.stack([np.arctan2(y, x), np.hypot(y, x), np.mod(y, 2 * np.pi)])
+            _same = bool(np.array_equal(out.view(np.int64), reference.view(np.int64)))
+    return _same
+
+
+def get() -> dict[str, Any]:
+    """The compiled kernels by name; numba must be available."""
+    kernels = _load()
+    if kernels is None:
+        raise RuntimeError(f"numba kernels unavailable: {_import_error}")
+    return kernels
+
+
+def _load() -> dict[str, Any] | None:
+    global _compiled, _import_error
+    if _compiled is not None or _import_error is not None:
+        return _compiled
+    try:
+        import numba
+    except Exception as exc:  # ImportError, or a numba that fails to load its LLVM
+        _import_error = f"{type(exc).__name__}: {exc}"
+        return None
+    try:
+        _compiled = _build(numba, cache=True)
+    except RuntimeError:  # no writable cache location
+        _compiled = _build(numba, cache=False)
+    return _compiled
+
+
+# ----------------------------------------------------------------------------- kernels
+# Plain Python over arrays, compiled by numba in nopython mode; each line names the numpy
+# operation it repeats.
+
+_TWO_PI = 2 * np.pi
+
+
+def _wrap_2pi(angle: float) -> float:
+    """``sensors.wrap_2pi`` of one float: ``mod(angle, 2 pi)`` (Python's float ``%``, which
+    numpy's ``mod`` is), then 0.0 where that rounds to 2 pi."""
+    mod = angle % _TWO_PI
+    return 0.0 if mod >= _TWO_PI else mod
+
+
+def _probe(y: NDArray[np.float64], x: NDArray[np.float64], out: NDArray[np.float64]) -> None:
+    for k in range(y.shape[0]):
+        out[0, k] = math.atan2(y[k], x[k])
+        out[1, k] = math.hypot(y[k], x[k])
+        out[2, k] = y[k] % _TWO_PI
+
+
+def _move_and_read(
+    seekers: NDArray[np.float64],
+    seeker_u: NDArray[np.float64],
+    targets: NDArray[np.float64],
+    target_velocity: NDArray[np.float64],
+    noise: NDArray[np.float64],
+    seeker_speed: float,
+    dt: float,
+    area: float,
+    sigma: float,
+    new_seekers: NDArray[np.float64],
+    new_targets: NDArray[np.float64],
+    readings: NDArray[np.float64],
+) -> None:
+    """``move_seekers(seekers, seeker_u)`` into ``new_seekers``, ``move_targets(targets,
+    target_velocity)`` into ``new_targets`` and ``readings_from_noise(new_seekers,
+    new_targets, noise)`` into ``readings``, element by element."""
+    batch, n_seekers = seekers.shape[0], seekers.shape[1]
+    n_targets = targets.shape[1]
+    unit_step = dt == 1.0
+    for b in range(batch):
+        for i in range(n_seekers):
+            # clip_norm: u * (1 / maximum(sqrt(u_n^2 + u_e^2), 1))
+            un, ue = seeker_u[b, i, 0], seeker_u[b, i, 1]
+            norm = math.sqrt(un * un + ue * ue)
+            factor = 1.0 / (norm if (norm >= 1.0 or norm != norm) else 1.0)
+            un = un * factor * seeker_speed
+            ue = ue * factor * seeker_speed
+            for axis in range(2):
+                step = un if axis == 0 else ue
+                pos = seekers[b, i, axis] + (step if unit_step else step * dt)
+                pos = pos if (pos >= 0.0 or pos != pos) else 0.0  # np.maximum(pos, 0)
+                pos = pos if (pos <= area or pos != pos) else area  # np.minimum(pos, area)
+                new_seekers[b, i, axis] = pos
+            heading = seekers[b, i, 2]
+            if math.hypot(un, ue) > 1e-9:  # heading_of: atan2 moved into [0, 2 pi)
+                heading = math.atan2(ue, un)
+                if heading < 0:
+                    heading = heading + _TWO_PI
+            new_seekers[b, i, 2] = heading
+        for j in range(n_targets):
+            for axis in range(2):
+                velocity = target_velocity[b, j, axis]
+                pos = targets[b, j, axis] + (velocity if unit_step else velocity * dt)
+                if pos < 0.0:  # reflect_at_walls: -p below 0, 2 area - p above, then clipped
+                    pos = -pos
+                    velocity = -velocity
+                elif pos > area:
+                    pos = 2.0 * area - pos
+                    velocity = -velocity
+                pos = pos if (pos <= area or pos != pos) else area
+                pos = pos if (pos >= 0.0 or pos != pos) else 0.0
+                new_targets[b, j, axis] = pos
+                new_targets[b, j, 2 + axis] = velocity
+        for i in range(n_seekers):
+            for j in range(n_targets):
+                dn = new_targets[b, j, 0] - new_seekers[b, i, 0]
+                de = new_targets[b, j, 1] - new_seekers[b, i, 1]
+                beta = math.atan2(de, dn)
+                readings[b, i, j] = _wrap_2pi(beta - new_seekers[b, i, 2] + sigma * noise[b, i, j])
+
+
+def _distances(
+    seekers: NDArray[np.float64],
+    targets: NDArray[np.float64],
+    estimate: NDArray[np.float64],
+    safe_distance: float,
+    tracking_error: NDArray[np.float64],
+    true_distance: NDArray[np.float64],
+    collided: NDArray[np.bool_],
+) -> None:
+    """``Simulator._refresh``'s ``hypot(targets - estimate)`` ``(B, T)`` and ``hypot(targets -
+    seekers)`` ``(B, S, T)``, metres, and ``Simulator.step``'s ``collided (B,)``: some seeker
+    under ``safe_distance`` of some target."""
+    for b in range(seekers.shape[0]):
+        near = False
+        for j in range(targets.shape[1]):
+            tn, te = targets[b, j, 0], targets[b, j, 1]
+            tracking_error[b, j] = math.hypot(tn - estimate[b, j, 0], te - estimate[b, j, 1])
+            for i in range(seekers.shape[1]):
+                distance = math.hypot(tn - seekers[b, i, 0], te - seekers[b, i, 1])
+                true_distance[b, i, j] = distance
+                near = near or distance < safe_distance
+        collided[b] = near
+
+
+_PYTHON = {"wrap_2pi": _wrap_2pi}
+
+
+def _build(numba: Any, cache: bool) -> dict[str, Any]:
+    """Compile (lazily, at first call) every kernel."""
+    jit = numba.njit(nogil=True, cache=cache, fastmath=False, error_model="numpy")
+    globals()["_wrap_2pi"] = jit(_PYTHON["wrap_2pi"])
+    return {
+        "probe": jit(_probe),
+        "move_and_read": jit(_move_and_read),
+        "distances": jit(_distances),
+    }
