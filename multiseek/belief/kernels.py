@@ -50,18 +50,16 @@ from multiseek.world import kernels as world_kernels
 from multiseek.world.sensors import bearing_of
 
 _enabled = os.environ.get("MULTISEEK_KERNELS", "1") != "0"
-_compiled: dict[str, Any] | None = None
-_import_error: str | None = None
 
 
 def available() -> bool:
     """True when numba imports (the kernels can be compiled)."""
-    return _load() is not None
+    return _KERNELS.load() is not None
 
 
 def enabled() -> bool:
     """True when the particle filter uses the kernels (numba installed and not turned off)."""
-    return _enabled and (_compiled is not None or available())
+    return _enabled and (_KERNELS.kernels is not None or available())
 
 
 def set_enabled(flag: bool) -> None:
@@ -75,8 +73,8 @@ def set_enabled(flag: bool) -> None:
 def describe() -> str:
     """``"numba X.Y (arctan2: compiled|numpy)"`` when the kernels run (whose float32
     arctangent the filter takes, ``arctan2_matches_numpy``), otherwise why not."""
-    if _load() is None:
-        return f"off (numba not importable: {_import_error})"
+    if _KERNELS.load() is None:
+        return f"off (numba not importable: {_KERNELS.error})"
     if not _enabled:
         return "off (MULTISEEK_KERNELS=0 or set_enabled(False))"
     import numba
@@ -88,12 +86,7 @@ def describe() -> str:
 
 def get() -> dict[str, Any]:
     """The compiled kernels by name; numba must be available."""
-    if _compiled is not None:
-        return _compiled
-    kernels = _load()
-    if kernels is None:
-        raise RuntimeError(f"numba kernels unavailable: {_import_error}")
-    return kernels
+    return _KERNELS.get()
 
 
 _arctan2_same: bool | None = None
@@ -108,7 +101,7 @@ def arctan2_matches_numpy() -> bool:
     global _arctan2_same
     if _arctan2_same is None:
         _arctan2_same = False
-        if (compiled := _load()) is not None:
+        if (compiled := _KERNELS.load()) is not None:
             rng = np.random.default_rng(0)
             magnitude = rng.standard_normal((2, 1 << 16)) * 10.0 ** rng.uniform(-3, 3, (2, 1 << 16))
             y, x = magnitude.astype(np.float32)
@@ -183,7 +176,7 @@ def bit_generator_calls(
 def _checked_calls(kind: type) -> tuple[int, int] | None:
     """``(next_uint64, next_double)`` addresses of bit generator type ``kind``, if drawing
     through them gives what ``random_raw`` and ``Generator.random`` give (else None)."""
-    if kind not in _NUMPY_BIT_GENERATORS or (compiled := _load()) is None:
+    if kind not in _NUMPY_BIT_GENERATORS or (compiled := _KERNELS.load()) is None:
         return None
     probe, reference = np.random.Generator(kind(2024)), np.random.Generator(kind(2024))
     iface = probe.bit_generator.ctypes
@@ -265,22 +258,6 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
         "arctan2_f32",
     )
     return {n: jit(_PYTHON[f"_{n}"]) for n in names}
-
-
-def _load() -> dict[str, Any] | None:
-    global _compiled, _import_error
-    if _compiled is not None or _import_error is not None:
-        return _compiled
-    try:
-        import numba
-    except Exception as exc:  # ImportError, or a numba that fails to load its LLVM
-        _import_error = f"{type(exc).__name__}: {exc}"
-        return None
-    try:
-        _compiled = _build(numba, cache=True)
-    except RuntimeError:  # no writable cache location (numba's "no locator available")
-        _compiled = _build(numba, cache=False)
-    return _compiled
 
 
 # ----------------------------------------------------------------------------- kernels
@@ -1007,3 +984,6 @@ _PYTHON: dict[str, Any] = {
         _arctan2_f32,
     )
 }
+
+
+_KERNELS = world_kernels.CompiledKernels(_build)

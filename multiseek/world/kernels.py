@@ -25,14 +25,13 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 _enabled = os.environ.get("MULTISEEK_KERNELS", "1") != "0"
-_compiled: dict[str, Any] | None = None
-_import_error: str | None = None
 _same: bool | None = None
 
 
@@ -54,7 +53,7 @@ def matches_numpy() -> bool:
     global _same
     if _same is None:
         _same = False
-        if (compiled := _load()) is not None:
+        if (compiled := _KERNELS.load()) is not None:
             rng = np.random.default_rng(0)
             y, x = rng.standard_normal((2, 1 << 15)) * 10.0 ** rng.uniform(-6, 6, (2, 1 << 15))
             special = np.array([0.0, -0.0, 1.0, -1.0, np.pi, -np.pi, 2 * np.pi, -2 * np.pi])
@@ -67,28 +66,45 @@ def matches_numpy() -> bool:
     return _same
 
 
+class CompiledKernels:
+    """A module's numba kernels, compiled by ``build(numba, cache)`` at first use (kept in
+    numba's on-disk cache, ``__pycache__`` or ``NUMBA_CACHE_DIR``, where one is writable), or
+    why numba could not be loaded (``error``). The world's and the filter's kernels each hold
+    one."""
+
+    def __init__(self, build: Callable[[Any, bool], dict[str, Any]]) -> None:
+        self._build = build
+        #: the compiled kernels by name, once loaded
+        self.kernels: dict[str, Any] | None = None
+        #: why numba did not load (``"ImportError: ..."``), or None
+        self.error: str | None = None
+
+    def load(self) -> dict[str, Any] | None:
+        """The kernels, or None where numba does not import (tried once)."""
+        if self.kernels is not None or self.error is not None:
+            return self.kernels
+        try:
+            import numba
+        except Exception as exc:  # ImportError, or a numba that fails to load its LLVM
+            self.error = f"{type(exc).__name__}: {exc}"
+            return None
+        try:
+            self.kernels = self._build(numba, True)
+        except RuntimeError:  # no writable cache location (numba's "no locator available")
+            self.kernels = self._build(numba, False)
+        return self.kernels
+
+    def get(self) -> dict[str, Any]:
+        """The kernels; a RuntimeError naming the reason where numba is unavailable."""
+        kernels = self.kernels if self.kernels is not None else self.load()
+        if kernels is None:
+            raise RuntimeError(f"numba kernels unavailable: {self.error}")
+        return kernels
+
+
 def get() -> dict[str, Any]:
-    """The compiled kernels by name; numba must be available."""
-    kernels = _load()
-    if kernels is None:
-        raise RuntimeError(f"numba kernels unavailable: {_import_error}")
-    return kernels
-
-
-def _load() -> dict[str, Any] | None:
-    global _compiled, _import_error
-    if _compiled is not None or _import_error is not None:
-        return _compiled
-    try:
-        import numba
-    except Exception as exc:  # ImportError, or a numba that fails to load its LLVM
-        _import_error = f"{type(exc).__name__}: {exc}"
-        return None
-    try:
-        _compiled = _build(numba, cache=True)
-    except RuntimeError:  # no writable cache location
-        _compiled = _build(numba, cache=False)
-    return _compiled
+    """The compiled world kernels by name; numba must be available."""
+    return _KERNELS.get()
 
 
 # ----------------------------------------------------------------------------- kernels
@@ -210,3 +226,6 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
         "move_and_read": jit(_move_and_read),
         "distances": jit(_distances),
     }
+
+
+_KERNELS = CompiledKernels(_build)
