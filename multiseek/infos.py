@@ -64,9 +64,9 @@ def agent_infos(
     episode = episode_fields(sim.episode_metrics(env) if ended else None)
     infos: dict[AgentID, dict[str, Any]] = {}
     # the per-env summaries once, as Python floats (the same values as per-agent numpy calls)
-    mean_entropy = float(np.add.reduce(entropy) / entropy.shape[0])  # == entropy.mean()
-    mean_error = float(np.add.reduce(error) / error.shape[0])
-    collision = np.add.reduce(sim.collision[env], axis=-1).tolist()
+    mean_entropy = float(sim.mean_entropy[env])  # == entropy.mean()
+    mean_error = float(sim.mean_error[env])
+    collision = sim.collision_mass[env].tolist()
     any_reset = bool(reset.any()) and not first
     # NaN after a reset (Simulator.reset clears the readings), the step's readings after it
     measurements = sim.measurements[env]
@@ -112,9 +112,9 @@ def batched_infos(
     per_env = (b, s)
     seekers: dict[str, NDArray[np.float64]] = {
         "measurement": sim.measurements,
-        "entropy": np.broadcast_to((np.add.reduce(entropy, axis=1) / t)[:, None], per_env),
-        "collision_penalty": np.add.reduce(sim.collision, axis=-1),
-        "tracking_error": np.broadcast_to((np.add.reduce(error, axis=1) / t)[:, None], per_env),
+        "entropy": np.broadcast_to(sim.mean_entropy[:, None], per_env),
+        "collision_penalty": sim.collision_mass,
+        "tracking_error": np.broadcast_to(sim.mean_error[:, None], per_env),
         "filter_reset": np.broadcast_to(reset.max(axis=1)[:, None], per_env),
     }
     targets: dict[str, NDArray] = {

@@ -16,8 +16,18 @@ def seeker_rewards(
     ``(B, S, T)`` (belief mass within ``safe_distance``)."""
     # sum / count is what np.mean computes; np.add.reduce is ndarray.sum without its Python
     # wrapper (hot at B = 1)
-    info = np.add.reduce(entropy, axis=-1, keepdims=True) / entropy.shape[-1]
-    return -(info + config.collision_weight * np.add.reduce(collision, axis=-1))
+    mean_entropy = np.add.reduce(entropy, axis=-1) / entropy.shape[-1]
+    return seeker_rewards_of(mean_entropy, np.add.reduce(collision, axis=-1), config)
+
+
+def seeker_rewards_of(
+    mean_entropy: NDArray[np.floating],
+    collision_mass: NDArray[np.floating],
+    config: ScenarioConfig,
+) -> NDArray[np.float64]:
+    """``seeker_rewards`` from its two terms: the mean entropy over targets ``(B,)`` (nats)
+    and each seeker's collision penalty summed over targets ``(B, S)``."""
+    return -(mean_entropy[:, None] + config.collision_weight * collision_mass)
 
 
 def target_rewards(

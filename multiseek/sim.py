@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from multiseek.belief.particle import ParticleBelief
 from multiseek.config import ScenarioConfig, check_belief_memory
 from multiseek.metrics import EpisodeMetrics
-from multiseek.rewards import seeker_rewards, target_rewards
+from multiseek.rewards import seeker_rewards_of, target_rewards
 from multiseek.rng import Generators, standard_normal
 from multiseek.world import dynamics
 from multiseek.world import kernels as world_kernels
@@ -253,10 +253,10 @@ class Simulator:
         belief_rngs = self.belief_rngs
         collision = belief.advance(belief_rngs, c.dt, z, st.seekers, self.sensor, c.safe_distance)
         self._refresh(None, collision)
-        error, reward = self.tracking_error, self.seeker_reward  # means as sum / count
+        reward = self.seeker_reward  # its mean as sum / count
         self.metrics.record(
             st.step,
-            np.add.reduce(error, axis=1) / error.shape[1],
+            self.mean_error,
             self.collided,
             np.add.reduce(reward, axis=1) / reward.shape[1],
             st.seekers,
@@ -303,8 +303,12 @@ class Simulator:
             )  # (B, S, T)
             near = self.true_distance < c.safe_distance  # (B, S, T)
             self.collided = np.logical_or.reduce(near.reshape(near.shape[0], -1), axis=1)
+        # the per-environment summaries of the rewards, the metrics and the infos, once
+        self.mean_entropy = np.add.reduce(self.entropy, axis=-1) / self.entropy.shape[-1]
+        self.mean_error = np.add.reduce(self.tracking_error, axis=-1) / targets.shape[1]
+        self.collision_mass = np.add.reduce(collision, axis=-1)  # (B, S)
         if env_ids is None:
-            self.seeker_reward = seeker_rewards(self.entropy, self.collision, c)
+            self.seeker_reward = seeker_rewards_of(self.mean_entropy, self.collision_mass, c)
             self.target_reward = target_rewards(self.entropy, self.tracking_error, c)
 
     # -------------------------------------------------------------- summaries
