@@ -29,81 +29,68 @@ from rich.table import Table
 NewParser = Callable[..., argparse.ArgumentParser]
 
 
-def _parent() -> argparse.ArgumentParser:
-    return argparse.ArgumentParser(add_help=False)
+def _flag(*names: str, **options: Any) -> argparse.ArgumentParser:
+    """A parent parser of the one flag ``names`` (``add_argument``'s ``options``)."""
+    parent = argparse.ArgumentParser(add_help=False)
+    parent.add_argument(*names, **options)
+    return parent
 
 
 def json_flag(help: str = "write the results as JSON") -> argparse.ArgumentParser:
     """``--json PATH``."""
-    parent = _parent()
-    parent.add_argument("--json", metavar="PATH", help=help)
-    return parent
+    return _flag("--json", metavar="PATH", help=help)
 
 
 def plot_flag(help: str, metavar: str = "PATH") -> argparse.ArgumentParser:
     """``--plot PATH``: a figure file, its format from the suffix (see ``figure_path``)."""
-    parent = _parent()
-    parent.add_argument("--plot", metavar=metavar, help=help)
-    return parent
+    return _flag("--plot", metavar=metavar, help=help)
 
 
 def seed_flag(default: int | None = 0, help: str | None = None) -> argparse.ArgumentParser:
     """``--seed N``."""
-    parent = _parent()
-    parent.add_argument("--seed", type=non_negative_int, default=default, help=help)
-    return parent
+    return _flag("--seed", type=non_negative_int, default=default, help=help)
 
 
 def action_mode_flag() -> argparse.ArgumentParser:
     """``--action-mode {discrete,continuous}``: the seekers' actions (``ScenarioConfig``)."""
     from multiseek.config import ACTION_MODES
 
-    parent = _parent()
-    parent.add_argument(
+    return _flag(
         "--action-mode",
         choices=ACTION_MODES,
         default="discrete",
         help="the seekers' actions: the paper's 12 headings and hold, or velocities "
         "(a continuous-action controller such as mappo flies unquantised)",
     )
-    return parent
 
 
 def episodes_flag(
     default: int, help: str | None = None, type: Callable[[str], int] | None = None
 ) -> argparse.ArgumentParser:
     """``--episodes N`` (``type`` defaults to ``positive_int``)."""
-    parent = _parent()
-    parent.add_argument("--episodes", type=type or positive_int, default=default, help=help)
-    return parent
+    return _flag("--episodes", type=type or positive_int, default=default, help=help)
 
 
 def out_flag(
     help: str, default: str | None = None, metavar: str | None = None, required: bool = False
 ) -> argparse.ArgumentParser:
     """``--out PATH``: the command's main output file."""
-    parent = _parent()
-    parent.add_argument("--out", default=default, required=required, metavar=metavar, help=help)
-    return parent
+    return _flag("--out", default=default, required=required, metavar=metavar, help=help)
 
 
 def no_progress_flag(help: str = "no progress bar") -> argparse.ArgumentParser:
     """``--no-progress``."""
-    parent = _parent()
-    parent.add_argument("--no-progress", action="store_true", help=help)
-    return parent
+    return _flag("--no-progress", action="store_true", help=help)
 
 
 def n_particles_flag() -> argparse.ArgumentParser:
     """``--n-particles N`` (default None: ScenarioConfig's)."""
-    parent = _parent()
-    parent.add_argument(
+    return _flag(
         "--n-particles",
         type=positive_int,
         default=None,
         help="particles of the belief (default: the paper's 2000)",
     )
-    return parent
 
 
 def training_flags(
