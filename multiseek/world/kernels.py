@@ -3,8 +3,8 @@
 The batched simulator runs one environment step's world arithmetic through two kernels when
 numba is installed (``pip install "multiseek[fast]"``): ``move_and_read`` (``dynamics.
 move_seekers``, ``dynamics.move_targets`` and ``BearingSensor.readings_from_noise``) and
-``distances`` (the tracking error and the true seeker-target distances of
-``Simulator._refresh``). At ``B = 1`` those numpy functions are some 40 calls on arrays of one
+``distances`` (the tracking error, the true seeker-target distances and the collided flags
+of ``Simulator._refresh``). At ``B = 1`` those numpy functions are some 40 calls on arrays of one
 to six numbers, each costing more than its arithmetic; one compiled call does the same work.
 
 The numpy functions stay the reference: each kernel performs their IEEE operations, element by
