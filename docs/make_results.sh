@@ -119,6 +119,16 @@ if want team2; then
     # the checks of the training-seed mend (the runs before it: learned_seeds_before.json)
     multiseek compare --n-seekers 2 --controllers greedy,mappo --episodes "$episodes" --seed 200 \
         --workers 2 --no-floor --json benchmarks/results/training_seeds/team2_seeds200.json
+    # docs/training_seeds.md: the pair's two training steps run again on the training seeds
+    # (benchmarks/results/mappo_reseeded/), against the shipped team, on 0-99 and on 200-299
+    reseeded=benchmarks/results/mappo_reseeded/team_iter732.pt
+    for seeds in 0-99 200-299; do
+        python benchmarks/controller_variants.py --controller mappo --n-seekers 2 --target patrol \
+            --seeds "$seeds" --workers 2 --json "benchmarks/results/mappo_reseeded/eval_${seeds/-/_}.json" \
+            --variants "{\"shipped_discrete\": {}, \"reseeded_discrete\": {\"path\": \"$reseeded\"},
+                         \"shipped_continuous\": {\"config\": {\"action_mode\": \"continuous\"}},
+                         \"reseeded_continuous\": {\"path\": \"$reseeded\", \"config\": {\"action_mode\": \"continuous\"}}}"
+    done
     python benchmarks/training_seeds.py --before benchmarks/results/training_seeds/learned_seeds_before.json \
         --after docs/learned_seeds.json --circle docs/compare_patrol.json --team docs/compare_team2.json \
         --team-heldout benchmarks/results/training_seeds/team2_seeds200.json \
