@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 
 from multiseek.belief import kernels
 from multiseek.config import ScenarioConfig
+from multiseek.sim import Simulator
 from multiseek.world import dynamics
 from multiseek.world import kernels as world_kernels
 from multiseek.world.sensors import BearingSensor
@@ -151,3 +152,42 @@ def test_episodes_are_the_same_with_and_without_the_world_kernels(kwargs: dict) 
     for step_on, step_off in zip(*runs, strict=True):
         for a, b in zip(step_on, step_off, strict=True):
             assert np.array_equal(a, b)
+
+
+def test_without_numba_the_numpy_functions_run_and_say_why() -> None:
+    """Where numba does not import, neither the world's nor the filter's kernels load, both say
+    why, and the env steps on the numpy functions with the same episode as the kernels give
+    (a fresh process in which ``import numba`` fails)."""
+    import subprocess
+
+    code = """
+import sys
+sys.modules["numba"] = None  # import numba raises ModuleNotFoundError
+import numpy as np
+from multiseek.belief import kernels
+from multiseek.world import kernels as world_kernels
+from multiseek.config import ScenarioConfig
+from multiseek.sim import Simulator
+assert not world_kernels.enabled() and not kernels.enabled()
+assert "numba not importable: ModuleNotFoundError" in kernels.describe(), kernels.describe()
+try:
+    world_kernels.get()
+except RuntimeError as err:
+    assert "numba kernels unavailable: ModuleNotFoundError" in str(err), err
+else:
+    raise AssertionError("get() without numba")
+sim = Simulator(ScenarioConfig(n_seekers=2), 1)
+sim.reset([np.random.default_rng(4)])
+for _ in range(5):
+    sim.step(np.full((1, 2, 2), 0.6))
+print(repr(sim.state.seekers.tobytes().hex() + sim.measurements.tobytes().hex()))
+"""
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
+    sim = Simulator(ScenarioConfig(n_seekers=2), 1)
+    sim.reset([np.random.default_rng(4)])
+    assert world_kernels.enabled()
+    for _ in range(5):
+        sim.step(np.full((1, 2, 2), 0.6))
+    assert out.strip() == repr(sim.state.seekers.tobytes().hex() + sim.measurements.tobytes().hex())
