@@ -100,6 +100,12 @@ def test_env_runners_are_seeded_from_the_training_seeds() -> None:
 
     assert adapter.build_config(SMALL, seed=3).seed == training_seed(3)
     assert adapter.build_config(SMALL, seed=None).seed is None
+    # RLlib seeds numpy's global generator with seed + w: it must fit 32 bits for any seed
+    for seed in (4, 5, 17, 10**6):
+        folded = adapter.rllib_seed(seed, env_runners=4)
+        assert 1_000_000 <= folded and folded + 4 + 1_000_000 < 2**32
+    assert adapter.rllib_seed(4, env_runners=4) == training_seed(4)
+    np.random.RandomState(adapter.build_config(SMALL, seed=5).seed + 1)  # what runner 1 seeds
 
 
 def test_two_iterations_on_two_cpus_and_the_checkpoint_restores(tmp_path: Path) -> None:

@@ -45,7 +45,7 @@ from multiseek.config import (
 )
 from multiseek.env import MultiSeekEnv
 from multiseek.integrations.curves import curve_panels, table_row
-from multiseek.rng import training_seed
+from multiseek.rng import TRAINING_SEED_BASE, training_seed
 
 ENV_NAME = "multiseek"
 SEEKER_POLICY = "seeker"
@@ -278,8 +278,17 @@ def build_config(
         .callbacks(EpisodeMetricsCallback)
         # RLlib seeds env runner w's envs with seed + w: from training_seed, not the
         # evaluation seeds 0-99
-        .debugging(seed=None if ppo.seed is None else training_seed(ppo.seed))
+        .debugging(seed=None if ppo.seed is None else rllib_seed(ppo.seed, ppo.num_env_runners))
     )
+
+
+def rllib_seed(seed: int, env_runners: int) -> int:
+    """The seed RLlib is given for training seed ``seed``: ``training_seed(seed)``, folded so
+    that every env runner's ``seed + w`` (and an evaluation runner's ``+ 1,000,000``) fits the
+    32 bits of numpy's global seed, which RLlib seeds with it; never under
+    ``TRAINING_SEED_BASE``. The same number as ``training_seed`` for seeds 0-4."""
+    span = 2**32 - 2 * TRAINING_SEED_BASE - env_runners - 1
+    return TRAINING_SEED_BASE + (training_seed(seed) - TRAINING_SEED_BASE) % span
 
 
 def iteration_figures(result: Mapping[str, Any]) -> dict[str, Any]:
