@@ -63,7 +63,7 @@ def agent_infos(
     ended = not first and int(sim.state.step[env]) >= sim.config.max_steps
     episode = episode_fields(sim.episode_metrics(env) if ended else None)
     infos: dict[AgentID, dict[str, Any]] = {}
-    # the per-env summaries once, as Python floats (the same values as per-agent numpy calls)
+    # the simulator's per-env summaries (its rewards' terms), as Python floats
     mean_entropy = float(sim.mean_entropy[env])  # == entropy.mean()
     mean_error = float(sim.mean_error[env])
     collision = sim.collision_mass[env].tolist()

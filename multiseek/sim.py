@@ -222,7 +222,7 @@ class Simulator:
                 st.targets, st.seekers, st.waypoints, rngs, c, st.motion
             )
         z: NDArray[np.float64]
-        sigma = self._bearing_sigma if world_kernels.enabled() else None
+        sigma = self._compiled_world_sigma()
         if sigma is not None:  # the same arithmetic in one compiled call
             # the sensor's draws, as BearingSensor.sample makes them (shapes only)
             noise = reading_draws(standard_normal, rngs, st.seekers, st.targets)
@@ -280,7 +280,7 @@ class Simulator:
         targets, seekers = st.targets, st.seekers
         self.tracking_error: NDArray[np.float64]
         self.true_distance: NDArray[np.float64]
-        if self._bearing_sigma is not None and world_kernels.enabled():
+        if self._compiled_world_sigma() is not None:
             self.tracking_error = np.empty(targets.shape[:2])
             self.true_distance = np.empty((*seekers.shape[:2], targets.shape[1]))
             self.collided = np.empty(targets.shape[0], dtype=bool)
@@ -310,6 +310,12 @@ class Simulator:
         if env_ids is None:
             self.seeker_reward = seeker_rewards_of(self.mean_entropy, self.collision_mass, c)
             self.target_reward = target_rewards(self.entropy, self.tracking_error, c)
+
+    def _compiled_world_sigma(self) -> float | None:
+        """The bearing sensor's noise (radians) where the world's step runs through
+        ``world.kernels`` (numba, the bearing sensor, the kernels matching numpy here: the
+        numpy functions' numbers), else None."""
+        return self._bearing_sigma if world_kernels.enabled() else None
 
     # -------------------------------------------------------------- summaries
     def episode_metrics(self, env: int) -> dict[str, Any]:
