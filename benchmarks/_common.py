@@ -70,6 +70,19 @@ def paired_difference(values: Sequence[float], reference: Sequence[float]) -> tu
     return _defined(diff.mean), Z_95 * _defined(diff.se)
 
 
+def welch_interval(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
+    """Difference of means ``a - b`` with Welch's 95 % interval ``(diff, low, high)`` (for
+    samples that are not paired: training seeds, or two sets of episodes)."""
+    from scipy import stats
+
+    va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
+    se = math.sqrt(va + vb)
+    df = (va + vb) ** 2 / (va**2 / (len(a) - 1) + vb**2 / (len(b) - 1)) if se > 0 else 1.0
+    half = float(stats.t.ppf(0.975, df)) * se
+    diff = float(a.mean() - b.mean())
+    return diff, diff - half, diff + half
+
+
 def _defined(value: float | None) -> float:
     """``mean_interval``'s figure, NaN where it is undefined (no episode; one, for the
     standard error)."""

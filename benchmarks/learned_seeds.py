@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from _common import welch_interval
 from scipy import stats
 
 from baselines.base import make
@@ -99,15 +100,6 @@ def t_interval(values: np.ndarray) -> tuple[float, float, float]:
     mean = float(values.mean())
     half = float(stats.t.ppf(0.975, len(values) - 1) * values.std(ddof=1) / math.sqrt(len(values)))
     return mean, mean - half, mean + half
-
-
-def welch_interval(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
-    """Difference of means ``a - b`` with Welch's 95 % interval (training seeds as samples)."""
-    va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
-    diff = float(a.mean() - b.mean())
-    df = (va + vb) ** 2 / (va**2 / (len(a) - 1) + vb**2 / (len(b) - 1))
-    half = float(stats.t.ppf(0.975, df) * math.sqrt(va + vb))
-    return diff, diff - half, diff + half
 
 
 def selection_score(d: Path, algo: str) -> dict[str, Any]:

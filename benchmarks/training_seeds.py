@@ -24,12 +24,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import stats
+from _common import welch_interval
 
 METRIC = "tracking_error_settled"
 SUB_ENVS = 8  # the vector env of every SB3 run in runs/learned_seeds
@@ -39,14 +38,10 @@ def _per_episode(rows: list[dict[str, Any]]) -> dict[int, float]:
     return {int(r["seed"]): float(r[METRIC]) for r in rows}
 
 
-def welch(a: np.ndarray, b: np.ndarray) -> dict[str, float]:
+def welch(a: np.ndarray, b: np.ndarray) -> dict[str, Any]:
     """Mean of ``a`` minus mean of ``b`` with its Welch 95 % interval."""
-    va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
-    se = math.sqrt(va + vb)
-    df = (va + vb) ** 2 / (va**2 / (len(a) - 1) + vb**2 / (len(b) - 1)) if se > 0 else 1.0
-    half = float(stats.t.ppf(0.975, df)) * se
-    diff = float(a.mean() - b.mean())
-    return {"diff": diff, "ci95": [diff - half, diff + half], "n_a": len(a), "n_b": len(b)}
+    diff, low, high = welch_interval(a, b)
+    return {"diff": diff, "ci95": [low, high], "n_a": len(a), "n_b": len(b)}
 
 
 def seen_check(before: dict[str, Any], circle: dict[int, float]) -> dict[str, Any]:
