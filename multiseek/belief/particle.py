@@ -86,6 +86,9 @@ LOG_FLOOR: dict[type, np.floating] = {
     np.float32: np.float32(-87.0),
     np.float64: np.float64(-700.0),
 }
+#: one step's readings: bearings ``z (B, S, T)`` (radians), the seekers ``(B, S, 3)`` that
+#: took them (metres, heading), and the sensor that models them
+Readings = tuple[NDArray[np.floating], NDArray[np.floating], Sensor]
 
 
 def get_num_threads() -> int:
@@ -589,7 +592,11 @@ class ParticleBelief:
         """Weight by ``log p(z | particle)`` for readings ``z (B, S, T)`` from seekers
         ``(B, S, 3)``. Returns the ``(B, T)`` flags of filters re-initialised because the
         reading was impossible under every particle (or not finite)."""
-        rngs = as_generators(rngs, self.batch_size)
+        return self._weigh(as_generators(rngs, self.batch_size), (z, seekers, sensor))
+
+    def _weigh(self, rngs: list[np.random.Generator], readings: Readings) -> NDArray[np.bool_]:
+        """``update`` on the normalised generators (numpy or kernels)."""
+        z, seekers, sensor = readings
         self._prepare_update()
         run_chunks(
             lambda lo, hi: self._update_chunk(
@@ -652,11 +659,18 @@ class ParticleBelief:
         returns the mass of each target within ``radius`` of each seeker ``(B, S, T)``.
         Exactly the separate calls (the same draws in the same order per environment)."""
         rngs = as_generators(rngs, self.batch_size)
-        if self.config.resample_ess < 1.0:
+        if self.config.resample_ess < 1.0:  # resampling only when the ESS is low: separately
             self.predict(rngs, dt)
             self.update(rngs, z, seekers, sensor)
             self.resample(rngs)
             return self.mass_within(seekers, radius)
+        return self._advance_fused(rngs, dt, (z, seekers, sensor), radius)
+
+    def _advance_fused(
+        self, rngs: list[np.random.Generator], dt: float, readings: Readings, radius: float
+    ) -> NDArray[np.float64]:
+        """``advance`` when every step resamples: one pass per chunk (numpy or kernels)."""
+        z, seekers, sensor = readings
         spans = self._spans_for(rngs)
         self._prepare_update()
         self._ensure_spare()

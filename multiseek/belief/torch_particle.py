@@ -29,10 +29,9 @@ import torch
 from numpy.typing import NDArray
 
 from multiseek.belief import grid, kernels
-from multiseek.belief.particle import LOG_FLOOR, ParticleBelief, run_chunks
+from multiseek.belief.particle import LOG_FLOOR, ParticleBelief, Readings, run_chunks
 from multiseek.config import ScenarioConfig
 from multiseek.rng import Generators, as_generators
-from multiseek.world.sensors import Sensor
 
 
 def _seed_from(words: Sequence[int]) -> int:
@@ -386,14 +385,8 @@ class TorchParticleBelief(ParticleBelief):
         run_chunks(lambda lo, hi: self._predict_span(lo, hi, dt), self._spans_for(rngs))
         self._changed()
 
-    def update(
-        self,
-        rngs: Generators,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        sensor: Sensor,
-    ) -> NDArray[np.bool_]:
-        rngs = as_generators(rngs, self.batch_size)
+    def _weigh(self, rngs: list[np.random.Generator], readings: Readings) -> NDArray[np.bool_]:
+        z, seekers, sensor = readings
         self.reset_flags = np.zeros((self.batch_size, self.config.n_targets), dtype=bool)
         zt, st = self._tensors(z, seekers)
         weights = torch.empty(
@@ -444,20 +437,11 @@ class TorchParticleBelief(ParticleBelief):
         self._changed()
 
     # ---------------------------------------------------------------- advance
-    def advance(
-        self,
-        rngs: Generators,
-        dt: float,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        sensor: Sensor,
-        radius: float,
+    def _advance_fused(
+        self, rngs: list[np.random.Generator], dt: float, readings: Readings, radius: float
     ) -> NDArray[np.float64]:
-        """``predict``, ``update`` and ``resample`` in one pass per chunk, then the summaries;
-        returns the mass of each target within ``radius`` of each seeker ``(B, S, T)``."""
-        if self.config.resample_ess < 1.0:  # the separate (torch) calls, as numpy does
-            return super().advance(rngs, dt, z, seekers, sensor, radius)
-        rngs = as_generators(rngs, self.batch_size)
+        """``advance`` when every step resamples, on torch: one pass per chunk."""
+        z, seekers, sensor = readings
         spans = self._spans_for(rngs)
         self.reset_flags = np.zeros((self.batch_size, self.config.n_targets), dtype=bool)
         zt, st = self._tensors(z, seekers)
