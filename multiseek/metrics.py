@@ -87,6 +87,9 @@ class EpisodeMetrics:
     ) -> None:
         """Record step ``step (B,)`` (1-based) of each environment; ``seekers (B, S, 3)`` the
         seekers' poses after the step (None: no separation violation recorded)."""
+        if len(step) == 1:  # one environment (the PettingZoo env): scalar stores
+            self._record_one(int(step[0]) - 1, error[0], collided[0], reward[0], seekers)
+            return
         col = np.asarray(step) - 1
         # one seeker (or none given): never too close, as reset() left too_close
         close = None if seekers is None or seekers.shape[1] < 2 else seekers_too_close(seekers)
@@ -102,6 +105,23 @@ class EpisodeMetrics:
         self.reward[rows, col] = reward
         if close is not None:
             self.too_close[rows, col] = close
+
+    def _record_one(
+        self,
+        col: int,
+        error: float,
+        collided: bool,
+        reward: float,
+        seekers: NDArray[np.floating] | None,
+    ) -> None:
+        """``record`` of a batch of one: step ``col + 1``, kept when within ``max_steps``."""
+        if col >= self.error.shape[1]:
+            return
+        self.error[0, col] = error
+        self.collided[0, col] = collided
+        self.reward[0, col] = reward
+        if seekers is not None and seekers.shape[1] >= 2:
+            self.too_close[0, col] = seekers_too_close(seekers)[0]
 
     def summary(self, env: int, steps: int | None = None) -> dict[str, Any]:
         """The metrics of environment ``env`` over its first ``steps`` steps."""
