@@ -207,6 +207,8 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
         """The global true state (for centralised critics, in ``state_space``): seekers
         ``[n, e, h]`` then targets ``[n, e, vn, ve]``, flattened (metres, radians east of
         north, m/s)."""
+        if not self._has_reset:
+            raise ValueError("state() called before reset(); call reset() first")
         st = self._sim.state
         return np.concatenate([st.seekers[0].ravel(), st.targets[0].ravel()]).astype(np.float32)
 

@@ -162,6 +162,8 @@ class Simulator:
         self.seeker_reward = np.zeros((b, s))
         self.target_reward = np.zeros((b, t))
         self._refresh(np.arange(b))
+        self._ever_reset = np.zeros(b, dtype=bool)  # which environments have had a reset
+        self._all_reset = False
 
     # ------------------------------------------------------------------ reset
     def reset(
@@ -204,12 +206,17 @@ class Simulator:
         self.seeker_reward[ids] = 0.0
         self.target_reward[ids] = 0.0
         self._refresh(np.asarray(ids))
+        self._ever_reset[ids] = True
+        self._all_reset = bool(self._ever_reset.all())
 
     # ------------------------------------------------------------------- step
     def step(
         self, seeker_u: NDArray[np.floating], target_u: NDArray[np.floating] | None = None
     ) -> StepResult:
-        """Advance every environment by one step ``dt``."""
+        """Advance every environment by one step ``dt`` (each must have been reset)."""
+        if not self._all_reset:
+            never = np.flatnonzero(~self._ever_reset).tolist()
+            raise ValueError(f"step() called before reset(): environments {never} never reset")
         c = self.config
         st = self.state
         rngs = self.rngs

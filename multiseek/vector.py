@@ -50,8 +50,12 @@ class SeekerBatch:
     """
 
     def __init__(self, num_envs: int, config: ScenarioConfig) -> None:
-        if num_envs < 1:
-            raise ValueError(f"num_envs must be positive, got {num_envs}")
+        if (
+            isinstance(num_envs, bool)
+            or not isinstance(num_envs, (int, np.integer))
+            or num_envs < 1
+        ):
+            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
         if config.learned_target:
             raise ValueError("the vector envs play against the scripted target: learned_target")
         self.num_envs = int(num_envs)

@@ -150,6 +150,47 @@ def test_single_agent_step_before_reset_is_a_value_error() -> None:
         multiseek.TargetEnv().step(0)
 
 
+def test_batched_faces_step_before_reset_is_a_value_error() -> None:
+    from multiseek.rng import spawn
+    from multiseek.sim import Simulator
+    from multiseek.vector import SeekerVecEnv
+
+    sim = Simulator(ScenarioConfig(n_particles=50), 3)
+    u = np.zeros((3, 1, 2))
+    with pytest.raises(ValueError, match=r"before reset\(\): environments \[0, 1, 2\]"):
+        sim.step(u)
+    sim.reset(spawn(0, 2), env_ids=[0, 2])
+    with pytest.raises(ValueError, match=r"environments \[1\] never reset"):
+        sim.step(u)
+    assert sim.state.step.tolist() == [0, 0, 0]  # refused: nothing moved
+    sim.reset(spawn(1, 1), env_ids=[1])
+    sim.step(u)
+    assert sim.state.step.tolist() == [1, 1, 1]
+    with pytest.raises(ValueError, match="before reset"):
+        SeekerVecEnv(2, max_steps=4, n_particles=50).step(np.array([0, 0]))
+    with pytest.raises(ValueError, match="before reset"):
+        SeekerVectorEnv(2, max_steps=4, n_particles=50).step(np.array([0, 0]))
+
+
+@pytest.mark.parametrize("num_envs", [2.5, True, "2", 0, -1, None])
+def test_num_envs_must_be_a_positive_integer(num_envs: Any) -> None:
+    from multiseek.vector import SeekerVecEnv
+
+    for face in (SeekerVectorEnv, SeekerVecEnv):
+        with pytest.raises(
+            ValueError, match=f"num_envs must be a positive integer, got {num_envs!r}"
+        ):
+            face(num_envs, max_steps=4, n_particles=50)
+
+
+def test_state_before_reset_is_a_value_error() -> None:
+    env = multiseek.parallel_env(max_steps=3)
+    with pytest.raises(ValueError, match=r"state\(\) called before reset"):
+        env.state()
+    env.reset(seed=0)
+    assert env.state().shape == env.state_space.shape
+
+
 class _DrawingTeammate:
     """A teammate that draws from its own generator on every call."""
 

@@ -160,6 +160,10 @@ def test_console_script_runs() -> None:
         [sys.executable, "-m", "multiseek.cli", "--help"], capture_output=True, text=True
     )
     assert result.returncode == 0 and "render" in result.stdout
+    result = subprocess.run(  # python -m multiseek, as python -m pip
+        [sys.executable, "-m", "multiseek", "--help"], capture_output=True, text=True
+    )
+    assert result.returncode == 0 and "render" in result.stdout
 
 
 def test_render_frames_must_be_positive(tmp_path: Path, capsys) -> None:

@@ -86,6 +86,13 @@ def _torch_env(num_envs: int, **kwargs: Any) -> Any:
     return MultiSeekTorchEnv(num_envs, **{**SMALL, **kwargs})
 
 
+def test_batched_env_step_before_reset_is_a_value_error() -> None:
+    env = _torch_env(2, seed=0, n_seekers=2)
+    with pytest.raises(ValueError, match="before reset"):
+        env.step(env.full_action_spec.rand())
+    env.rand_step(env.reset())  # after a reset it steps
+
+
 @pytest.mark.parametrize("kwargs", [*CASES, {"n_seekers": 1, "obs_mode": "rich"}])
 def test_batched_env_passes_check_env_specs(kwargs: dict[str, Any]) -> None:
     env = _torch_env(3, seed=1, **kwargs)
