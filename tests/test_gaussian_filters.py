@@ -230,3 +230,44 @@ def test_gaussian_filters_refuse_the_fov_sensor_and_predict_by_config_dt(
     one.predict(0.25)
     np.testing.assert_array_equal(quarter.estimate, one.estimate)
     np.testing.assert_array_equal(quarter.cov, one.cov)
+
+
+def test_several_first_readings_start_the_same_in_any_order_and_consistent(
+    filter_class: type[GaussianBearingFilter],
+) -> None:
+    # two seekers looking at each other past the target: a long thin posterior between them
+    sensor = BearingSensor(np.radians(5.0))
+    target = np.array([80.0, 40.0, 0.0, 0.0])
+    seekers = np.array([[20.0, 20.0, 0.0], [180.0, 100.0, np.pi]])
+    z = sensor.readings_from_noise(seekers[None], target[None, None], np.zeros((1, 2, 1)))[0, :, 0]
+    a, b = filter_class(), filter_class()
+    a.update(z, seekers)
+    b.update(z[::-1], seekers[::-1])
+    np.testing.assert_array_equal(a.estimate, b.estimate)
+    np.testing.assert_array_equal(a.cov, b.cov)
+    e = a.estimate[:2] - target[:2]
+    assert e @ np.linalg.solve(a.cov[:2, :2], e) < 5.991  # inside its 95 % ellipse
+    # seeker 0's range prior with seeker 1's bearing fused at its mean was 54 m off at NEES 73
+
+
+@pytest.mark.parametrize("n_seekers", [2, 3])
+def test_first_readings_of_random_geometries_are_consistent(
+    filter_class: type[GaussianBearingFilter], n_seekers: int
+) -> None:
+    """NEES of the start from S noisy bearings over random seekers and targets: the moments of
+    the posterior have a mean NEES of 2 (two position dimensions)."""
+    rng = np.random.default_rng(10_000)
+    sensor = BearingSensor(np.radians(5.0))
+    nees = []
+    for _ in range(300):
+        seekers = np.concatenate(
+            [rng.uniform(0, 200, (n_seekers, 2)), rng.uniform(-np.pi, np.pi, (n_seekers, 1))], 1
+        )
+        target = np.concatenate([rng.uniform(0, 200, 2), [0.0, 0.0]])
+        z = sensor.sample(rng, seekers[None], target[None, None])[0, :, 0]
+        f = filter_class()
+        f.update(z, seekers)
+        e = f.estimate[:2] - target[:2]
+        nees.append(float(e @ np.linalg.solve(f.cov[:2, :2], e)))
+    assert 1.6 < np.mean(nees) < 2.4
+    assert np.mean(np.array(nees) < 5.991) > 0.92

@@ -13,7 +13,10 @@ to the seeker's heading, radians. Also the input checks of every standalone filt
   initialises the filter from what the seeker knows: its bearing and the range prior that a
   uniform target over the area implies along that bearing (density ``~ r`` on ``[0, L]``,
   ``L`` the distance to the wall, the longest over the bearings within 3 sigma of the
-  reading: mean ``2 L / 3``, variance ``L^2 / 18``), never the target.
+  reading: mean ``2 L / 3``, variance ``L^2 / 18``), never the target. Several first readings
+  (two or more seekers) initialise it from the moments of their posterior under the uniform
+  prior, evaluated on a grid over the area: the same start in any order, and consistent where
+  their bearings cross at a small angle.
 * Divergence (a non-finite mean or covariance, or one that is not positive definite): the
   filter re-initialises from the reading at hand and reports it (``update`` returns True).
 """
@@ -37,6 +40,8 @@ _EIG_FLOOR_REL = 1e-12
 _EIG_FLOOR_ABS = 1e-10
 # a covariance whose variance exceeds this (m^2 or (m/s)^2) has diverged
 _VAR_LIMIT = 1e12
+#: cells per side of the grid on which several first readings' posterior is evaluated
+FIRST_READINGS_CELLS = 100
 
 
 def config_with_overrides(config: ScenarioConfig | None, **overrides: Any) -> ScenarioConfig:
@@ -289,19 +294,19 @@ class GaussianBearingFilter(FilterpyNames, ABC):
     def update(self, z: Any, seeker_poses: Any) -> bool:
         """Fuse readings ``z (S,)`` (relative bearings, radians) taken from ``seeker_poses (S, 3)``.
 
-        The first reading ever initialises the filter (bearing of seeker 0 plus the range prior)
-        and the others of the step are fused into it. Returns True when the filter had diverged
-        and was re-initialised from these readings."""
+        The first readings initialise the filter: one reading by its bearing and the range
+        prior along it, several by the moments of their posterior over the area
+        (``first_readings_moments``, the same in any order). Returns True when the filter had
+        diverged and was re-initialised from these readings."""
         zz, poses = check_measurements(z, seeker_poses)
         reset = False
         rest_z, rest_poses = zz, poses
         if not self.initialized or self._pending_reset:
             reset = self._pending_reset
-            self._initialize_from(float(zz[0]), poses[0])
-            rest_z, rest_poses = zz[1:], poses[1:]
+            rest_z, rest_poses = self._initialize(zz, poses)
         if rest_z.shape[0] and not self._fuse_checked(rest_z, rest_poses):
             self._diverged()
-            self._initialize_from(float(zz[0]), poses[0])
+            self._initialize(zz, poses)
             reset = True
         if reset:
             self.resets += 1
@@ -316,6 +321,50 @@ class GaussianBearingFilter(FilterpyNames, ABC):
             except (np.linalg.LinAlgError, ValueError):
                 return False
         return self._set(self._filter.x, self._filter.P)
+
+    def _initialize(
+        self, zz: NDArray[np.float64], poses: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Initialise from the readings ``zz (S,)`` of ``poses (S, 3)``; returns the readings
+        still to fuse (none: every reading is in the initial moments)."""
+        if zz.shape[0] == 1:
+            self._initialize_from(float(zz[0]), poses[0])
+            return zz[1:], poses[1:]
+        mean, cov = self.first_readings_moments(zz, poses)
+        x = np.zeros(4)
+        x[:2] = mean
+        p = np.zeros((4, 4))
+        p[:2, :2] = cov
+        p[2:, 2:] = self.motion.prior_covariance()[2:, 2:]
+        self._set(x, p)
+        self.initialized = True
+        return zz[:0], poses[:0]
+
+    def first_readings_moments(
+        self, z: Any, seeker_poses: Any
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Mean ``[n, e]`` (m) and covariance ``(2, 2)`` (m^2) of the target's position given
+        readings ``z (S,)`` (radians, relative to the headings) from ``seeker_poses (S, 3)``
+        and the uniform prior over the area: the posterior on the centres of a
+        ``FIRST_READINGS_CELLS``-square grid (the sensor's wrapped residuals, Gaussian), its
+        moments plus each cell's own spread. The moments, not a linearisation: crossing
+        bearings from any geometry give a consistent start (the EKF's first update from the
+        range prior of one of them, linearised there, was not)."""
+        zz, poses = check_measurements(z, seeker_poses)
+        n = FIRST_READINGS_CELLS
+        cell = self.area / n
+        centres = (np.arange(n) + 0.5) * cell
+        points = np.stack(np.meshgrid(centres, centres, indexing="ij"), axis=-1).reshape(-1, 2)
+        res = self.sensor.residual(
+            zz[:, None], self.sensor.relative_bearing(poses[:, None, :], points[None])
+        )  # (S, cells)
+        log_w = -0.5 * np.einsum("sm,sm->m", res, res) / self.sigma**2
+        w = np.exp(log_w - log_w.max())
+        w /= w.sum()
+        mean = w @ points
+        offsets = points - mean
+        cov = (w[:, None] * offsets).T @ offsets + np.eye(2) * (cell * cell / 12.0)
+        return mean, cov
 
     def _initialize_from(self, z: float, pose: NDArray[np.float64]) -> None:
         """Mean and covariance from one bearing and the range prior along it."""
