@@ -7,8 +7,10 @@ than ``settle_steps`` steps); ``collision_rate``: fraction of steps on which som
 is within ``safe_distance`` of a true target; ``average_cost``: mean seeker reward;
 ``time_to_localize``: first step after which the error stays under ``localize_threshold``;
 ``paper_settled_error``: the paper's Table 2 figure, the error summed over steps
-``settle_steps + 1 .. max_steps`` and divided by the number of steps (100), metres: ``(K -
-settle_steps) / K`` (0.75) times ``tracking_error_settled``.
+``settle_steps + 1 .. max_steps`` and divided by the number of steps ``K`` (100), metres:
+``(K - settle_steps) / K`` (0.75) times ``tracking_error_settled`` (an episode of no more
+than ``settle_steps`` steps: its last step's error over ``K``, the settled window being that
+step alone).
 ``seeker_separation_violations``: fraction of steps on which two seekers are under
 ``SEPARATION_DISTANCE`` (5 m) apart (0.0 with one seeker: no pair can be too close).
 
@@ -150,7 +152,7 @@ def summarize_episode(
     if steps == 0:
         raise ValueError("summarize_episode needs at least one step, got 0")
     settled = error[settle_steps:] if steps > settle_steps else error[-1:]
-    above = np.nonzero(error >= localize_threshold)[0]
+    above = np.nonzero(~(error < localize_threshold))[0]  # a NaN error is not localised
     if len(above) == 0:
         ttl: int | None = 1
     elif above[-1] + 1 < steps:

@@ -197,6 +197,8 @@ def test_bad_inputs_raise_value_error_naming_the_argument(
         f.update("north", pose)
     with pytest.raises(ValueError, match="dt"):
         f.predict(-1.0)
+    with pytest.raises(ValueError, match="dt must be a non-negative number of seconds, got True"):
+        f.predict(True)  # a flag is not a duration
     with pytest.raises(ValueError, match="area_size"):
         filter_class(area_size=-1.0)
     with pytest.raises(ValueError, match="config must be a ScenarioConfig"):

@@ -64,6 +64,14 @@ def test_time_to_localize_exactly_at_the_threshold_is_not_localised() -> None:
     assert _ttl(np.full(STEPS, np.nextafter(CONFIG.localize_threshold, 0.0))) == 1
 
 
+def test_time_to_localize_counts_a_nan_error_as_not_localised() -> None:
+    error = np.full(STEPS, 5.0)
+    error[1] = np.nan  # an undefined estimate on step 2
+    assert _ttl(error) == 3
+    error[-1] = np.nan
+    assert _ttl(error) is None
+
+
 def test_errors_collisions_and_cost_of_one_episode() -> None:
     steps = np.arange(1, STEPS + 1, dtype=np.float64)
     error = steps.copy()  # error = step number (m)
@@ -83,6 +91,7 @@ def test_settled_error_of_a_short_episode_is_its_last_step() -> None:
     error = np.array([40.0, 30.0, 20.0])
     m = summarize_episode(error, np.zeros(3, dtype=bool), np.zeros(3), 25, 10.0)
     assert m["tracking_error_settled"] == 20.0
+    assert m["paper_settled_error"] == pytest.approx(20.0 / 3)  # its last step's error over K
     with pytest.raises(ValueError, match="at least one step"):
         summarize_episode(np.zeros(0), np.zeros(0, dtype=bool), np.zeros(0), 25, 10.0)
 

@@ -166,3 +166,13 @@ def test_the_particle_filter_takes_the_gaussian_filters_keywords_and_names() -> 
     for f in (quarter, one):
         f.update([0.3], [[100.0, 100.0, 0.0]])
     np.testing.assert_array_equal(quarter.particles, one.particles)
+
+
+@pytest.mark.parametrize("seed", [-1, 1.5, True, "3"])
+def test_a_bad_seed_is_a_value_error_naming_it(seed: object) -> None:
+    with pytest.raises(
+        ValueError, match=f"seed must be None or a non-negative integer, got {seed!r}"
+    ):
+        ParticleFilter(n_particles=100, seed=seed)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="rng must be a numpy.random.Generator, got int"):
+        ParticleFilter(n_particles=100, rng=3)  # type: ignore[arg-type]

@@ -32,6 +32,7 @@ from multiseek.belief.gaussian import (
 )
 from multiseek.belief.particle import ParticleBelief
 from multiseek.config import ScenarioConfig
+from multiseek.rng import check_seed
 from multiseek.world.sensors import Sensor, make_sensor
 
 
@@ -72,7 +73,9 @@ class ParticleFilter(FilterpyNames):
         self.config = cfg.replace(n_targets=1) if cfg.n_targets != 1 else cfg
         if rng is not None and seed is not None:
             raise ValueError("give ParticleFilter a seed or an rng, not both")
-        self.rng = rng if rng is not None else np.random.default_rng(seed)
+        if rng is not None and not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+        self.rng = rng if rng is not None else np.random.default_rng(check_seed(seed))
         self.sensor: Sensor = make_sensor(self.config)
         self._belief = ParticleBelief(self.config, 1)
         self._belief.initialize([self.rng])

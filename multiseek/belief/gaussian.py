@@ -87,6 +87,8 @@ def check_measurements(
 
 def check_dt(dt: Any) -> float:
     """``dt`` as a float, or a ValueError unless it is a finite non-negative number (s)."""
+    if isinstance(dt, (bool, np.bool_)):
+        raise ValueError(f"dt must be a non-negative number of seconds, got {dt!r}")
     try:
         value = float(dt)
     except (TypeError, ValueError) as err:
