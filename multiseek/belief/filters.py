@@ -101,7 +101,11 @@ class ParticleFilter(FilterpyNames):
 
     def predict(self, dt: float | None = None) -> None:
         """Propagate the particles by ``dt`` seconds (default ``config.dt``; the belief's
-        motion model); carried out with the next ``update``, or when the belief is next read."""
+        motion model); carried out with the next ``update``, or when the belief is next read.
+
+        The process noise is per call (SPEC 3: ``position_noise`` m and ``velocity_noise``
+        m/s per step), not scaled by ``dt``: at a rate other than one call per ``config.dt``,
+        set those fields for that rate (ten calls of ``predict(0.1)`` add ten steps' noise)."""
         dt = check_dt(self.config.dt if dt is None else dt)
         self._settle()
         self._pending_dt = dt

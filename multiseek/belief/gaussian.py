@@ -281,7 +281,8 @@ class GaussianBearingFilter(FilterpyNames, ABC):
     # --------------------------------------------------------------- predict
     def predict(self, dt: float | None = None) -> None:
         """Propagate by ``dt`` seconds (default ``config.dt``; the motion model's ``F`` and
-        ``Q``).
+        ``Q``). ``Q`` is per call (SPEC 3: noise per step), not scaled by ``dt``: at another
+        rate, set ``position_noise`` and ``velocity_noise`` for it.
 
         Before the first reading the belief stays the uninformed prior."""
         dt = check_dt(self.config.dt if dt is None else dt)
