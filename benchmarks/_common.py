@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -14,6 +15,30 @@ from multiseek.rollout import Episode, rollout
 
 #: an episode whose settled error is over this (m) is lost (the team table's rule)
 LOST_M = 10.0
+
+
+def seed_range(text: str) -> range:
+    """``--seeds FIRST-LAST`` (inclusive, non-negative) as a range, for argparse's ``type``:
+    anything else is argparse's one-line error naming the value."""
+    first, sep, last = text.partition("-")
+    if not (sep and first.isdigit() and last.isdigit()) or int(last) < int(first):
+        raise argparse.ArgumentTypeError(
+            f"expected FIRST-LAST with 0 <= FIRST <= LAST (e.g. 10000-10099), got {text!r}"
+        )
+    return range(int(first), int(last) + 1)
+
+
+def seed_list(text: str) -> list[int]:
+    """``--seeds`` as ``FIRST-LAST`` (``seed_range``) or a comma list of distinct non-negative
+    seeds (``1,5,7``), for argparse's ``type``."""
+    if "-" in text:
+        return list(seed_range(text))
+    parts = [p.strip() for p in text.split(",")]
+    if not parts or not all(p.isdigit() for p in parts) or len(set(parts)) != len(parts):
+        raise argparse.ArgumentTypeError(
+            f"expected FIRST-LAST or a comma list of distinct non-negative seeds, got {text!r}"
+        )
+    return [int(p) for p in parts]
 
 
 def step_ms_per_seeker(episode: Episode, n_seekers: int) -> list[float]:

@@ -23,7 +23,15 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from _common import LOST_M, difference_cell, paired_difference, play, safety_row, safety_table
+from _common import (
+    LOST_M,
+    difference_cell,
+    paired_difference,
+    play,
+    safety_row,
+    safety_table,
+    seed_range,
+)
 from tqdm import tqdm
 
 from baselines.base import make
@@ -93,7 +101,9 @@ def main() -> None:
     parser.add_argument("--variants", required=True, help="JSON {name: constructor settings}")
     parser.add_argument("--n-seekers", type=int, default=1)
     parser.add_argument("--target", default="patrol")
-    parser.add_argument("--seeds", default="10000-10099", help="first-last, inclusive")
+    parser.add_argument(
+        "--seeds", type=seed_range, default="10000-10099", help="first-last, inclusive"
+    )
     parser.add_argument(
         "--start-within",
         type=float,
@@ -105,8 +115,8 @@ def main() -> None:
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     variants: dict[str, dict[str, Any]] = json.loads(args.variants)
-    first, last = (int(x) for x in args.seeds.split("-"))
-    seeds = list(range(first, last + 1))
+    first, last = args.seeds.start, args.seeds.stop - 1
+    seeds = list(args.seeds)
     if args.start_within is not None:
         seeds = seeds_starting_within(args.target, args.n_seekers, seeds, args.start_within)
         print(f"{len(seeds)} seeds start within {args.start_within:g} m: {seeds}")

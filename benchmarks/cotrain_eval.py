@@ -21,7 +21,14 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from _common import difference_cell, paired_difference, play, safety_row, safety_table
+from _common import (
+    difference_cell,
+    paired_difference,
+    play,
+    safety_row,
+    safety_table,
+    seed_range,
+)
 from tqdm import tqdm
 
 from baselines.base import make
@@ -90,14 +97,14 @@ def main() -> None:
     parser.add_argument("--team", type=Path, required=True, help="the co-trained team (.pt)")
     parser.add_argument("--target", type=Path, default=None, help="default: <team stem>.target.pt")
     parser.add_argument("--controllers", default=",".join(CONTROLLERS))
-    parser.add_argument("--seeds", default="0-99", help="first-last, inclusive")
+    parser.add_argument("--seeds", type=seed_range, default="0-99", help="first-last, inclusive")
     parser.add_argument("--chunk", type=int, default=10, help="episodes per task")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", type=Path, default=Path("benchmarks/results/cotrain_eval.json"))
     args = parser.parse_args()
     target_path = args.target or args.team.with_name(args.team.stem + ".target.pt")
-    first, last = (int(x) for x in args.seeds.split("-"))
-    seeds = list(range(first, last + 1))
+    first, last = args.seeds.start, args.seeds.stop - 1
+    seeds = list(args.seeds)
     chunks = [seeds[i : i + args.chunk] for i in range(0, len(seeds), args.chunk)]
     tasks = [
         (c, t, str(args.team), str(target_path), chunk)

@@ -131,6 +131,14 @@ def evaluate_all(args: argparse.Namespace) -> dict[str, Any]:
     root = Path(args.root)
     algos = args.algos.split(",")
     seeds = [int(s) for s in args.seeds.split(",")]
+    missing = [
+        str(run_dir(root, a, s) / f"{a}.zip")
+        for a in algos
+        for s in seeds
+        if not (run_dir(root, a, s) / f"{a}.zip").is_file()
+    ]
+    if missing:  # the runs are not committed: `train` makes them (docs/make_results.sh)
+        raise SystemExit(f"learned_seeds.py evaluate: no run at {', '.join(missing)}; train first")
     runs: dict[str, dict[int, dict[str, Any]]] = {}
     for algo in algos:
         runs[algo] = {}

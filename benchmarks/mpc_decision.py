@@ -14,7 +14,7 @@ import json
 from typing import Any
 
 import numpy as np
-from _common import step_ms_per_seeker
+from _common import seed_range, step_ms_per_seeker
 
 from baselines.base import make
 from baselines.render_episode import scenario, target_policies
@@ -49,10 +49,9 @@ def decision_ms(n_seekers: int, seeds: list[int], target: str = "constant_veloci
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n-seekers", type=int, default=2)
-    parser.add_argument("--seeds", type=str, default="0-4", help="first-last, inclusive")
+    parser.add_argument("--seeds", type=seed_range, default="0-4", help="first-last, inclusive")
     args = parser.parse_args()
-    first, last = (int(x) for x in args.seeds.split("-"))
-    print(json.dumps(decision_ms(args.n_seekers, list(range(first, last + 1))), indent=1))
+    print(json.dumps(decision_ms(args.n_seekers, list(args.seeds)), indent=1))
 
 
 if __name__ == "__main__":

@@ -586,8 +586,8 @@ def main(argv: list[str]) -> int:
         for page in [Path(name) for name in argv[1:]] or PAGES:
             print(f"{page}: {fill(page, ROOT)} tables")
         return 0
-    if len(argv) != 2 or argv[0] not in (*TABLES, "results"):
-        print(__doc__)
+    if len(argv) != 2 or argv[0] not in (*TABLES, "results") or argv[1].startswith("-"):
+        print(__doc__)  # (a flag such as --help is not an output path)
         return 2
     if argv[0] == "results":
         Path(argv[1]).write_text(results_page(ROOT))

@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _common import LOST_M, step_ms_per_seeker
+from _common import LOST_M, seed_list, step_ms_per_seeker
 
 from baselines.evaluate import build_controller
 from baselines.render_episode import scenario, target_policies
@@ -50,16 +50,6 @@ from multiseek.rollout import rollout
 TARGETS = {2: 1.0, 3: 0.8}
 MAX_COLLISION_PCT = 0.5
 MAX_EPISODE_COLLISION_PCT = 5.0
-
-
-def parse_seeds(text: str) -> list[int]:
-    """``"0-99"`` (inclusive) or ``"1,5,7"``: the seeds."""
-    if "-" in text:
-        first, last = (int(x) for x in text.split("-", 1))
-        if last < first:
-            raise ValueError(f"--seeds range must be first-last with last >= first, got {text!r}")
-        return list(range(first, last + 1))
-    return [int(x) for x in text.split(",") if x]
 
 
 def portable(reason: str) -> str:
@@ -238,11 +228,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--controllers", default="circle,greedy,mpc", help="comma list")
     parser.add_argument("--targets", default="patrol,constant_velocity", help="comma list")
     parser.add_argument("--seekers", default="1,2,3,4", help="team sizes, comma list")
-    parser.add_argument("--seeds", default="0-99", help="first-last (inclusive) or a list")
+    parser.add_argument(
+        "--seeds", type=seed_list, default="0-99", help="first-last (inclusive) or a list"
+    )
     parser.add_argument("--workers", type=int, default=1, help="processes")
     parser.add_argument("--chunk", type=int, default=10, help="episodes per task")
-    parser.add_argument("--json", type=Path, default=Path("docs/team.json"))
-    parser.add_argument("--png", type=Path, default=Path("docs/team.png"))
+    # no defaults: a partial run never replaces the committed docs/team.json or its figure
+    parser.add_argument("--json", type=Path, required=True, help="the table (JSON) to write")
+    parser.add_argument("--png", type=Path, default=None, help="the plot of error against S")
     parser.add_argument(
         "--action-mode",
         choices=ACTION_MODES,
@@ -267,7 +260,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     controllers = [c for c in args.controllers.split(",") if c]
     targets = [t for t in args.targets.split(",") if t]
     sizes = [int(s) for s in args.seekers.split(",") if s]
-    seeds = parse_seeds(args.seeds)
+    seeds = args.seeds
     if args.workers < 1 or args.chunk < 1:
         raise ValueError(
             f"--workers and --chunk must be positive, got {args.workers}, {args.chunk}"
@@ -280,7 +273,7 @@ def main(argv: Sequence[str] | None = None) -> None:
 
     results: dict[tuple[str, str, int], list[dict]] = {}
     errors: dict[tuple[str, str, int], str] = {}
-    bar = tqdm(total=len(tasks) * args.chunk, unit="ep", desc="team table")
+    bar = tqdm(total=sum(len(task[3]) for task in tasks), unit="ep", desc="team table")
     start = time.perf_counter()
 
     def collect(task: tuple[str, str, int, list[int]], out: dict[str, Any]) -> None:
@@ -339,7 +332,8 @@ def main(argv: Sequence[str] | None = None) -> None:
         ]
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(document, indent=1, default=_json_default) + "\n")
-    plot(rows, args.png)
+    if args.png is not None:
+        plot(rows, args.png)
     print(markdown(rows))
 
 

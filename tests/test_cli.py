@@ -142,9 +142,9 @@ def test_render_flies_the_action_mode_asked_for(tmp_path: Path) -> None:
     "argv",
     [
         ["render", "--controller", "nope", "--out", "x.png"],
-        ["render", "--out", "/no/such/folder/x.png"],
+        ["render", "--out", "/dev/null/x.png"],  # a folder that cannot be made
         ["render", "--out", "x.jpg"],
-        ["bench", "--json", "/no/such/folder/b.json"],
+        ["bench", "--json", "/dev/null/b.json"],
         ["bench", "--backend", "torch", "--device", "tpu"],
     ],
 )
@@ -153,6 +153,21 @@ def test_bad_arguments_fail_with_one_line(argv: list[str], capsys, tmp_path, mon
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("multiseek") and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize("command", ["train-team", "imitate-team"])
+def test_an_empty_target_motion_list_is_refused(command: str, capsys) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main([command, "--target-motions", ","])
+    assert exit_info.value.code == 2
+    assert "expected a comma list of names, got ','" in capsys.readouterr().err
+
+
+def test_an_output_folder_is_made(tmp_path: Path) -> None:
+    """``--json runs/x/b.json`` on a fresh clone: the folder is made, as SB3's save makes it."""
+    out = tmp_path / "runs" / "bench" / "b.json"
+    assert main(["bench", "--episodes", "1", "--batch-size", "4", "--json", str(out)]) == 0
+    assert out.is_file()
 
 
 def test_console_script_runs() -> None:

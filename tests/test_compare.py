@@ -125,8 +125,8 @@ def test_compare_with_continuous_actions_flies_velocities(tmp_path: Path) -> Non
         ["compare", "--n-seekers", "0"],
         ["compare", "--workers", "-1"],
         ["compare", "--target", "nowhere"],
-        ["compare", "--json", "/no/such/folder/c.json"],
-        ["compare", "--plot", "/no/such/folder/c.png"],
+        ["compare", "--json", "/dev/null/c.json"],
+        ["compare", "--plot", "/dev/null/c.png"],
         ["compare", "--plot", "c.unknown-format"],
     ],
 )

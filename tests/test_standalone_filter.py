@@ -174,5 +174,5 @@ def test_a_bad_seed_is_a_value_error_naming_it(seed: object) -> None:
         ValueError, match=f"seed must be None or a non-negative integer, got {seed!r}"
     ):
         ParticleFilter(n_particles=100, seed=seed)  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="rng must be a numpy.random.Generator, got int"):
+    with pytest.raises(ValueError, match=r"rng must be a numpy\.random\.Generator, got int"):
         ParticleFilter(n_particles=100, rng=3)  # type: ignore[arg-type]

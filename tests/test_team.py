@@ -5,6 +5,7 @@ deterministic MPC and the ``seeker_separation_violations`` metric."""
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -469,6 +470,20 @@ def test_team_table_runs_either_action_mode() -> None:
     for metrics in out.values():
         assert 0 < metrics["tracking_error_settled"] < 10
     assert "error" in module.run_episodes("mappo", "patrol", 3, [3], "continuous")
+
+
+def test_team_table_writes_only_where_it_is_told(tmp_path: Path) -> None:
+    """No default output (a partial run never replaces the committed docs/team.json or its
+    plot); bad --seeds are argparse's one-line errors."""
+    module = load_benchmark("team_table")
+    base = ["--controllers", "circle", "--targets", "patrol", "--seekers", "1"]
+    with pytest.raises(SystemExit):
+        module.main([*base, "--seeds", "3"])  # no --json
+    for seeds in ("-1", "a-b", "", "3,3", "5-2"):
+        with pytest.raises(SystemExit):
+            module.main([*base, "--seeds", seeds, "--json", str(tmp_path / "t.json")])
+    module.main([*base, "--seeds", "3", "--json", str(tmp_path / "t.json")])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["t.json"]  # and no plot
 
 
 def test_team_table_variants_build_the_named_settings() -> None:

@@ -181,16 +181,19 @@ def write_json_file(path: Path | None, data: Any) -> None:
 
 
 def writable_path(path: str | None, what: str) -> Path | None:
-    """``path`` as a Path after checking that its folder exists and is writable (so that a
-    long run fails at once, not at its end); None stays None."""
+    """``path`` as a Path after making its folder (with its parents, as SB3's ``save`` does)
+    and checking that it is writable (so that a long run fails at once, not at its end); None
+    stays None."""
     if path is None:
         return None
     p = Path(path)
     folder = p.parent if str(p.parent) else Path(".")
     if p.is_dir():
         raise ValueError(f"{what} {path!r} is a folder; give a file path")
-    if not folder.is_dir():
-        raise ValueError(f"{what} {path!r}: folder {str(folder)!r} does not exist")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ValueError(f"{what} {path!r}: cannot make folder {str(folder)!r} ({err})") from err
     if not os.access(folder, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):
         raise ValueError(f"{what} {path!r} is not writable")
     return p
@@ -263,5 +266,9 @@ def positive_float(text: str) -> float:
 
 
 def name_list(text: str) -> tuple[str, ...]:
-    """A comma list of names (``"patrol,constant_velocity"``) as a tuple, blanks dropped."""
-    return tuple(name.strip() for name in text.split(",") if name.strip())
+    """A comma list of names (``"patrol,constant_velocity"``) as a tuple, blanks dropped; a
+    list of no names is argparse's error."""
+    names = tuple(name.strip() for name in text.split(",") if name.strip())
+    if not names:
+        raise argparse.ArgumentTypeError(f"expected a comma list of names, got {text!r}")
+    return names
