@@ -143,7 +143,8 @@ def test_resamplers_use_only_the_given_generator() -> None:
 @pytest.mark.parametrize("particle_filter", ["bootstrap", "regularised", "rao_blackwellised"])
 def test_impossible_measurement_reinitialises_without_nan(particle_filter: str) -> None:
     """The bootstrap filter re-draws at the first impossible reading, the regularised and the
-    Rao-Blackwellised ones after ``reset_after`` in a row; a NaN reading re-draws at once."""
+    Rao-Blackwellised ones after ``reset_after`` in a row; a NaN reading (not taken) is
+    skipped: no re-draw, the weights unchanged."""
     cfg = ScenarioConfig(particle_filter=particle_filter)
     belief = ParticleBelief(cfg, 1)
     rngs = spawn(0, 1)
@@ -166,8 +167,11 @@ def test_impossible_measurement_reinitialises_without_nan(particle_filter: str) 
     assert flags[0, 0]
     assert np.all(np.isfinite(belief.particles)) and np.all(np.isfinite(belief.weights))
     assert belief.estimate()[0, 0, 0] < 100  # the new belief lies south of the seeker
+    before = belief.state.copy()
     nan_flags = belief.update(rngs, np.array([[[np.nan]]]), seekers, sensor)
-    assert nan_flags[0, 0] and np.all(np.isfinite(belief.weights))
+    assert not nan_flags[0, 0] and np.all(np.isfinite(belief.weights))
+    np.testing.assert_array_equal(belief.state, before)
+    np.testing.assert_allclose(belief.weights, 1.0 / cfg.n_particles)
 
 
 @pytest.mark.parametrize("particle_filter", ["bootstrap", "regularised", "rao_blackwellised"])

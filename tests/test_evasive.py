@@ -250,7 +250,7 @@ def test_train_target_cli_rejects_bad_input(tmp_path: Path) -> None:
         == 2
     )
     assert (
-        main(["train-target", "--seeker", "circle", "--out", str(tmp_path / "missing" / "t.zip")])
+        main(["train-target", "--seeker", "circle", "--out", "/dev/null/t.zip"])
         == 2
     )
     with pytest.raises(ValueError, match="unknown controller"):

@@ -190,7 +190,7 @@ def test_cli_train_errors(tmp_path: Path) -> None:
     for flag, value in (("--eval-every", "-5"), ("--max-minutes", "-1")):
         with pytest.raises(SystemExit):  # argparse's one-line refusal
             main([*base, "--out", str(tmp_path / "m.zip"), flag, value])
-    assert main([*base, "--out", str(tmp_path / "missing" / "m.zip")]) == 2
+    assert main([*base, "--out", "/dev/null/m.zip"]) == 2
     assert main([*base, "--out", str(tmp_path / "m.zip"), "--resume", "no.zip"]) == 2
     try:
         import tensorboard  # noqa: F401

@@ -4,6 +4,7 @@ target that jumped."""
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import math
 
@@ -227,3 +228,42 @@ def test_the_outlier_cap_is_finite_for_a_subnormal_probability() -> None:
     assert math.isfinite(cap) and cap > 700
     log_norm = -math.log(math.radians(5.0) * math.sqrt(2 * math.pi))
     assert sensor.outlier_cap(0.01) == log_norm + math.log1p(-0.01) - math.log(0.01 / (2 * math.pi))
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_a_missing_reading_is_skipped_not_a_reset(compiled: bool) -> None:
+    """One seeker's reading not finite (NaN): the belief weighs by the others' readings
+    alone, exactly as a filter of those seekers would, and nothing is re-drawn (the EKF belief
+    skips it too); no finite reading at all leaves the particles to the motion model."""
+    sensor = BearingSensor(math.radians(5.0))
+    pair, single = ScenarioConfig(n_seekers=2), ScenarioConfig(n_seekers=1)
+    seekers = np.array([[[20.0, 30.0, 0.0], [150.0, 60.0, 1.0]]])
+    target = np.array([[[100.0, 120.0, 1.0, 0.0]]])
+    was = kernels.enabled()
+    kernels.set_enabled(compiled)
+    try:
+        a, b = ParticleBelief(pair, 1), ParticleBelief(single, 1)
+        a.initialize([np.random.default_rng(3)])
+        b.initialize([np.random.default_rng(3)])
+        rng_a = [np.random.default_rng(4)]
+        noise = np.random.default_rng(5)
+        for _ in range(10):  # both seekers read: a converges
+            z = sensor.sample(noise, seekers, target)
+            a.advance(rng_a, 1.0, z, seekers, sensor, 15.0)
+        b.state = a.state.copy()  # and the same generator state and velocity variances
+        rng_b = [copy.deepcopy(rng_a[0])]
+        b.velocity_variance[...] = a.velocity_variance
+        before = a.estimate().copy()
+        z = sensor.sample(noise, seekers, target)
+        z[0, 0, 0] = np.nan  # seeker 0's reading missing
+        a.advance(rng_a, 1.0, z, seekers, sensor, 15.0)
+        b.advance(rng_b, 1.0, z[:, 1:], seekers[:, 1:], sensor, 15.0)
+        assert not a.reset_flags.any()
+        np.testing.assert_array_equal(a.state, b.state)
+        assert np.hypot(*(a.estimate() - before)[0, 0, :2]) < 5.0
+        z[:] = np.nan  # nobody reads: no reset either
+        a.advance(rng_a, 1.0, z, seekers, sensor, 15.0)
+        assert not a.reset_flags.any()
+        assert np.hypot(*(a.estimate()[0, 0, :2] - target[0, 0, :2])) < 10.0
+    finally:
+        kernels.set_enabled(was)

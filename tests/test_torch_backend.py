@@ -292,3 +292,34 @@ def test_gymnasium_checker_and_render_on_torch(obs_mode: str) -> None:
     assert env.observation_space.contains(obs)
     frame = env.render()
     assert frame is not None and frame.ndim == 3 and frame.shape[2] == 3
+
+
+def test_a_missing_reading_is_skipped_on_torch_too() -> None:
+    """The torch belief weighs by the finite readings alone, as the numpy one does: the same
+    log-likelihood as a filter of the other seekers, no reset, and none when nobody reads."""
+    sensor = BearingSensor(math.radians(5.0))
+    config = ScenarioConfig(n_seekers=2, backend="torch")
+    seekers = np.array([[[20.0, 30.0, 0.0], [150.0, 60.0, 1.0]]])
+    target = np.array([[[100.0, 120.0, 1.0, 0.0]]])
+    belief = tp.TorchParticleBelief(config, 1)
+    belief.initialize([np.random.default_rng(3)])
+    rngs, noise = [np.random.default_rng(4)], np.random.default_rng(5)
+    for _ in range(10):
+        belief.advance(rngs, 1.0, sensor.sample(noise, seekers, target), seekers, sensor, 15.0)
+    z = sensor.sample(noise, seekers, target)
+    north, east = belief._t[0], belief._t[1]
+    alone, gate_one = belief._readings_log_likelihood_torch(
+        sensor, torch.as_tensor(z[:, 1:]), torch.as_tensor(seekers[:, 1:]), north, east
+    )
+    z[0, 0, 0] = np.nan
+    masked, gate = belief._readings_log_likelihood_torch(
+        sensor, torch.as_tensor(z), torch.as_tensor(seekers), north, east
+    )
+    assert torch.equal(masked, alone) and float(gate) == gate_one
+    before = belief.estimate().copy()
+    belief.advance(rngs, 1.0, z, seekers, sensor, 15.0)
+    assert not belief.reset_flags.any()
+    assert np.hypot(*(belief.estimate() - before)[0, 0, :2]) < 5.0
+    z[:] = np.nan
+    belief.advance(rngs, 1.0, z, seekers, sensor, 15.0)
+    assert not belief.reset_flags.any()

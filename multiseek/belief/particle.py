@@ -448,8 +448,7 @@ class ParticleBelief:
         (filters whose reading is impossible re-drawn from the prior, flagged)."""
         z, seekers = z[lo:hi], seekers[lo:hi]
         particles = self.particles[lo:hi]
-        cap, gate = self._outlier_terms(sensor, seekers.shape[1])
-        ll = self._log_likelihood(sensor, z, seekers, particles, cap)
+        ll, gate = self._readings_log_likelihood(sensor, z, seekers, particles)
         peak = ll.max(axis=-1)
         bad = ~np.isfinite(peak) | (peak < gate)  # the reading is impossible under every particle
         if self._w() is not None:
@@ -477,6 +476,38 @@ class ParticleBelief:
                 terms = (math.inf, sensor.gate_log_likelihood * n_seekers)
             self._outlier_cache = ((sensor, n_seekers), terms)
         return terms
+
+    def _readings_log_likelihood(
+        self,
+        sensor: Sensor,
+        z: NDArray[np.floating],
+        seekers: NDArray[np.floating],
+        particles: NDArray[np.float32],
+    ) -> tuple[NDArray[np.floating], Any]:
+        """The log-likelihood ``(c, T, N)`` of readings ``z (c, S, T)`` and the gate under which
+        a filter's readings are impossible (a number, or ``(c, T)`` per filter). A reading that
+        is not finite is missing: it adds nothing, and the gate is that of the filter's count
+        of readings (none: no information, never impossible), as the EKF skips it."""
+        finite = np.isfinite(z)
+        if finite.all():
+            cap, gate = self._outlier_terms(sensor, seekers.shape[1])
+            return self._log_likelihood(sensor, z, seekers, particles, cap), gate
+        cap = self._outlier_terms(sensor, 1)[0]  # the cap of one reading, whatever the count
+        ll = np.zeros(particles.shape[:-1], dtype=particles.dtype)
+        for k in range(z.shape[1]):  # one seeker's readings at a time, the missing ones zero
+            present = finite[:, k : k + 1]
+            term = self._log_likelihood(
+                sensor,
+                np.where(present, z[:, k : k + 1], 0.0),
+                seekers[:, k : k + 1],
+                particles,
+                cap,
+            )
+            ll += np.where(present[:, 0, :, None], term, 0.0).astype(ll.dtype)
+        counts = finite.sum(axis=1)  # (c, T)
+        gates = {int(n): self._outlier_terms(sensor, int(n))[1] for n in np.unique(counts) if n}
+        gate = np.vectorize(lambda n: gates.get(int(n), -math.inf), otypes=[float])(counts)
+        return ll, gate
 
     @staticmethod
     def _log_likelihood(
@@ -523,13 +554,12 @@ class ParticleBelief:
         for b, j in zip(*np.nonzero(bad), strict=True):
             self.state[:, lo + b, j] = self.prior(rngs[b], self.config.n_particles).T
             self._restart_velocity_variance(lo + b, j)
-            row = self._log_likelihood(
+            row = self._readings_log_likelihood(
                 sensor,
                 z[b : b + 1, :, j : j + 1],
                 seekers[b : b + 1],
                 particles[b : b + 1, j : j + 1],
-                self._outlier_terms(sensor, seekers.shape[1])[0],
-            )[0, 0]
+            )[0][0, 0]
             ll[b, j] = row if np.isfinite(row).any() else 0.0
         return ll.max(axis=-1)
 
@@ -590,8 +620,9 @@ class ParticleBelief:
         sensor: Sensor,
     ) -> NDArray[np.bool_]:
         """Weight by ``log p(z | particle)`` for readings ``z (B, S, T)`` from seekers
-        ``(B, S, 3)``. Returns the ``(B, T)`` flags of filters re-initialised because the
-        reading was impossible under every particle (or not finite)."""
+        ``(B, S, 3)``; a reading that is not finite (NaN: not taken) is skipped. Returns the
+        ``(B, T)`` flags of filters re-initialised because the readings were impossible under
+        every particle (``reset_after`` steps in a row)."""
         return self._weigh(as_generators(rngs, self.batch_size), (z, seekers, sensor))
 
     def _weigh(self, rngs: list[np.random.Generator], readings: Readings) -> NDArray[np.bool_]:
@@ -659,7 +690,8 @@ class ParticleBelief:
         returns the mass of each target within ``radius`` of each seeker ``(B, S, T)``.
         Exactly the separate calls (the same draws in the same order per environment)."""
         rngs = as_generators(rngs, self.batch_size)
-        if self.config.resample_ess < 1.0:  # resampling only when the ESS is low: separately
+        # resampling only when the ESS is low, or a reading missing (not finite): separately
+        if self.config.resample_ess < 1.0 or not np.isfinite(z).all():
             self.predict(rngs, dt)
             self.update(rngs, z, seekers, sensor)
             self.resample(rngs)

@@ -290,6 +290,39 @@ class TorchParticleBelief(ParticleBelief):
             )
         )
 
+    def _readings_log_likelihood_torch(
+        self,
+        sensor: Any,
+        z: torch.Tensor,
+        seekers: torch.Tensor,
+        north: torch.Tensor,
+        east: torch.Tensor,
+    ) -> tuple[torch.Tensor, Any]:
+        """``ParticleBelief._readings_log_likelihood`` in torch: the log-likelihood of the
+        finite readings ``z (c, S, T)`` and the gate (a number, or a ``(c, T)`` tensor)."""
+
+        def of(zs: torch.Tensor, ss: torch.Tensor, cap: float) -> torch.Tensor:
+            if cap == math.inf:
+                return sensor.log_likelihood_torch(zs, ss, north, east)
+            return sensor.log_likelihood_torch(zs, ss, north, east, outlier_cap=cap)
+
+        finite = torch.isfinite(z)
+        if bool(finite.all()):
+            cap, gate = self._outlier_terms(sensor, seekers.shape[1])
+            return of(z, seekers, cap), gate
+        cap = self._outlier_terms(sensor, 1)[0]
+        ll: torch.Tensor | None = None
+        for k in range(z.shape[1]):  # one seeker's readings at a time, the missing ones zero
+            present = finite[:, k : k + 1]
+            term = of(torch.where(present, z[:, k : k + 1], 0.0), seekers[:, k : k + 1], cap)
+            term = torch.where(present[:, 0, :, None], term, 0.0)
+            ll = term if ll is None else ll + term
+        assert ll is not None
+        counts = finite.sum(dim=1).cpu().numpy()
+        gates = {int(n): self._outlier_terms(sensor, int(n))[1] for n in np.unique(counts) if n}
+        gate = np.vectorize(lambda n: gates.get(int(n), -math.inf), otypes=[float])(counts)
+        return ll, torch.as_tensor(gate, dtype=ll.dtype, device=ll.device)
+
     def _log_weights_span(
         self,
         lo: int,
@@ -303,11 +336,7 @@ class TorchParticleBelief(ParticleBelief):
         impossible-reading re-initialisation of the numpy backend."""
         zc, sc = z[lo:hi], seekers[lo:hi]
         p = self._t[:, lo:hi]
-        cap, gate = self._outlier_terms(sensor, sc.shape[1])
-        if cap == math.inf:
-            ll = sensor.log_likelihood_torch(zc, sc, p[0], p[1])
-        else:
-            ll = sensor.log_likelihood_torch(zc, sc, p[0], p[1], outlier_cap=cap)
+        ll, gate = self._readings_log_likelihood_torch(sensor, zc, sc, p[0], p[1])
         peak = ll.amax(dim=-1)
         bad = ~torch.isfinite(peak) | (peak < gate)
         if self._tweights is not None and not self._equal_weight_shortcuts():
@@ -329,11 +358,7 @@ class TorchParticleBelief(ParticleBelief):
                 self._restart_velocity_variance(lo + b, j)
                 args = (zc[b : b + 1, :, j : j + 1], sc[b : b + 1])
                 positions = (fresh[0][None, None], fresh[1][None, None])
-                row = (
-                    sensor.log_likelihood_torch(*args, *positions)
-                    if cap == math.inf
-                    else sensor.log_likelihood_torch(*args, *positions, outlier_cap=cap)
-                )[0, 0]
+                row = self._readings_log_likelihood_torch(sensor, *args, *positions)[0][0, 0]
                 ll[b, j] = row if bool(torch.isfinite(row).any()) else 0.0
             peak = ll.amax(dim=-1)
         ll = ll - peak[..., None]
