@@ -249,10 +249,7 @@ def test_train_target_cli_rejects_bad_input(tmp_path: Path) -> None:
         )
         == 2
     )
-    assert (
-        main(["train-target", "--seeker", "circle", "--out", "/dev/null/t.zip"])
-        == 2
-    )
+    assert main(["train-target", "--seeker", "circle", "--out", "/dev/null/t.zip"]) == 2
     with pytest.raises(ValueError, match="unknown controller"):
         evasive.alternate("no-such-seeker", timesteps=10, episodes=1, out=tmp_path / "t.zip")
     # the round table must not overwrite the model's sidecar (nor the round report)
