@@ -23,15 +23,8 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from _common import (
-    LOST_M,
-    difference_cell,
-    paired_difference,
-    play,
-    safety_row,
-    safety_table,
-    seed_range,
-)
+import _common
+from _common import LOST_M, difference_cell, paired_difference, play, safety_row, safety_table
 from tqdm import tqdm
 
 from baselines.base import make
@@ -102,7 +95,7 @@ def main() -> None:
     parser.add_argument("--n-seekers", type=int, default=1)
     parser.add_argument("--target", default="patrol")
     parser.add_argument(
-        "--seeds", type=seed_range, default="10000-10099", help="first-last, inclusive"
+        "--seeds", type=_common.seed_range, default="10000-10099", help="first-last, inclusive"
     )
     parser.add_argument(
         "--start-within",

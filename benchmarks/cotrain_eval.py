@@ -21,14 +21,8 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from _common import (
-    difference_cell,
-    paired_difference,
-    play,
-    safety_row,
-    safety_table,
-    seed_range,
-)
+import _common
+from _common import difference_cell, paired_difference, play, safety_row, safety_table
 from tqdm import tqdm
 
 from baselines.base import make
@@ -97,7 +91,9 @@ def main() -> None:
     parser.add_argument("--team", type=Path, required=True, help="the co-trained team (.pt)")
     parser.add_argument("--target", type=Path, default=None, help="default: <team stem>.target.pt")
     parser.add_argument("--controllers", default=",".join(CONTROLLERS))
-    parser.add_argument("--seeds", type=seed_range, default="0-99", help="first-last, inclusive")
+    parser.add_argument(
+        "--seeds", type=_common.seed_range, default="0-99", help="first-last, inclusive"
+    )
     parser.add_argument("--chunk", type=int, default=10, help="episodes per task")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", type=Path, default=Path("benchmarks/results/cotrain_eval.json"))
