@@ -42,7 +42,7 @@ from multiseek.bounds import episode_bound_settled
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
 from multiseek.metrics import METRIC_NAMES, mean_interval, summarize_episodes
-from multiseek.rollout import rollout
+from multiseek.rollout import rollout, step_ms_per_seeker
 
 MEAN_METRICS = (
     "tracking_error",
@@ -319,14 +319,15 @@ def run_chunk(
                 "estimates": np.stack(ep.estimates),
                 "particles": np.array(env.simulator.belief.particles[0, :, ::4, :2]),
             }
+        n = config.n_seekers  # per step and seeker: a team plan is timed at its first call
         records.append(
             EpisodeRecord(
                 seed,
                 ep.metrics,
-                ep.decision_ms,
+                step_ms_per_seeker(ep.decision_ms, n),
                 information,
                 trajectory,
-                decision_cpu_ms=timed.cpu_ms,
+                decision_cpu_ms=step_ms_per_seeker(timed.cpu_ms, n),
                 fallbacks=fallbacks,
             )
         )

@@ -12,6 +12,7 @@ import numpy as np
 from multiseek.env import MultiSeekEnv
 from multiseek.metrics import Z_95, mean_interval
 from multiseek.rollout import Episode, rollout
+from multiseek.rollout import step_ms_per_seeker as rollout_step_ms
 
 #: an episode whose settled error is over this (m) is lost (the team table's rule)
 LOST_M = 10.0
@@ -42,16 +43,8 @@ def seed_list(text: str) -> list[int]:
 
 
 def step_ms_per_seeker(episode: Episode, n_seekers: int) -> list[float]:
-    """The decision time of each step of ``episode`` in milliseconds per seeker: the sum of the
-    step's ``n_seekers`` seeker calls (``Episode.decision_ms``, in the order ``rollout`` made
-    them) over ``n_seekers``. A joint planner solves for the team at the step's first call, so
-    the sum is the team's decision time."""
-    calls = np.asarray(episode.decision_ms, dtype=np.float64)
-    if n_seekers < 1 or calls.size % n_seekers:
-        raise ValueError(
-            f"n_seekers {n_seekers} does not divide the episode's {calls.size} seeker calls"
-        )
-    return (calls.reshape(-1, n_seekers).sum(axis=1) / n_seekers).tolist()
+    """``multiseek.rollout.step_ms_per_seeker`` of ``episode``'s seeker calls."""
+    return rollout_step_ms(episode.decision_ms, n_seekers)
 
 
 def play(

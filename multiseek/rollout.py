@@ -4,7 +4,7 @@ that plays episodes, in ``baselines`` and ``integrations``, shares it)."""
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -25,6 +25,19 @@ class Episode:
     targets: list[np.ndarray] = field(default_factory=list)  # each (T, 4)
     estimates: list[np.ndarray] = field(default_factory=list)  # each (T, 4)
     measurements: list[np.ndarray] = field(default_factory=list)  # each (S, T)
+
+
+def step_ms_per_seeker(calls: Sequence[float], n_seekers: int) -> list[float]:
+    """Each step's decision time per seeker (ms) from the per-call times ``calls`` of
+    ``n_seekers`` seekers, in the order ``rollout`` made them: the sum of the step's calls over
+    ``n_seekers``. A team planner solves for the team at the step's first call and serves the
+    others from it, so a median over the calls would be a median of cache hits."""
+    times = np.asarray(calls, dtype=np.float64)
+    if n_seekers < 1 or times.size % n_seekers:
+        raise ValueError(f"n_seekers {n_seekers} does not divide the {times.size} seeker calls")
+    if n_seekers == 1:
+        return times.tolist()
+    return (times.reshape(-1, n_seekers).sum(axis=1) / n_seekers).tolist()
 
 
 def rollout(

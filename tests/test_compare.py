@@ -215,3 +215,15 @@ def test_mpc_fallbacks_and_cpu_times_in_the_results() -> None:
         ["hover", "mpc"], episodes=2, workers=2, floor=False, progress=False, config=config
     )
     assert two.summary()["mpc"]["tracking_error"] == row["tracking_error"]
+
+
+def test_decision_time_is_per_step_and_seeker() -> None:
+    """A team planner solves at a step's first seeker call and serves the others from it: the
+    median over calls would be a median of cache hits. The time is the step's calls over S."""
+    from multiseek.rollout import step_ms_per_seeker
+
+    calls = [30.0, 0.01, 28.0, 0.01, 32.0, 0.02]  # three steps of two seekers
+    assert step_ms_per_seeker(calls, 2) == [15.005, 14.005, 16.01]
+    assert step_ms_per_seeker(calls, 1) == calls  # one seeker: each call is a step
+    with pytest.raises(ValueError, match="does not divide"):
+        step_ms_per_seeker(calls, 4)
