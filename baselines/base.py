@@ -63,6 +63,11 @@ class Controller(ABC):
         """The action for the seeker ``view.seeker_index``."""
 
     def __call__(self, observation: NDArray[np.float32], view: BeliefView) -> Any:
+        if view.seekers.shape[0] != self.config.n_seekers:
+            raise ValueError(
+                f"controller {self.name!r} was built for n_seekers={self.config.n_seekers}, "
+                f"the env has {view.seekers.shape[0]}: build it with the env's config"
+            )
         return self.act(observation, view)
 
     def velocity_action(self, u_fraction: NDArray[np.floating]) -> Any:

@@ -21,6 +21,7 @@ format on the target's own observation) as a target policy of an env with
 
 from __future__ import annotations
 
+import inspect
 from pathlib import Path
 from typing import Any
 
@@ -155,4 +156,9 @@ def mixed_team_seeker(config: ScenarioConfig, seed: int | None = None, **kwargs:
 
 
 register_factory("mappo", MappoSeeker)
+# mappo_mixed's settings are MappoSeeker's: make() checks a keyword against them
+_signature = inspect.signature(MappoSeeker.__init__)
+mixed_team_seeker.__signature__ = _signature.replace(  # type: ignore[attr-defined]
+    parameters=[p for n, p in _signature.parameters.items() if n != "self"]
+)
 register_factory("mappo_mixed", mixed_team_seeker)

@@ -14,6 +14,7 @@ outputs are a ``TanhNormal``'s ``loc`` and scale parameters, turned into actions
 from __future__ import annotations
 
 import math
+import pickle
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -105,8 +106,15 @@ def load_policy(path: str | Path) -> dict[str, Any]:
         raise ValueError("RLlib policies need torch: pip install 'multiseek[rl]'") from err
     p = Path(path)
     if not p.is_file():
-        raise ValueError(f"no exported RLlib policy at {str(p)!r} (train-rllib --checkpoint DIR)")
-    payload = torch.load(p, weights_only=True)
+        raise ValueError(
+            f"no exported policy at {str(p)!r} (train-rllib --checkpoint DIR writes RLlib's, "
+            "train-team --out PATH a team's)"
+        )
+    try:
+        payload = torch.load(p, weights_only=True)
+    except (RuntimeError, ValueError, EOFError, OSError, pickle.UnpicklingError) as err:
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise ValueError(f"{str(p)!r} is not an exported policy ({FORMAT}): {first}") from err
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
-        raise ValueError(f"{str(p)!r} is not an exported RLlib policy ({FORMAT})")
+        raise ValueError(f"{str(p)!r} is not an exported policy ({FORMAT})")
     return payload

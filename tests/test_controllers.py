@@ -289,3 +289,28 @@ def test_make_names_a_setting_a_controller_does_not_take() -> None:
     assert takes_setting("circle", "radius") and takes_setting("circle+shield", "radius")
     assert takes_setting("circle+shield", "shield_mass")
     assert not takes_setting("greedy", "radius") and not takes_setting("nobody", "radius")
+
+
+def test_learned_controllers_name_a_setting_they_do_not_take() -> None:
+    pytest.importorskip("stable_baselines3")
+    pair = ScenarioConfig(n_seekers=2)
+    for name, config in (
+        ("td3", ScenarioConfig()),
+        ("dqn", ScenarioConfig()),
+        ("mappo_mixed", pair),
+    ):
+        with pytest.raises(ValueError, match=f"controller {name!r} takes no setting 'bogus'"):
+            make(name, config, bogus=1)
+    with pytest.raises(ValueError, match=r"no exported policy at '/nonexistent\.pt'.*train-team"):
+        make("mappo", pair, path="/nonexistent.pt")
+    with pytest.raises(ValueError, match=r"dqn\.zip' is not an exported policy"):
+        make("mappo", pair, path="multiseek/models/dqn.zip")  # an SB3 zip, not a team
+
+
+@pytest.mark.parametrize("name", ["circle", "greedy", "mpc", "circle+shield"])
+def test_a_controller_for_another_team_size_is_a_value_error(name: str) -> None:
+    env = MultiSeekEnv(config=ScenarioConfig(n_seekers=2, max_steps=3))
+    obs, _ = env.reset(seed=0)
+    controller = make(name, ScenarioConfig())  # built for one seeker
+    with pytest.raises(ValueError, match="built for n_seekers=1, the env has 2"):
+        controller(obs["seeker_0"], env.belief_view("seeker_0"))

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -115,6 +116,11 @@ def _shipped_factory(algo: str) -> Callable[..., Controller]:
         path = kwargs.pop("path", MODELS_DIR / f"{algo}.zip")
         return LearnedController(config, seed=seed, path=path, algo=algo, **kwargs)
 
+    # its settings are LearnedController's but algo (fixed): make() checks a keyword against them
+    signature = inspect.signature(LearnedController.__init__)
+    factory.__signature__ = signature.replace(  # type: ignore[attr-defined]
+        parameters=[p for n, p in signature.parameters.items() if n not in ("self", "algo")]
+    )
     return factory
 
 
