@@ -163,6 +163,17 @@ def test_an_empty_target_motion_list_is_refused(command: str, capsys) -> None:
     assert "expected a comma list of names, got ','" in capsys.readouterr().err
 
 
+def test_a_checkpoint_folder_may_exist_or_be_made(tmp_path: Path) -> None:
+    from multiseek.commands.common import writable_folder
+
+    (tmp_path / "ck").mkdir()
+    assert writable_folder(str(tmp_path / "ck"), "--checkpoint") == tmp_path / "ck"  # again
+    assert writable_folder(str(tmp_path / "new" / "ck"), "--checkpoint").is_dir()  # type: ignore[union-attr]
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(ValueError, match="is a file; give a folder"):
+        writable_folder(str(tmp_path / "file"), "--checkpoint")
+
+
 def test_an_output_folder_is_made(tmp_path: Path) -> None:
     """``--json runs/x/b.json`` on a fresh clone: the folder is made, as SB3's save makes it."""
     out = tmp_path / "runs" / "bench" / "b.json"

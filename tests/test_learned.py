@@ -249,3 +249,51 @@ def test_training_episodes_never_use_evaluation_seeds(
     done = 120 if n_envs == 1 else 120 - 120 % n_envs
     assert seeds[:n_envs] == [training_seed(1, done) + i for i in range(n_envs)]
     assert not {s for s in seeds if s is not None} & set(range(100))
+
+
+def test_a_resumed_run_continues_its_exploration_schedule(tmp_path: Path) -> None:
+    """DQN's epsilon and DDPG/TD3's noise go on from where the resumed run left them: SB3
+    would take the saved decay fraction of the longer total (epsilon back up from 0.1 to 0.5)."""
+    from stable_baselines3 import DQN
+
+    common = dict(
+        seed=0, eval_every=0, config_overrides=SMALL, final_episodes=1, log=lambda _: None
+    )
+    learned.train("dqn", "paper", timesteps=200, out=tmp_path / "d.zip", **common)
+    first = DQN.load(tmp_path / "d.last.zip")
+    assert first.exploration_rate == pytest.approx(first.exploration_final_eps)
+    seen: list[float] = []
+    original = DQN._on_step
+
+    def record(self: Any) -> None:
+        original(self)
+        seen.append(self.exploration_rate)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(DQN, "_on_step", record)
+        learned.train(
+            "dqn",
+            "paper",
+            timesteps=200,
+            out=tmp_path / "r.zip",
+            resume=tmp_path / "d.last.zip",
+            **common,
+        )
+    assert max(seen) == pytest.approx(first.exploration_final_eps)  # it did not go back up
+
+
+def test_resuming_with_another_n_envs_is_a_value_error(tmp_path: Path) -> None:
+    common = dict(
+        seed=0, eval_every=0, config_overrides=SMALL, final_episodes=1, log=lambda _: None
+    )
+    learned.train("dqn", "paper", timesteps=60, out=tmp_path / "d.zip", **common)
+    with pytest.raises(ValueError, match="was trained with --n-envs 1, this run has --n-envs 2"):
+        learned.train(
+            "dqn",
+            "paper",
+            timesteps=60,
+            n_envs=2,
+            out=tmp_path / "r.zip",
+            resume=tmp_path / "d.last.zip",
+            **common,
+        )

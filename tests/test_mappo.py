@@ -74,6 +74,9 @@ def test_train_team_writes_json_plot_model_and_resumes(tmp_path: Path) -> None:
     assert [f["iteration"] for f in resumed["iterations"]] == [1, 2, 3]
     assert resumed["iterations"][:2] == run["iterations"]
     assert resumed["env_steps"] == 3 * 4 * 10
+    # a resume whose --iterations are already done trains nothing (it ran one more)
+    code, again = _train(tmp_path, 3, "--resume")
+    assert code == 0 and [f["iteration"] for f in again["iterations"]] == [1, 2, 3]
 
     # another setup does not continue this checkpoint
     other = ["--iterations", "4", "--lr", "0.01", "--resume", "--out", str(tmp_path / "team.pt")]

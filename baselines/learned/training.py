@@ -194,14 +194,33 @@ def train(
         resume_replay = Path(str(resume.with_suffix("")) + "_replay.pkl")
         if resume_replay.is_file():
             model.load_replay_buffer(resume_replay)
+            saved_envs = int(getattr(model.replay_buffer, "n_envs", n_envs))
+            if saved_envs != n_envs:
+                raise ValueError(
+                    f"--resume {str(resume)!r} was trained with --n-envs {saved_envs}, "
+                    f"this run has --n-envs {n_envs}"
+                )
             log(f"resumed replay buffer {resume_replay} ({model.replay_buffer.size()} transitions)")
         resumed_stem = str(resume.with_suffix("")).removesuffix(".last")  # NAME of NAME.last.zip
         old_hist = Path(resumed_stem + ".history.json")
         if old_hist.is_file():
             history = json.loads(old_hist.read_text()).get("history", [])
+        # the exploration continues the schedule of the run it resumes (that run's planned
+        # total, saved by SB3), never back up to where a longer run would be at this step
+        schedule_total = int(getattr(model, "_total_timesteps", 0)) or done_before
         model.action_noise = make_noise(
-            p, done_before + timesteps, model.learning_starts, n_envs, seed, done_before
+            p, schedule_total, model.learning_starts, n_envs, seed, done_before
         )
+        if algo == "dqn":
+            from stable_baselines3.common.utils import LinearSchedule
+
+            decay = model.exploration_fraction * schedule_total
+            model.exploration_fraction = min(1.0, decay / max(done_before + timesteps, 1))
+            model.exploration_schedule = LinearSchedule(
+                model.exploration_initial_eps,
+                model.exploration_final_eps,
+                model.exploration_fraction,
+            )
         log(f"resumed {algo} from {resume} at {done_before} steps")
     else:
         model = build_model(p, env, timesteps, seed, n_envs, tensorboard, **(sb3_overrides or {}))

@@ -199,6 +199,23 @@ def writable_path(path: str | None, what: str) -> Path | None:
     return p
 
 
+def writable_folder(path: str | None, what: str) -> Path | None:
+    """``path`` as a folder Path, made (with its parents) when missing, after checking that it
+    is writable; an existing file there is a ValueError; None stays None."""
+    if path is None:
+        return None
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ValueError(f"{what} {path!r} is a file; give a folder")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ValueError(f"{what} {path!r}: cannot make the folder ({err})") from err
+    if not os.access(p, os.W_OK):
+        raise ValueError(f"{what} {path!r} is not writable")
+    return p
+
+
 def figure_path(path: str | None, what: str = "--plot") -> Path | None:
     """``writable_path`` of a figure file whose suffix matplotlib can write."""
     p = writable_path(path, what)

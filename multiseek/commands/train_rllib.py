@@ -98,7 +98,7 @@ def _hiddens(text: str) -> tuple[int, ...]:
 def run(args: argparse.Namespace) -> int:
     json_path = common.writable_path(args.json, "--json")
     plot_path = common.figure_path(args.plot)
-    checkpoint = common.writable_path(args.checkpoint, "--checkpoint")
+    checkpoint = common.writable_folder(args.checkpoint, "--checkpoint")
     hiddens = _hiddens(args.hiddens)
     try:
         from multiseek.integrations import rllib

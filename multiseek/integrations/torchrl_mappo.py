@@ -616,7 +616,14 @@ def _train(
     model_written = False
     try:
         iterator = iter(collector)
-        while True:
+        # a resumed run whose budget (iterations, or minutes over every part) is already spent
+        # trains nothing more
+        spent = (max_iterations is not None and start_iteration >= max_iterations) or (
+            cfg.minutes is not None and wall_before >= cfg.minutes * 60
+        )
+        if out is not None and out.is_file():
+            run.model = out
+        while not spent:
             iteration = len(history) + 1
             t0 = time.perf_counter()
             data = next(iterator)
