@@ -230,6 +230,7 @@ class MPC(Controller):
         self._plan = None
         self._key = None
         self._count = 0
+        self._failed_in_a_row = 0
         self.fallbacks = 0
         self.decisions = 0
         self.solves = 0
@@ -305,11 +306,17 @@ class MPC(Controller):
         self.decisions += 1
         if best is None:
             self.fallbacks += 1
+            self._failed_in_a_row += 1
             self.last_status = "failed: " + "; ".join(statuses)
-            if shifted is None:
+            # the last plan, shifted, until a horizon of failures has used it up (after that
+            # it would repeat its last velocity into a wall): then the cold start around the
+            # estimate of now
+            if shifted is None or self._failed_in_a_row >= self.horizon:
                 zeros_s, zeros_g = self._zeros()
                 shifted = Plan(self.cold_start(seekers, est), zeros_s, zeros_g)
             best = shifted
+        else:
+            self._failed_in_a_row = 0
         return best
 
     @staticmethod

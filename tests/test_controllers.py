@@ -220,6 +220,27 @@ def test_mpc_fallback_is_the_shifted_plan(monkeypatch: pytest.MonkeyPatch) -> No
     np.testing.assert_allclose(second[:, -1], first[:, -1])
 
 
+def test_mpc_falls_back_to_the_cold_start_once_the_plan_is_used_up(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A horizon of failed decisions in a row has shifted the last plan to its last velocity
+    repeated (flown into a wall when the solves keep failing): the next fallback is the cold
+    start around the estimate of now."""
+    config = ScenarioConfig()
+    mpc = MPC(config, seed=0)
+    view = settled_view(config)
+    mpc.plan(view)
+    monkeypatch.setattr(mpc, "_solve", lambda solver, args, guess: None)  # every solve fails
+    plans = [mpc.plan(dataclasses.replace(view, step=view.step + k)) for k in range(1, 8)]
+    assert mpc.fallbacks == 7
+    cold = mpc.cold_start(np.asarray(view.seekers[:, :2]), np.asarray(view.estimate))[0]
+    for k, plan in enumerate(plans, start=1):
+        if k < mpc.horizon:  # the warm plan, shifted
+            assert not np.allclose(plan, cold)
+        else:
+            np.testing.assert_allclose(plan, cold)
+
+
 def test_mpc_solver_error_is_a_fallback(monkeypatch: pytest.MonkeyPatch) -> None:
     """An exception inside the CasADi call is caught and counted, not raised."""
     config = ScenarioConfig()
