@@ -62,6 +62,8 @@ class MappoSeeker(Controller):
         sample: bool = True,
     ) -> None:
         super().__init__(config, seed)
+        if not isinstance(sample, (bool, np.bool_)):
+            raise ValueError(f"mappo sample must be True or False, got {sample!r}")
         self.sample = bool(sample)
         policy = load_seeker_policy(path, MODULE_ID, config, label="team policy")
         _check_tanh_box(path, policy.payload)

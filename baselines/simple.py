@@ -147,6 +147,8 @@ class Circle(Controller):
         self.escape_margin = float(escape_margin)
         self.escape_team_size = int(escape_team_size)
         self.pair_spacing = float(np.radians(pair_spacing_deg))
+        if not isinstance(clockwise, (bool, np.bool_)):
+            raise ValueError(f"circle clockwise must be True or False, got {clockwise!r}")
         self.initial_sign = -1.0 if clockwise else 1.0
         self.signs = np.full(config.n_seekers, self.initial_sign)
 

@@ -28,6 +28,8 @@ def run(config: ScenarioConfig, batch: int, steps: int) -> tuple[float, float, f
     sim.reset(spawn(0, batch))
     actions = np.random.default_rng(0).integers(0, 13, size=(steps, batch, config.n_seekers))
     entropy, error = [], []
+    sim.step(discrete_velocity(actions[0]))  # untimed: the backend's first call warms it up
+    sim.reset(spawn(0, batch))
     start = time.perf_counter()
     for k in range(steps):
         sim.step(discrete_velocity(actions[k]))

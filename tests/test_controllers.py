@@ -328,6 +328,14 @@ def test_learned_controllers_name_a_setting_they_do_not_take() -> None:
         make("mappo", pair, path="multiseek/models/dqn.zip")  # an SB3 zip, not a team
 
 
+def test_a_flag_setting_must_be_a_boolean() -> None:
+    with pytest.raises(ValueError, match="circle clockwise must be True or False, got 'no'"):
+        make("circle", ScenarioConfig(), clockwise="no")  # "no" is truthy: it meant clockwise
+    pytest.importorskip("torch")
+    with pytest.raises(ValueError, match="mappo sample must be True or False, got 'yes'"):
+        make("mappo", ScenarioConfig(n_seekers=2), sample="yes")
+
+
 @pytest.mark.parametrize("name", ["circle", "greedy", "mpc", "circle+shield"])
 def test_a_controller_for_another_team_size_is_a_value_error(name: str) -> None:
     env = MultiSeekEnv(config=ScenarioConfig(n_seekers=2, max_steps=3))

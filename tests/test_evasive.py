@@ -252,6 +252,12 @@ def test_train_target_cli_rejects_bad_input(tmp_path: Path) -> None:
     assert main(["train-target", "--seeker", "circle", "--out", "/dev/null/t.zip"]) == 2
     with pytest.raises(ValueError, match="unknown controller"):
         evasive.alternate("no-such-seeker", timesteps=10, episodes=1, out=tmp_path / "t.zip")
+    # --init is checked before round 0's evaluation: a seeker's model, or a missing file
+    for init, words in (("multiseek/models/td3.zip", "a seeker's model"), ("no.zip", "does not")):
+        with pytest.raises(ValueError, match=words):
+            evasive.alternate(
+                "circle", timesteps=10, episodes=10**6, out=tmp_path / "t.zip", init=init
+            )
     # the round table must not overwrite the model's sidecar (nor the round report)
     for clash in ("t.json", "t.rounds.json"):
         argv = ["train-target", "--seeker", "circle", "--out", str(tmp_path / "t.zip")]

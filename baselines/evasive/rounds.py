@@ -120,11 +120,12 @@ def alternate(
         save_target(model, path, meta)
 
     # round 0 ---------------------------------------------------------------------------
+    if init is not None:  # checked before any evaluation
+        target = load_target(init)
+        model = load_trainable(init, algo)
     rnd = Round(0, seeker.name, None)
     measure(rnd, seeker, "patrol", None)
     if init is not None:
-        target = load_target(init)
-        model = load_trainable(init, algo)
         total_steps = int(target.meta.get("timesteps", 0))
         log(f"round 0: target from {init} ({total_steps} steps)")
         rnd.target_path = str(init)

@@ -111,6 +111,8 @@ def load_target(path: str | Path, config: ScenarioConfig | None = None) -> Targe
         raise ValueError(
             f"evasive target sidecar {str(sidecar_path(p))!r} is not valid: {err}"
         ) from err
+    if not train_config.learned_target:  # a seeker's model (its sidecar is a seeker's run)
+        raise ValueError(f"{str(p)!r} is a seeker's model, not an evasive target's")
     model = load_model(p, algo)
     return TargetPolicy(model, train_config, config=config, path=p, meta=meta)
 
