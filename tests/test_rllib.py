@@ -105,6 +105,9 @@ def test_env_runners_are_seeded_from_the_training_seeds() -> None:
         folded = adapter.rllib_seed(seed, env_runners=4)
         assert 1_000_000 <= folded and folded + 4 + 1_000_000 < 2**32
     assert adapter.rllib_seed(4, env_runners=4) == training_seed(4)
+    # a restored run's env runners start past the env steps it has trained
+    assert adapter.rllib_seed(4, env_runners=4, start=600) == training_seed(4, 600)
+    assert adapter.build_config(SMALL, seed=3, seed_start=600).seed == training_seed(3, 600)
     np.random.RandomState(adapter.build_config(SMALL, seed=5).seed + 1)  # what runner 1 seeds
 
 
@@ -175,6 +178,24 @@ def test_train_rllib_command_writes_the_json(tmp_path: Path) -> None:
     assert data["meta"]["env_config"]["learned_target"] is True
     assert len(data["meta"]["env_runner_nodes"]) == 1
     assert (tmp_path / "curves.png").stat().st_size > 0
+
+
+def test_a_restored_run_trains_on_new_episodes(tmp_path: Path) -> None:
+    """``--restore`` continues past the episodes of the run it restores (its env runners were
+    seeded as that run's, and its first iteration replayed that run's first, bit for bit); a
+    checkpoint folder that exists is written again."""
+    from multiseek.cli import main
+
+    base = ["train-rllib", "--iterations", "1", "--n-particles", "100", "--max-steps", "20"]
+    base += ["--batch", "200", "--minibatch", "100", "--epochs", "1", "--num-cpus", "2"]
+    base += ["--no-progress", "--checkpoint", str(tmp_path / "ck")]
+    assert main([*base, "--json", str(tmp_path / "a.json")]) == 0
+    first = adapter.trained_env_steps(tmp_path / "ck")
+    assert first >= 200
+    assert main([*base, "--restore", str(tmp_path / "ck"), "--json", str(tmp_path / "b.json")]) == 0
+    a, b = (json.loads((tmp_path / f"{n}.json").read_text())["iterations"][0] for n in "ab")
+    assert a["seeker_return"] != b["seeker_return"]
+    assert adapter.trained_env_steps(tmp_path / "ck") == first + b["env_steps"]
 
 
 def test_iteration_figures_of_an_iteration_that_sampled_nothing() -> None:

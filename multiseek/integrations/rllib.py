@@ -17,6 +17,7 @@ Needs the ``rllib`` extra (``pip install 'multiseek[rllib]'``).
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from collections.abc import Callable, Mapping
@@ -229,6 +230,8 @@ class PPOSettings:
     gae_lambda: float = within(0.95, 0.0, 1.0)
     hiddens: tuple[int, ...] = (64, 64)
     seed: int | None = 0
+    #: env steps already trained (a restored run): the env runners' episodes start past them
+    seed_start: int = non_negative(0, integer=True)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -278,17 +281,35 @@ def build_config(
         .callbacks(EpisodeMetricsCallback)
         # RLlib seeds env runner w's envs with seed + w: from training_seed, not the
         # evaluation seeds 0-99
-        .debugging(seed=None if ppo.seed is None else rllib_seed(ppo.seed, ppo.num_env_runners))
+        .debugging(
+            seed=None
+            if ppo.seed is None
+            else rllib_seed(ppo.seed, ppo.num_env_runners, ppo.seed_start)
+        )
     )
 
 
-def rllib_seed(seed: int, env_runners: int) -> int:
-    """The seed RLlib is given for training seed ``seed``: ``training_seed(seed)``, folded so
-    that every env runner's ``seed + w`` (and an evaluation runner's ``+ 1,000,000``) fits the
-    32 bits of numpy's global seed, which RLlib seeds with it; never under
-    ``TRAINING_SEED_BASE``. The same number as ``training_seed`` for seeds 0-4."""
+def rllib_seed(seed: int, env_runners: int, start: int = 0) -> int:
+    """The seed RLlib is given for training seed ``seed``: ``training_seed(seed, start)``
+    (``start``: the env steps a restored run has already trained), folded so that every env
+    runner's ``seed + w`` (and an evaluation runner's ``+ 1,000,000``) fits the 32 bits of
+    numpy's global seed, which RLlib seeds with it; never under ``TRAINING_SEED_BASE``. The
+    same number as ``training_seed`` for seeds 0-4 from the start."""
     span = 2**32 - 2 * TRAINING_SEED_BASE - env_runners - 1
-    return TRAINING_SEED_BASE + (training_seed(seed) - TRAINING_SEED_BASE) % span
+    return TRAINING_SEED_BASE + (training_seed(seed, start) - TRAINING_SEED_BASE) % span
+
+
+#: the file in a train-rllib checkpoint folder that says how far its run got
+RUN_FILE = "multiseek_run.json"
+
+
+def trained_env_steps(checkpoint: str | Path) -> int:
+    """The env steps the run that wrote ``checkpoint`` had trained (``RUN_FILE``; 0 for a
+    checkpoint without one)."""
+    path = Path(checkpoint) / RUN_FILE
+    if not path.is_file():
+        return 0
+    return int(json.loads(path.read_text()).get("env_steps", 0))
 
 
 def iteration_figures(result: Mapping[str, Any]) -> dict[str, Any]:
@@ -508,6 +529,9 @@ def train(
     try:
         ppo = settings or PPOSettings()
         ppo = replace(ppo, minibatch_size=min(ppo.minibatch_size, ppo.train_batch_size))
+        done_before = 0 if restore is None else trained_env_steps(restore)
+        if done_before:  # a restored run's episodes start past those it has trained on
+            ppo = replace(ppo, seed_start=done_before)
         algo_config = build_config(env_config, ppo)
         if algo_config.seed is not None:
             # the learner builds its networks in this process, which RLlib does not seed (its
@@ -559,7 +583,7 @@ def train(
             bar.write("  ".join(_cell(v) for v in iteration_row(fig)))
             bar.update(1)
             if ckpt is not None and ((k + 1) % checkpoint_every == 0):
-                trainer.save_to_path(str(ckpt))
+                save_checkpoint(trainer, ckpt, done_before + run.env_steps)
             if on_iteration is not None:
                 on_iteration(run)
             if max_minutes is not None and fig["wall_s"] > 60 * max_minutes:
@@ -567,13 +591,20 @@ def train(
                 break
         bar.close()
         if ckpt is not None:
-            trainer.save_to_path(str(ckpt))
+            save_checkpoint(trainer, ckpt, done_before + run.env_steps)
             for module_id in (SEEKER_POLICY, TARGET_POLICY):
                 export_policy(trainer, ckpt / f"{module_id}_policy.pt", env_config, module_id)
         trainer.stop()
     finally:
         ray.shutdown()
     return run
+
+
+def save_checkpoint(trainer: Any, folder: Path, env_steps: int) -> None:
+    """RLlib's checkpoint of ``trainer`` in ``folder`` and ``RUN_FILE`` beside it: the env
+    steps trained so far (over every restore), which a restored run's episodes start past."""
+    trainer.save_to_path(str(folder))
+    (folder / RUN_FILE).write_text(json.dumps({"env_steps": int(env_steps)}) + "\n")
 
 
 def plot_curves(history: list[dict[str, Any]], path: Path, title: str = "") -> None:
