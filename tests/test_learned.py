@@ -287,6 +287,16 @@ def test_resuming_with_another_n_envs_is_a_value_error(tmp_path: Path) -> None:
         seed=0, eval_every=0, config_overrides=SMALL, final_episodes=1, log=lambda _: None
     )
     learned.train("dqn", "paper", timesteps=60, out=tmp_path / "d.zip", **common)
+    said: list[str] = []  # the best checkpoint has no replay buffer beside it: said so
+    learned.train(
+        "dqn",
+        "paper",
+        timesteps=20,
+        out=tmp_path / "b.zip",
+        resume=tmp_path / "d.zip",
+        **{**common, "log": said.append},
+    )
+    assert any("no replay buffer beside" in line for line in said)
     with pytest.raises(ValueError, match="was trained with --n-envs 1, this run has --n-envs 2"):
         learned.train(
             "dqn",

@@ -200,7 +200,13 @@ def train(
                     f"--resume {str(resume)!r} was trained with --n-envs {saved_envs}, "
                     f"this run has --n-envs {n_envs}"
                 )
-            log(f"resumed replay buffer {resume_replay} ({model.replay_buffer.size()} transitions)")
+            stored = model.replay_buffer.size() * saved_envs  # size() counts rows of n_envs
+            log(f"resumed replay buffer {resume_replay} ({stored} transitions)")
+        elif hasattr(model, "replay_buffer"):
+            log(
+                f"no replay buffer beside {resume} ({resume_replay.name}): the run goes on with "
+                "an empty one (resume from NAME.last.zip to keep it)"
+            )
         resumed_stem = str(resume.with_suffix("")).removesuffix(".last")  # NAME of NAME.last.zip
         old_hist = Path(resumed_stem + ".history.json")
         if old_hist.is_file():
