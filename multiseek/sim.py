@@ -108,6 +108,14 @@ def _check_states(name: str, value: Any, shape: tuple[int, int], area: float) ->
     return arr
 
 
+def check_batch_size(value: object, name: str = "batch_size") -> int:
+    """``value`` as an int, or a ValueError naming ``name`` and the value: a batch of
+    environments is a positive integer (not a bool)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
+
+
 def reset_options(config: ScenarioConfig, options: Any) -> dict[str, NDArray[np.float64]]:
     """The checked initial ``seekers`` ``(S, 3)`` (heading wrapped to ``[0, 2 pi)``) and
     ``targets`` ``(T, 4)`` of ``reset``'s ``options`` (a mapping or None; other keys are left
@@ -142,8 +150,7 @@ class Simulator:
     """``B`` environments of one scenario, stepped together."""
 
     def __init__(self, config: ScenarioConfig, batch_size: int = 1) -> None:
-        if batch_size < 1:
-            raise ValueError(f"batch_size must be positive, got {batch_size}")
+        batch_size = check_batch_size(batch_size)
         check_belief_memory(config, batch_size)  # before any (B, ...) array
         self.config = config
         self.batch_size = batch_size

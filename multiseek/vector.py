@@ -35,7 +35,7 @@ from multiseek.config import ScenarioConfig
 from multiseek.infos import agent_infos, single_agent_info
 from multiseek.observations import seeker_observation_space, seeker_observations
 from multiseek.rng import check_seed
-from multiseek.sim import Simulator, reset_options
+from multiseek.sim import Simulator, check_batch_size, reset_options
 from multiseek.world.dynamics import DISCRETE_VELOCITIES, N_DISCRETE_ACTIONS
 
 __all__ = ["SeekerBatch", "SeekerVecEnv", "SeekerVectorEnv"]
@@ -50,15 +50,10 @@ class SeekerBatch:
     """
 
     def __init__(self, num_envs: int, config: ScenarioConfig) -> None:
-        if (
-            isinstance(num_envs, bool)
-            or not isinstance(num_envs, (int, np.integer))
-            or num_envs < 1
-        ):
-            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        num_envs = check_batch_size(num_envs, "num_envs")
         if config.learned_target:
             raise ValueError("the vector envs play against the scripted target: learned_target")
-        self.num_envs = int(num_envs)
+        self.num_envs = num_envs
         self.config = config
         self.sim = Simulator(config, self.num_envs)
         self.observation_space = seeker_observation_space(config)

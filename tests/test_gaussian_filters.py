@@ -7,6 +7,7 @@ import pytest
 from filter_helpers import SIGMA, bearings, env_trace, is_spd
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from script_helpers import load_benchmark
 
 from multiseek.belief import BearingEKF, BearingUKF, EKFBelief, ParticleBelief, UKFBelief
 from multiseek.belief.gaussian import GaussianBearingFilter
@@ -256,20 +257,9 @@ def test_several_first_readings_start_the_same_in_any_order_and_consistent(
 def test_first_readings_of_random_geometries_are_consistent(
     filter_class: type[GaussianBearingFilter], n_seekers: int
 ) -> None:
-    """NEES of the start from S noisy bearings over random seekers and targets: the moments of
-    the posterior have a mean NEES of 2 (two position dimensions)."""
-    rng = np.random.default_rng(10_000)
-    sensor = BearingSensor(np.radians(5.0))
-    nees = []
-    for _ in range(300):
-        seekers = np.concatenate(
-            [rng.uniform(0, 200, (n_seekers, 2)), rng.uniform(-np.pi, np.pi, (n_seekers, 1))], 1
-        )
-        target = np.concatenate([rng.uniform(0, 200, 2), [0.0, 0.0]])
-        z = sensor.sample(rng, seekers[None], target[None, None])[0, :, 0]
-        f = filter_class()
-        f.update(z, seekers)
-        e = f.estimate[:2] - target[:2]
-        nees.append(float(e @ np.linalg.solve(f.cov[:2, :2], e)))
-    assert 1.6 < np.mean(nees) < 2.4
-    assert np.mean(np.array(nees) < 5.991) > 0.92
+    """NEES of the start from S noisy bearings over random seekers and targets (the trials of
+    ``benchmarks/first_readings.py``): the moments of the posterior have a mean NEES of 2 (two
+    position dimensions)."""
+    start = load_benchmark("first_readings").trials(filter_class, n_seekers, 300, 10_000)
+    assert 1.6 < start["mean_nees"] < 2.4
+    assert start["within_95"] > 0.92

@@ -20,6 +20,15 @@ from multiseek.observations import seeker_observation_space
 from multiseek.wrappers import SeekerEnv
 
 SMALL: dict[str, Any] = {"n_particles": 200}
+#: the keywords of a tiny DQN run for the resume tests (no evaluation, one final episode)
+TINY_DQN: dict[str, Any] = dict(
+    seed=0, eval_every=0, config_overrides=SMALL, final_episodes=1, log=lambda _: None
+)
+
+
+def _tiny_dqn(out: Path, timesteps: int, **kwargs: Any) -> Any:
+    """A tiny run of the paper's DQN into ``out`` (``TINY_DQN``, keywords replaced)."""
+    return learned.train("dqn", "paper", timesteps=timesteps, out=out, **{**TINY_DQN, **kwargs})
 
 
 @pytest.mark.parametrize("algo", learned.ALGOS)
@@ -256,10 +265,7 @@ def test_a_resumed_run_continues_its_exploration_schedule(tmp_path: Path) -> Non
     would take the saved decay fraction of the longer total (epsilon back up from 0.1 to 0.5)."""
     from stable_baselines3 import DQN
 
-    common = dict(
-        seed=0, eval_every=0, config_overrides=SMALL, final_episodes=1, log=lambda _: None
-    )
-    learned.train("dqn", "paper", timesteps=200, out=tmp_path / "d.zip", **common)
+    _tiny_dqn(tmp_path / "d.zip", 200)
     first = DQN.load(tmp_path / "d.last.zip")
     assert first.exploration_rate == pytest.approx(first.exploration_final_eps)
     seen: list[float] = []
@@ -271,39 +277,14 @@ def test_a_resumed_run_continues_its_exploration_schedule(tmp_path: Path) -> Non
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(DQN, "_on_step", record)
-        learned.train(
-            "dqn",
-            "paper",
-            timesteps=200,
-            out=tmp_path / "r.zip",
-            resume=tmp_path / "d.last.zip",
-            **common,
-        )
+        _tiny_dqn(tmp_path / "r.zip", 200, resume=tmp_path / "d.last.zip")
     assert max(seen) == pytest.approx(first.exploration_final_eps)  # it did not go back up
 
 
 def test_resuming_with_another_n_envs_is_a_value_error(tmp_path: Path) -> None:
-    common = dict(
-        seed=0, eval_every=0, config_overrides=SMALL, final_episodes=1, log=lambda _: None
-    )
-    learned.train("dqn", "paper", timesteps=60, out=tmp_path / "d.zip", **common)
+    _tiny_dqn(tmp_path / "d.zip", 60)
     said: list[str] = []  # the best checkpoint has no replay buffer beside it: said so
-    learned.train(
-        "dqn",
-        "paper",
-        timesteps=20,
-        out=tmp_path / "b.zip",
-        resume=tmp_path / "d.zip",
-        **{**common, "log": said.append},
-    )
+    _tiny_dqn(tmp_path / "b.zip", 20, resume=tmp_path / "d.zip", log=said.append)
     assert any("no replay buffer beside" in line for line in said)
     with pytest.raises(ValueError, match="was trained with --n-envs 1, this run has --n-envs 2"):
-        learned.train(
-            "dqn",
-            "paper",
-            timesteps=60,
-            n_envs=2,
-            out=tmp_path / "r.zip",
-            resume=tmp_path / "d.last.zip",
-            **common,
-        )
+        _tiny_dqn(tmp_path / "r.zip", 60, n_envs=2, resume=tmp_path / "d.last.zip")

@@ -504,10 +504,16 @@ class ParticleBelief:
                 cap,
             )
             ll += np.where(present[:, 0, :, None], term, 0.0).astype(ll.dtype)
-        counts = finite.sum(axis=1)  # (c, T)
-        gates = {int(n): self._outlier_terms(sensor, int(n))[1] for n in np.unique(counts) if n}
-        gate = np.vectorize(lambda n: gates.get(int(n), -math.inf), otypes=[float])(counts)
-        return ll, gate
+        return ll, self._gates_of_counts(sensor, finite.sum(axis=1))
+
+    def _gates_of_counts(self, sensor: Sensor, counts: NDArray[np.integer]) -> NDArray[np.float64]:
+        """The gate ``(c, T)`` of each filter for its count ``counts (c, T)`` of finite
+        readings (``_outlier_terms``; no reading: ``-inf``, never impossible)."""
+        gate = np.full(counts.shape, -math.inf)
+        for n in np.unique(counts):
+            if n:
+                gate[counts == n] = self._outlier_terms(sensor, int(n))[1]
+        return gate
 
     @staticmethod
     def _log_likelihood(

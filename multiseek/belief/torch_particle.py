@@ -318,10 +318,8 @@ class TorchParticleBelief(ParticleBelief):
             term = torch.where(present[:, 0, :, None], term, 0.0)
             ll = term if ll is None else ll + term
         assert ll is not None
-        counts = finite.sum(dim=1).cpu().numpy()
-        gates = {int(n): self._outlier_terms(sensor, int(n))[1] for n in np.unique(counts) if n}
-        gate = np.vectorize(lambda n: gates.get(int(n), -math.inf), otypes=[float])(counts)
-        return ll, torch.as_tensor(gate, dtype=ll.dtype, device=ll.device)
+        gates = self._gates_of_counts(sensor, finite.sum(dim=1).cpu().numpy())
+        return ll, torch.as_tensor(gates, dtype=ll.dtype, device=ll.device)
 
     def _log_weights_span(
         self,

@@ -46,7 +46,7 @@ from multiseek.observations import (
     target_observation_space,
     target_observations,
 )
-from multiseek.sim import Simulator
+from multiseek.sim import Simulator, check_batch_size
 from multiseek.world.dynamics import DISCRETE_VELOCITIES, N_DISCRETE_ACTIONS
 
 __all__ = ["SEEKER_GROUP", "TARGET_GROUP", "MultiSeekTorchEnv"]
@@ -74,12 +74,8 @@ class MultiSeekTorchEnv(EnvBase):
         device: str | torch.device = "cpu",
         **config_kwargs: Any,
     ) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
-            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
-        if num_envs < 1:
-            raise ValueError(f"num_envs must be positive, got {num_envs}")
+        self.num_envs = check_batch_size(num_envs, "num_envs")
         self.config = ScenarioConfig.from_kwargs(config, **config_kwargs)
-        self.num_envs = int(num_envs)
         super().__init__(device=device, batch_size=torch.Size([self.num_envs]))
         self._sim = Simulator(self.config, self.num_envs)
         # outputs are built on the CPU (the simulator's arrays) and moved once when needed
