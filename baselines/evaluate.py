@@ -477,10 +477,11 @@ BAR_PANELS = (
 
 
 def plot(result: ComparisonResult, path: Path) -> None:
-    """Bars of each SPEC 4 metric (mean over episodes, standard-error bars) above one
-    trajectory panel per controller in the style of the paper's Figure 1: the first episode
-    (seed ``seed``), the seekers' paths, their last poses as chevrons, the true target's path
-    (red dots) and last position (red x), the final estimate (blue +) and particles."""
+    """Bars of each SPEC 4 metric (the mean over episodes, whiskers of its 95 % interval,
+    mean +- 1.96 standard errors) above one trajectory panel per controller in the style of
+    the paper's Figure 1: the first episode (seed ``seed``), the seekers' paths, their last
+    poses as chevrons, the true target's path (red dots) and last position (red x), the final
+    estimate (blue +) and particles."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -498,10 +499,14 @@ def plot(result: ComparisonResult, path: Path) -> None:
     colours = [f"C{i}" for i in range(len(names))]
     for ax, (key, label) in zip(top.subplots(1, len(BAR_PANELS)), BAR_PANELS, strict=True):
         values = [summary[n][key] if summary[n][key] is not None else np.nan for n in names]
-        errors = [summary[n].get(f"{key}_se") or 0.0 for n in names]
+        errors = np.zeros((2, len(names)))  # below, above the mean: the 95 % interval
+        for i, n in enumerate(names):
+            interval = summary[n].get(f"{key}_ci95")
+            if interval is not None and np.isfinite(values[i]):
+                errors[:, i] = values[i] - interval[0], interval[1] - values[i]
         ax.bar(range(len(names)), values, yerr=errors, color=colours, capsize=3)
         ax.set_xticks(range(len(names)), names, rotation=45, fontsize=8)
-        ax.set_title(label, fontsize=9)
+        ax.set_title(f"{label}, 95 % CI", fontsize=9)
         ax.tick_params(axis="y", labelsize=7)
     axes = np.atleast_1d(bottom.subplots(rows, per_row, squeeze=False)).ravel()
     for ax in axes[len(names) :]:

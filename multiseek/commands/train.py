@@ -26,7 +26,8 @@ def add_parser(new_parser: common.NewParser) -> None:
             "--preset",
             ("paper", "tuned"),
             "tuned",
-            "paper: Table 1 of the paper; tuned: ours (see baselines/learned/presets.py)",
+            "tuned (the default, the shipped models'): ours; paper: the paper's Table 1 (SPEC 5; "
+            "baselines/learned/presets.py, docs/learned.md)",
         ),
         ("--timesteps", common.positive_int, 100_000, "env steps to train"),
         (
