@@ -84,6 +84,17 @@ def test_train_team_writes_json_plot_model_and_resumes(tmp_path: Path) -> None:
     assert code == 2
 
 
+def test_train_team_makes_the_snapshots_folder(tmp_path: Path) -> None:
+    """``--snapshots runs/x/snapshots`` on a fresh clone: the folder is made (as for --out);
+    a file there is refused before any training."""
+    snapshots = tmp_path / "runs" / "x" / "snapshots"
+    code, _ = _train(tmp_path, 1, "--snapshots", str(snapshots))
+    assert code == 0
+    assert sorted(p.name for p in snapshots.iterdir()) == ["iter1.pt"]
+    (tmp_path / "file").write_text("x")
+    assert _train(tmp_path, 1, "--snapshots", str(tmp_path / "file"))[0] == 2
+
+
 def test_training_episodes_start_from_the_training_seeds(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -72,7 +72,10 @@ def add_parser(new_parser: common.NewParser) -> None:
         "its policy goes beside --out as <stem>.target.pt",
     )
     p.add_argument(
-        "--snapshots", metavar="DIR", default=None, help="keep every evaluated actor here"
+        "--snapshots",
+        metavar="DIR",
+        default=None,
+        help="keep every evaluated actor here (the folder is made when missing)",
     )
     p.set_defaults(func=run)
 
@@ -85,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
     )
     json_path = common.writable_path(args.json, "--json")
     plot_path = common.figure_path(args.plot)
+    snapshots = common.writable_folder(args.snapshots, "--snapshots")
     try:
         from multiseek.integrations import torchrl_mappo as mappo
     except ModuleNotFoundError as err:
@@ -119,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
         resume=args.resume,
         progress=not args.no_progress,
         on_iteration=save,
-        snapshots=None if args.snapshots is None else Path(args.snapshots),
+        snapshots=snapshots,
     )
     save(run)
     if plot_path is not None:
