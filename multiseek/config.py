@@ -159,7 +159,12 @@ def check_fields(settings: Any) -> None:
 
 @dataclass(frozen=True)
 class ScenarioConfig:
-    """The scenario, its sensor, belief, reward and agent interface (SPEC.md)."""
+    """The scenario, its sensor, belief, reward and agent interface (SPEC.md).
+
+    Units: metres, seconds and radians (speeds in m/s) unless a field name says ``_deg``.
+    Frames: positions and velocities ``[north, east]``, positions in ``[0, area_size]``;
+    headings and bearings in radians east of north.
+    """
 
     # world (SPEC 1)
     area_size: float = positive(200.0)

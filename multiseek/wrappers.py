@@ -141,7 +141,11 @@ class TargetEnv(_SingleAgentEnv):
     """``target_0`` (learned) as a ``gymnasium.Env`` against embedded seeker controllers.
 
     ``seeker_policy`` drives every seeker (default: hold); ``other_target_policy`` the other
-    targets (default: keep velocity). Its reward is the entropy of the seekers' belief of it.
+    targets (default: keep velocity). Its reward is set by ``config.target_reward``: with
+    ``"entropy"`` (the default) the entropy of the seekers' belief of it (zero-sum with their
+    information term), with ``"tracking_error"`` its tracking error (the distance from the
+    belief's estimate to its true position) over ``safe_distance``
+    (``multiseek.rewards.target_rewards``).
     """
 
     def __init__(

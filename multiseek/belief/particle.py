@@ -609,8 +609,17 @@ class ParticleBelief:
 
     # ---------------------------------------------------------------- predict
     def predict(self, rngs: Generators, dt: float) -> None:
-        """Propagate: ``pos += vel dt + N(0, position_noise^2)``, ``vel += N(0, sigma_v^2)``,
-        velocities clipped, positions reflected at the walls (velocity flipped there)."""
+        """Propagate one step of ``dt``. The bootstrap filter (``particle_filter="bootstrap"``,
+        the paper's): ``pos += vel dt + N(0, position_noise^2)``, ``vel += N(0, sigma_v^2)``.
+        The regularised filter folds Musso's kernel jitter ``N(0, h^2 C)`` (``C`` the particle
+        covariance) into that noise: ``F x`` plus ``L e``, ``L`` the Cholesky factor of
+        ``F h^2 C F^T + Q`` per filter, from the same four standard normals per particle. The
+        Rao-Blackwellised filter (the default) carries the velocity as a Gaussian (the
+        particles hold its means; ``velocity_variance``, per axis, is shared by a filter's
+        particles): ``Q`` becomes the marginalised step's covariance, and the variance advances
+        one step here. In every filter
+        velocities are clipped and positions reflected at the walls (velocity flipped there).
+        The recursions are in docs/belief.md."""
         rngs = as_generators(rngs, self.batch_size)
         run_chunks(
             lambda lo, hi: self._predict_chunk(lo, hi, rngs[lo:hi], dt), self._spans_for(rngs)

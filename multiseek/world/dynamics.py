@@ -65,10 +65,16 @@ def move_seekers(
 
 
 def heading_of(velocity: NDArray[np.floating]) -> NDArray[np.float64]:
-    """Direction of travel ``(...,)`` radians east of north in ``[0, 2 pi)`` of vectors
-    ``(..., 2)`` ``[north, east]`` (0 for a zero vector)."""
+    """Direction of travel ``(...,)`` radians east of north of vectors ``(..., 2)`` ``[north,
+    east]``: ``bearing_of`` with ``2 pi`` added where it is negative, so in the closed
+    ``[0, 2 pi]``. ``2 pi`` itself comes out where the bearing is negative but smaller in size
+    than half the float spacing at ``2 pi`` (about 4.4e-16 rad in float64): just west of
+    north, ``[1.0, -1e-18]`` gives exactly ``2 pi``, as ``np.mod`` would (in float32,
+    ``float32(2 pi)``, just above). ``[n > 0, -0.0]`` gives ``-0.0``. A zero vector gives 0
+    for ``[+0.0, +-0.0]`` (``-0.0`` for ``[+0.0, -0.0]``) and ``pi`` for ``[-0.0, +-0.0]``
+    (arctan2's signed zeros)."""
     heading = bearing_of(velocity[..., 0], velocity[..., 1])
-    return np.where(heading < 0, heading + 2 * np.pi, heading)  # [0, 2 pi) as np.mod gives
+    return np.where(heading < 0, heading + 2 * np.pi, heading)  # [0, 2 pi], as np.mod gives
 
 
 def move_targets(

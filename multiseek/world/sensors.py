@@ -60,10 +60,14 @@ def wrap_2pi(angle: NDArray[np.floating]) -> NDArray[np.floating]:
 
 
 def bearing_of(dn: Any, de: Any, out: NDArray[np.floating] | None = None) -> Any:
-    """Bearing east of north ``atan2(de, dn)`` radians in ``(-pi, pi]`` of the offset ``[dn,
-    de]`` (metres north, east): a float for Python floats (``math.atan2``), else an array in
-    the inputs' dtype (numpy's ``arctan2``, into ``out`` when given). The one place outside the
-    compiled kernels where the code takes an arctangent."""
+    """Bearing east of north ``atan2(de, dn)`` radians of the offset ``[dn, de]`` (metres
+    north, east): a float for Python floats (``math.atan2``), else an array in the inputs'
+    dtype (numpy's ``arctan2``, into ``out`` when given). The one place outside the compiled
+    kernels where the code takes an arctangent.
+
+    The interval is the closed ``[-pi, pi]``: due south (``dn < 0`` or ``dn = -0.0``) the sign
+    of a zero ``de`` picks the end, ``pi`` for ``+0.0`` and ``-pi`` for ``-0.0`` (``(-1.0,
+    -0.0)`` gives ``-pi``); in float32 the ends round to ``+-float32(pi)``, just outside."""
     if type(dn) is float and type(de) is float and out is None:  # not numpy scalars
         return math.atan2(de, dn)
     return np.arctan2(de, dn, out=out)
@@ -71,7 +75,7 @@ def bearing_of(dn: Any, de: Any, out: NDArray[np.floating] | None = None) -> Any
 
 def true_bearing(seekers: NDArray[np.floating], points: NDArray[np.floating]) -> NDArray:
     """Bearing east of north ``atan2(e - se, n - sn)`` from each seeker ``(B, S, 3)`` to each
-    point ``(B, T, 2+)``: ``(B, S, T)`` radians in ``(-pi, pi]``."""
+    point ``(B, T, 2+)``: ``(B, S, T)`` radians in ``[-pi, pi]`` (the ends as ``bearing_of``)."""
     dn = points[:, None, :, 0] - seekers[:, :, None, 0]
     de = points[:, None, :, 1] - seekers[:, :, None, 1]
     return np.arctan2(de, dn)
@@ -163,8 +167,8 @@ class BearingGeometry:
     def absolute_bearing(
         self, seeker: NDArray[np.floating], point: NDArray[np.floating]
     ) -> NDArray[np.float64]:
-        """``h``: bearing east of north ``(...,)`` radians in ``(-pi, pi]`` of ``point (...,
-        2+)`` seen from ``seeker (..., 2+)`` (broadcast)."""
+        """``h``: bearing east of north ``(...,)`` radians in ``[-pi, pi]`` (the ends as
+        ``bearing_of``) of ``point (..., 2+)`` seen from ``seeker (..., 2+)`` (broadcast)."""
         return np.asarray(
             bearing_of(point[..., 0] - seeker[..., 0], point[..., 1] - seeker[..., 1])
         )
