@@ -3,14 +3,24 @@
 Two seekers fly past a target moving east; each step both take a bearing (relative to their
 heading, radians) and both filters fuse them. Then the same readings go through a bearing log
 (CSV) and are replayed, as ``multiseek track LOG.csv`` does with a real flight's log.
-Run: ``python examples/track_bearings.py``.
+Run: ``python examples/track_bearings.py [--out DIR]``; the log and the estimates go to
+``DIR/bearings.csv`` and ``DIR/bearings_est.csv`` (default ``runs/example/``, git-ignored).
 """
+
+import argparse
+from pathlib import Path
 
 import numpy as np
 
 from multiseek.belief import BearingEKF, ParticleFilter
 from multiseek.tracklog import LogRecorder, read_log, replay, write_estimates
 from multiseek.world.sensors import BearingSensor
+
+parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+parser.add_argument("--out", type=Path, default=Path("runs/example"), help="output folder")
+args = parser.parse_args()
+args.out.mkdir(parents=True, exist_ok=True)
+log_path, est_path = args.out / "bearings.csv", args.out / "bearings_est.csv"
 
 rng = np.random.default_rng(0)
 sensor = BearingSensor(np.radians(5.0))  # z = wrap(beta - h + N(0, sigma^2)) in [0, 2 pi)
@@ -39,12 +49,12 @@ for step in range(1, 61):
                 f"H {f.entropy():.2f} nats"
             )
 
-recorder.write("bearings.csv")
-log = read_log("bearings.csv")
+recorder.write(log_path)
+log = read_log(log_path)
 est = replay(log, filter="ekf")
 assert est.error is not None  # the log holds the true target
-write_estimates("bearings_est.csv", est)
+write_estimates(est_path, est)
 print(
     f"replayed {len(log)} readings: final EKF error {est.error[-1]:.1f} m "
-    "(wrote bearings.csv, bearings_est.csv)"
+    f"(wrote {log_path}, {est_path})"
 )

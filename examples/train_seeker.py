@@ -1,6 +1,9 @@
-"""Train a TD3 seeker for a few thousand steps and evaluate it against ``hover``.
+"""Train a TD3 seeker and evaluate it against ``hover``.
 
 python examples/train_seeker.py [TIMESTEPS]
+
+TIMESTEPS defaults to 20,000 training steps; give fewer for a quick run, e.g.
+``python examples/train_seeker.py 300``. The model goes to ``runs/example/td3.zip``.
 """
 
 import sys

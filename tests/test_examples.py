@@ -1,5 +1,6 @@
 """Every script of ``examples/`` runs end to end, at a small size, in a fresh process and an
-empty working folder (where they write their plots and logs), and says what it found."""
+empty working folder (they write their plots and logs under its ``runs/example/``), and says
+what it found."""
 
 from __future__ import annotations
 
@@ -14,13 +15,18 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 #: script, its small arguments, a line its output must hold, the files it must write
 RUNS = [
-    ("compare_seekers.py", ["2"], "circle", ["compare_seekers.png"]),
+    ("compare_seekers.py", ["2"], "circle", ["runs/example/compare_seekers.png"]),
     ("compare_team.py", ["1"], "lowest settled tracking error", []),
     ("marl_independent_learners.py", ["--episodes", "2", "--steps", "20"], "2 episodes", []),
-    ("pf_vs_ekf.py", ["1"], "wrote pf_vs_ekf.png", ["pf_vs_ekf.png"]),
+    ("pf_vs_ekf.py", ["1"], "wrote runs/example/pf_vs_ekf.png", ["runs/example/pf_vs_ekf.png"]),
     ("team_torchrl.py", ["1"], "mappo", []),
     ("torch_backend.py", ["--batch", "8", "--steps", "5"], "torch", []),
-    ("track_bearings.py", [], "replayed 120 readings", ["bearings.csv", "bearings_est.csv"]),
+    (
+        "track_bearings.py",
+        [],
+        "replayed 120 readings",
+        ["runs/example/bearings.csv", "runs/example/bearings_est.csv"],
+    ),
     ("train_evasive_target.py", ["--timesteps", "300", "--episodes", "1"], "settled error", []),
     ("train_seeker.py", ["300"], "settled error", []),
 ]
