@@ -11,8 +11,8 @@ and filter are put in the order of their first seed and must cover consecutive s
 
 from __future__ import annotations
 
+import argparse
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -73,14 +73,17 @@ def combine(
     return out
 
 
-def main() -> None:
-    args = sys.argv[1:]
-    only = None
-    if args and args[0] == "--only":
-        only, args = set(args[1].split(",")), args[2:]
-    out, *inputs = (Path(a) for a in args)
-    runs = combine(list(inputs), only)
-    out.write_text(json.dumps({"runs": runs}, indent=1) + "\n")
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(
+        description="Join filter runs of the evaluation seeds run in pieces into one file."
+    )
+    parser.add_argument("--only", metavar="F1,F2", help="keep those filters' runs only")
+    parser.add_argument("out", type=Path, metavar="OUT.json", help="the joined runs")
+    parser.add_argument("inputs", type=Path, nargs="+", metavar="IN.json", help="the pieces")
+    args = parser.parse_args(argv)
+    only = None if args.only is None else set(args.only.split(","))
+    runs = combine(args.inputs, only)
+    args.out.write_text(json.dumps({"runs": runs}, indent=1) + "\n")
     for key, by_filter in runs.items():
         for name, run in by_filter.items():
             print(f"{key} {name}: {run['seeds'][1]} episodes ({run['machine']})")
