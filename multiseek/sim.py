@@ -108,6 +108,29 @@ def _check_states(name: str, value: Any, shape: tuple[int, int], area: float) ->
     return arr
 
 
+def check_velocities(name: str, value: Any, shape: tuple[int, int, int]) -> NDArray:
+    """``value`` as an array (no copy of an array), or a ValueError naming ``name``, the
+    expected shape ``shape`` (``(B, n, 2)``) and the value: velocities are finite numbers
+    (fractions of full speed, ``[north, east]``) of exactly that shape."""
+    what = "(B, S, 2)" if name == "seeker_u" else "(B, T, 2)"
+    try:
+        arr = value if isinstance(value, np.ndarray) else np.asarray(value)
+    except (TypeError, ValueError) as err:
+        raise ValueError(
+            f"{name} must be finite numbers of shape {what} = {shape}, got {value!r}"
+        ) from err
+    if arr.shape != shape:
+        raise ValueError(
+            f"{name} must have shape {what} = {shape} (velocities as fractions of full "
+            f"speed), got shape {arr.shape}: {value!r}"
+        )
+    if arr.dtype.kind not in "iuf":
+        raise ValueError(f"{name} must be finite numbers, got dtype {arr.dtype}: {value!r}")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return arr
+
+
 def check_batch_size(value: object, name: str = "batch_size") -> int:
     """``value`` as an int, or a ValueError naming ``name`` and the value: a batch of
     environments is a positive integer (not a bool)."""
@@ -116,15 +139,30 @@ def check_batch_size(value: object, name: str = "batch_size") -> int:
     return int(value)
 
 
-def reset_options(config: ScenarioConfig, options: Any) -> dict[str, NDArray[np.float64]]:
+#: the keys of ``reset``'s ``options`` that the simulator reads (``reset_options``)
+RESET_OPTIONS = ("seekers", "targets")
+
+
+def reset_options(
+    config: ScenarioConfig, options: Any, extra: tuple[str, ...] = ()
+) -> dict[str, NDArray[np.float64]]:
     """The checked initial ``seekers`` ``(S, 3)`` (heading wrapped to ``[0, 2 pi)``) and
-    ``targets`` ``(T, 4)`` of ``reset``'s ``options`` (a mapping or None; other keys are left
-    to the faces), as new arrays, or a ValueError naming the option and the value. The faces
-    call it before they re-seed, so that a refused reset changes nothing."""
+    ``targets`` ``(T, 4)`` of ``reset``'s ``options`` (a mapping or None), as new arrays, or a
+    ValueError naming the option and the value. A key neither of ``RESET_OPTIONS`` nor of
+    ``extra`` (the keys a face reads itself, such as ``reset_mask``) is a ValueError listing
+    the known ones. The faces call it before they re-seed, so that a refused reset changes
+    nothing."""
     if options is None:
         return {}
     if not isinstance(options, Mapping):
         raise ValueError(f"reset options must be a dict or None, got {options!r}")
+    known = RESET_OPTIONS + extra
+    unknown = [key for key in options if key not in known]
+    if unknown:
+        raise ValueError(
+            f"unknown reset option(s) {', '.join(repr(k) for k in unknown)}; the known options "
+            f"are {', '.join(repr(k) for k in known)}"
+        )
     fixed: dict[str, NDArray[np.float64]] = {}
     if options.get("seekers") is not None:
         seekers = _check_states(
@@ -144,6 +182,27 @@ def reset_options(config: ScenarioConfig, options: Any) -> dict[str, NDArray[np.
             )
         fixed["targets"] = targets
     return fixed
+
+
+def _check_generators(rngs: Any, count: int) -> list[np.random.Generator]:
+    """``rngs`` as a list of ``count`` ``numpy.random.Generator``, or a ValueError naming
+    ``rngs`` (the entry) and the value."""
+    if isinstance(rngs, (np.random.Generator, str, bytes, Mapping)):
+        raise ValueError(f"rngs must be a sequence of {count} numpy.random.Generator, got {rngs!r}")
+    try:
+        out = list(rngs)
+    except TypeError as err:
+        raise ValueError(
+            f"rngs must be a sequence of {count} numpy.random.Generator, got {rngs!r}"
+        ) from err
+    if len(out) != count:
+        raise ValueError(
+            f"rngs must be {count} generators (one per environment reset), got {len(out)}"
+        )
+    for i, rng in enumerate(out):
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rngs[{i}] must be a numpy.random.Generator, got {rng!r}")
+    return out
 
 
 class Simulator:
@@ -179,13 +238,13 @@ class Simulator:
         options: Mapping[str, Any] | None = None,
         env_ids: Sequence[int] | None = None,
     ) -> None:
-        """Start new episodes in ``env_ids`` (all if None), ``rngs[i]`` driving ``env_ids[i]``
-        from now on. ``options`` may fix ``seekers`` ``(S, 3)`` and ``targets`` ``(T, 4)``."""
+        """Start new episodes in ``env_ids`` (all if None; distinct integers in ``[0, B)``),
+        ``rngs[i]`` (a ``numpy.random.Generator``) driving ``env_ids[i]`` from now on.
+        ``options`` may fix ``seekers`` ``(S, 3)`` and ``targets`` ``(T, 4)``. A bad argument
+        is a ValueError naming it, before anything changes."""
         c = self.config
-        ids = list(range(self.batch_size)) if env_ids is None else list(env_ids)
-        rngs = list(rngs)
-        if len(rngs) != len(ids):
-            raise ValueError(f"expected {len(ids)} generators, got {len(rngs)}")
+        ids = self._check_env_ids(env_ids)
+        rngs = _check_generators(rngs, len(ids))
         fixed = reset_options(c, options)
         seekers, targets = fixed.get("seekers"), fixed.get("targets")
         st = self.state
@@ -216,11 +275,48 @@ class Simulator:
         self._ever_reset[ids] = True
         self._all_reset = bool(self._ever_reset.all())
 
+    def _check_env_ids(self, env_ids: Sequence[int] | None) -> list[int]:
+        """``env_ids`` as a list of ints (all environments for None), or a ValueError naming
+        it and the value: distinct integers (not bools) in ``[0, B)``."""
+        b = self.batch_size
+        if env_ids is None:
+            return list(range(b))
+        problem = f"env_ids must be distinct integers in [0, {b}) (batch_size {b})"
+        if isinstance(env_ids, (str, bytes, Mapping)):
+            raise ValueError(f"{problem}, got {env_ids!r}")
+        try:
+            ids = list(env_ids)
+        except TypeError as err:
+            raise ValueError(f"{problem}, got {env_ids!r}") from err
+        for i in ids:
+            if (
+                isinstance(i, (bool, np.bool_))
+                or not isinstance(i, (int, np.integer))
+                or not 0 <= i < b
+            ):
+                raise ValueError(f"{problem}, got {env_ids!r} (entry {i!r})")
+        if len(set(ids)) != len(ids):
+            raise ValueError(f"{problem}, got {env_ids!r} (an environment named twice)")
+        return [int(i) for i in ids]
+
     # ------------------------------------------------------------------- step
-    def step(
+    def step(self, seeker_u: Any, target_u: Any = None) -> StepResult:
+        """Advance every environment by one step ``dt`` (each must have been reset) with the
+        seekers' velocities ``seeker_u`` ``(B, S, 2)`` and, with ``learned_target``, the
+        targets' ``target_u`` ``(B, T, 2)`` (fractions of full speed, ``[north, east]``; the
+        norm is clipped to 1). Velocities of another shape, not numbers or not finite are a
+        ValueError naming ``seeker_u`` or ``target_u``, before anything moves."""
+        c = self.config
+        seeker_u = check_velocities("seeker_u", seeker_u, (self.batch_size, c.n_seekers, 2))
+        if target_u is not None:
+            target_u = check_velocities("target_u", target_u, (self.batch_size, c.n_targets, 2))
+        return self.step_unchecked(seeker_u, target_u)
+
+    def step_unchecked(
         self, seeker_u: NDArray[np.floating], target_u: NDArray[np.floating] | None = None
     ) -> StepResult:
-        """Advance every environment by one step ``dt`` (each must have been reset)."""
+        """``step`` without the checks of the velocities (``check_velocities``): for the faces,
+        whose checked actions give velocities of the right shape and finite values."""
         if not self._all_reset:
             never = np.flatnonzero(~self._ever_reset).tolist()
             raise ValueError(f"step() called before reset(): environments {never} never reset")

@@ -124,7 +124,7 @@ class SeekerBatch:
         self, u: NDArray[np.float64]
     ) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], list[dict[str, Any]]]:
         """One step with the seekers' velocities ``u (K, S, 2)`` (fractions of full speed)."""
-        result = self.sim.step(u)
+        result = self.sim.step_unchecked(u)  # from checked actions (velocities)
         rewards = result.seeker_rewards[:, 0].copy()
         self.episode_returns += rewards
         truncated = result.truncated.copy()
@@ -179,6 +179,7 @@ class SeekerVectorEnv(VectorEnv[NDArray[np.float32], Any, NDArray[Any]]):
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         **config_kwargs: Any,
     ) -> None:
+        seed = check_seed(seed)
         self._batch = SeekerBatch(num_envs, _config(config, config_kwargs))
         mode = _AUTORESET.get(autoreset_mode) if isinstance(autoreset_mode, str) else autoreset_mode
         if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
@@ -224,7 +225,8 @@ class SeekerVectorEnv(VectorEnv[NDArray[np.float32], Any, NDArray[Any]]):
         else:
             raise ValueError(f"seed must be None, an integer or {n} integers, got {seed!r}")
         seeds = [check_seed(s, "seed") for s in seeds]
-        reset_options(self.config, options)  # a bad option raises before anything changes
+        # a bad option raises before anything changes
+        reset_options(self.config, options, ("reset_mask",))
         mask = None if options is None else options.get("reset_mask")
         if mask is None:
             ids = list(range(n))
@@ -239,6 +241,8 @@ class SeekerVectorEnv(VectorEnv[NDArray[np.float32], Any, NDArray[Any]]):
             ids = np.nonzero(mask_array)[0].tolist()
         if seed is not None:
             super().reset(seed=seeds[0])
+        if options is not None:  # the batch reads the initial states, not the mask
+            options = {k: v for k, v in options.items() if k != "reset_mask"}
         reset_infos = self._batch.reset(ids, [seeds[i] for i in ids], options)
         self._autoreset[ids] = False
         self._has_reset = True
@@ -312,6 +316,7 @@ if _SB3VecEnv is not None:
             seed: int | None = None,
             **config_kwargs: Any,
         ) -> None:
+            seed = check_seed(seed)
             self._batch = SeekerBatch(num_envs, _config(config, config_kwargs))
             self.render_mode = None
             super().__init__(num_envs, self._batch.observation_space, self._batch.action_space)
@@ -324,6 +329,11 @@ if _SB3VecEnv is not None:
         def simulator(self) -> Simulator:
             """The batched core (``B = num_envs``)."""
             return self._batch.sim
+
+        def seed(self, seed: int | None = None) -> Sequence[int | None]:
+            """Sub-env ``i``'s next reset uses ``seed + i`` (SB3's ``VecEnv.seed``); a bad seed
+            is a ValueError before anything is stored."""
+            return super().seed(check_seed(seed))
 
         def reset(self) -> NDArray[np.float32]:
             options = self._options[0] if self._options and self._options[0] else None

@@ -44,6 +44,15 @@ def keep_velocity_policy(mode: str) -> Policy:
     return policy
 
 
+def check_policy(name: str, policy: Any) -> None:
+    """A ValueError naming ``name`` and the value unless ``policy`` is None or a callable
+    ``policy(observation, view) -> action``."""
+    if policy is not None and not callable(policy):
+        raise ValueError(
+            f"{name} must be None or a callable policy(observation, view) -> action, got {policy!r}"
+        )
+
+
 class _SingleAgentEnv(gym.Env[NDArray[np.float32], Any]):
     """One agent of a ``MultiSeekEnv`` as a ``gymnasium.Env``; the others are policies."""
 
@@ -121,6 +130,8 @@ class SeekerEnv(_SingleAgentEnv):
         config: ScenarioConfig | None = None,
         **kwargs: Any,
     ) -> None:
+        check_policy("target_policy", target_policy)
+        check_policy("teammate_policy", teammate_policy)
         cfg = ScenarioConfig.from_kwargs(config, **kwargs)
         if target_policy is not None and not cfg.learned_target:
             cfg = cfg.replace(learned_target=True)
@@ -128,7 +139,7 @@ class SeekerEnv(_SingleAgentEnv):
         if cfg.learned_target and target_policy is None:
             target_policy = keep_velocity_policy(cfg.target_actions)
         policies: dict[str, Policy] = {}
-        teammate = teammate_policy or hold_policy(cfg.action_mode)
+        teammate = teammate_policy if teammate_policy is not None else hold_policy(cfg.action_mode)
         for a in env.seekers[1:]:
             policies[a] = teammate
         for a in env.targets:
@@ -152,13 +163,19 @@ class TargetEnv(_SingleAgentEnv):
         config: ScenarioConfig | None = None,
         **kwargs: Any,
     ) -> None:
+        check_policy("seeker_policy", seeker_policy)
+        check_policy("other_target_policy", other_target_policy)
         cfg = ScenarioConfig.from_kwargs(config, **kwargs)
         if not cfg.learned_target:
             cfg = cfg.replace(learned_target=True)
         env = MultiSeekEnv(render_mode=render_mode, config=cfg)
-        seeker = seeker_policy or hold_policy(cfg.action_mode)
+        seeker = seeker_policy if seeker_policy is not None else hold_policy(cfg.action_mode)
         policies: dict[str, Policy] = dict.fromkeys(env.seekers, seeker)
-        other = other_target_policy or keep_velocity_policy(cfg.target_actions)
+        other = (
+            other_target_policy
+            if other_target_policy is not None
+            else keep_velocity_policy(cfg.target_actions)
+        )
         for a in env.targets[1:]:
             policies[a] = other
         super().__init__("target_0", policies, env)

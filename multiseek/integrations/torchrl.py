@@ -46,6 +46,7 @@ from multiseek.observations import (
     target_observation_space,
     target_observations,
 )
+from multiseek.rng import check_seed
 from multiseek.sim import Simulator, check_batch_size
 from multiseek.world.dynamics import DISCRETE_VELOCITIES, N_DISCRETE_ACTIONS
 
@@ -169,12 +170,14 @@ class MultiSeekTorchEnv(EnvBase):
 
     # ------------------------------------------------------------------ seeds
     def _set_seed(self, seed: int | None) -> None:
-        """Sub-env ``i``'s next reset uses ``seed + i`` (None: fresh OS entropy)."""
+        """Sub-env ``i``'s next reset uses ``seed + i`` (None: fresh OS entropy); a seed that
+        is not None or a non-negative integer is a ValueError before anything is stored."""
+        seed = check_seed(seed)
         if seed is None:
             self._pending_seeds = [None] * self.num_envs
             self._rngs = [None] * self.num_envs
             return
-        self._pending_seeds = [int(seed) + i for i in range(self.num_envs)]
+        self._pending_seeds = [seed + i for i in range(self.num_envs)]
 
     # ------------------------------------------------------------------ reset
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
@@ -214,7 +217,7 @@ class MultiSeekTorchEnv(EnvBase):
         target_u = None
         if c.learned_target:
             target_u = self._velocities(tensordict, TARGET_GROUP, c.target_actions)
-        result = self._sim.step(seeker_u, target_u)
+        result = self._sim.step_unchecked(seeker_u, target_u)  # checked by _velocities
         rewards = {SEEKER_GROUP: result.seeker_rewards, TARGET_GROUP: result.target_rewards}
         return self._output(result.truncated, rewards)
 

@@ -1,0 +1,249 @@
+"""Bad input is a ValueError that names the field, argument or agent and the value, and leaves
+the state unchanged; config fields are checked at construction."""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import numpy as np
+import pytest
+
+import multiseek
+from multiseek.config import ScenarioConfig
+from multiseek.sim import Simulator
+from multiseek.vector import SeekerVectorEnv
+
+SMALL = {"n_particles": 50}
+
+
+def _sim_snapshot(sim: Simulator) -> dict[str, Any]:
+    """The state a refused call must leave as it was: world, belief, generators, step."""
+    return {
+        "seekers": sim.state.seekers.copy(),
+        "targets": sim.state.targets.copy(),
+        "waypoints": copy.deepcopy(sim.state.waypoints),
+        "step": sim.state.step.copy(),
+        "particles": np.array(sim.belief.particles, copy=True),
+        "rngs": [copy.deepcopy(r.bit_generator.state) for r in sim.rngs],
+        "belief_rngs": [copy.deepcopy(r.bit_generator.state) for r in sim.belief_rngs],
+        "rng_ids": [id(r) for r in sim.rngs],
+        "belief_seeds": sim.belief_seeds.copy(),
+    }
+
+
+def _assert_same(a: dict[str, Any], b: dict[str, Any]) -> None:
+    assert a.keys() == b.keys()
+    for key in a:
+        if isinstance(a[key], np.ndarray):
+            np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+        else:
+            assert repr(a[key]) == repr(b[key]), key
+
+
+def _reset_sim(b: int = 2, **kwargs: Any) -> Simulator:
+    sim = Simulator(ScenarioConfig(**{**SMALL, **kwargs}), b)
+    sim.reset([np.random.default_rng(i) for i in range(b)])
+    return sim
+
+
+# ------------------------------------------------------------------ A: Simulator.step
+BAD_SEEKER_U: list[tuple[Any, str]] = [
+    (np.zeros((1, 2, 2)), r"seeker_u must have shape \(B, S, 2\) = \(2, 2, 2\).*\(1, 2, 2\)"),
+    (np.zeros((2, 3, 2)), r"seeker_u must have shape \(B, S, 2\) = \(2, 2, 2\).*\(2, 3, 2\)"),
+    (np.zeros((2, 2, 3)), r"seeker_u must have shape .*got shape \(2, 2, 3\)"),
+    (np.zeros((2, 1, 2)), r"seeker_u must have shape .*got shape \(2, 1, 2\)"),
+    (np.full((2, 2, 2), np.nan), r"seeker_u must be finite, got array\(\[\[\[nan"),
+    (np.full((2, 2, 2), "x"), r"seeker_u must be finite numbers, got dtype <U1"),
+    (0.5, r"seeker_u must have shape .*got shape \(\): 0.5"),
+    ([[[0, 0], [0]], [[0, 0], [0, 0]]], r"seeker_u must be finite numbers of shape"),
+    (np.ones((2, 2, 2), dtype=bool), r"seeker_u must be finite numbers, got dtype bool"),
+]
+
+
+@pytest.mark.parametrize(("u", "message"), BAD_SEEKER_U)
+def test_simulator_step_refuses_bad_seeker_velocities(u: Any, message: str) -> None:
+    sim = _reset_sim(2, n_seekers=2)
+    before = _sim_snapshot(sim)
+    with pytest.raises(ValueError, match=message):
+        sim.step(u)
+    _assert_same(before, _sim_snapshot(sim))
+    sim.step(np.zeros((2, 2, 2)))  # still steps
+    assert sim.state.step.tolist() == [1, 1]
+
+
+@pytest.mark.parametrize(
+    ("u", "message"),
+    [
+        (np.full((2, 1, 2), np.nan), r"target_u must be finite"),
+        (np.zeros((2, 2, 2)), r"target_u must have shape \(B, T, 2\) = \(2, 1, 2\)"),
+        (np.full((2, 1, 2), "x"), r"target_u must be finite numbers, got dtype"),
+        (3.0, r"target_u must have shape \(B, T, 2\)"),
+    ],
+)
+def test_simulator_step_refuses_bad_target_velocities(u: Any, message: str) -> None:
+    sim = _reset_sim(2, learned_target=True)
+    before = _sim_snapshot(sim)
+    with pytest.raises(ValueError, match=message):
+        sim.step(np.zeros((2, 1, 2)), u)
+    _assert_same(before, _sim_snapshot(sim))
+
+
+def test_simulator_step_of_checked_velocities_equals_the_unchecked_step() -> None:
+    a, b = _reset_sim(2, n_seekers=2), _reset_sim(2, n_seekers=2)
+    u = np.random.default_rng(0).uniform(-1, 1, (5, 2, 2, 2))
+    for k in range(5):
+        ra, rb = a.step(u[k]), b.step_unchecked(u[k])
+        np.testing.assert_array_equal(ra.seeker_rewards, rb.seeker_rewards)
+    np.testing.assert_array_equal(a.state.seekers, b.state.seekers)
+    np.testing.assert_array_equal(a.belief.estimate(), b.belief.estimate())
+
+
+# ------------------------------------------------------------------ B: Simulator.reset
+@pytest.mark.parametrize(
+    ("env_ids", "message"),
+    [
+        ([0, 5], r"env_ids must be distinct integers in \[0, 2\).*got \[0, 5\] \(entry 5\)"),
+        ([-1], r"env_ids must be distinct integers in \[0, 2\).*\(entry -1\)"),
+        ([True], r"env_ids must be .*\(entry True\)"),
+        ([0, 0], r"env_ids must be distinct.*got \[0, 0\] \(an environment named twice\)"),
+        ([0.0], r"env_ids must be .*\(entry 0.0\)"),
+        (1, r"env_ids must be .*got 1"),
+        ("0", r"env_ids must be .*got '0'"),
+    ],
+)
+def test_simulator_reset_refuses_bad_env_ids(env_ids: Any, message: str) -> None:
+    sim = _reset_sim(2)
+    sim.step(np.zeros((2, 1, 2)))
+    before = _sim_snapshot(sim)
+    n = len(env_ids) if isinstance(env_ids, list) else 1
+    with pytest.raises(ValueError, match=message):
+        sim.reset([np.random.default_rng(9) for _ in range(n)], env_ids=env_ids)
+    _assert_same(before, _sim_snapshot(sim))
+
+
+@pytest.mark.parametrize(
+    ("rngs", "message"),
+    [
+        ([np.random.default_rng(0), 5], r"rngs\[1\] must be a numpy.random.Generator, got 5"),
+        ([np.random.default_rng(0)], r"rngs must be 2 generators .*got 1"),
+        (np.random.default_rng(0), r"rngs must be a sequence of 2 numpy.random.Generator"),
+        (None, r"rngs must be a sequence of 2 numpy.random.Generator, got None"),
+        ([np.random.RandomState(0)] * 2, r"rngs\[0\] must be a numpy.random.Generator"),
+    ],
+)
+def test_simulator_reset_refuses_bad_generators(rngs: Any, message: str) -> None:
+    sim = _reset_sim(2)
+    sim.step(np.zeros((2, 1, 2)))
+    before = _sim_snapshot(sim)
+    with pytest.raises(ValueError, match=message):
+        sim.reset(rngs)
+    _assert_same(before, _sim_snapshot(sim))
+
+
+def test_simulator_reset_takes_numpy_integer_env_ids() -> None:
+    a, b = _reset_sim(3), _reset_sim(3)
+    a.reset([np.random.default_rng(7)], env_ids=np.array([2]))
+    b.reset([np.random.default_rng(7)], env_ids=[2])
+    np.testing.assert_array_equal(a.state.targets, b.state.targets)
+
+
+# ------------------------------------------------------------------ C: TorchRL set_seed
+@pytest.mark.parametrize("seed", [-1, 1.5, "x", True])
+def test_torchrl_set_seed_refuses_bad_seeds_and_keeps_resetting(seed: Any) -> None:
+    pytest.importorskip("torchrl")
+    from multiseek.integrations.torchrl import MultiSeekTorchEnv
+
+    env = MultiSeekTorchEnv(2, max_steps=3, **SMALL)
+    ref = MultiSeekTorchEnv(2, max_steps=3, **SMALL)
+    env.set_seed(4)
+    ref.set_seed(4)
+    with pytest.raises(
+        ValueError, match=f"seed must be None or a non-negative integer, got {seed!r}"
+    ):
+        env.set_seed(seed)
+    out, expected = env.reset(), ref.reset()  # the pending seeds of set_seed(4) still hold
+    np.testing.assert_array_equal(
+        out["seeker", "observation"].numpy(), expected["seeker", "observation"].numpy()
+    )
+    with pytest.raises(ValueError, match="seed must be None or a non-negative integer"):
+        MultiSeekTorchEnv(2, seed=-1, **SMALL)
+
+
+# ------------------------------------------------------------------ J: the Gymnasium faces
+@pytest.mark.parametrize(
+    ("face", "kwargs", "name"),
+    [
+        (multiseek.SeekerEnv, {"target_policy": 5}, "target_policy"),
+        (multiseek.SeekerEnv, {"teammate_policy": "x", "n_seekers": 2}, "teammate_policy"),
+        (multiseek.TargetEnv, {"seeker_policy": 5}, "seeker_policy"),
+        (multiseek.TargetEnv, {"other_target_policy": 5, "n_targets": 2}, "other_target_policy"),
+    ],
+)
+def test_single_agent_faces_refuse_policies_that_are_not_callables(
+    face: Any, kwargs: dict[str, Any], name: str
+) -> None:
+    value = next(v for k, v in kwargs.items() if k.endswith("policy"))
+    with pytest.raises(ValueError, match=f"{name} must be None or a callable .*got {value!r}"):
+        face(**kwargs, **SMALL)
+
+
+@pytest.mark.parametrize("seed", [-1, "x", 1.5, True])
+def test_vector_faces_check_the_seed_at_construction(seed: Any) -> None:
+    from multiseek.vector import SeekerVecEnv
+
+    for face in (SeekerVectorEnv, SeekerVecEnv):
+        with pytest.raises(
+            ValueError, match=f"seed must be None or a non-negative integer, got {seed!r}"
+        ):
+            face(2, seed=seed, **SMALL)
+    venv, ref = SeekerVecEnv(2, seed=3, **SMALL), SeekerVecEnv(2, seed=3, **SMALL)
+    with pytest.raises(ValueError, match="seed must be None or a non-negative integer"):
+        venv.seed(seed)  # SB3's seed(): refused before the seeds are stored
+    np.testing.assert_array_equal(venv.reset(), ref.reset())
+
+
+# ------------------------------------------------------------------ L: unknown reset options
+def test_unknown_reset_options_are_refused_and_change_nothing() -> None:
+    message = r"unknown reset option\(s\) 'seekerz'; the known options are 'seekers', 'targets'"
+    env, ref = multiseek.parallel_env(**SMALL), multiseek.parallel_env(**SMALL)
+    env.reset(seed=1)
+    ref.reset(seed=1)
+    with pytest.raises(ValueError, match=message):
+        env.reset(seed=9, options={"seekerz": [[1.0, 2.0, 0.0]]})
+    np.testing.assert_array_equal(env.reset()[0]["seeker_0"], ref.reset()[0]["seeker_0"])
+    single, single_ref = multiseek.SeekerEnv(**SMALL), multiseek.SeekerEnv(**SMALL)
+    single.reset(seed=1)
+    single_ref.reset(seed=1)
+    with pytest.raises(ValueError, match=message):
+        single.reset(seed=9, options={"seekerz": None})
+    np.testing.assert_array_equal(single.reset()[0], single_ref.reset()[0])
+    sim = _reset_sim(2)
+    before = _sim_snapshot(sim)
+    with pytest.raises(ValueError, match=message):
+        sim.reset([np.random.default_rng(0)] * 2, {"seekerz": None})
+    _assert_same(before, _sim_snapshot(sim))
+    venv = SeekerVectorEnv(2, seed=0, **SMALL)
+    venv.reset()
+    with pytest.raises(ValueError, match="'seekers', 'targets', 'reset_mask'"):
+        venv.reset(options={"mask": np.array([True, False])})
+
+
+def test_the_reset_options_the_libraries_pass_still_work() -> None:
+    from multiseek.vector import SeekerVecEnv
+
+    env = multiseek.parallel_env(**SMALL)
+    env.reset(seed=0, options={"options": 1})  # PettingZoo's api_test probe
+    env.reset(seed=0, options={})
+    env.reset(seed=0, options=None)
+    multiseek.SeekerEnv(**SMALL).reset(seed=0, options={})  # Gymnasium's env_checker
+    venv = SeekerVectorEnv(2, seed=0, **SMALL)
+    venv.reset(options={})
+    venv.reset(options={"reset_mask": np.array([True, False])})
+    sb3 = SeekerVecEnv(2, seed=0, **SMALL)
+    sb3.reset()
+    sb3.set_options({})
+    sb3.reset()
+    sb3.set_options({"seekerz": 1})
+    with pytest.raises(ValueError, match=r"unknown reset option\(s\) 'seekerz'"):
+        sb3.reset()
