@@ -9,6 +9,7 @@ Controllers are callables ``controller(observation, view) -> action``, so they p
 from __future__ import annotations
 
 import inspect
+import os
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from typing import Any, ClassVar, TypeVar
@@ -18,6 +19,7 @@ from numpy.typing import NDArray
 
 from multiseek.actions import velocity_to_action
 from multiseek.config import NumberRule, ScenarioConfig
+from multiseek.rng import check_seed
 from multiseek.views import BeliefView
 
 #: rules of controller parameters (``Controller.check_parameters``)
@@ -37,6 +39,8 @@ class Controller(ABC):
     action_modes: ClassVar[tuple[str, ...]] = ("discrete", "continuous")
 
     def __init__(self, config: ScenarioConfig, seed: int | None = None) -> None:
+        check_config(config)
+        seed = check_seed(seed)
         if config.action_mode not in self.action_modes:
             raise ValueError(
                 f"controller {self.name!r} supports action_mode {self.action_modes}, "
@@ -55,6 +59,7 @@ class Controller(ABC):
 
     def reset(self, seed: int | None = None) -> None:
         """Start a new episode; ``seed`` re-seeds the controller's own randomness."""
+        seed = check_seed(seed)
         if seed is not None:
             self.rng = np.random.default_rng(seed)
 
@@ -75,6 +80,23 @@ class Controller(ABC):
         action mode: itself (norm clipped to 1) or the nearest of the 12 headings (hold when
         the velocity is under half speed)."""
         return velocity_to_action(u_fraction, self.config.action_mode)
+
+
+def check_config(config: Any) -> None:
+    """A ValueError unless ``config`` is a ``ScenarioConfig`` (naming what it is)."""
+    if not isinstance(config, ScenarioConfig):
+        raise ValueError(f"config must be a ScenarioConfig, got {config!r}")
+
+
+def check_path(controller: str, setting: str, value: Any, optional: bool = False) -> None:
+    """A ValueError ``"<controller> <setting> must be a file path ..., got <value>"`` unless
+    ``value`` is a ``str`` or ``os.PathLike`` (or None with ``optional``)."""
+    if isinstance(value, (str, os.PathLike)) or (value is None and optional):
+        return
+    raise ValueError(
+        f"{controller} {setting} must be a file path (a str or Path"
+        f"{', or None' if optional else ''}), got {value!r}"
+    )
 
 
 ControllerFactory = Callable[..., Controller]
@@ -156,6 +178,8 @@ def make(name: str, config: ScenarioConfig, seed: int | None = None, **kwargs: A
     problem = name_problem(name)
     if problem is not None:
         raise ValueError(problem)
+    check_config(config)
+    seed = check_seed(seed)
     form = _model_file(name)
     if form is not None:
         return make(form[0], config, seed=seed, path=form[1], **kwargs)

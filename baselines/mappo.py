@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from baselines.base import Controller, register_factory
+from baselines.base import Controller, check_path, register_factory
 from baselines.exported import load_seeker_policy
 from baselines.learned import observation_from_view
 from multiseek import models
@@ -62,6 +62,7 @@ class MappoSeeker(Controller):
         sample: bool = True,
     ) -> None:
         super().__init__(config, seed)
+        check_path("mappo", "path", path)
         if not isinstance(sample, (bool, np.bool_)):
             raise ValueError(f"mappo sample must be True or False, got {sample!r}")
         self.sample = bool(sample)

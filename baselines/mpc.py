@@ -96,7 +96,7 @@ class MPC(Controller):
             effort_weight=effort_weight,
         )
         self.check_parameters(NumberRule(above=0, optional=True), max_cpu_time=max_cpu_time)
-        self.check_parameters(POSITIVE, min_separation=min_separation)
+        self.check_parameters(POSITIVE, min_separation=min_separation, max_standoff=max_standoff)
         if not max_standoff >= config.safe_distance + margin:
             raise ValueError(
                 f"mpc max_standoff must be at least safe_distance + margin, got {max_standoff!r}"

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from baselines.base import Controller, register_factory
+from baselines.base import Controller, check_path, register_factory
 from baselines.exported import load_seeker_policy
 from multiseek import models
 from multiseek.actions import velocity_to_action
@@ -67,6 +67,7 @@ class RLlibSeeker(Controller):
         self, config: ScenarioConfig, seed: int | None = None, path: str | Path = DEFAULT_PATH
     ) -> None:
         super().__init__(config, seed)
+        check_path("rllib", "path", path)
         policy = load_seeker_policy(path, "seeker", config)
         self.policy = _MLPPolicy(policy.payload)
         self.rebuild = policy.rebuild

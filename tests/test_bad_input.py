@@ -247,3 +247,90 @@ def test_the_reset_options_the_libraries_pass_still_work() -> None:
     sb3.set_options({"seekerz": 1})
     with pytest.raises(ValueError, match=r"unknown reset option\(s\) 'seekerz'"):
         sb3.reset()
+
+
+# ------------------------------------------------------------------ I: baselines.make
+@pytest.mark.parametrize("seed", [-1, "x", 1.5, True])
+def test_make_checks_the_seed(seed: Any) -> None:
+    from baselines.base import make
+
+    with pytest.raises(
+        ValueError, match=f"seed must be None or a non-negative integer, got {seed!r}"
+    ):
+        make("random", ScenarioConfig(**SMALL), seed=seed)
+    controller = make("random", ScenarioConfig(**SMALL), seed=3)
+    with pytest.raises(ValueError, match="seed must be None or a non-negative integer"):
+        controller.reset(seed)
+
+
+@pytest.mark.parametrize("config", [{"n_seekers": 1}, None, "default"])
+def test_make_needs_a_scenario_config(config: Any) -> None:
+    from baselines.base import make
+
+    for name in ("circle", "hover", "hover+shield"):
+        with pytest.raises(ValueError, match=f"config must be a ScenarioConfig, got {config!r}"):
+            make(name, config)
+
+
+@pytest.mark.parametrize(
+    ("name", "settings", "message"),
+    [
+        ("mpc", {"max_standoff": "x"}, "mpc max_standoff must be a number, got 'x'"),
+        ("mpc", {"max_standoff": None}, "mpc max_standoff must be a number, got None"),
+        ("dqn", {"path": 5}, r"dqn path must be a file path \(a str or Path, or None\), got 5"),
+        ("td3", {"train_config": 5}, "td3 train_config must be a ScenarioConfig or None, got 5"),
+        ("ddpg", {"path": 5}, "ddpg path must be a file path"),
+        ("mappo", {"path": 5}, r"mappo path must be a file path \(a str or Path\), got 5"),
+        ("rllib", {"path": 5}, r"rllib path must be a file path \(a str or Path\), got 5"),
+    ],
+)
+def test_make_checks_the_controllers_settings(
+    name: str, settings: dict[str, Any], message: str
+) -> None:
+    from baselines.base import is_known, make
+
+    if not is_known(name):
+        pytest.skip(f"{name} is not installed here")
+    config = ScenarioConfig(n_seekers=2) if name == "mappo" else ScenarioConfig()
+    try:
+        with pytest.raises(ValueError, match=message):
+            make(name, config, **settings)
+    except ModuleNotFoundError as err:  # casadi, torch or SB3 missing
+        pytest.skip(str(err))
+
+
+# ------------------------------------------------------------------ D: TeamConfig
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("entropy_coeff", float("nan"), "TeamConfig.entropy_coeff must be finite, got nan"),
+        ("entropy_coeff", -0.1, "TeamConfig.entropy_coeff must be non-negative, got -0.1"),
+        ("max_grad_norm", -1.0, "TeamConfig.max_grad_norm must be positive, got -1.0"),
+        ("max_grad_norm", float("nan"), "TeamConfig.max_grad_norm must be finite, got nan"),
+        ("seed", "x", "TeamConfig.seed must be an integer, got 'x'"),
+        ("seed", -1, "TeamConfig.seed must be non-negative, got -1"),
+        ("eval_seed", -5, "TeamConfig.eval_seed must be non-negative, got -5"),
+        ("max_collision", float("nan"), "TeamConfig.max_collision must be finite, got nan"),
+        ("max_collision", -3.0, r"TeamConfig.max_collision must lie in \[0.0, 1.0\], got -3.0"),
+    ],
+)
+def test_team_config_fields_have_rules(field: str, value: Any, message: str) -> None:
+    pytest.importorskip("torchrl")
+    from multiseek.integrations.torchrl_mappo import TeamConfig
+
+    with pytest.raises(ValueError, match=f"^{message}$"):
+        TeamConfig(**{field: value})
+    TeamConfig(entropy_coeff=0.0, max_collision=1.0, seed=np.int64(3))  # the bounds pass
+
+
+def test_train_team_refuses_a_nan_entropy_coefficient_in_one_line(
+    tmp_path: Any, capsys: pytest.CaptureFixture[str]
+) -> None:
+    pytest.importorskip("torchrl")
+    from multiseek.cli import main
+
+    out = str(tmp_path / "team.pt")
+    assert main(["train-team", "--entropy-coeff", "nan", "--out", out, "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err == "multiseek train-team: error: TeamConfig.entropy_coeff must be finite, got nan\n"
+    assert list(tmp_path.iterdir()) == []

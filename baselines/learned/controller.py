@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from baselines.base import Controller, register_factory
+from baselines.base import Controller, check_path, register_factory
 from baselines.model_io import ALGOS, MODELS_DIR, load_model, read_sidecar
 from multiseek.actions import parse_action, velocity_to_action
 from multiseek.config import ScenarioConfig
@@ -70,6 +70,12 @@ class LearnedController(Controller):
         model: Any = None,
     ) -> None:
         super().__init__(config, seed)
+        label = algo if isinstance(algo, str) else "learned controller"
+        check_path(label, "path", path, optional=True)
+        if train_config is not None and not isinstance(train_config, ScenarioConfig):
+            raise ValueError(
+                f"{label} train_config must be a ScenarioConfig or None, got {train_config!r}"
+            )
         if model is None:
             if path is None:
                 raise ValueError("LearnedController needs a model path or a model")

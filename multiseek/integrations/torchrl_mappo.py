@@ -56,7 +56,14 @@ from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
 from torchrl.modules import MultiAgentMLP, ProbabilisticActor, TanhNormal
 from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
-from multiseek.config import ScenarioConfig, check_fields, non_negative, number, positive
+from multiseek.config import (
+    ScenarioConfig,
+    check_fields,
+    non_negative,
+    number,
+    positive,
+    within,
+)
 from multiseek.integrations.curves import curve_panels, table_row
 from multiseek.integrations.torchrl import SEEKER_GROUP, TARGET_GROUP, MultiSeekTorchEnv
 from multiseek.policies import (
@@ -148,16 +155,17 @@ class TeamConfig:
     gamma: float = number(0.98, above=0, maximum=1)
     gae_lambda: float = number(0.95, above=0, maximum=1)
     clip_epsilon: float = positive(0.2)
-    entropy_coeff: float = 1e-3
-    max_grad_norm: float = 1.0
+    entropy_coeff: float = non_negative(1e-3)
+    max_grad_norm: float = positive(1.0)
     reward_scale: float = positive(0.1)
     hidden: int = positive(128, integer=True)
     depth: int = non_negative(2, integer=True)
-    seed: int = 0
+    seed: int = non_negative(0, integer=True)
     eval_every: int = non_negative(10, integer=True)
     eval_envs: int = positive(64, integer=True)
-    eval_seed: int = 10_000
-    max_collision: float = 0.01
+    eval_seed: int = non_negative(10_000, integer=True)
+    #: the evaluated collision rate under which an actor may be the best (a fraction)
+    max_collision: float = within(0.01, 0.0, 1.0)
     #: torch's intra-op threads (1: small MLPs on a shared machine run far faster)
     torch_threads: int = positive(1, integer=True)
     co_train_target: bool = False
