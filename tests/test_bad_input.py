@@ -334,3 +334,125 @@ def test_train_team_refuses_a_nan_entropy_coefficient_in_one_line(
     err = capsys.readouterr().err
     assert err == "multiseek train-team: error: TeamConfig.entropy_coeff must be finite, got nan\n"
     assert list(tmp_path.iterdir()) == []
+
+
+# ------------------------------------------------------------------ E: the resamplers
+RESAMPLER_NAMES = ["stratified", "systematic", "multinomial", "residual"]
+BAD_WEIGHTS: list[tuple[Any, str]] = [
+    (np.array([[0.5, np.nan, 0.5]]), r"weights must be finite, got array\(\[\[0.5, nan, 0.5\]\]\)"),
+    (np.array([[0.5, np.inf, 0.5]]), "weights must be finite"),
+    (np.zeros((1, 3)), "weights must have a positive total in every row"),
+    (np.array([[0.5, -0.2, 0.7]]), "weights must be non-negative, got"),
+    (np.zeros((1, 0)), r"weights must have shape \(..., N\) with N >= 1, got shape \(1, 0\)"),
+    (np.array(1.0), r"weights must have shape \(..., N\) with N >= 1, got shape \(\)"),
+    (np.array([["a", "b"]]), "weights must be numbers, got dtype <U1"),
+]
+
+
+@pytest.mark.parametrize("name", RESAMPLER_NAMES)
+@pytest.mark.parametrize(("weights", "message"), BAD_WEIGHTS)
+def test_resamplers_refuse_bad_weights(name: str, weights: Any, message: str) -> None:
+    from multiseek.belief import resampling
+
+    rng = np.random.default_rng(0)
+    state = copy.deepcopy(rng.bit_generator.state)
+    with pytest.raises(ValueError, match=message):
+        getattr(resampling, name)(weights, rng)
+    assert rng.bit_generator.state == state  # nothing drawn
+
+
+@pytest.mark.parametrize("name", RESAMPLER_NAMES)
+@pytest.mark.parametrize(
+    ("rng", "message"),
+    [
+        (5, "rng must be a numpy.random.Generator or a sequence of them .*got 5"),
+        ("x", "rng must be a numpy.random.Generator .*got 'x'"),
+        ([np.random.default_rng(0)] * 3, r"rng must hold one generator per leading row .*got 3"),
+    ],
+)
+def test_resamplers_refuse_bad_generators(name: str, rng: Any, message: str) -> None:
+    from multiseek.belief import resampling
+
+    with pytest.raises(ValueError, match=message):
+        getattr(resampling, name)(np.full((2, 4), 0.25), rng)
+
+
+@pytest.mark.parametrize("name", RESAMPLER_NAMES)
+def test_resamplers_take_lists_and_unnormalised_weights(name: str) -> None:
+    """A list is an array; unnormalised rows give the indices of the normalised ones; the
+    checked functions give what the filter's unchecked ones give."""
+    from multiseek.belief import resampling
+
+    fn = getattr(resampling, name)
+    w = np.random.default_rng(3).random((3, 40)) ** 2
+    w /= w.sum(axis=1, keepdims=True)
+    expected = resampling.RESAMPLERS[name](w, np.random.default_rng(5))
+    np.testing.assert_array_equal(fn(w, np.random.default_rng(5)), expected)
+    np.testing.assert_array_equal(fn(w.tolist(), np.random.default_rng(5)), expected)
+    scaled = fn(w * 8.0, np.random.default_rng(5))  # exact in binary: the same cumulative sums
+    np.testing.assert_array_equal(scaled, expected)
+    assert fn([[3.0, 1.0]], np.random.default_rng(0)).shape == (1, 2)
+
+
+# ------------------------------------------------------------------ F: grid.entropy
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"bins": 0}, "bins must be a positive integer, got 0"),
+        ({"bins": 2.5}, "bins must be a positive integer, got 2.5"),
+        ({"bins": True}, "bins must be a positive integer, got True"),
+        ({"area": 0.0}, "area must be a positive finite number of metres, got 0.0"),
+        ({"area": float("nan")}, "area must be a positive finite number of metres, got nan"),
+        ({"area": "200"}, "area must be a positive finite number of metres, got '200'"),
+        ({"positions": np.full((1, 3, 2), np.nan)}, r"positions must be finite, got array"),
+        ({"positions": np.zeros((3,))}, r"positions must have shape \(..., N, 2\), got shape"),
+        ({"weights": np.array([[0.5, -0.5, 1.0]])}, "weights must be finite and non-negative"),
+        ({"weights": np.array([[0.5, np.nan, 1.0]])}, "weights must be finite and non-negative"),
+        ({"weights": np.ones((1, 4))}, r"weights must have shape \(1, 3\) \(one per position\)"),
+    ],
+)
+def test_grid_entropy_refuses_bad_arguments(kwargs: dict[str, Any], message: str) -> None:
+    from multiseek.belief import grid
+
+    args: dict[str, Any] = {
+        "positions": np.array([[[10.0, 10.0], [50.0, 60.0], [190.0, 5.0]]]),
+        "weights": None,
+        "area": 200.0,
+        "bins": 10,
+    }
+    with pytest.raises(ValueError, match=message):
+        grid.entropy(**{**args, **kwargs})
+    grid.entropy(**args)  # the good arguments pass
+
+
+def test_grid_entropy_checked_equals_unchecked() -> None:
+    from multiseek.belief import grid
+
+    rng = np.random.default_rng(0)
+    p = rng.uniform(0, 200, (2, 3, 500, 2)).astype(np.float32)
+    w = rng.random((2, 3, 500))
+    for weights in (None, w):
+        np.testing.assert_array_equal(
+            grid.entropy(p, weights, 200.0, 50), grid.entropy_unchecked(p, weights, 200.0, 50)
+        )
+
+
+# ------------------------------------------------------------------ K, M: the standalone filter
+def test_particle_filter_update_names_a_bad_sensor_and_bool_readings() -> None:
+    from multiseek.belief.filters import ParticleFilter
+
+    pf, ref = ParticleFilter(n_particles=200, seed=1), ParticleFilter(n_particles=200, seed=1)
+    poses = np.array([[100.0, 100.0, 0.0]])
+    with pytest.raises(ValueError, match=r"sensor must be None .*got 'fov'"):
+        pf.update([0.3], poses, sensor="fov")  # type: ignore[arg-type]
+    with pytest.raises(
+        ValueError, match=r"z must be readings \(numbers, not bools\), got \[True\]"
+    ):
+        pf.update([True], poses)
+    with pytest.raises(ValueError, match="dt must be a non-negative number of seconds, got '1'"):
+        pf.predict("1")  # type: ignore[arg-type]
+    pf.predict()
+    ref.predict()
+    pf.update([0.3], poses)
+    ref.update([0.3], poses)
+    np.testing.assert_array_equal(pf.particles, ref.particles)  # the refusals changed nothing

@@ -114,6 +114,13 @@ class ParticleFilter(FilterpyNames):
         """Weight by readings ``z (S,)`` from ``seeker_poses (S, 3)`` and resample. ``sensor``
         defaults to the config's (bearing: radians relative to the heading; fov: 0 or 1).
         Returns True when the filter re-initialised from the prior (an impossible reading)."""
+        if sensor is not None and not all(
+            callable(getattr(sensor, m, None)) for m in ("check_readings", "log_likelihood")
+        ):
+            raise ValueError(
+                "sensor must be None (the config's) or a sensor object (multiseek.world.sensors:"
+                f" BearingSensor, FovSensor, make_sensor(config)), got {sensor!r}"
+            )
         zz, poses = check_measurements(z, seeker_poses)
         sensor = self.sensor if sensor is None else sensor
         sensor.check_readings(zz)

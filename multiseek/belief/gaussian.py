@@ -57,7 +57,9 @@ def check_measurements(
     z: Any, seeker_poses: Any, *, allow_nan: bool = False
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Readings ``z (S,)`` (radians) and poses ``(S, 3)`` as float arrays, or a ValueError that
-    names the argument and the value."""
+    names the argument and the value (a bool is no reading)."""
+    if _has_bool(z):
+        raise ValueError(f"z must be readings (numbers, not bools), got {z!r}")
     try:
         zz = np.asarray(z, dtype=np.float64)
     except (TypeError, ValueError) as err:
@@ -85,9 +87,21 @@ def check_measurements(
     return zz, poses
 
 
+def _has_bool(value: Any) -> bool:
+    """Whether ``value`` is a bool, a bool array or a list/tuple holding one."""
+    if isinstance(value, (bool, np.bool_)):
+        return True
+    if isinstance(value, np.ndarray):
+        return value.dtype.kind == "b"
+    if isinstance(value, (list, tuple)):
+        return any(_has_bool(v) for v in value)
+    return False
+
+
 def check_dt(dt: Any) -> float:
-    """``dt`` as a float, or a ValueError unless it is a finite non-negative number (s)."""
-    if isinstance(dt, (bool, np.bool_)):
+    """``dt`` as a float, or a ValueError unless it is a finite non-negative number (s; not a
+    bool or a string)."""
+    if isinstance(dt, (bool, np.bool_, str, bytes)):
         raise ValueError(f"dt must be a non-negative number of seconds, got {dt!r}")
     try:
         value = float(dt)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -77,14 +78,64 @@ def sequential_sum(a: NDArray[np.floating], keepdims: bool = False) -> NDArray[n
     return (running[..., -1:] if keepdims else running[..., -1]).copy()
 
 
-def entropy(
-    positions: NDArray[np.floating], weights: NDArray[np.floating] | None, area: float, bins: int
-) -> NDArray[np.float64]:
+def check_binning(
+    positions: object, weights: object, area: object, bins: object
+) -> tuple[NDArray[np.floating], NDArray[np.floating] | None]:
+    """``positions`` and ``weights`` as arrays, or a ValueError naming the argument and the
+    value: positions ``(..., N, 2+)`` finite numbers (metres), weights None or ``(..., N)``
+    finite non-negative numbers, ``area`` a positive finite number (metres), ``bins`` a
+    positive integer (not a bool)."""
+    if isinstance(bins, (bool, np.bool_)) or not isinstance(bins, (int, np.integer)) or bins < 1:
+        raise ValueError(f"bins must be a positive integer, got {bins!r}")
+    if (
+        isinstance(area, (bool, np.bool_))
+        or not isinstance(area, (int, float, np.integer, np.floating))
+        or not math.isfinite(area)
+        or area <= 0
+    ):
+        raise ValueError(f"area must be a positive finite number of metres, got {area!r}")
+    pos = _number_array("positions", positions)
+    if pos.ndim < 2 or pos.shape[-1] < 2:
+        raise ValueError(f"positions must have shape (..., N, 2), got shape {pos.shape}")
+    if not np.isfinite(pos[..., :2]).all():
+        raise ValueError(f"positions must be finite, got {positions!r}")
+    if weights is None:
+        return pos, None
+    w = _number_array("weights", weights)
+    if w.shape != pos.shape[:-1]:
+        raise ValueError(
+            f"weights must have shape {pos.shape[:-1]} (one per position), got shape {w.shape}"
+        )
+    if not np.isfinite(w).all() or (w < 0).any():
+        raise ValueError(f"weights must be finite and non-negative, got {weights!r}")
+    return pos, w
+
+
+def _number_array(name: str, value: object) -> NDArray[np.floating]:
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"{name} must be an array of numbers, got {value!r}") from err
+    if arr.dtype.kind not in "iuf":
+        raise ValueError(f"{name} must be numbers, got dtype {arr.dtype}: {value!r}")
+    return arr
+
+
+def entropy(positions: Any, weights: Any, area: float, bins: int) -> NDArray[np.float64]:
     """Entropy ``-sum p log p`` (nats) of the binned belief, per leading row: ``(...)``.
 
     With equal weights (``weights=None``) it is ``log N - sum c log c / N`` from the integer
-    counts ``c``, read from a table.
+    counts ``c``, read from a table. Bad arguments are a ValueError naming them
+    (``check_binning``).
     """
+    positions, weights = check_binning(positions, weights, area, bins)
+    return entropy_unchecked(positions, weights, area, int(bins))
+
+
+def entropy_unchecked(
+    positions: NDArray[np.floating], weights: NDArray[np.floating] | None, area: float, bins: int
+) -> NDArray[np.float64]:
+    """``entropy`` without the checks, for the beliefs' own particles (the hot path)."""
     if weights is None:
         counts = bin_counts(positions, area, bins)
         rows = counts.reshape(-1, bins * bins)

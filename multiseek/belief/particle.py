@@ -944,7 +944,7 @@ class ParticleBelief:
         """Entropy of the binned belief ``(B, T)``, nats (SPEC 3: 50 x 50 bins)."""
         if "entropy" not in self._cached:
             c = self.config
-            self._cached["entropy"] = grid.entropy(
+            self._cached["entropy"] = grid.entropy_unchecked(
                 self.particles, self._w(), c.area_size, c.entropy_bins
             )
         return self._cached["entropy"]
@@ -1001,7 +1001,7 @@ def _summaries_of(
     component-major ``state`` (equal weights), written into ``out``."""
     p = state[:, lo:hi]
     positions = p.transpose(1, 2, 3, 0)[..., :2]
-    out["entropy"][lo:hi] = grid.entropy(positions, None, c.area_size, c.entropy_bins)
+    out["entropy"][lo:hi] = grid.entropy_unchecked(positions, None, c.area_size, c.entropy_bins)
     out["mean"][lo:hi] = _uniform_mean(p).transpose(1, 2, 0)
     out["mass"][lo:hi] = grid.mass_within(p, None, points[lo:hi], radius)
 

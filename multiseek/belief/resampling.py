@@ -1,8 +1,11 @@
 """Resamplers for batches of particle weights, driven by the caller's generator(s).
 
-Each resampler maps weights ``(..., N)`` (rows summing to 1) to indices ``(..., N)`` into the
-last axis. ``rng`` is one ``numpy.random.Generator`` (any leading shape), or a sequence of
-``B`` generators, one per leading row, so that a batch draws what single environments draw.
+Each resampler maps weights ``(..., N)`` (non-negative, every row with a positive total) to
+indices ``(..., N)`` into the last axis; ``stratified`` ... ``residual`` check their input
+(``check_resampling``, a ValueError naming ``weights`` or ``rng``), ``RESAMPLERS`` holds the
+unchecked forms the particle filter calls with its normalised weights. ``rng`` is one
+``numpy.random.Generator`` (any leading shape), or a sequence of ``B`` generators, one per
+leading row, so that a batch draws what single environments draw.
 The ``*_from_uniforms`` forms take the uniforms themselves; they give filterpy's
 ``monte_carlo.resampling`` indices for the same uniforms (filterpy reads the global RNG and
 loops in Python; these are vectorised and O(N) for stratified and systematic).
@@ -11,7 +14,7 @@ loops in Python; these are vectorised and O(N) for stratified and systematic).
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -161,24 +164,92 @@ def _repeat_counts_padded(counts: NDArray[np.int64]) -> Indices:
     return out.reshape(shape)
 
 
-def stratified(weights: NDArray, rng: RNG) -> Indices:
-    """Stratified resampling (the paper's): low variance, one draw per stratum."""
+def check_resampling(weights: object, rng: object) -> NDArray[np.float64]:
+    """``weights`` as float64 ``(..., N)``, or a ValueError naming ``weights`` or ``rng`` and
+    the value: weights are finite non-negative numbers, ``N >= 1``, every row with a positive
+    total (they need not sum to 1); ``rng`` is one ``numpy.random.Generator`` or a sequence
+    of one per leading row."""
+    try:
+        arr = np.asarray(weights)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"weights must be an array of numbers (..., N), got {weights!r}") from err
+    if arr.dtype.kind not in "iuf":
+        raise ValueError(f"weights must be numbers, got dtype {arr.dtype}: {weights!r}")
+    if arr.ndim == 0 or arr.shape[-1] == 0:
+        raise ValueError(f"weights must have shape (..., N) with N >= 1, got shape {arr.shape}")
+    w = arr.astype(np.float64, copy=False)
+    if not np.isfinite(w).all():
+        raise ValueError(f"weights must be finite, got {weights!r}")
+    if (w < 0).any():
+        raise ValueError(f"weights must be non-negative, got {weights!r}")
+    if not (w.sum(axis=-1) > 0).all():
+        raise ValueError(f"weights must have a positive total in every row, got {weights!r}")
+    if not isinstance(rng, np.random.Generator):
+        lead = w.shape[:-1]
+        rows = lead[0] if lead else 0
+        if (
+            isinstance(rng, (str, bytes))
+            or not isinstance(rng, Sequence)
+            or not all(isinstance(r, np.random.Generator) for r in rng)
+        ):
+            raise ValueError(
+                f"rng must be a numpy.random.Generator or a sequence of them (one per leading "
+                f"row of weights), got {rng!r}"
+            )
+        if len(rng) != rows or not lead:
+            raise ValueError(
+                f"rng must hold one generator per leading row of weights {w.shape}, got {len(rng)}"
+            )
+    return w
+
+
+def _normalised(w: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``w`` with every row that does not sum to 1 (to 1e-9) divided by its total."""
+    total = w.sum(axis=-1, keepdims=True)
+    if np.all(np.abs(total - 1.0) <= 1e-9):
+        return w
+    return w / total
+
+
+# The resamplers of ``RESAMPLERS`` (the particle filter's, unchecked) and their checked forms.
+def _stratified(weights: NDArray, rng: RNG) -> Indices:
     return stratified_from_uniforms(weights, _draw(rng, weights.shape[:-1], weights.shape[-1]))
 
 
-def systematic(weights: NDArray, rng: RNG) -> Indices:
-    """Systematic resampling: one offset per row."""
+def _systematic(weights: NDArray, rng: RNG) -> Indices:
     return systematic_from_uniforms(weights, _draw(rng, weights.shape[:-1], 1))
 
 
-def multinomial(weights: NDArray, rng: RNG) -> Indices:
-    """Multinomial resampling: independent draws (the highest variance)."""
+def _multinomial(weights: NDArray, rng: RNG) -> Indices:
     return multinomial_from_uniforms(weights, _draw(rng, weights.shape[:-1], weights.shape[-1]))
 
 
-def residual(weights: NDArray, rng: RNG) -> Indices:
-    """Residual resampling: deterministic copies, then multinomial on the remainder."""
+def _residual(weights: NDArray, rng: RNG) -> Indices:
     return residual_from_uniforms(weights, _draw(rng, weights.shape[:-1], weights.shape[-1]))
+
+
+def stratified(weights: NDArray, rng: RNG) -> Indices:
+    """Stratified resampling (the paper's): low variance, one draw per stratum. Weights
+    ``(..., N)`` need not be normalised; bad weights or ``rng`` are a ValueError
+    (``check_resampling``)."""
+    return _stratified(check_resampling(weights, rng), rng)
+
+
+def systematic(weights: NDArray, rng: RNG) -> Indices:
+    """Systematic resampling: one offset per row (checked as ``stratified``)."""
+    return _systematic(check_resampling(weights, rng), rng)
+
+
+def multinomial(weights: NDArray, rng: RNG) -> Indices:
+    """Multinomial resampling: independent draws (the highest variance; checked as
+    ``stratified``)."""
+    return _multinomial(check_resampling(weights, rng), rng)
+
+
+def residual(weights: NDArray, rng: RNG) -> Indices:
+    """Residual resampling: deterministic copies, then multinomial on the remainder (checked as
+    ``stratified``; rows not summing to 1 are normalised first, as the others normalise)."""
+    return _residual(_normalised(check_resampling(weights, rng)), rng)
 
 
 #: the O(N) resamplers as cumulative counts: ``(below(cum, u), uniforms per row or None for N)``
@@ -187,11 +258,13 @@ CUMULATIVE_COUNTS: dict[str, tuple[Callable[[NDArray, NDArray], NDArray[np.int64
     "systematic": (systematic_below, 1),
 }
 
+#: the resamplers by name, unchecked (the particle filter's hot path: its weights are
+#: normalised and finite); ``stratified`` ... ``residual`` are their checked forms
 RESAMPLERS: dict[str, Callable[[NDArray, RNG], Indices]] = {
-    "stratified": stratified,
-    "systematic": systematic,
-    "multinomial": multinomial,
-    "residual": residual,
+    "stratified": _stratified,
+    "systematic": _systematic,
+    "multinomial": _multinomial,
+    "residual": _residual,
 }
 
 
