@@ -40,13 +40,17 @@ BACKENDS = ("numpy", "torch")
 TORCH_RESAMPLERS = ("stratified", "systematic", "multinomial")
 #: a belief estimated under this many bytes is not checked against the machine's memory
 MEMORY_CHECK_FLOOR = 256 * 2**20
+#: the largest magnitude of a number field whose rule sets no ``maximum`` (finite values past
+#: float32's range would overflow the float32 state; none of the model's figures comes near)
+LARGEST_NUMBER = 1e12
 
 
 @dataclass(frozen=True)
 class NumberRule:
     """What a number field of a settings dataclass must be: an ``int`` (``integer``) or any
     ``int``/``float`` (never a ``bool``), finite, above ``above`` (strictly), at least
-    ``minimum``, at most ``maximum``; ``optional``: None is allowed too."""
+    ``minimum``, at most ``maximum`` (at most ``LARGEST_NUMBER`` in magnitude without a
+    ``maximum``); ``optional``: None is allowed too."""
 
     integer: bool = False
     above: float | None = None
@@ -72,6 +76,8 @@ class NumberRule:
             or (self.maximum is not None and not value <= self.maximum)
         ):
             return self._range()
+        if self.maximum is None and abs(value) > LARGEST_NUMBER:
+            return f"be at most {LARGEST_NUMBER:g}"
         return None
 
     def _range(self) -> str:
@@ -143,14 +149,14 @@ def check_fields(settings: Any) -> None:
     """A ValueError naming the field and its value for the first field of the dataclass
     instance ``settings`` that breaks its rule (declared with ``number``, ``positive``,
     ``non_negative``, ``within`` or ``one_of``); fields without a rule are not checked. A numpy
-    number is stored as the Python number of the same value."""
+    number is stored as the Python number of the same value, a numpy string as the ``str``."""
     for f in dataclasses.fields(settings):
         rule = f.metadata.get(RULE)
         if rule is None:
             continue
         value = getattr(settings, f.name)
-        if isinstance(value, np.generic) and value.dtype.kind in "iuf":
-            value = value.item()  # numpy's numbers (a sweep's np.int64) as Python's
+        if isinstance(value, np.generic) and value.dtype.kind in "iufU":
+            value = value.item()  # numpy's numbers (a sweep's np.int64) and strings as Python's
             object.__setattr__(settings, f.name, value)
         problem = rule.problem(value)
         if problem is not None:
@@ -232,14 +238,18 @@ class ScenarioConfig:
     def __post_init__(self) -> None:
         check_fields(self)
         self._check_target_motions()
+        if isinstance(self.learned_target, np.bool_):  # numpy's bool as Python's
+            object.__setattr__(self, "learned_target", bool(self.learned_target))
         if not isinstance(self.learned_target, bool):
             raise ValueError(
                 f"ScenarioConfig.learned_target must be a bool, got {self.learned_target!r}"
             )
+        if isinstance(self.device, np.str_):
+            object.__setattr__(self, "device", str(self.device))
         if 2 * self.patrol_margin >= self.area_size:
             raise ValueError(
-                f"ScenarioConfig.patrol_margin must be under half of area_size, "
-                f"got {self.patrol_margin!r}"
+                f"ScenarioConfig.patrol_margin ({self.patrol_margin!r}) must be under half of "
+                f"area_size ({self.area_size!r})"
             )
         self._check_backend()
         check_belief_memory(self, 1)
@@ -258,7 +268,7 @@ class ScenarioConfig:
                     f"ScenarioConfig.target_motions entries must be one of {TARGET_MOTIONS}, "
                     f"got {name!r}"
                 )
-        object.__setattr__(self, "target_motions", tuple(value))
+        object.__setattr__(self, "target_motions", tuple(str(name) for name in value))
 
     def episode_motions(self) -> tuple[str, ...]:
         """The scripted motions an episode may have: ``target_motions``, or ``target_motion``."""
@@ -419,26 +429,64 @@ def available_memory_bytes() -> int:
     return available if headroom is None else min(available, headroom)
 
 
+def grid_bytes(config: ScenarioConfig, batch_size: int = 1) -> int:
+    """Estimated peak bytes of the entropy grid of ``batch_size`` environments: per target and
+    per cell of the ``entropy_bins^2`` grid, the bin counts or masses, their ``c log c`` or
+    ``p log p`` terms and running sums, and the belief image's mass and float32 image (32),
+    and with ``obs_mode="grid"`` the ``(T + 1, bins, bins)`` float32 observation and its
+    copies (12 per cell of each layer)."""
+    cells = config.entropy_bins**2
+    t = config.n_targets
+    per_env = t * cells * 32 + ((t + 1) * cells * 12 if config.obs_mode == "grid" else 0)
+    return int(batch_size) * per_env
+
+
+def record_bytes(config: ScenarioConfig, batch_size: int = 1) -> int:
+    """Bytes of the metrics' per-step records ``(B, max_steps)``: the tracking error and the
+    reward (float64) and two flags (bool), 18 bytes a step."""
+    return int(batch_size) * config.max_steps * 18
+
+
 def check_belief_memory(config: ScenarioConfig, batch_size: int = 1) -> None:
-    """A ValueError naming ``n_particles``, ``n_targets``, ``n_seekers`` (and ``batch_size``
-    above 1) and the bytes needed when the belief of ``batch_size`` environments would need
-    more memory than is available (``belief_bytes`` against ``available_memory_bytes``).
-    Allocates nothing; beliefs under ``MEMORY_CHECK_FLOOR`` bytes are not checked. The CUDA
-    device's memory is not checked (``backend="torch"`` on a GPU)."""
-    if config.backend == "torch" and config.device != "cpu":
-        return
-    needed = belief_bytes(config, batch_size)
+    """A ValueError naming ``n_particles``, ``n_targets``, ``n_seekers``, ``entropy_bins``,
+    ``max_steps`` (and ``batch_size`` above 1) and the bytes of each part when the belief
+    (``belief_bytes``), the entropy grid (``grid_bytes``) and the per-step records
+    (``record_bytes``) of ``batch_size`` environments would need more memory than is available
+    (``available_memory_bytes``). Allocates nothing; totals under ``MEMORY_CHECK_FLOOR`` bytes
+    are not checked. The CUDA device's memory is not checked (``backend="torch"`` on a GPU:
+    the belief is left out)."""
+    on_gpu = config.backend == "torch" and config.device != "cpu"
+    belief = 0 if on_gpu else belief_bytes(config, batch_size)
+    grid = grid_bytes(config, batch_size)
+    records = record_bytes(config, batch_size)
+    needed = belief + grid + records
     if needed < MEMORY_CHECK_FLOOR:
         return
     available = available_memory_bytes()
     if needed <= available:
         return
     batch = f", batch_size={batch_size}" if batch_size != 1 else ""
+    parts = {
+        "n_particles": (
+            belief,
+            f"the {config.belief} belief of n_particles={config.n_particles}, "
+            f"n_targets={config.n_targets}, n_seekers={config.n_seekers} ({belief} bytes)",
+        ),
+        "entropy_bins": (
+            grid,
+            f"the entropy grid of entropy_bins={config.entropy_bins} ({grid} bytes)",
+        ),
+        "max_steps": (
+            records,
+            f"the per-step records of max_steps={config.max_steps} ({records} bytes)",
+        ),
+    }
+    largest = max(parts, key=lambda k: parts[k][0])
+    described = [text for size, text in parts.values() if size]
+    what = ", ".join(described[:-1]) + (" and " if len(described) > 1 else "") + described[-1]
     raise ValueError(
-        f"belief too large for memory: the {config.belief} belief of "
-        f"n_particles={config.n_particles}, n_targets={config.n_targets}, "
-        f"n_seekers={config.n_seekers}{batch} would need about "
+        f"scenario too large for memory: {what}{batch} would need about "
         f"{needed / 2**30:.1f} GiB ({needed} bytes), more than the {available / 2**30:.1f} GiB "
-        f"({available} bytes) of memory available; lower n_particles"
+        f"({available} bytes) of memory available; lower {largest}"
         + (" or the batch size" if batch else "")
     )

@@ -456,3 +456,65 @@ def test_particle_filter_update_names_a_bad_sensor_and_bool_readings() -> None:
     pf.update([0.3], poses)
     ref.update([0.3], poses)
     np.testing.assert_array_equal(pf.particles, ref.particles)  # the refusals changed nothing
+
+
+# ------------------------------------------------------------------ G, H: ScenarioConfig
+@pytest.mark.parametrize("field", ["area_size", "target_speed", "prior_velocity", "position_noise"])
+def test_config_numbers_past_float32_are_refused(field: str) -> None:
+    with pytest.raises(
+        ValueError, match=f"^ScenarioConfig.{field} must be at most 1e\\+12, got 1e\\+300$"
+    ):
+        ScenarioConfig(**{field: 1e300})
+    ScenarioConfig(**{field: 1e12})  # the largest value passes
+
+
+def test_config_max_steps_is_capped() -> None:
+    with pytest.raises(
+        ValueError, match=f"^ScenarioConfig.max_steps must be at most 1e\\+12, got {2**70}$"
+    ):
+        ScenarioConfig(max_steps=2**70)
+
+
+def test_the_memory_guard_counts_the_entropy_grid_and_the_records(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import multiseek.config
+    from multiseek.config import grid_bytes, record_bytes
+
+    monkeypatch.setattr(multiseek.config, "available_memory_bytes", lambda: 16 * 2**30)
+    with pytest.raises(ValueError) as info:
+        ScenarioConfig(entropy_bins=10**6)
+    message = str(info.value)
+    grid = grid_bytes(ScenarioConfig(), 1) * (10**6 // 50) ** 2
+    assert f"entropy_bins=1000000 ({grid} bytes)" in message and "lower entropy_bins" in message
+    with pytest.raises(ValueError) as info:
+        ScenarioConfig(max_steps=10**10)
+    records = record_bytes(ScenarioConfig(), 1) * 10**8  # 100 steps by default
+    assert f"max_steps=10000000000 ({records} bytes)" in str(info.value)
+    assert "lower max_steps" in str(info.value)
+    with pytest.raises(ValueError, match=r"entropy_bins=4000 .*batch_size=64.*or the batch size"):
+        Simulator(ScenarioConfig(entropy_bins=4000, n_particles=50), 64)
+
+
+def test_numpy_bools_and_strings_are_config_values() -> None:
+    c = ScenarioConfig(
+        learned_target=np.bool_(True),
+        target_motion=np.str_("flee"),
+        target_motions=[np.str_("patrol"), "flee"],
+        device=np.str_("cpu"),
+    )
+    assert c.learned_target is True and type(c.target_motion) is str
+    assert all(type(m) is str for m in c.target_motions) and type(c.device) is str
+    assert c == ScenarioConfig(
+        learned_target=True, target_motion="flee", target_motions=("patrol", "flee")
+    )
+    with pytest.raises(ValueError, match="learned_target must be a bool, got 1"):
+        ScenarioConfig(learned_target=1)  # type: ignore[arg-type]
+
+
+def test_patrol_margin_message_shows_both_values() -> None:
+    with pytest.raises(
+        ValueError,
+        match=r"^ScenarioConfig.patrol_margin \(10.0\) must be under half of area_size \(20.0\)$",
+    ):
+        ScenarioConfig(area_size=20.0)
