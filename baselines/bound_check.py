@@ -126,6 +126,9 @@ def run_bound_check(
         raise ValueError(f"bound-check needs n_targets=1, got {config.n_targets}")
     if not controllers:
         raise ValueError("no controllers given")
+    duplicates = sorted({n for n in controllers if list(controllers).count(n) > 1})
+    if duplicates:  # one row per controller, as compare refuses them
+        raise ValueError(f"controllers named twice: {', '.join(duplicates)}")
     for name in controllers:
         build_controller(name, config)
     regular_prior_information(config)  # a regular_prior config, checked before any episode

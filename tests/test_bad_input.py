@@ -518,3 +518,28 @@ def test_patrol_margin_message_shows_both_values() -> None:
         match=r"^ScenarioConfig.patrol_margin \(10.0\) must be under half of area_size \(20.0\)$",
     ):
         ScenarioConfig(area_size=20.0)
+
+
+# ------------------------------------------------------------------ M: the command line
+def test_bound_check_refuses_a_controller_named_twice(capsys: pytest.CaptureFixture[str]) -> None:
+    from multiseek.cli import main
+
+    assert main(["bound-check", "--controllers", "hover,hover", "--episodes", "2"]) == 2
+    assert (
+        capsys.readouterr().err == "multiseek bound-check: error: controllers named twice: hover\n"
+    )
+
+
+def test_imitate_team_expert_settings_must_be_a_json_object(
+    tmp_path: Any, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from multiseek.cli import main
+
+    out = str(tmp_path / "t.pt")
+    assert main(["imitate-team", "--expert-settings", "{bad json", "--out", out]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(
+        "multiseek imitate-team: error: --expert-settings must be a JSON object, got '{bad json'"
+        " (not JSON: Expecting property name"
+    )
+    assert err.count("\n") == 1 and list(tmp_path.iterdir()) == []

@@ -24,7 +24,7 @@ def add_parser(new_parser: common.NewParser) -> None:
         p,
         ("--n-seekers", common.positive_int, 2, None),
         ("--expert", None, "greedy", "a registered controller"),
-        ("--expert-settings", json.loads, {}, "JSON of the expert's constructor settings"),
+        ("--expert-settings", None, "{}", "JSON object of the expert's constructor settings"),
         ("--rounds", common.positive_int, 5, "rounds that fit (then one that measures)"),
         ("--episodes", common.positive_int, 48, "episodes per round"),
         ("--first-seed", int, 20_000, "seed of the first episode (tuning seeds)"),
@@ -49,8 +49,7 @@ def run(args: argparse.Namespace) -> int:
         if err.name == "torch":
             raise ValueError("imitate-team needs torch: pip install 'multiseek[rl]'") from err
         raise
-    if not isinstance(args.expert_settings, dict):
-        raise ValueError(f"--expert-settings must be a JSON object, got {args.expert_settings!r}")
+    args.expert_settings = expert_settings(args.expert_settings)
     scenario = {} if args.n_particles is None else {"n_particles": args.n_particles}
     cfg = imitation.ImitationConfig(
         scenario=scenario,
@@ -77,3 +76,17 @@ def run(args: argparse.Namespace) -> int:
     if run.model is not None:
         print(f"team policy {run.model} (controller: mappo, path=...; train-team --init)")
     return 0
+
+
+def expert_settings(text: str) -> dict[str, object]:
+    """``--expert-settings`` as a dict, or a ValueError: it must be a JSON object (the parse
+    error is shown)."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise ValueError(
+            f"--expert-settings must be a JSON object, got {text!r} (not JSON: {err})"
+        ) from err
+    if not isinstance(value, dict):
+        raise ValueError(f"--expert-settings must be a JSON object, got {text!r}")
+    return value
