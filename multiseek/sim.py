@@ -126,7 +126,7 @@ def check_velocities(name: str, value: Any, shape: tuple[int, int, int]) -> NDAr
         )
     if arr.dtype.kind not in "iuf":
         raise ValueError(f"{name} must be finite numbers, got dtype {arr.dtype}: {value!r}")
-    if not np.isfinite(arr).all():
+    if np.count_nonzero(np.isfinite(arr)) != arr.size:  # (cheaper than .all() on small arrays)
         raise ValueError(f"{name} must be finite, got {value!r}")
     return arr
 
