@@ -35,11 +35,6 @@ if TYPE_CHECKING:
     from multiseek.render import FrameRenderer, HumanViewer
 
 
-#: the reset option PettingZoo's ``api_test`` and ``parallel_api_test`` pass to see that
-#: ``reset`` takes options (``{"options": 1}``): ignored; any other unknown key is refused
-PETTINGZOO_PROBE = "options"
-
-
 class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
     """Seekers with bearing-only antennas tracking radio targets (PettingZoo ParallelEnv)."""
 
@@ -109,8 +104,6 @@ class MultiSeekEnv(ParallelEnv[AgentID, NDArray[np.float32], Any]):
         self, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[AgentID, NDArray[np.float32]], dict[AgentID, dict[str, Any]]]:
         seed = check_seed(seed)
-        if isinstance(options, Mapping) and PETTINGZOO_PROBE in options:
-            options = {k: v for k, v in options.items() if k != PETTINGZOO_PROBE}
         fixed = reset_options(self.config, options)  # checked before anything changes
         if seed is not None:
             self.np_random, self._np_random_seed = seeding.np_random(seed)

@@ -9,6 +9,7 @@ batch-first; the PettingZoo env is this at ``B = 1``.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -149,19 +150,21 @@ def reset_options(
     """The checked initial ``seekers`` ``(S, 3)`` (heading wrapped to ``[0, 2 pi)``) and
     ``targets`` ``(T, 4)`` of ``reset``'s ``options`` (a mapping or None), as new arrays, or a
     ValueError naming the option and the value. A key neither of ``RESET_OPTIONS`` nor of
-    ``extra`` (the keys a face reads itself, such as ``reset_mask``) is a ValueError listing
-    the known ones. The faces call it before they re-seed, so that a refused reset changes
-    nothing."""
+    ``extra`` (the keys a face reads itself, such as ``reset_mask``) is ignored with a
+    UserWarning listing the known ones (PettingZoo's ``api_test`` passes ``{"options": 1}``).
+    The faces call it before they re-seed, so that a refused reset changes nothing."""
     if options is None:
         return {}
     if not isinstance(options, Mapping):
         raise ValueError(f"reset options must be a dict or None, got {options!r}")
     known = RESET_OPTIONS + extra
     unknown = [key for key in options if key not in known]
-    if unknown:
-        raise ValueError(
-            f"unknown reset option(s) {', '.join(repr(k) for k in unknown)}; the known options "
-            f"are {', '.join(repr(k) for k in known)}"
+    if unknown:  # ignored, as Gymnasium's and PettingZoo's envs do, but never silently
+        warnings.warn(
+            f"unknown reset option(s) {', '.join(repr(k) for k in unknown)} ignored; the known "
+            f"options are {', '.join(repr(k) for k in known)}",
+            UserWarning,
+            stacklevel=3,
         )
     fixed: dict[str, NDArray[np.float64]] = {}
     if options.get("seekers") is not None:

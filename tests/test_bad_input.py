@@ -204,28 +204,24 @@ def test_vector_faces_check_the_seed_at_construction(seed: Any) -> None:
 
 
 # ------------------------------------------------------------------ L: unknown reset options
-def test_unknown_reset_options_are_refused_and_change_nothing() -> None:
-    message = r"unknown reset option\(s\) 'seekerz'; the known options are 'seekers', 'targets'"
+def test_unknown_reset_options_are_ignored_with_a_warning() -> None:
+    """A key no face reads is ignored, as Gymnasium's and PettingZoo's envs do (PettingZoo's
+    api_test passes one), but a UserWarning names it and the known keys: the reset is the
+    one without it."""
+    message = r"option\(s\) 'seekerz' ignored; the known options are 'seekers', 'targets'"
     env, ref = multiseek.parallel_env(**SMALL), multiseek.parallel_env(**SMALL)
-    env.reset(seed=1)
-    ref.reset(seed=1)
-    with pytest.raises(ValueError, match=message):
-        env.reset(seed=9, options={"seekerz": [[1.0, 2.0, 0.0]]})
-    np.testing.assert_array_equal(env.reset()[0]["seeker_0"], ref.reset()[0]["seeker_0"])
+    with pytest.warns(UserWarning, match=message):
+        obs, _ = env.reset(seed=9, options={"seekerz": [[1.0, 2.0, 0.0]]})
+    np.testing.assert_array_equal(obs["seeker_0"], ref.reset(seed=9)[0]["seeker_0"])
     single, single_ref = multiseek.SeekerEnv(**SMALL), multiseek.SeekerEnv(**SMALL)
-    single.reset(seed=1)
-    single_ref.reset(seed=1)
-    with pytest.raises(ValueError, match=message):
-        single.reset(seed=9, options={"seekerz": None})
-    np.testing.assert_array_equal(single.reset()[0], single_ref.reset()[0])
+    with pytest.warns(UserWarning, match=message):
+        first, _ = single.reset(seed=9, options={"seekerz": None})
+    np.testing.assert_array_equal(first, single_ref.reset(seed=9)[0])
     sim = _reset_sim(2)
-    before = _sim_snapshot(sim)
-    with pytest.raises(ValueError, match=message):
-        sim.reset([np.random.default_rng(0)] * 2, {"seekerz": None})
-    _assert_same(before, _sim_snapshot(sim))
+    with pytest.warns(UserWarning, match=message):
+        sim.reset([np.random.default_rng(0), np.random.default_rng(1)], {"seekerz": None})
     venv = SeekerVectorEnv(2, seed=0, **SMALL)
-    venv.reset()
-    with pytest.raises(ValueError, match="'seekers', 'targets', 'reset_mask'"):
+    with pytest.warns(UserWarning, match="'seekers', 'targets', 'reset_mask'"):
         venv.reset(options={"mask": np.array([True, False])})
 
 
@@ -233,7 +229,8 @@ def test_the_reset_options_the_libraries_pass_still_work() -> None:
     from multiseek.vector import SeekerVecEnv
 
     env = multiseek.parallel_env(**SMALL)
-    env.reset(seed=0, options={"options": 1})  # PettingZoo's api_test probe
+    with pytest.warns(UserWarning, match="'options' ignored"):
+        env.reset(seed=0, options={"options": 1})  # PettingZoo's api_test probe
     env.reset(seed=0, options={})
     env.reset(seed=0, options=None)
     multiseek.SeekerEnv(**SMALL).reset(seed=0, options={})  # Gymnasium's env_checker
@@ -245,7 +242,7 @@ def test_the_reset_options_the_libraries_pass_still_work() -> None:
     sb3.set_options({})
     sb3.reset()
     sb3.set_options({"seekerz": 1})
-    with pytest.raises(ValueError, match=r"unknown reset option\(s\) 'seekerz'"):
+    with pytest.warns(UserWarning, match=r"unknown reset option\(s\) 'seekerz' ignored"):
         sb3.reset()
 
 

@@ -78,7 +78,7 @@ def test_reset_options_fix_the_initial_states() -> None:
     env = multiseek.parallel_env(n_seekers=2)
     seekers = [[10.0, 20.0, math.pi], [30.0, 40.0, 0.5]]
     targets = [[150.0, 160.0, 1.0, -1.0]]
-    with pytest.raises(ValueError, match=r"unknown reset option\(s\) 'other'"):
+    with pytest.warns(UserWarning, match=r"unknown reset option\(s\) 'other' ignored"):
         env.reset(seed=0, options={"seekers": seekers, "targets": targets, "other": 1})
     obs, _ = env.reset(seed=0, options={"seekers": seekers, "targets": targets})
     np.testing.assert_allclose(env.simulator.state.seekers[0], seekers)
