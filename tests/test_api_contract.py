@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import importlib
 import math
-import sys
 from typing import Any
 
 import numpy as np
@@ -15,8 +14,6 @@ from gymnasium.utils.env_checker import data_equivalence
 import multiseek
 from multiseek.config import ScenarioConfig
 from multiseek.vector import SeekerVectorEnv
-
-MultiSeekEnv = sys.modules["multiseek.env"].MultiSeekEnv
 
 
 def _same_obs(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> None:

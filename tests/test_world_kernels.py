@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 
 from multiseek.belief import kernels
 from multiseek.config import ScenarioConfig
+from multiseek.env import MultiSeekEnv
 from multiseek.sim import Simulator
 from multiseek.world import dynamics
 from multiseek.world import kernels as world_kernels
@@ -97,8 +98,7 @@ def test_move_and_read_equals_the_numpy_functions(
 def _episode(config: ScenarioConfig, seed: int) -> list[tuple]:
     """Every step's state, readings, scores, observations and rewards of one PettingZoo episode
     under random actions."""
-    env_module = sys.modules["multiseek.env"]  # the package's parallel_env shadows the name
-    env = env_module.MultiSeekEnv(config=config)
+    env = MultiSeekEnv(config=config)
     observations, _ = env.reset(seed=seed)
     rng = np.random.default_rng(seed + 1)
     steps = []
