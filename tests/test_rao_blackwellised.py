@@ -1,6 +1,6 @@
 """The Rao-Blackwellised particle filter (``particle_filter="rao_blackwellised"``): each
 particle carries the mean of a Gaussian velocity, one variance per filter, and predict
-marginalises the velocity (``kernels._rao_blackwellised_factor``). Known answers: the variance
+marginalises the velocity (``kernels.rao_blackwellised_factor``). Known answers: the variance
 recursion and its fixed point, the step's covariance, the Kalman gain of a one-dimensional
 check by Monte Carlo; the mixture covariance; the restarts."""
 
@@ -32,7 +32,7 @@ def test_one_step_noise_is_the_marginalised_velocity() -> None:
     (p dt)^2 / (p dt^2 + q)]]`` (the position move and the mean's Kalman update), and the
     variance goes to ``p q / (p dt^2 + q) + q_v``."""
     p, dt, q, qv = 1.5, 0.5, 0.8, 0.01
-    entries, nxt = kernels._rao_blackwellised_factor(ZERO_MOMENTS, 0.0, dt, q, qv, np.array([p]))
+    entries, nxt = kernels.rao_blackwellised_factor(ZERO_MOMENTS, 0.0, dt, q, qv, np.array([p]))
     low = _lower(entries)
     cov = low @ low.T
     s2 = p * dt * dt + q
@@ -57,7 +57,7 @@ def test_the_mean_update_is_the_kalman_gain_by_monte_carlo() -> None:
     s2 = p * dt * dt + q
     assert slope == pytest.approx(p * dt / s2, rel=0.01)
     residual = np.var(v - slope * move)
-    _, nxt = kernels._rao_blackwellised_factor(ZERO_MOMENTS, 0.0, dt, q, 0.0, np.array([p]))
+    _, nxt = kernels.rao_blackwellised_factor(ZERO_MOMENTS, 0.0, dt, q, 0.0, np.array([p]))
     assert residual == pytest.approx(float(nxt[0]), rel=0.01)
 
 

@@ -237,8 +237,8 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
     for name in (
         "_jitter_covariance",
         "_cholesky_entries",
-        "_jitter_factor",
-        "_rao_blackwellised_factor",
+        "jitter_factor",
+        "rao_blackwellised_factor",
         "_moments",
         "_jitter_noise",
         "_step_axis",
@@ -342,14 +342,14 @@ def _predict(
     position_noise`` and ``e velocity_sigma``; else the regularised filter's ``L e``
     (``_jitter_noise``): per filter the (weighted, when ``weights (B, T, N)`` is not empty)
     mean and covariance of every ``stride``-th particle in float64 (``_moments``), the jitter
-    factor ``_jitter_factor`` of each velocity-noise class ``q_velocity`` ((m/s)^2;
+    factor ``jitter_factor`` of each velocity-noise class ``q_velocity`` ((m/s)^2;
     ``slot_class (N,)`` gives each slot's class), cast to float32 (the numpy reference is
     ``ParticleBelief._jittered_noise``). Then, for the bearing likelihood, each predicted
     particle's offset from each seeker ``(B, S, 2+)`` (float64, cast to float32 as
     ``BearingSensor.log_likelihood`` casts them) into ``offsets = (north, east)``, each
     ``(hi - lo, S, T, N)`` (no seekers: ``seekers`` of shape ``(B, 0, 3)``). The
     Rao-Blackwellised filter passes its velocity variances ``variance (B, T, C)`` ((m/s)^2,
-    advanced in place by one step): its factor is ``_rao_blackwellised_factor``'s (the
+    advanced in place by one step): its factor is ``rao_blackwellised_factor``'s (the
     regularised filter and the bootstrap filter pass an empty ``(0, 0, 0)``)."""
     position_noise, velocity_sigma, h2, q_position, q_velocity = noise
     marginal = variance.shape[0] > 0
@@ -371,7 +371,7 @@ def _predict(
                     moments[:] = 0.0
                 for k in range(n_classes):
                     if marginal:
-                        entries, variance[b, j, k] = _rao_blackwellised_factor(
+                        entries, variance[b, j, k] = rao_blackwellised_factor(
                             moments,
                             h2,
                             np.float64(dt),
@@ -380,7 +380,7 @@ def _predict(
                             variance[b, j, k],
                         )
                     else:
-                        entries = _jitter_factor(
+                        entries = jitter_factor(
                             moments, h2, np.float64(dt), q_position, q_velocity[k]
                         )
                     for m in range(10):
@@ -558,7 +558,7 @@ def _cholesky_entries(a: tuple[Any, ...]) -> tuple[Any, ...]:
     return (l00, l10, l11, l20, l21, l22, l30, l31, l32, l33)
 
 
-def _jitter_factor(
+def jitter_factor(
     c: NDArray[np.float64] | Any,
     h2: float,
     dt: float,
@@ -572,7 +572,7 @@ def _jitter_factor(
     return _cholesky_entries(_jitter_covariance(c, h2, dt, q_position, q_velocity))
 
 
-def _rao_blackwellised_factor(
+def rao_blackwellised_factor(
     c: NDArray[np.float64] | Any,
     h2: float,
     dt: float,
@@ -602,7 +602,7 @@ def _jitter_noise(
     noise: NDArray[np.float32], factors: NDArray[np.float32], slot_class: NDArray[np.int64]
 ) -> None:
     """In place: ``L e`` of the standard normals ``noise (4, N)`` float32 with each slot's
-    jitter factor ``L`` (``factors (C, 10)``, ``_jitter_factor``'s entries, of the slot's
+    jitter factor ``L`` (``factors (C, 10)``, ``jitter_factor``'s entries, of the slot's
     class ``slot_class (N,)``), one pass per class with its factor in scalars."""
     n_classes = factors.shape[0]
     for k in range(n_classes):
@@ -640,7 +640,7 @@ def _moments(
 ) -> None:
     """Mean and covariance of every ``stride``-th particle of filter ``(b, j)`` (weights
     renormalised over those when ``weighted``), float64, summed in slot order: the 10 upper
-    covariance entries in ``_jitter_factor``'s order into ``out`` (the sums held in scalars,
+    covariance entries in ``jitter_factor``'s order into ``out`` (the sums held in scalars,
     so that they stay in registers)."""
     n = state.shape[3]
     s0 = s1 = s2 = s3 = 0.0
@@ -971,8 +971,8 @@ _PYTHON: dict[str, Any] = {
         _predict,
         _jitter_covariance,
         _cholesky_entries,
-        _jitter_factor,
-        _rao_blackwellised_factor,
+        jitter_factor,
+        rao_blackwellised_factor,
         _moments,
         _jitter_noise,
         _draw_words,

@@ -15,12 +15,12 @@ paper's (the steps above, re-drawn at the first reading more than 6 sigma from e
 particle); ``"regularised"``: before each predict Musso's kernel jitter ``N(0, h^2 C)`` (``C``
 the particle covariance, ``h = regularisation_bandwidth * musso_bandwidth(N)``), folded into
 the predict noise (``F (x + j) + w`` has covariance ``F h^2 C F^T + Q``: one 4x4 Cholesky
-factor per filter, ``kernels._jitter_factor``, applied to the same standard normals); an
+factor per filter, ``kernels.jitter_factor``, applied to the same standard normals); an
 outlier floor in the bearing likelihood (``BearingSensor.outlier_cap``); and re-drawing only
 after ``reset_after`` inconsistent steps in a row; and the default ``"rao_blackwellised"``:
 the regularised filter whose particles carry the mean of a Gaussian velocity, of variance
 ``velocity_variance`` shared by a filter's particles, marginalised in predict (``Q`` replaced
-by the marginalised step's covariance, ``kernels._rao_blackwellised_factor``; jitter bandwidth
+by the marginalised step's covariance, ``kernels.rao_blackwellised_factor``; jitter bandwidth
 ``rao_blackwellised_bandwidth``).
 
 Speed: every pass runs over chunks of environments (about ``CHUNK_PARTICLES`` particles each,
@@ -137,7 +137,7 @@ class ParticleBelief:
         self.reset_flags = np.zeros((b, t), dtype=bool)
         #: the velocity marginalised: each particle's velocity entries are the mean of its
         #: Gaussian velocity, of variance ``velocity_variance`` (``particle_filter=
-        #: "rao_blackwellised"``; ``kernels._rao_blackwellised_factor``)
+        #: "rao_blackwellised"``; ``kernels.rao_blackwellised_factor``)
         self.rao_blackwellised = config.particle_filter == "rao_blackwellised"
         regularised = config.particle_filter != "bootstrap"  # the jitter, floor and streaks
         #: consecutive inconsistent steps of each filter (re-drawn at ``reset_after``)
@@ -145,7 +145,7 @@ class ParticleBelief:
         self._reset_after = config.reset_after if regularised else 1
         self._outlier_probability = config.outlier_probability if regularised else 0.0
         # the jitter: Musso's kernel N(0, h^2 C) of the particle covariance C before predict,
-        # h = bandwidth h_opt(N, d = 4), folded into the predict noise (kernels._jitter_factor)
+        # h = bandwidth h_opt(N, d = 4), folded into the predict noise (kernels.jitter_factor)
         bandwidth = (
             config.rao_blackwellised_bandwidth
             if self.rao_blackwellised
@@ -284,11 +284,11 @@ class ParticleBelief:
         """The regularised filter's additive noise ``L e (4, c, T, N)`` float32 of one predict
         step of particles ``p (4, c, T, N)`` for standard normals ``noise`` (same shape):
         ``L`` the Cholesky factor of ``F h^2 C F^T + Q`` per filter and velocity-noise class
-        (``kernels._jitter_factor``), ``C`` the (``weights``-weighted) covariance of every
+        (``kernels.jitter_factor``), ``C`` the (``weights``-weighted) covariance of every
         ``stride``-th particle, sums in slot order (the numpy reference of
         ``kernels._predict``). With the chunk's velocity ``variance (c, T, C)`` (the
         Rao-Blackwellised filter) ``Q`` is its marginalised step and ``variance`` advances by
-        one step in place (``kernels._rao_blackwellised_factor``)."""
+        one step in place (``kernels.rao_blackwellised_factor``)."""
         stride = max(1, p.shape[-1] // kernels.MOMENT_SAMPLES)
         x = p[..., ::stride].astype(np.float64)  # (4, c, T, K)
         scale: NDArray[np.float64] | np.float64
@@ -325,11 +325,11 @@ class ParticleBelief:
         self, moments: Any, dt: float, variance: NDArray[np.float64] | None
     ) -> tuple[Any, ...]:
         """The 10 entries of the predict noise's Cholesky factor from the particle moments
-        (``(c, T, 1)`` arrays): ``kernels._jitter_factor``, or with the chunk's velocity
-        ``variance (c, T, C)`` ``kernels._rao_blackwellised_factor`` (``variance`` advanced
+        (``(c, T, 1)`` arrays): ``kernels.jitter_factor``, or with the chunk's velocity
+        ``variance (c, T, C)`` ``kernels.rao_blackwellised_factor`` (``variance`` advanced
         in place). The numpy and the torch reference (the kernel computes the same)."""
         if variance is None:
-            return kernels._jitter_factor(
+            return kernels.jitter_factor(
                 moments,
                 self._jitter_h2,
                 dt,
@@ -338,7 +338,7 @@ class ParticleBelief:
             )
         if self._jitter_h2 == 0.0:  # as the kernel: no moments without a jitter
             moments = [np.zeros_like(m) for m in moments]
-        factor, variance[...] = kernels._rao_blackwellised_factor(
+        factor, variance[...] = kernels.rao_blackwellised_factor(
             moments,
             self._jitter_h2,
             dt,
