@@ -263,7 +263,7 @@ def state_space(config: ScenarioConfig) -> spaces.Box:
     return spaces.Box(low, high, dtype=np.float32)
 
 
-class _CheckedAEC(parallel_to_aec_wrapper):  # type: ignore[misc]
+class _CheckedAEC(parallel_to_aec_wrapper):
     """``parallel_to_aec`` that checks each agent's action when it is given, so that a bad
     action raises at once (naming the agent) and is not stored."""
 

@@ -69,7 +69,7 @@ def standard_normal(
     """Draws of shape ``(B, *shape)``: row ``b`` from ``rngs[b]``."""
     out = np.empty((len(rngs), *shape), dtype=dtype)
     for b, rng in enumerate(rngs):
-        rng.standard_normal(out=out[b], dtype=out.dtype)  # type: ignore[call-overload]
+        rng.standard_normal(out=out[b], dtype=out.dtype)
     return out
 
 

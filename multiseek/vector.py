@@ -295,7 +295,7 @@ class SeekerVectorEnv(VectorEnv[NDArray[np.float32], Any, NDArray[Any]]):
 try:
     from stable_baselines3.common.vec_env import VecEnv as _SB3VecEnv
 except ImportError:  # pragma: no cover - the `rl` extra is not installed
-    _SB3VecEnv = None  # type: ignore[assignment,misc]
+    _SB3VecEnv = None  # type: ignore[assignment,misc,unused-ignore]
 
 
 if _SB3VecEnv is not None:

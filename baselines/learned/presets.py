@@ -23,11 +23,11 @@ try:  # the registry must import without the rl extra; loading a model then says
     from stable_baselines3.common.noise import ActionNoise as _NoiseBase
     from stable_baselines3.common.noise import VectorizedActionNoise
 except ModuleNotFoundError:  # pragma: no cover - depends on the install
-    _NoiseBase = object  # type: ignore[assignment,misc]
-    VectorizedActionNoise = None  # type: ignore[assignment,misc]
+    _NoiseBase = object  # type: ignore[assignment,misc,unused-ignore]
+    VectorizedActionNoise = None  # type: ignore[assignment,misc,unused-ignore]
 
 
-class LinearDecayNoise(_NoiseBase):  # type: ignore[misc,valid-type]
+class LinearDecayNoise(_NoiseBase):
     """Gaussian action noise whose standard deviation (action units, actions in [-1, 1])
     decays linearly from ``sigma_start`` to ``sigma_end`` over ``decay_steps`` calls (one call
     per env step after the warm-up), then stays at ``sigma_end``."""

@@ -69,7 +69,7 @@ def _make_callback(
 ) -> Any:
     from stable_baselines3.common.callbacks import BaseCallback
 
-    class EvalOnSeeds(BaseCallback):  # type: ignore[misc]
+    class EvalOnSeeds(BaseCallback):
         """Evaluate every ``eval_every`` env steps on the fixed evaluation seeds; keep the
         checkpoint with the best ``average_cost`` (mean reward, higher is better)."""
 

@@ -430,7 +430,7 @@ class ParticleBelief:
         ll -= peak[..., None]
         # floor the relative log-weights where exp would give denormals (about 15x slower to
         # compute): a particle e^87 less likely than the best keeps e^-87 (total < 1e-34)
-        np.maximum(ll, LOG_FLOOR[ll.dtype.type], out=ll)  # type: ignore[call-overload]
+        np.maximum(ll, LOG_FLOOR[ll.dtype.type], out=ll)
         w = np.exp(ll, out=ll)
         total = sequential_sum(w, keepdims=True)
         np.divide(w, total, out=self._weights[lo:hi])

@@ -160,7 +160,7 @@ class TorchParticleBelief(ParticleBelief):
         self._buffers: dict[tuple[str, int], torch.Tensor] = {}
 
     # ------------------------------------------------------------- host views
-    @property  # type: ignore[override]
+    @property
     def state(self) -> NDArray[np.float32]:
         """The particles component-major ``(4, B, T, N)`` as numpy (shares the tensor's memory on
         the CPU; a copy from the device otherwise, kept until the particles change)."""
@@ -175,7 +175,7 @@ class TorchParticleBelief(ParticleBelief):
         self._t = torch.as_tensor(np.ascontiguousarray(value, dtype=np.float32), device=self.device)
         self._host = None
 
-    @property  # type: ignore[override]
+    @property
     def weights(self) -> NDArray[np.float64]:
         """Normalised weights ``(B, T, N)`` float64 on the host."""
         if self._tweights is None:

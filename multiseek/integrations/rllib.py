@@ -101,14 +101,14 @@ class MultiSeekRLlibEnv(MultiAgentEnv):
         self.observation_spaces = {a: self.par_env.observation_space(a) for a in names}
         self.action_spaces = {a: self.par_env.action_space(a) for a in names}
 
-    def reset(  # type: ignore[override]
+    def reset(  # type: ignore[override,unused-ignore]
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[MultiAgentDict, MultiAgentDict]:
         obs, infos = self.par_env.reset(seed=seed, options=options)
         self.agents = list(self.par_env.agents)
         return _md(obs), _md(infos)
 
-    def step(  # type: ignore[override]
+    def step(  # type: ignore[override,unused-ignore]
         self, action_dict: MultiAgentDict
     ) -> tuple[MultiAgentDict, MultiAgentDict, MultiAgentDict, MultiAgentDict, MultiAgentDict]:
         obs, rewards, terms, truncs, infos = self.par_env.step(
@@ -166,7 +166,7 @@ class EpisodeMetricsCallback(RLlibCallback):
     ``multiseek/episodes`` counted. (RLlib's own sampling timer is an exponential average
     over iterations, not a per-iteration figure.)"""
 
-    def on_episode_end(  # type: ignore[override]
+    def on_episode_end(
         self,
         *,
         episode: Any,
@@ -259,7 +259,7 @@ def build_config(
         PPOConfig()
         .environment(MultiSeekRLlibEnv, env_config=dict(env_config))
         .multi_agent(policies=policies, policy_mapping_fn=policy_for)
-        .rl_module(rl_module_spec=MultiRLModuleSpec(rl_module_specs=module_specs))  # type: ignore[arg-type]
+        .rl_module(rl_module_spec=MultiRLModuleSpec(rl_module_specs=module_specs))
         .env_runners(
             num_env_runners=ppo.num_env_runners,
             num_envs_per_env_runner=ppo.num_envs_per_env_runner,
