@@ -203,6 +203,13 @@ def paired_differences(result: ComparisonResult, vs: str) -> dict[str, dict[str,
 PREFERRED_ORDER = ("hover", "random", "circle", "greedy", "mpc", "dqn", "ddpg", "td3", "rllib")
 
 
+#: what building a controller or the evasive target raises when it is unavailable: a missing
+#: package (ImportError), a missing or unreadable model file (OSError), a model that does not
+#: fit the scenario, an unsupported action mode or a bad setting (ValueError). Anything else is
+#: a bug and propagates with its traceback.
+UNAVAILABLE: tuple[type[Exception], ...] = (ImportError, OSError, ValueError)
+
+
 def _one_line(err: BaseException) -> str:
     text = str(err).strip().splitlines()
     return text[0] if text else type(err).__name__
@@ -213,7 +220,8 @@ def build_controller(
 ) -> Controller:
     """The controller ``name`` for ``config`` (``settings``: its constructor's keyword
     arguments); a one-line ValueError with the reason (unknown name, a missing model or
-    package, an unsupported action mode, a bad setting) if it can't be built. ``NAME=PATH``
+    package, an unsupported action mode, a bad setting: ``UNAVAILABLE``) if it can't be built;
+    any other exception (a bug in the controller) propagates as it is. ``NAME=PATH``
     is controller ``NAME`` flying the model file ``PATH`` (a learned controller's ``path``:
     ``td3=runs/td3/td3.zip``, ``mappo=runs/team/team.pt``)."""
     problem = name_problem(name)  # make's own refusal, not wrapped as "unavailable"
@@ -221,7 +229,7 @@ def build_controller(
         raise ValueError(problem)
     try:
         return make(name, config, seed=seed, **settings)
-    except Exception as err:
+    except UNAVAILABLE as err:
         raise ValueError(f"controller {name!r} is unavailable: {_one_line(err)}") from err
 
 
@@ -261,7 +269,7 @@ def check_setup(controllers: Sequence[str], config: ScenarioConfig, target: str)
     if target == "evasive":
         try:
             target_policies(MultiSeekEnv(config=config), target)
-        except Exception as err:
+        except UNAVAILABLE as err:
             raise ValueError(f"the evasive target is unavailable: {_one_line(err)}") from err
 
 

@@ -161,6 +161,53 @@ def test_unavailable_controller_fails_at_once(
     ]
 
 
+@pytest.mark.parametrize(
+    "error", [ImportError("no module named 'x'"), OSError("no such file"), ValueError("misfit")]
+)
+def test_a_missing_package_or_model_reads_unavailable(
+    monkeypatch: pytest.MonkeyPatch, error: Exception
+) -> None:
+    """A controller that can't be built for want of a package, a model file or a fitting
+    model is a one-line ValueError "unavailable" (and ``buildable_controllers`` skips it)."""
+    from baselines import base, evaluate
+
+    def missing(config: object, seed: object = None, **kwargs: object) -> base.Controller:
+        raise error
+
+    base.available()  # load the built-in registry first
+    monkeypatch.setitem(base._REGISTRY, "probe", missing)
+    with pytest.raises(ValueError, match=f"controller 'probe' is unavailable: {error}") as info:
+        evaluate.build_controller("probe", scenario("patrol"))
+    assert info.value.__cause__ is error
+    monkeypatch.setattr(evaluate, "available", lambda: ["probe"])
+    assert evaluate.buildable_controllers(scenario("patrol")) == (
+        [],
+        {"probe": f"controller 'probe' is unavailable: {error}"},
+    )
+
+
+def test_a_bug_in_a_controller_propagates_as_it_is(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A KeyError raised inside a controller's ``__init__`` is a bug, not an unavailable
+    controller: it reaches the caller unwrapped, through ``check_setup`` as well."""
+    from baselines import base
+    from baselines.evaluate import build_controller, check_setup
+
+    class Probe(base.Controller):
+        def __init__(self, config: object, seed: object = None) -> None:
+            settings: dict[str, int] = {}
+            self.samples = settings["no such key"]
+
+        def act(self, observation: object, view: object) -> int:  # pragma: no cover
+            return 0
+
+    base.available()
+    monkeypatch.setitem(base._REGISTRY, "probe", Probe)
+    with pytest.raises(KeyError, match="no such key"):
+        build_controller("probe", scenario("patrol"))
+    with pytest.raises(KeyError, match="no such key"):
+        check_setup(["hover", "probe"], scenario("patrol"), "patrol")
+
+
 def test_a_controller_named_with_its_model_file_flies_that_file() -> None:
     """``NAME=PATH`` is the learned controller NAME flying the model PATH: the shipped file
     given by its path flies the same episodes as the shipped controller."""
