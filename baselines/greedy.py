@@ -142,11 +142,6 @@ class Greedy(Controller):
         self.escaping: NDArray[np.bool_] = np.zeros(config.n_seekers, dtype=bool)
         self._key: tuple[int, bytes, bytes] | None = None
 
-    @property
-    def last_costs(self) -> NDArray[np.float64]:
-        """The expected costs ``(13,)`` of seeker 0's actions in the last decision."""
-        return self.team_costs[0]
-
     def reset(self, seed: int | None = None) -> None:
         super().reset(seed)
         self._key = None

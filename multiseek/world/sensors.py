@@ -44,15 +44,6 @@ def wrap_pi(angle: NDArray[np.floating]) -> NDArray[np.floating]:
     return np.mod(angle + np.pi, TWO_PI) - np.pi
 
 
-def wrap_residual(angle: NDArray[np.floating]) -> NDArray[np.floating]:
-    """Wrap radians to ``[-pi, pi]`` (the two ends are the same angle) in the input's dtype:
-    ``angle - 2 pi round(angle / 2 pi)``, cheaper than ``wrap_pi`` for likelihoods."""
-    dtype = angle.dtype.type
-    turns = np.rint(angle * dtype(1 / TWO_PI))
-    turns *= dtype(TWO_PI)
-    return np.subtract(angle, turns, out=turns)
-
-
 def wrap_2pi(angle: NDArray[np.floating]) -> NDArray[np.floating]:
     """Wrap radians to ``[0, 2 pi)``."""
     out = np.mod(angle, TWO_PI)
