@@ -39,13 +39,37 @@ def test_render_test() -> None:
 
 
 def test_rgb_array_frame() -> None:
+    """The frame draws the seeker's latest pose in its colour (``render.SEEKER_COLOURS[0]``,
+    opaque) and the true target as a red x, each at its own position on the map (projected
+    through the frame's axes), on a white background."""
+    from matplotlib.colors import to_rgb
+
+    from multiseek import render
+
     env = multiseek.parallel_env(render_mode="rgb_array")
     env.reset(seed=0)
     env.step({"seeker_0": 3})
     frame = env.render()
-    assert frame is not None and frame.ndim == 3 and frame.shape[2] == 3
-    assert frame.dtype == np.uint8
-    assert frame.std() > 0  # something was drawn
+    assert frame is not None and frame.shape == (480, 480, 3) and frame.dtype == np.uint8
+    assert env._renderer is not None
+    ax = env._renderer.ax
+
+    def drawn_near(north: float, east: float, colour: str) -> bool:
+        """Whether one of the 3 x 3 pixels around the map point has ``colour`` (within 2)."""
+        x, y = ax.transData.transform((east, north))
+        row, col = round(frame.shape[0] - y), round(x)
+        pixels = frame[row - 1 : row + 2, col - 1 : col + 2].reshape(-1, 3).astype(int)
+        rgb = np.round(255 * np.array(to_rgb(colour))).astype(int)
+        return bool(np.any(np.abs(pixels - rgb).max(axis=1) <= 2))
+
+    north, east, heading = env.simulator.state.seekers[0, 0]
+    assert (north, east, heading) == (100.0, 105.0, np.pi / 2)  # one step east from the centre
+    assert drawn_near(north, east, render.SEEKER_COLOURS[0])
+    assert not drawn_near(north, east, "red")
+    target = env.simulator.state.targets[0, 0]
+    assert drawn_near(target[0], target[1], "red")
+    assert not drawn_near(target[0], target[1], render.SEEKER_COLOURS[0])
+    assert drawn_near(195.0, 5.0, "white")  # the map's top-left corner: nothing there
 
 
 @pytest.mark.parametrize("action_mode", ["discrete", "continuous"])

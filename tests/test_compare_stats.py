@@ -128,10 +128,29 @@ def test_patrol_random_starts_anywhere_on_the_inner_box_along_its_edge() -> None
 
 
 def test_patrol_random_episode_runs() -> None:
+    """Through the env: the target starts on the inner box's perimeter at ``target_speed``
+    along its edge, and every step of the episode keeps it on the perimeter, moving
+    ``target_speed * dt`` (a little less across a corner)."""
     env = MultiSeekEnv(config=scenario("patrol_random", 1))
-    controller = build_controller("circle", env.config)
-    ep = rollout(env, dict.fromkeys(env.seekers, controller), seed=4)
+    config = env.config
+    controller = build_controller("circle", config)
+    ep = rollout(env, dict.fromkeys(env.seekers, controller), seed=4, record=True)
     assert math.isfinite(ep.metrics["tracking_error_settled"])
+    low, high = config.patrol_margin, config.area_size - config.patrol_margin
+    track = np.stack(ep.targets)[:, 0]  # (steps + 1, 4), the start first
+    assert len(track) == config.max_steps + 1
+    (north, east), velocity = track[0, :2], track[0, 2:]
+    assert low <= north <= high and low <= east <= high
+    on_ns, on_ew = north in (low, high), east in (low, high)  # a north/south, east/west edge
+    assert on_ns != on_ew  # on one edge (a continuous draw misses the corners)
+    assert np.hypot(*velocity) == pytest.approx(config.target_speed)
+    assert velocity[0 if on_ns else 1] == 0.0  # along that edge, none across it
+    pos = track[:, :2]
+    assert np.minimum(np.abs(pos - low), np.abs(pos - high)).min(axis=1).max() < 1e-9
+    assert pos.min() >= low - 1e-9 and pos.max() <= high + 1e-9
+    steps = np.hypot(*np.diff(pos, axis=0).T)
+    assert steps.max() == pytest.approx(config.target_speed * config.dt)
+    assert np.mean(np.isclose(steps, config.target_speed * config.dt)) > 0.9
 
 
 def test_compare_states_the_collision_weight_each_row_was_trained_with(

@@ -182,11 +182,25 @@ def test_shielded_controller_by_name_is_deterministic() -> None:
 
 
 def test_shield_forwards_the_inner_controllers_figures() -> None:
+    """After a decision the shield's ``team_costs`` and ``joint_action`` are its greedy's own
+    (the same objects, non-zero), and equal those of a greedy of the same seed deciding alone
+    on the same view."""
     config = ScenarioConfig()
-    guard = make("greedy+shield", config)
+    guard = make("greedy+shield", config, seed=3)
     assert isinstance(guard, Shield)
     assert guard.team_costs.shape == (1, 13)  # greedy's own attribute
     assert guard.train_config is None
+    env = MultiSeekEnv(config=config)
+    obs, _ = env.reset(seed=0)
+    view = env.belief_view("seeker_0")
+    action = guard(obs["seeker_0"], view)
+    inner = guard.inner
+    assert guard.team_costs is inner.team_costs and guard.joint_action is inner.joint_action
+    assert np.all(guard.team_costs > 0) and np.ptp(guard.team_costs) > 0  # a real decision
+    alone = make("greedy", config, seed=3)
+    assert alone(obs["seeker_0"], view) == action  # the shield let the proposal through
+    np.testing.assert_array_equal(guard.team_costs, alone.team_costs)
+    np.testing.assert_array_equal(guard.joint_action, alone.joint_action)
 
 
 @pytest.mark.parametrize(

@@ -239,16 +239,38 @@ def test_parallel_api_and_seeded_env_on_torch() -> None:
 
 
 def test_vector_env_on_torch() -> None:
+    """The SB3 vector env on torch flies the numpy backend's worlds: the same seed and actions
+    give the same seekers, targets and readings at every step (only the filters' noise
+    differs), and every env is truncated at ``max_steps``, not before, then starts again."""
     from multiseek.vector import SeekerVecEnv
 
-    venv = SeekerVecEnv(3, config=ScenarioConfig(backend="torch", n_particles=200, max_steps=5))
-    venv.seed(0)
-    obs = venv.reset()
-    dones = np.zeros(3, dtype=bool)
-    for _ in range(5):
-        obs, _, done, _ = venv.step(np.zeros(3, dtype=np.int64))
-        dones |= done
-    assert dones.all() and np.all(np.isfinite(obs))
+    steps, batch = 5, 3
+    actions = np.random.default_rng(2).integers(0, 13, size=(steps + 1, batch))
+    worlds = {}
+    for backend in ("numpy", "torch"):
+        config = ScenarioConfig(backend=backend, n_particles=200, max_steps=steps)
+        venv = SeekerVecEnv(batch, config=config)
+        venv.seed(0)
+        obs = venv.reset()
+        sim = venv.simulator
+        world = [(sim.state.seekers.copy(), sim.state.targets.copy())]
+        for k in range(steps + 1):
+            obs, _, done, infos = venv.step(actions[k])
+            assert np.all(np.isfinite(obs))
+            truncated = k + 1 == steps
+            assert done.tolist() == [truncated] * batch, (k, done)
+            assert [i["TimeLimit.truncated"] for i in infos] == [truncated] * batch
+            if not truncated:  # after the last step the envs have started again
+                world.append(
+                    (sim.state.seekers.copy(), sim.state.targets.copy(), sim.measurements.copy())
+                )
+        assert sim.state.step.tolist() == [1] * batch  # one step into the next episode
+        worlds[backend] = world
+    assert len(worlds["torch"]) == steps + 1
+    for a, b in zip(worlds["numpy"], worlds["torch"], strict=True):
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_array_equal(x, y)
+    assert np.all(np.isfinite(worlds["torch"][1][2]))  # the readings are real bearings
 
 
 # --------------------------------------------------- the same in distribution
