@@ -31,6 +31,7 @@ from multiseek.config import ScenarioConfig, check_fields, non_negative, positiv
 from multiseek.env import MultiSeekEnv
 from multiseek.metrics import Z_95, mean_interval
 from multiseek.policies import tanh_box_payload, tanh_box_scale_parameter
+from multiseek.rng import torch_rng_restored
 from multiseek.rollout import rollout
 from multiseek.views import BeliefView
 
@@ -204,13 +205,14 @@ def build_mlp(n_inputs: int, cfg: ImitationConfig) -> Any:
     import torch
     from torch import nn
 
-    torch.manual_seed(cfg.seed)
-    layers: list[nn.Module] = []
-    width = n_inputs
-    for _ in range(cfg.depth):
-        layers += [nn.Linear(width, cfg.hidden), nn.Tanh()]
-        width = cfg.hidden
-    last = nn.Linear(width, 4)
+    with torch_rng_restored():  # the initial weights from cfg.seed; the caller's state kept
+        torch.manual_seed(cfg.seed)
+        layers: list[nn.Module] = []
+        width = n_inputs
+        for _ in range(cfg.depth):
+            layers += [nn.Linear(width, cfg.hidden), nn.Tanh()]
+            width = cfg.hidden
+        last = nn.Linear(width, 4)
     with torch.no_grad():
         last.weight[2:].zero_()
         last.bias[2:].fill_(tanh_box_scale_parameter(cfg.scale))

@@ -7,12 +7,16 @@ environment seeded the same way draws. Nothing here touches the global ``numpy.r
 ``standard_normal_f32`` is the fast path of the particle filter's process noise (8,000 normals
 per environment step, the largest single cost of a step): Box-Muller over the raw 64-bit words
 of each environment's bit generator, in float32 SIMD (about 4x numpy's float64 ziggurat here).
+
+``torch_rng_restored`` runs a training that seeds torch's global generators on a fork of them,
+so that the caller's torch random state is the same afterwards.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 import numpy as np
 from numpy.typing import DTypeLike, NDArray
@@ -132,3 +136,17 @@ def spawn(seed: int | None, count: int) -> list[np.random.Generator]:
         root = np.random.SeedSequence()
         return [np.random.Generator(np.random.PCG64(s)) for s in root.spawn(count)]
     return [np.random.default_rng(seed + i) for i in range(count)]
+
+
+@contextlib.contextmanager
+def torch_rng_restored(cuda: bool = False) -> Iterator[None]:
+    """Run the block (a training that calls ``torch.manual_seed``) on a fork of torch's global
+    generators: on the way out the caller's CPU generator state is restored, and every CUDA
+    device's as well where ``cuda`` (the block runs on CUDA) or CUDA is initialised already.
+    The block draws exactly what it would draw without the fork. Needs torch."""
+    import torch
+
+    use_cuda = (cuda or torch.cuda.is_initialized()) and torch.cuda.is_available()
+    devices = list(range(torch.cuda.device_count())) if use_cuda else []
+    with torch.random.fork_rng(devices=devices):
+        yield

@@ -106,6 +106,30 @@ def test_training_episodes_start_from_the_training_seeds(
     assert seeds[0] == training_seed(0, 1 * 4)  # one iteration of 4 sub-envs before
 
 
+def test_training_keeps_the_callers_torch_random_state(tmp_path: Path) -> None:
+    """train_team seeds torch's global generator for its own run (on a fork of it): the
+    caller's torch random state is the same after the run as before, and a run with another
+    caller state trains the same network."""
+    cfg = TeamConfig(
+        num_envs=4,
+        steps_per_env=10,
+        scenario={"n_particles": 100, "max_steps": 10},
+        minibatch=20,
+        epochs=1,
+        hidden=16,
+        eval_every=0,
+        iterations=1,
+    )
+    layers = []
+    for caller_seed in (5, 6):
+        torch.manual_seed(caller_seed)
+        before = torch.random.get_rng_state()
+        train_team(cfg, tmp_path / f"team{caller_seed}.pt", progress=False)
+        assert torch.equal(torch.random.get_rng_state(), before)
+        layers.append(torch.load(tmp_path / f"team{caller_seed}.pt", weights_only=True)["layers"])
+    assert repr(layers[0]) == repr(layers[1])
+
+
 def test_resume_needs_a_checkpoint(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="--resume"):
         train_team(TeamConfig(iterations=1), tmp_path / "t.pt", tmp_path / "none.ckpt", True)

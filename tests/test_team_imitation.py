@@ -92,6 +92,26 @@ def test_imitate_team_rounds_and_policy_file(tmp_path: Path) -> None:
     assert payload["training"]["method"] == "dagger" and payload["training"]["rounds"] == 2
 
 
+def test_the_mlp_is_built_without_touching_the_callers_torch_random_state(
+    tmp_path: Path,
+) -> None:
+    """build_mlp (and so imitate_team) seeds torch's global generator for the initial weights
+    on a fork of it: the caller's torch random state is the same afterwards, and the weights
+    are cfg.seed's whatever the caller's state."""
+    cfg = ImitationConfig(rounds=1, episodes=1, workers=1, epochs=1, scenario=SMALL)
+    torch.manual_seed(5)
+    before = torch.random.get_rng_state()
+    first = mlp_layers(build_mlp(17, cfg))
+    assert torch.equal(torch.random.get_rng_state(), before)
+    torch.manual_seed(6)
+    second = mlp_layers(build_mlp(17, cfg))
+    for (w1, b1), (w2, b2) in zip(first, second, strict=True):
+        assert torch.equal(w1, w2) and torch.equal(b1, b2)
+    before = torch.random.get_rng_state()
+    imitate_team(cfg, tmp_path / "team.pt", progress=False)
+    assert torch.equal(torch.random.get_rng_state(), before)
+
+
 def test_imitate_team_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out, js = tmp_path / "t.pt", tmp_path / "t.json"
     args = ["imitate-team", "--rounds", "1", "--episodes", "1", "--workers", "1", "--epochs", "1"]

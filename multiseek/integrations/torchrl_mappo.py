@@ -66,7 +66,7 @@ from multiseek.policies import (
     tanh_box_payload,
     tanh_normal_action,
 )
-from multiseek.rng import training_seed
+from multiseek.rng import torch_rng_restored, training_seed
 
 __all__ = [
     "ITERATION_COLUMNS",
@@ -517,7 +517,10 @@ def train_team(
     threads_before = torch.get_num_threads()
     torch.set_num_threads(cfg.torch_threads)
     try:
-        return _train(cfg, out, checkpoint, resume, progress, on_iteration, snapshots)
+        # _train seeds torch's global generators: the caller's torch random state is kept
+        cuda = str(cfg.train_config().device).startswith("cuda")
+        with torch_rng_restored(cuda=cuda):
+            return _train(cfg, out, checkpoint, resume, progress, on_iteration, snapshots)
     finally:
         torch.set_num_threads(threads_before)
 
