@@ -209,15 +209,20 @@ class ParticleBelief:
     @property
     def weights(self) -> NDArray[np.float64]:
         """Normalised weights ``(B, T, N)`` float64 (``1 / N`` each after a resample)."""
-        if self._weights_stale:
-            self._weights.fill(1.0 / self.config.n_particles)
-            self._weights_stale = False
+        self._fill_stale_weights()
         return self._weights
 
     @weights.setter
     def weights(self, value: NDArray[np.floating]) -> None:
         self._weights = np.array(value, dtype=np.float64)
         self._weights_stale = False
+
+    def _fill_stale_weights(self) -> None:
+        """Write ``1 / N`` into the weight array where a resample left it stale (the weights
+        are uniform, ``_set_uniform``, but the array was not filled yet)."""
+        if self._weights_stale:
+            self._weights.fill(1.0 / self.config.n_particles)
+            self._weights_stale = False
 
     def _set_uniform(self) -> None:
         self.uniform_weights = True
@@ -648,7 +653,7 @@ class ParticleBelief:
     def _prepare_update(self) -> None:
         self.reset_flags = np.zeros((self.batch_size, self.config.n_targets), dtype=bool)
         if not self.uniform_weights:
-            self.weights  # noqa: B018  (fills stale weights before they are read)
+            self._fill_stale_weights()  # before the chunks read the weight array
         self._weights_stale = False
 
     def resample(self, rngs: Generators) -> None:
@@ -658,7 +663,7 @@ class ParticleBelief:
         n = self.config.n_particles
         threshold = self.config.resample_ess
         if threshold >= 1.0:
-            self.weights  # noqa: B018
+            self._fill_stale_weights()
             self._ensure_spare()
             run_chunks(
                 lambda lo, hi: self._resample_chunk(lo, hi, rngs[lo:hi]), self._spans_for(rngs)
