@@ -252,6 +252,7 @@ class Simulator:
                 c.dt,
                 c.area_size,
                 sigma,
+                c.learned_target,
                 seekers,
                 targets,
                 z,
@@ -259,7 +260,7 @@ class Simulator:
             st.seekers, st.targets = seekers, targets
         else:
             st.seekers = dynamics.move_seekers(st.seekers, seeker_u, c)
-            st.targets = dynamics.move_targets(st.targets, target_vel, c)
+            st.targets = dynamics.move_targets(st.targets, target_vel, c, clip=c.learned_target)
             z = self.sensor.sample(rngs, st.seekers, st.targets)
         st.step = st.step + 1
         self.measurements = z

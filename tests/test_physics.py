@@ -137,6 +137,34 @@ def test_scripted_motions_stay_in_area_at_speed(motion: str) -> None:
         prev = t.copy()
 
 
+@pytest.mark.parametrize("compiled", [True, False])
+def test_a_learned_target_is_clipped_to_the_area_not_bounced(compiled: bool) -> None:
+    """SPEC 1: seekers and targets are clipped to the area. A learned target flown north into
+    the north wall from 199.5 m reaches 200 m (0.5 m flown: 0.5 m/s) and then rests there at
+    0 m/s, while its east velocity is kept; a scripted target still bounces off it."""
+    from multiseek.belief import kernels
+
+    before = kernels.enabled()
+    kernels.set_enabled(compiled)  # the world's kernels with the filter's
+    try:
+        env = multiseek.parallel_env(learned_target=True, target_action_mode="continuous")
+        env.reset(seed=0, options={"targets": [[199.5, 100.0, 0.0, 0.0]]})
+        flown = []
+        for _ in range(3):
+            env.step({"seeker_0": 12, "target_0": np.array([0.6, 0.8], dtype=np.float32)})
+            flown.append(env.simulator.state.targets[0, 0].copy())
+        assert np.allclose(flown[0], [200.0, 101.36, 0.5, 1.36])
+        assert np.allclose(flown[1], [200.0, 102.72, 0.0, 1.36])
+        assert np.allclose(flown[2], [200.0, 104.08, 0.0, 1.36])
+        env.close()
+        scripted = multiseek.parallel_env(target_motion="constant_velocity")
+        scripted.reset(seed=0, options={"targets": [[199.5, 100.0, 1.7, 0.0]]})
+        scripted.step({"seeker_0": 12})
+        assert np.allclose(scripted.simulator.state.targets[0, 0], [198.8, 100.0, -1.7, 0.0])
+    finally:
+        kernels.set_enabled(before)
+
+
 def test_flee_moves_away_from_the_seeker() -> None:
     env = multiseek.parallel_env(target_motion="flee")
     env.reset(seed=0, options={"targets": [[100, 120, 0, 0]]})

@@ -42,9 +42,10 @@ def _same(a: np.ndarray, b: np.ndarray) -> bool:
     dt=st.sampled_from([1.0, 0.5, 2.0, 0.1]),
     area=st.sampled_from([200.0, 30.0, 5.0]),
     seed=st.integers(0, 2**31),
+    clip=st.booleans(),
 )
 def test_move_and_read_equals_the_numpy_functions(
-    batch: int, n_seekers: int, n_targets: int, dt: float, area: float, seed: int
+    batch: int, n_seekers: int, n_targets: int, dt: float, area: float, seed: int, clip: bool
 ) -> None:
     rng = np.random.default_rng(seed)
     config = ScenarioConfig(
@@ -66,13 +67,13 @@ def test_move_and_read_equals_the_numpy_functions(
     sensor = BearingSensor(config.bearing_sigma)
 
     moved_seekers = dynamics.move_seekers(seekers, u, config)
-    moved_targets = dynamics.move_targets(targets, velocity, config)
+    moved_targets = dynamics.move_targets(targets, velocity, config, clip=clip)
     readings = sensor.readings_from_noise(moved_seekers, moved_targets, noise)
 
     out_seekers, out_targets = np.empty_like(seekers), np.empty_like(targets)
     out_readings = np.empty(noise.shape)
     world_kernels.get()["move_and_read"](
-        seekers, u, targets, velocity, noise, config.seeker_speed, dt, area, sensor.sigma,
+        seekers, u, targets, velocity, noise, config.seeker_speed, dt, area, sensor.sigma, clip,
         out_seekers, out_targets, out_readings,
     )  # fmt: skip
     assert _same(out_seekers, moved_seekers)

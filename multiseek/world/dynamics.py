@@ -72,19 +72,31 @@ def heading_of(velocity: NDArray[np.floating]) -> NDArray[np.float64]:
 
 
 def move_targets(
-    targets: NDArray[np.float64], velocity: NDArray[np.floating], config: ScenarioConfig
+    targets: NDArray[np.float64],
+    velocity: NDArray[np.floating],
+    config: ScenarioConfig,
+    clip: bool = False,
 ) -> NDArray[np.float64]:
     """Targets ``(B, T, 4)`` after flying ``velocity`` (m/s) for ``dt``.
 
-    A target that would leave the area is reflected off the wall and its velocity component
-    flipped (the patrol never reaches a wall within an episode; others bounce).
+    A scripted target that would leave the area is reflected off the wall and its velocity
+    component flipped: it bounces (SPEC 1; the patrol never reaches a wall within an episode).
+    With ``clip`` (a learned target, whose action sets its velocity) the position is clipped
+    to the area like a seeker's, and the velocity kept on a clipped axis is the one flown,
+    ``(clipped - previous) / dt`` (0 m/s against a wall it is pressed into).
     """
     area = config.area_size
     vel = np.array(velocity, dtype=np.float64)
     pos = targets[..., :2] + (vel if config.dt == 1.0 else vel * config.dt)
     out = np.empty_like(targets)
     if pos.min() < 0.0 or pos.max() > area:
-        reflect_at_walls(pos, vel, area)  # the belief's reflection (world.motion), in float64
+        if clip:
+            outside = (pos < 0.0) | (pos > area)
+            np.clip(pos, 0.0, area, out=pos)
+            flown = (pos - targets[..., :2]) / config.dt
+            vel = np.where(outside, flown, vel)
+        else:
+            reflect_at_walls(pos, vel, area)  # the belief's reflection (world.motion), float64
     out[..., :2] = pos
     out[..., 2:] = vel
     return out

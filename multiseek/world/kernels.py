@@ -138,13 +138,15 @@ def _move_and_read(
     dt: float,
     area: float,
     sigma: float,
+    clip_targets: bool,
     new_seekers: NDArray[np.float64],
     new_targets: NDArray[np.float64],
     readings: NDArray[np.float64],
 ) -> None:
     """``move_seekers(seekers, seeker_u)`` into ``new_seekers``, ``move_targets(targets,
-    target_velocity)`` into ``new_targets`` and ``readings_from_noise(new_seekers,
-    new_targets, noise)`` into ``readings``, element by element."""
+    target_velocity, clip=clip_targets)`` into ``new_targets`` and
+    ``readings_from_noise(new_seekers, new_targets, noise)`` into ``readings``, element by
+    element."""
     batch, n_seekers = seekers.shape[0], seekers.shape[1]
     n_targets = targets.shape[1]
     unit_step = dt == 1.0
@@ -171,8 +173,13 @@ def _move_and_read(
         for j in range(n_targets):
             for axis in range(2):
                 velocity = target_velocity[b, j, axis]
-                pos = targets[b, j, axis] + (velocity if unit_step else velocity * dt)
-                if pos < 0.0:  # reflect_at_walls: -p below 0, 2 area - p above, then clipped
+                previous = targets[b, j, axis]
+                pos = previous + (velocity if unit_step else velocity * dt)
+                if clip_targets:  # clipped; the velocity on a clipped axis is the one flown
+                    if pos < 0.0 or pos > area:
+                        pos = 0.0 if pos < 0.0 else area
+                        velocity = (pos - previous) / dt
+                elif pos < 0.0:  # reflect_at_walls: -p below 0, 2 area - p above, then clipped
                     pos = -pos
                     velocity = -velocity
                 elif pos > area:

@@ -16,8 +16,9 @@ uniform in ``[-prior_velocity, prior_velocity]`` per axis.
 The particle filter (``belief.particle``, numpy reference), its torch backend, the EKF, the
 bound (``multiseek.bounds``), the floor and the ``greedy`` controller take this model from here;
 the compiled kernels of ``belief.kernels`` implement ``predict`` in one loop and are tested
-against it bit for bit. ``world.dynamics.move_targets`` bounces the true targets with the same
-``reflect_at_walls``.
+against it bit for bit. ``world.dynamics.move_targets`` bounces the true scripted targets with
+the same ``reflect_at_walls``; a learned target, whose action sets its velocity, is clipped to
+the area instead (SPEC 1), so there the belief's reflection is a model of the truth, not it.
 """
 
 from __future__ import annotations
