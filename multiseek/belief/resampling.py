@@ -131,14 +131,24 @@ def multinomial_from_uniforms(weights: NDArray, u: NDArray) -> Indices:
     return _search_rows(_cumulative(weights), u, side="left")
 
 
+#: the tolerance of residual resampling's floor of ``N w_i`` (see ``residual_from_uniforms``)
+RESIDUAL_TOLERANCE = 1e-9
+
+
 def residual_from_uniforms(weights: NDArray, u: NDArray) -> Indices:
     """Residual: ``floor(N w_i)`` copies of each particle, the remaining ``R`` slots drawn
-    multinomially from the residual weights with the first ``R`` uniforms of ``u (..., N)``."""
+    multinomially from the residual weights with the first ``R`` uniforms of ``u (..., N)``.
+
+    ``N w_i`` is floored with a tolerance of ``RESIDUAL_TOLERANCE``: equal weights ``1 / N``
+    give ``N w_i`` a rounding error under 1 (``49 * (1 / 49) = 0.9999999999999999``), which a
+    plain floor would turn into no copy at all, and the step into a multinomial one. The
+    copies still sum to at most ``N`` for ``N < 1 / RESIDUAL_TOLERANCE``."""
     w = np.asarray(weights, dtype=np.float64)
     n = w.shape[-1]
-    copies = np.floor(n * w).astype(np.int64)
+    expected = n * w
+    copies = np.floor(expected + RESIDUAL_TOLERANCE).astype(np.int64)
     fixed = _repeat_counts_padded(copies)  # (..., N), -1 where the slot is free
-    residual = n * w - copies
+    residual = np.maximum(expected - copies, 0.0)
     total = residual.sum(axis=-1, keepdims=True)
     residual = np.where(total > 0, residual / np.where(total > 0, total, 1.0), 1.0 / n)
     drawn = _search_rows(_cumulative(residual), u, side="left")

@@ -40,7 +40,8 @@ RandomSource: TypeAlias = np.random.Generator | Generators
 
 
 def wrap_pi(angle: NDArray[np.floating]) -> NDArray[np.floating]:
-    """Wrap radians to ``[-pi, pi)``."""
+    """Wrap radians to ``[-pi, pi)``, or ``pi`` itself where ``np.mod`` rounds a tiny
+    negative ``angle + pi`` up to ``2 pi`` (so the closed ``[-pi, pi]``)."""
     return np.mod(angle + np.pi, TWO_PI) - np.pi
 
 
