@@ -135,7 +135,9 @@ class Comparison:
         }
 
 
-def position_nees(state: NDArray[np.floating], cov: NDArray[np.floating], truth: NDArray) -> float:
+def position_nees(
+    state: NDArray[np.floating], cov: NDArray[np.floating], truth: NDArray[np.floating]
+) -> float:
     """``e^T P^-1 e`` of the position error ``e = truth - state[:2]`` under ``cov[:2, :2]``
     (inf when the covariance is singular)."""
     e = np.asarray(truth[:2], dtype=np.float64) - np.asarray(state[:2], dtype=np.float64)

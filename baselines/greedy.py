@@ -317,7 +317,9 @@ class Greedy(Controller):
             entropy.reshape(n_actions, k_samples, n_targets).mean(axis=(1, 2)), dtype=np.float64
         )
 
-    def _bins(self, predicted: NDArray[np.floating]) -> tuple[NDArray[np.intp], list]:
+    def _bins(
+        self, predicted: NDArray[np.floating]
+    ) -> tuple[NDArray[np.intp], list[NDArray[np.intp]]]:
         """The particles ``predicted (T, N, 4)`` of each target sorted by their SPEC 3 grid bin
         (``grid.bin_index``): the order ``(T, N)`` and, per target, the first sorted position
         of each occupied bin ``(U_j,)``."""

@@ -397,7 +397,9 @@ class MPC(Controller):
             guess[i] = (speed * direction)[:, None]
         return guess
 
-    def planned_positions(self, seeker_index: int, start: NDArray[np.floating]) -> NDArray:
+    def planned_positions(
+        self, seeker_index: int, start: NDArray[np.floating]
+    ) -> NDArray[np.float64]:
         """Positions ``(H, 2)`` [n, e] of the last plan of ``seeker_index`` from ``start``."""
         if self._plan is None:
             raise ValueError("mpc planned_positions needs a plan: call plan(view) first")

@@ -117,7 +117,7 @@ def batched_infos(
         "tracking_error": np.broadcast_to(sim.mean_error[:, None], per_env),
         "filter_reset": np.broadcast_to(reset.max(axis=1)[:, None], per_env),
     }
-    targets: dict[str, NDArray] = {
+    targets: dict[str, NDArray[np.float64]] = {
         "entropy": entropy,
         "tracking_error": error,
         "filter_reset": reset,

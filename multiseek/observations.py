@@ -8,6 +8,7 @@ observations ``(B, T, dim)``. Positions in metres (``paper``) or normalised by t
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 from gymnasium import spaces
@@ -15,6 +16,9 @@ from numpy.typing import NDArray
 
 from multiseek.config import ScenarioConfig
 from multiseek.sim import Simulator
+
+if TYPE_CHECKING:
+    _Scalar = TypeVar("_Scalar", bound=np.generic)
 
 TWO_PI = 2 * math.pi
 RICH_OWN = 6  # sin h, cos h, distance to the four walls
@@ -63,7 +67,7 @@ def target_observation_space(config: ScenarioConfig) -> spaces.Box:
     return spaces.Box(-1.0, 1.0, (dim,), dtype=np.float32)
 
 
-def _others(x: NDArray, s: int) -> NDArray:
+def _others(x: NDArray[_Scalar], s: int) -> NDArray[_Scalar]:
     """For each seeker ``i``, the rows of the other seekers: ``(B, S, S - 1, ...)``."""
     if s == 1:
         return x[:, :0][:, None].repeat(1, axis=1)

@@ -41,15 +41,19 @@ class Belief(Protocol):
     def initialize(self, rngs: Generators, env_ids: Sequence[int] | None = None) -> None: ...
     def predict(self, rngs: Generators, dt: float) -> None: ...
     def update(
-        self, rngs: Generators, z: NDArray, seekers: NDArray, sensor: Sensor
+        self,
+        rngs: Generators,
+        z: NDArray[np.floating],
+        seekers: NDArray[np.floating],
+        sensor: Sensor,
     ) -> NDArray[np.bool_]: ...
     def resample(self, rngs: Generators) -> None: ...
     def advance(
         self,
         rngs: Generators,
         dt: float,
-        z: NDArray,
-        seekers: NDArray,
+        z: NDArray[np.floating],
+        seekers: NDArray[np.floating],
         sensor: Sensor,
         radius: float,
     ) -> NDArray[np.float64]:
@@ -60,7 +64,7 @@ class Belief(Protocol):
     def covariance(self) -> NDArray[np.float64]: ...
     def spread(self) -> NDArray[np.float64]: ...
     def entropy(self) -> NDArray[np.float64]: ...
-    def mass_within(self, points: NDArray, radius: float) -> NDArray[np.float64]: ...
+    def mass_within(self, points: NDArray[np.floating], radius: float) -> NDArray[np.float64]: ...
     def image(self) -> NDArray[np.float32]: ...
 
 
@@ -92,7 +96,9 @@ class StepResult:
     truncated: NDArray[np.bool_]  # (B,)
 
 
-def _check_states(name: str, value: Any, shape: tuple[int, int], area: float) -> NDArray:
+def _check_states(
+    name: str, value: Any, shape: tuple[int, int], area: float
+) -> NDArray[np.float64]:
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as err:
@@ -109,7 +115,9 @@ def _check_states(name: str, value: Any, shape: tuple[int, int], area: float) ->
     return arr
 
 
-def check_velocities(name: str, value: Any, shape: tuple[int, int, int]) -> NDArray:
+def check_velocities(
+    name: str, value: Any, shape: tuple[int, int, int]
+) -> NDArray[np.integer | np.floating]:
     """``value`` as an array (no copy of an array), or a ValueError naming ``name``, the
     expected shape ``shape`` (``(B, n, 2)``) and the value: velocities are finite numbers
     (fractions of full speed, ``[north, east]``) of exactly that shape."""

@@ -254,7 +254,11 @@ class SeekerVectorEnv(VectorEnv[NDArray[np.float32], Any, NDArray[Any]]):
     def step(
         self, actions: Any
     ) -> tuple[
-        NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], dict
+        NDArray[np.float32],
+        NDArray[np.float64],
+        NDArray[np.bool_],
+        NDArray[np.bool_],
+        dict[str, Any],
     ]:
         if not self._has_reset:
             raise ValueError("step() called before reset(); call reset() first")
@@ -345,7 +349,11 @@ if _SB3VecEnv is not None:
         def step_async(self, actions: NDArray[Any]) -> None:
             self._actions = actions
 
-        def step_wait(self) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray, list]:
+        def step_wait(
+            self,
+        ) -> tuple[
+            NDArray[np.float32], NDArray[np.float32], NDArray[np.bool_], list[dict[str, Any]]
+        ]:
             batch = self._batch
             obs, rewards, truncated, infos = batch.step(self._actions)
             now = time.perf_counter()

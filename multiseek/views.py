@@ -8,6 +8,7 @@ particles ``(T, N, 4)`` ``[n, e, vn, ve]`` (metres, m/s).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -15,6 +16,9 @@ from numpy.typing import NDArray
 from multiseek.config import ScenarioConfig
 from multiseek.sim import Simulator
 from multiseek.world.sensors import Sensor
+
+if TYPE_CHECKING:
+    _Scalar = TypeVar("_Scalar", bound=np.generic)
 
 
 @dataclass(frozen=True)
@@ -40,7 +44,7 @@ class BeliefView:
     step: int
 
 
-def read_only(x: NDArray) -> NDArray:
+def read_only(x: NDArray[_Scalar]) -> NDArray[_Scalar]:
     view = x.view()
     view.flags.writeable = False
     return view

@@ -14,7 +14,9 @@ from multiseek.wrappers import TargetEnv
 TARGET_SB3: dict[str, Any] = {"policy_kwargs": {"net_arch": [128, 128]}}
 
 
-def sb3_overrides_for(p: learned.Preset, timesteps: int, extra: dict[str, Any] | None) -> dict:
+def sb3_overrides_for(
+    p: learned.Preset, timesteps: int, extra: dict[str, Any] | None
+) -> dict[str, Any]:
     """The preset's warm-up shortened for short runs (at most a fifth of the run)."""
     out = dict(TARGET_SB3) if p.algo != "dqn" else {}
     starts = int(p.kwargs.get("learning_starts", 0))

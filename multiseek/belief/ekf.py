@@ -120,7 +120,7 @@ class EKFBelief:
         self.weights = np.full((b, t, n), 1.0 / n)
         self.uniform_weights = True
         self._normal = _standard_normal_set(n)
-        self._cached: dict[str, NDArray] = {}
+        self._cached: dict[str, NDArray[Any]] = {}
 
     # ------------------------------------------------------------ lifecycle
     def initialize(self, rngs: Generators, env_ids: Sequence[int] | None = None) -> None:

@@ -176,7 +176,7 @@ class ParticleBelief:
         self.velocity_variance = np.full(shape, self._initial_velocity_variance)
         self._outlier_cache: tuple[Any, tuple[float, float]] = (None, (math.inf, 0.0))
         self._calls_cache: tuple[list[np.random.Generator], Any] = ([], None)
-        self._chunk_buffers: dict[tuple[int, int], dict[str, NDArray]] = {}
+        self._chunk_buffers: dict[tuple[int, int], dict[str, NDArray[Any]]] = {}
         self._spread_buffers: dict[tuple[int, int], NDArray[np.float64]] = {}
         self._residual_cache: tuple[Any, tuple[np.floating, ...]] = (None, ())
         # the kernels' float32 constants: the motion model's and the grid's
@@ -193,7 +193,7 @@ class ParticleBelief:
             self._class_velocity_variance,
         )
         self._kernel_walls = (self._constants32["prior_velocity"], self._constants32["area_size"])
-        self._cached: dict[str, NDArray] = {}
+        self._cached: dict[str, NDArray[np.float64]] = {}
         #: the position spread is computed in ``advance``'s chunks, on the pool's threads (the
         #: ``rich`` observations read it every step)
         self.eager_spread = config.obs_mode == "rich"
@@ -398,7 +398,7 @@ class ParticleBelief:
             self.velocity_variance,
         )
 
-    def _scratch(self, lo: int, hi: int, n_seekers: int | None = None) -> dict[str, NDArray]:
+    def _scratch(self, lo: int, hi: int, n_seekers: int | None = None) -> dict[str, NDArray[Any]]:
         """Scratch arrays of the kernels for the chunk ``lo:hi`` (made once, reused), the
         bearing offsets' for ``n_seekers`` seekers (default ``config.n_seekers``; a standalone
         filter may be given readings from any number of seekers)."""
@@ -867,7 +867,7 @@ class ParticleBelief:
         calls: Any,
         seekers32: NDArray[np.float32],
         radius: float,
-        out: dict[str, NDArray],
+        out: dict[str, NDArray[np.float64]],
     ) -> None:
         """``_update_chunk``'s normalisation of the relative ``weights (hi - lo, T, N)``,
         ``_resample_chunk`` and ``_summaries_of`` by the kernel: the same numbers. The
@@ -1009,7 +1009,7 @@ def _summaries_of(
     c: ScenarioConfig,
     points: NDArray[np.floating],
     radius: float,
-    out: dict[str, NDArray],
+    out: dict[str, NDArray[np.float64]],
 ) -> None:
     """Entropy, mean and mass within ``radius`` of ``points`` of environments ``lo:hi`` of the
     component-major ``state`` (equal weights), written into ``out``."""

@@ -103,13 +103,13 @@ def systematic_below(cum: NDArray[np.float64], u: NDArray[np.float64]) -> NDArra
     return below
 
 
-def stratified_from_uniforms(weights: NDArray, u: NDArray) -> Indices:
+def stratified_from_uniforms(weights: NDArray[np.floating], u: NDArray[np.float64]) -> Indices:
     """Stratified: one position ``(k + u_k) / N`` in each of ``N`` strata; ``u (..., N)``."""
     u = np.ascontiguousarray(u, dtype=np.float64)
     return indices_from_below(stratified_below(_cumulative(weights), u))
 
 
-def systematic_from_uniforms(weights: NDArray, u: NDArray) -> Indices:
+def systematic_from_uniforms(weights: NDArray[np.floating], u: NDArray[np.float64]) -> Indices:
     """Systematic: positions ``(k + u) / N`` with one offset ``u (..., 1)`` per row."""
     return indices_from_below(systematic_below(_cumulative(weights), u))
 
@@ -126,7 +126,7 @@ def _search_rows(cum: NDArray[np.float64], positions: NDArray[np.float64], side:
     return np.clip(idx, 0, n - 1).reshape(*lead, -1)
 
 
-def multinomial_from_uniforms(weights: NDArray, u: NDArray) -> Indices:
+def multinomial_from_uniforms(weights: NDArray[np.floating], u: NDArray[np.float64]) -> Indices:
     """Multinomial: ``N`` independent draws from the weights; ``u (..., N)``."""
     return _search_rows(_cumulative(weights), u, side="left")
 
@@ -135,7 +135,7 @@ def multinomial_from_uniforms(weights: NDArray, u: NDArray) -> Indices:
 RESIDUAL_TOLERANCE = 1e-9
 
 
-def residual_from_uniforms(weights: NDArray, u: NDArray) -> Indices:
+def residual_from_uniforms(weights: NDArray[np.floating], u: NDArray[np.float64]) -> Indices:
     """Residual: ``floor(N w_i)`` copies of each particle, the remaining ``R`` slots drawn
     multinomially from the residual weights with the first ``R`` uniforms of ``u (..., N)``.
 
@@ -222,55 +222,57 @@ def _normalised(w: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 # The resamplers of ``RESAMPLERS`` (the particle filter's, unchecked) and their checked forms.
-def _stratified(weights: NDArray, rng: RNG) -> Indices:
+def _stratified(weights: NDArray[np.floating], rng: RNG) -> Indices:
     return stratified_from_uniforms(weights, _draw(rng, weights.shape[:-1], weights.shape[-1]))
 
 
-def _systematic(weights: NDArray, rng: RNG) -> Indices:
+def _systematic(weights: NDArray[np.floating], rng: RNG) -> Indices:
     return systematic_from_uniforms(weights, _draw(rng, weights.shape[:-1], 1))
 
 
-def _multinomial(weights: NDArray, rng: RNG) -> Indices:
+def _multinomial(weights: NDArray[np.floating], rng: RNG) -> Indices:
     return multinomial_from_uniforms(weights, _draw(rng, weights.shape[:-1], weights.shape[-1]))
 
 
-def _residual(weights: NDArray, rng: RNG) -> Indices:
+def _residual(weights: NDArray[np.floating], rng: RNG) -> Indices:
     return residual_from_uniforms(weights, _draw(rng, weights.shape[:-1], weights.shape[-1]))
 
 
-def stratified(weights: NDArray, rng: RNG) -> Indices:
+def stratified(weights: NDArray[np.integer | np.floating], rng: RNG) -> Indices:
     """Stratified resampling (the paper's): low variance, one draw per stratum. Weights
     ``(..., N)`` need not be normalised; bad weights or ``rng`` are a ValueError
     (``check_resampling``)."""
     return _stratified(check_resampling(weights, rng), rng)
 
 
-def systematic(weights: NDArray, rng: RNG) -> Indices:
+def systematic(weights: NDArray[np.integer | np.floating], rng: RNG) -> Indices:
     """Systematic resampling: one offset per row (checked as ``stratified``)."""
     return _systematic(check_resampling(weights, rng), rng)
 
 
-def multinomial(weights: NDArray, rng: RNG) -> Indices:
+def multinomial(weights: NDArray[np.integer | np.floating], rng: RNG) -> Indices:
     """Multinomial resampling: independent draws (the highest variance; checked as
     ``stratified``)."""
     return _multinomial(check_resampling(weights, rng), rng)
 
 
-def residual(weights: NDArray, rng: RNG) -> Indices:
+def residual(weights: NDArray[np.integer | np.floating], rng: RNG) -> Indices:
     """Residual resampling: deterministic copies, then multinomial on the remainder (checked as
     ``stratified``; rows not summing to 1 are normalised first, as the others normalise)."""
     return _residual(_normalised(check_resampling(weights, rng)), rng)
 
 
 #: the O(N) resamplers as cumulative counts: ``(below(cum, u), uniforms per row or None for N)``
-CUMULATIVE_COUNTS: dict[str, tuple[Callable[[NDArray, NDArray], NDArray[np.int64]], int | None]] = {
+CUMULATIVE_COUNTS: dict[
+    str, tuple[Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.int64]], int | None]
+] = {
     "stratified": (stratified_below, None),
     "systematic": (systematic_below, 1),
 }
 
 #: the resamplers by name, unchecked (the particle filter's hot path: its weights are
 #: normalised and finite); ``stratified`` ... ``residual`` are their checked forms
-RESAMPLERS: dict[str, Callable[[NDArray, RNG], Indices]] = {
+RESAMPLERS: dict[str, Callable[[NDArray[np.floating], RNG], Indices]] = {
     "stratified": _stratified,
     "systematic": _systematic,
     "multinomial": _multinomial,

@@ -65,7 +65,9 @@ def bearing_of(dn: Any, de: Any, out: NDArray[np.floating] | None = None) -> Any
     return np.arctan2(de, dn, out=out)
 
 
-def true_bearing(seekers: NDArray[np.floating], points: NDArray[np.floating]) -> NDArray:
+def true_bearing(
+    seekers: NDArray[np.floating], points: NDArray[np.floating]
+) -> NDArray[np.floating]:
     """Bearing east of north ``atan2(e - se, n - sn)`` from each seeker ``(B, S, 3)`` to each
     point ``(B, T, 2+)``: ``(B, S, T)`` radians in ``[-pi, pi]`` (the ends as ``bearing_of``)."""
     dn = points[:, None, :, 0] - seekers[:, :, None, 0]
@@ -136,7 +138,10 @@ class Sensor(Protocol):
         ...
 
     def log_likelihood(
-        self, z: NDArray[np.floating], seekers: NDArray[np.floating], particles: NDArray
+        self,
+        z: NDArray[np.floating],
+        seekers: NDArray[np.floating],
+        particles: NDArray[np.floating],
     ) -> NDArray[np.floating]:
         """``log p(z | particle)`` summed over seekers: ``(B, T, N)`` for ``z (B, S, T)``,
         seekers ``(B, S, 3)`` and particles ``(B, T, N, 4)``."""
@@ -216,7 +221,7 @@ class BearingSensor(BearingGeometry):
         self,
         z: NDArray[np.floating],
         seekers: NDArray[np.floating],
-        particles: NDArray,
+        particles: NDArray[np.floating],
         outlier_cap: float = math.inf,
     ) -> NDArray[np.floating]:
         # residual in turns: t = (z + h - atan2(de, dn)) / 2 pi, wrapped by t - rint(t)
@@ -301,7 +306,9 @@ class BearingSensor(BearingGeometry):
         return ll.neg_().add_(self._log_norm * z.shape[1])
 
     # ----------------------------------------------- the measurement model
-    def jacobian(self, seeker: NDArray[np.floating], point: NDArray[np.floating]) -> NDArray:
+    def jacobian(
+        self, seeker: NDArray[np.floating], point: NDArray[np.floating]
+    ) -> NDArray[np.floating]:
         """``d beta / d [n, e]`` at ``point (..., 2+)`` seen from ``seeker (..., 3)``: ``(..., 2)``
         per metre (for the EKF and the Cramer-Rao bound); the heading does not enter."""
         dn = point[..., 0] - seeker[..., 0]
@@ -366,7 +373,10 @@ class FovSensor(BearingGeometry):
         return (u < self.probability_one(relative)).astype(np.float64)
 
     def log_likelihood(
-        self, z: NDArray[np.floating], seekers: NDArray[np.floating], particles: NDArray
+        self,
+        z: NDArray[np.floating],
+        seekers: NDArray[np.floating],
+        particles: NDArray[np.floating],
     ) -> NDArray[np.floating]:
         p_one = self.probability_one(relative_bearing_to_particles(seekers, particles))
         one = z[..., None].astype(p_one.dtype) > 0.5
