@@ -37,7 +37,10 @@ def load_seeker_policy(
         raise ValueError(
             f"{str(path)!r} holds the {payload.get('module_id')!r} policy, not {module_id!r}"
         )
-    train = ScenarioConfig(**payload["env_config"])
+    env_config = payload.get("env_config")
+    if not isinstance(env_config, dict):
+        raise ValueError(f"{str(path)!r} holds no env_config: not an exported {label}")
+    train = ScenarioConfig(**env_config)
     if (config.n_seekers, config.n_targets) != (train.n_seekers, train.n_targets):
         raise ValueError(
             f"{label} {str(path)!r} was trained with {train.n_seekers} seeker(s) and "

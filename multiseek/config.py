@@ -40,7 +40,7 @@ BACKENDS = ("numpy", "torch")
 TORCH_RESAMPLERS = ("stratified", "systematic", "multinomial")
 #: a belief estimated under this many bytes is not checked against the machine's memory
 MEMORY_CHECK_FLOOR = 256 * 2**20
-#: the largest magnitude of a number field whose rule sets no ``maximum`` (finite values past
+#: the largest magnitude of a float field whose rule sets no ``maximum`` (finite values past
 #: float32's range would overflow the float32 state; none of the model's figures comes near)
 LARGEST_NUMBER = 1e12
 
@@ -49,8 +49,9 @@ LARGEST_NUMBER = 1e12
 class NumberRule:
     """What a number field of a settings dataclass must be: an ``int`` (``integer``) or any
     ``int``/``float`` (never a ``bool``), finite, above ``above`` (strictly), at least
-    ``minimum``, at most ``maximum`` (at most ``LARGEST_NUMBER`` in magnitude without a
-    ``maximum``); ``optional``: None is allowed too."""
+    ``minimum``, at most ``maximum`` (a float field without a ``maximum``: at most
+    ``LARGEST_NUMBER`` in magnitude; integers such as seeds are not capped, the sizes are
+    bounded by the memory guard); ``optional``: None is allowed too."""
 
     integer: bool = False
     above: float | None = None
@@ -76,7 +77,7 @@ class NumberRule:
             or (self.maximum is not None and not value <= self.maximum)
         ):
             return self._range()
-        if self.maximum is None and abs(value) > LARGEST_NUMBER:
+        if not self.integer and self.maximum is None and abs(value) > LARGEST_NUMBER:
             return f"be at most {LARGEST_NUMBER:g}"
         return None
 

@@ -112,8 +112,20 @@ def load_policy(path: str | Path) -> dict[str, Any]:
         )
     try:
         payload = torch.load(p, weights_only=True)
-    except (RuntimeError, ValueError, EOFError, OSError, pickle.UnpicklingError) as err:
+    except (  # what torch's weights-only unpickler raises on a file of another kind
+        RuntimeError,
+        ValueError,
+        EOFError,
+        OSError,
+        pickle.UnpicklingError,
+        KeyError,
+        IndexError,
+        TypeError,
+        AttributeError,
+    ) as err:
         first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        if isinstance(err, (KeyError, IndexError, TypeError, AttributeError)):
+            first = f"unreadable by torch.load ({type(err).__name__} {first})"
         raise ValueError(f"{str(p)!r} is not an exported policy ({FORMAT}): {first}") from err
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise ValueError(f"{str(p)!r} is not an exported policy ({FORMAT})")

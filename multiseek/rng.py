@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import DTypeLike, NDArray
@@ -53,6 +53,28 @@ def training_seed(seed: int, start: int = 0) -> int:
             f"training seed start must lie in [0, {TRAINING_SEED_STRIDE}), got {start}"
         )
     return TRAINING_SEED_BASE + TRAINING_SEED_STRIDE * int(seed) + int(start)
+
+
+def check_generators(rngs: object, count: int, name: str = "rngs") -> list[np.random.Generator]:
+    """``rngs`` (a sequence or array of ``numpy.random.Generator``, not one generator) as a
+    list of ``count`` of them, or a ValueError naming ``name`` (and the entry) and the value.
+    The one check of a batch's generators (``Simulator.reset``, the checked resamplers)."""
+    if isinstance(rngs, (np.random.Generator, str, bytes, Mapping)):
+        raise ValueError(
+            f"{name} must be a sequence of {count} numpy.random.Generator, got {rngs!r}"
+        )
+    try:
+        out = list(rngs)  # type: ignore[call-overload]
+    except TypeError as err:
+        raise ValueError(
+            f"{name} must be a sequence of {count} numpy.random.Generator, got {rngs!r}"
+        ) from err
+    if len(out) != count:
+        raise ValueError(f"{name} must be {count} generators, got {len(out)}")
+    for i, rng in enumerate(out):
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"{name}[{i}] must be a numpy.random.Generator, got {rng!r}")
+    return out
 
 
 def as_generators(rng: np.random.Generator | Generators, batch: int) -> list[np.random.Generator]:

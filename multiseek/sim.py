@@ -9,6 +9,7 @@ batch-first; the PettingZoo env is this at ``B = 1``.
 
 from __future__ import annotations
 
+import operator
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -21,7 +22,7 @@ from multiseek.belief.particle import ParticleBelief
 from multiseek.config import ScenarioConfig, check_belief_memory
 from multiseek.metrics import EpisodeMetrics
 from multiseek.rewards import seeker_rewards_of, target_rewards
-from multiseek.rng import Generators, standard_normal
+from multiseek.rng import Generators, check_generators, standard_normal
 from multiseek.world import dynamics
 from multiseek.world import kernels as world_kernels
 from multiseek.world.sensors import BearingSensor, Sensor, make_sensor, reading_draws
@@ -195,27 +196,6 @@ def reset_options(
     return fixed
 
 
-def _check_generators(rngs: Any, count: int) -> list[np.random.Generator]:
-    """``rngs`` as a list of ``count`` ``numpy.random.Generator``, or a ValueError naming
-    ``rngs`` (the entry) and the value."""
-    if isinstance(rngs, (np.random.Generator, str, bytes, Mapping)):
-        raise ValueError(f"rngs must be a sequence of {count} numpy.random.Generator, got {rngs!r}")
-    try:
-        out = list(rngs)
-    except TypeError as err:
-        raise ValueError(
-            f"rngs must be a sequence of {count} numpy.random.Generator, got {rngs!r}"
-        ) from err
-    if len(out) != count:
-        raise ValueError(
-            f"rngs must be {count} generators (one per environment reset), got {len(out)}"
-        )
-    for i, rng in enumerate(out):
-        if not isinstance(rng, np.random.Generator):
-            raise ValueError(f"rngs[{i}] must be a numpy.random.Generator, got {rng!r}")
-    return out
-
-
 class Simulator:
     """``B`` environments of one scenario, stepped together."""
 
@@ -255,7 +235,8 @@ class Simulator:
         is a ValueError naming it, before anything changes."""
         c = self.config
         ids = self._check_env_ids(env_ids)
-        rngs = _check_generators(rngs, len(ids))
+        # one per environment reset
+        rngs = check_generators(rngs, len(ids))
         fixed = reset_options(c, options)
         seekers, targets = fixed.get("seekers"), fixed.get("targets")
         st = self.state
@@ -299,16 +280,18 @@ class Simulator:
             ids = list(env_ids)
         except TypeError as err:
             raise ValueError(f"{problem}, got {env_ids!r}") from err
+        out = []
         for i in ids:
-            if (
-                isinstance(i, (bool, np.bool_))
-                or not isinstance(i, (int, np.integer))
-                or not 0 <= i < b
-            ):
+            try:  # any integer-like entry (numpy's, a 0-d integer tensor), never a bool
+                index = None if isinstance(i, (bool, np.bool_)) else operator.index(i)
+            except TypeError:
+                index = None
+            if index is None or not 0 <= index < b:
                 raise ValueError(f"{problem}, got {env_ids!r} (entry {i!r})")
-        if len(set(ids)) != len(ids):
+            out.append(index)
+        if len(set(out)) != len(out):
             raise ValueError(f"{problem}, got {env_ids!r} (an environment named twice)")
-        return [int(i) for i in ids]
+        return out
 
     # ------------------------------------------------------------------- step
     def step(self, seeker_u: Any, target_u: Any = None) -> StepResult:

@@ -226,7 +226,7 @@ class SeekerVectorEnv(VectorEnv[NDArray[np.float32], Any, NDArray[Any]]):
             raise ValueError(f"seed must be None, an integer or {n} integers, got {seed!r}")
         seeds = [check_seed(s, "seed") for s in seeds]
         # a bad option raises before anything changes
-        reset_options(self.config, options, ("reset_mask",))
+        fixed = reset_options(self.config, options, ("reset_mask",))
         mask = None if options is None else options.get("reset_mask")
         if mask is None:
             ids = list(range(n))
@@ -241,9 +241,10 @@ class SeekerVectorEnv(VectorEnv[NDArray[np.float32], Any, NDArray[Any]]):
             ids = np.nonzero(mask_array)[0].tolist()
         if seed is not None:
             super().reset(seed=seeds[0])
-        if options is not None:  # the batch reads the initial states, not the mask
-            options = {k: v for k, v in options.items() if k != "reset_mask"}
-        reset_infos = self._batch.reset(ids, [seeds[i] for i in ids], options)
+        # the batch reads the checked initial states (an unknown key was warned of once, here)
+        reset_infos = self._batch.reset(
+            ids, [seeds[i] for i in ids], fixed if options is not None else None
+        )
         self._autoreset[ids] = False
         self._has_reset = True
         infos: dict[str, Any] = {}

@@ -72,12 +72,13 @@ class _SingleAgentEnv(gym.Env[NDArray[np.float32], Any]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
         seed = check_seed(seed)
-        reset_options(self.config, options)  # a refused reset re-seeds nothing
+        fixed = reset_options(self.config, options)  # a refused reset re-seeds nothing
         super().reset(seed=seed)
         if seed is None and not hasattr(self, "_seeded"):
             seed = int(self.np_random.integers(0, 2**31))
         self._seeded = True
-        self._obs, infos = self.env.reset(seed=seed, options=options)
+        # the checked states only: an unknown key was warned of once, here
+        self._obs, infos = self.env.reset(seed=seed, options=fixed if options is not None else None)
         # embedded controllers with their own randomness are re-seeded from the env's seed
         for policy in {id(p): p for p in self.policies.values()}.values():
             reset = getattr(policy, "reset", None)

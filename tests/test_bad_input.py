@@ -4,6 +4,8 @@ the state unchanged; config fields are checked at construction."""
 from __future__ import annotations
 
 import copy
+import warnings
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -126,7 +128,7 @@ def test_simulator_reset_refuses_bad_env_ids(env_ids: Any, message: str) -> None
     ("rngs", "message"),
     [
         ([np.random.default_rng(0), 5], r"rngs\[1\] must be a numpy.random.Generator, got 5"),
-        ([np.random.default_rng(0)], r"rngs must be 2 generators .*got 1"),
+        ([np.random.default_rng(0)], r"rngs must be 2 generators.*got 1"),
         (np.random.default_rng(0), r"rngs must be a sequence of 2 numpy.random.Generator"),
         (None, r"rngs must be a sequence of 2 numpy.random.Generator, got None"),
         ([np.random.RandomState(0)] * 2, r"rngs\[0\] must be a numpy.random.Generator"),
@@ -362,9 +364,9 @@ def test_resamplers_refuse_bad_weights(name: str, weights: Any, message: str) ->
 @pytest.mark.parametrize(
     ("rng", "message"),
     [
-        (5, "rng must be a numpy.random.Generator or a sequence of them .*got 5"),
-        ("x", "rng must be a numpy.random.Generator .*got 'x'"),
-        ([np.random.default_rng(0)] * 3, r"rng must hold one generator per leading row .*got 3"),
+        (5, "rng must be a sequence of 2 numpy.random.Generator, got 5"),
+        ("x", "rng must be a sequence of 2 numpy.random.Generator, got 'x'"),
+        ([np.random.default_rng(0)] * 3, r"rng must be 2 generators, got 3"),
     ],
 )
 def test_resamplers_refuse_bad_generators(name: str, rng: Any, message: str) -> None:
@@ -465,9 +467,11 @@ def test_config_numbers_past_float32_are_refused(field: str) -> None:
     ScenarioConfig(**{field: 1e12})  # the largest value passes
 
 
-def test_config_max_steps_is_capped() -> None:
+def test_config_max_steps_is_bounded_by_the_memory_guard() -> None:
+    """An integer size is not capped by number; the memory guard refuses what its per-step
+    records would need, naming the field."""
     with pytest.raises(
-        ValueError, match=f"^ScenarioConfig.max_steps must be at most 1e\\+12, got {2**70}$"
+        ValueError, match=f"per-step records of max_steps={2**70} .*lower max_steps"
     ):
         ScenarioConfig(max_steps=2**70)
 
@@ -540,3 +544,66 @@ def test_imitate_team_expert_settings_must_be_a_json_object(
         " (not JSON: Expecting property name"
     )
     assert err.count("\n") == 1 and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("name", ["mappo", "rllib"])
+def test_a_file_that_is_no_policy_reads_unavailable(name: str, tmp_path: Path) -> None:
+    """A text file, or a policy payload without its env_config, given as NAME=PATH is the
+    one-line "unavailable" ValueError, not the unpickler's KeyError."""
+    import torch
+
+    from baselines.evaluate import build_controller
+    from multiseek.policies import FORMAT
+
+    config = ScenarioConfig(n_seekers=2 if name == "mappo" else 1, action_mode="continuous")
+    text = tmp_path / "notes.pt"
+    text.write_text("hello\n")
+    with pytest.raises(ValueError, match=r"is unavailable: .*is not an exported policy"):
+        build_controller(f"{name}={text}", config)
+    bare = tmp_path / "bare.pt"
+    torch.save({"format": FORMAT, "module_id": "seeker"}, bare)
+    with pytest.raises(ValueError, match=r"unavailable: .*(holds no env_config|policy)"):
+        build_controller(f"{name}={bare}", config)
+
+
+def test_an_unknown_reset_option_warns_once_from_any_face() -> None:
+    """The face the user called warns, and passes only the checked states inward, so the
+    layers beneath it do not warn again."""
+    for env in (
+        multiseek.SeekerEnv(**SMALL),
+        SeekerVectorEnv(2, **SMALL),
+        multiseek.parallel_env(**SMALL),
+    ):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            env.reset(seed=0, options={"foo": 1})
+        assert len(caught) == 1, [str(w.message) for w in caught]
+
+
+def test_integer_like_env_ids_and_generator_arrays_are_accepted() -> None:
+    """``env_ids`` entries may be any integer-like value (numpy's, a 0-d torch tensor), and
+    the checked resamplers take an object array of generators as ``Simulator.reset`` does."""
+    import torch
+
+    from multiseek.belief import resampling
+
+    sim = _reset_sim(3)
+    sim.reset([np.random.default_rng(1), np.random.default_rng(2)], env_ids=torch.tensor([0, 2]))
+    sim.reset([np.random.default_rng(1)], env_ids=np.array([1]))
+    generators = np.empty(2, dtype=object)
+    generators[:] = [np.random.default_rng(0), np.random.default_rng(1)]
+    weights = np.full((2, 5), 0.2)
+    np.testing.assert_array_equal(
+        resampling.stratified(weights, generators),
+        resampling.stratified(weights, [np.random.default_rng(0), np.random.default_rng(1)]),
+    )
+
+
+def test_seeds_are_not_capped_like_physical_numbers() -> None:
+    """The 1e12 cap is for float fields (an area of 1e300 m breaks float32); integer fields
+    such as seeds take any non-negative integer, as ``check_seed`` does."""
+    from multiseek.integrations.torchrl_mappo import TeamConfig
+
+    assert TeamConfig(seed=2**40, eval_seed=2**40).seed == 2**40
+    with pytest.raises(ValueError, match="area_size"):
+        ScenarioConfig(area_size=1e300)

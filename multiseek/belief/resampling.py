@@ -14,12 +14,12 @@ loops in Python; these are vectorised and O(N) for stratified and systematic).
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
 
-from multiseek.rng import Generators, uniform
+from multiseek.rng import Generators, check_generators, uniform
 
 Indices = NDArray[np.int64]
 RNG = np.random.Generator | Generators
@@ -196,20 +196,12 @@ def check_resampling(weights: object, rng: object) -> NDArray[np.float64]:
         raise ValueError(f"weights must have a positive total in every row, got {weights!r}")
     if not isinstance(rng, np.random.Generator):
         lead = w.shape[:-1]
-        rows = lead[0] if lead else 0
-        if (
-            isinstance(rng, (str, bytes))
-            or not isinstance(rng, Sequence)
-            or not all(isinstance(r, np.random.Generator) for r in rng)
-        ):
+        if not lead:
             raise ValueError(
-                f"rng must be a numpy.random.Generator or a sequence of them (one per leading "
-                f"row of weights), got {rng!r}"
+                f"rng must be one numpy.random.Generator for weights of shape {w.shape}, "
+                f"got {rng!r}"
             )
-        if len(rng) != rows or not lead:
-            raise ValueError(
-                f"rng must hold one generator per leading row of weights {w.shape}, got {len(rng)}"
-            )
+        check_generators(rng, lead[0], "rng")  # one per leading row of weights
     return w
 
 
