@@ -137,6 +137,10 @@ fi
 # docs/belief.md: the default filter against the bootstrap and the 50,000-particle filter
 if want belief; then
     python benchmarks/belief_study.py evaluation --seeds "$episodes" --greedy-seeds "$episodes"
+    # docs/belief.md, "A poor geometry": the hovering seeker, whose bearings come from one point
+    python benchmarks/belief_study.py evaluation --controllers hover --targets patrol constant_velocity \
+        --filters default_2k bootstrap_2k bootstrap_50k --reference bootstrap_50k \
+        --section hover_filters --seeds "$episodes" --out benchmarks/results/hover_filters.json
     python benchmarks/belief_study.py motion --seeds 50
     # docs/belief.md, "Less position noise with a few manoeuvring slots" (the table there is
     # written by hand from these JSON files' summaries)
