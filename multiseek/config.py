@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 TARGET_MOTIONS = (
     "patrol",
@@ -144,6 +145,19 @@ def within(default: float, low: float, high: float) -> Any:
 def one_of(default: str | None, choices: tuple[str, ...], *, optional: bool = False) -> Any:
     """A name field that must be one of ``choices`` (or None with ``optional``)."""
     return dataclasses.field(default=default, metadata={RULE: ChoiceRule(choices, optional)})
+
+
+def check_number_array(name: str, value: object, shape: str = "") -> NDArray[Any]:
+    """``value`` as an array of numbers (integer or float dtype), or a ValueError naming
+    ``name`` and the value (``shape``, e.g. ``" (..., N)"``, is said in the first message).
+    The public estimation functions' first check of an array argument."""
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"{name} must be an array of numbers{shape}, got {value!r}") from err
+    if arr.dtype.kind not in "iuf":
+        raise ValueError(f"{name} must be numbers, got dtype {arr.dtype}: {value!r}")
+    return arr
 
 
 def check_fields(settings: Any) -> None:

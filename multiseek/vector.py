@@ -242,9 +242,7 @@ class SeekerVectorEnv(VectorEnv[NDArray[np.float32], Any, NDArray[Any]]):
         if seed is not None:
             super().reset(seed=seeds[0])
         # the batch reads the checked initial states (an unknown key was warned of once, here)
-        reset_infos = self._batch.reset(
-            ids, [seeds[i] for i in ids], fixed if options is not None else None
-        )
+        reset_infos = self._batch.reset(ids, [seeds[i] for i in ids], fixed)
         self._autoreset[ids] = False
         self._has_reset = True
         infos: dict[str, Any] = {}

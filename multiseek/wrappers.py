@@ -78,7 +78,7 @@ class _SingleAgentEnv(gym.Env[NDArray[np.float32], Any]):
             seed = int(self.np_random.integers(0, 2**31))
         self._seeded = True
         # the checked states only: an unknown key was warned of once, here
-        self._obs, infos = self.env.reset(seed=seed, options=fixed if options is not None else None)
+        self._obs, infos = self.env.reset(seed=seed, options=fixed)
         # embedded controllers with their own randomness are re-seeded from the env's seed
         for policy in {id(p): p for p in self.policies.values()}.values():
             reset = getattr(policy, "reset", None)

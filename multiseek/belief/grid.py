@@ -13,6 +13,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.config import check_number_array
+
 
 def bin_index(positions: NDArray[np.floating], area: float, bins: int) -> NDArray[np.int64]:
     """Flat bin ``i * bins + k`` of each position: ``(..., N)``."""
@@ -94,14 +96,14 @@ def check_binning(
         or area <= 0
     ):
         raise ValueError(f"area must be a positive finite number of metres, got {area!r}")
-    pos = _number_array("positions", positions)
+    pos = check_number_array("positions", positions)
     if pos.ndim < 2 or pos.shape[-1] < 2:
         raise ValueError(f"positions must have shape (..., N, 2), got shape {pos.shape}")
     if not np.isfinite(pos[..., :2]).all():
         raise ValueError(f"positions must be finite, got {positions!r}")
     if weights is None:
         return pos, None
-    w = _number_array("weights", weights)
+    w = check_number_array("weights", weights)
     if w.shape != pos.shape[:-1]:
         raise ValueError(
             f"weights must have shape {pos.shape[:-1]} (one per position), got shape {w.shape}"
@@ -109,16 +111,6 @@ def check_binning(
     if not np.isfinite(w).all() or (w < 0).any():
         raise ValueError(f"weights must be finite and non-negative, got {weights!r}")
     return pos, w
-
-
-def _number_array(name: str, value: object) -> NDArray[np.floating]:
-    try:
-        arr = np.asarray(value)
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"{name} must be an array of numbers, got {value!r}") from err
-    if arr.dtype.kind not in "iuf":
-        raise ValueError(f"{name} must be numbers, got dtype {arr.dtype}: {value!r}")
-    return arr
 
 
 def entropy(positions: Any, weights: Any, area: float, bins: int) -> NDArray[np.float64]:

@@ -19,6 +19,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.config import check_number_array
 from multiseek.rng import Generators, check_generators, uniform
 
 Indices = NDArray[np.int64]
@@ -179,12 +180,7 @@ def check_resampling(weights: object, rng: object) -> NDArray[np.float64]:
     the value: weights are finite non-negative numbers, ``N >= 1``, every row with a positive
     total (they need not sum to 1); ``rng`` is one ``numpy.random.Generator`` or a sequence
     of one per leading row."""
-    try:
-        arr = np.asarray(weights)
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"weights must be an array of numbers (..., N), got {weights!r}") from err
-    if arr.dtype.kind not in "iuf":
-        raise ValueError(f"weights must be numbers, got dtype {arr.dtype}: {weights!r}")
+    arr = check_number_array("weights", weights, " (..., N)")
     if arr.ndim == 0 or arr.shape[-1] == 0:
         raise ValueError(f"weights must have shape (..., N) with N >= 1, got shape {arr.shape}")
     w = arr.astype(np.float64, copy=False)
