@@ -164,6 +164,9 @@ if want team; then
         --targets patrol,constant_velocity --seekers 2,3 --seeds "${TEAM_SEEDS:-0-$((episodes - 1))}" \
         --workers 2 --action-mode continuous --json docs/team_continuous.json \
         --png docs/team_continuous.png
+    # docs/team.md, "What the belief allows a team": seekers held around the true target (an
+    # oracle) against the linear limit of the belief's motion model (2 minutes)
+    python benchmarks/team_limit.py --seeds "0-$((episodes - 1))" --json benchmarks/results/team_limit.json
 fi
 # the TorchRL face's sampling throughput with a MAPPO-size policy in the loop
 if want sampling; then

@@ -1,7 +1,7 @@
 """The posterior Cramér-Rao bound (PCRB) of the target state: along a flown seeker path (a
 geometry figure), and the Bayesian bound that holds by construction (``bound_check``).
 
-Two uses, kept apart:
+Three uses, kept apart:
 
 - ``pcrb``, ``position_bound``, ``episode_bound_settled`` (``multiseek compare``'s
   ``path_information``): the recursion along one episode's true target path with a Gaussian
@@ -14,6 +14,9 @@ Two uses, kept apart:
   regular prior and obeys the linear model, so that Van Trees' inequality holds for every
   estimator; the readings' information averaged over closed-loop episodes (one recursion), set
   against the per-step RMS error. See the section "a bound that holds" below.
+- ``held_geometry_limit`` (``benchmarks/team_limit.py``, docs/team.md): the steady state of
+  the belief's motion model while a team holds one geometry around the target, the error a
+  filter with that model keeps even when nothing is left to search for.
 
 Tichavský, Muravchik and Nehorai's recursion for the information matrix ``J_k`` of the target
 state ``x = [n, e, vn, ve]`` (metres, m/s), with additive Gaussian process noise and a bearing
@@ -75,6 +78,7 @@ Other assumptions, stated so that the figures can be judged:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, TypedDict
 
@@ -593,3 +597,124 @@ def oracle_errors(
             x = np.where(low_ess[:, None, None], x[rows, picks], x)
             log_w = np.where(low_ess[:, None], 0.0, log_w)
     return errors
+
+
+# --------------------------------------------------------------- a geometry held for ever
+@dataclass(frozen=True)
+class HeldGeometryLimit:
+    """The steady state of a linear filter with the belief's motion model while ``S`` seekers
+    hold one geometry around the target (``held_geometry_limit``). Covariances ``(4, 4)`` of
+    ``[n, e, vn, ve]`` (m^2, m^2/s, (m/s)^2); errors in metres."""
+
+    #: the filter's own posterior covariance: its error if the target obeyed its model
+    model_covariance: FloatArray
+    #: the filter's actual error covariance on a target that flies at constant velocity
+    #: with no process noise (the patrol between its turns, the constant-velocity target)
+    error_covariance: FloatArray
+    #: ``E |position error|`` under ``model_covariance`` (the metrics' mean norm)
+    model_mean_error: float
+    #: ``E |position error|`` under ``error_covariance``
+    mean_error: float
+
+
+def ring_bearings(n_seekers: int) -> FloatArray:
+    """Bearings (radians east of north, from the seekers to the target) of ``S >= 2`` seekers
+    spread over half a turn, ``i pi / S``: their lines of sight split the half turn evenly,
+    which makes the readings' information isotropic (90 degrees apart for two, 60 for three)."""
+    if isinstance(n_seekers, bool) or not isinstance(n_seekers, int) or n_seekers < 2:
+        raise ValueError(
+            f"n_seekers must be an integer >= 2 (one seeker held still never sees the range),"
+            f" got {n_seekers!r}"
+        )
+    return np.arange(n_seekers, dtype=np.float64) * (math.pi / n_seekers)
+
+
+def ring_offsets(n_seekers: int, distance: float, turn: ArrayLike = 0.0) -> FloatArray:
+    """Seeker places ``(..., S, 2)`` ``[n, e]`` (metres, relative to the target) ``distance``
+    from it, seeing it at ``turn + ring_bearings(S)`` (``turn`` radians, a float or an array
+    ``(...)``)."""
+    d = float(distance)
+    if not (math.isfinite(d) and d > 0):
+        raise ValueError(f"distance must be a positive number of metres, got {distance!r}")
+    angles = np.asarray(turn, dtype=np.float64)[..., None] + ring_bearings(n_seekers)
+    return -d * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+
+
+def mean_norm(covariance: ArrayLike) -> float:
+    """``E |x|`` (metres) of ``x ~ N(0, C)`` for a 2-D covariance ``C (2, 2)`` (m^2): the
+    angular integral ``(2 pi sqrt(det C))^-1 int sqrt(pi / 2) q(t)^-3/2 dt``, ``q(t) = u^T
+    C^-1 u``, by the trapezoidal rule (exact to rounding for a periodic integrand);
+    ``sigma sqrt(pi / 2)`` for ``C = sigma^2 I``."""
+    c = np.asarray(covariance, dtype=np.float64)
+    if c.shape != (2, 2) or not np.all(np.isfinite(c)):
+        raise ValueError(f"covariance must be a finite (2, 2) array, got {c!r}")
+    det = float(np.linalg.det(c))
+    if not det > 0:
+        raise ValueError(f"covariance must be positive definite, got {c.tolist()}")
+    theta = np.linspace(0.0, 2 * math.pi, 720, endpoint=False)
+    u = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+    q = np.einsum("ki,ij,kj->k", u, np.linalg.inv(c), u)
+    return float(math.sqrt(math.pi / 2) * np.mean(q**-1.5) / math.sqrt(det))
+
+
+def _fixed_point(
+    step: Callable[[FloatArray], FloatArray], start: FloatArray, max_steps: int, what: str
+) -> FloatArray:
+    """``step`` iterated (and symmetrised) from ``start`` until no entry moves by more than
+    ``1e-12`` of the largest, or a ValueError naming ``what`` after ``max_steps``."""
+    current = start
+    for _ in range(max_steps):
+        new = _symmetric(step(current))
+        if np.max(np.abs(new - current)) <= 1e-12 * np.max(np.abs(new)):
+            return new
+        current = new
+    raise ValueError(f"{what} did not settle in {max_steps} steps")
+
+
+def held_geometry_limit(
+    config: ScenarioConfig, offsets: ArrayLike, *, max_steps: int = 100_000
+) -> HeldGeometryLimit:
+    """What a filter with the belief's motion model (``TargetMotionModel``: ``F`` and ``Q`` per
+    step ``dt``) reaches in the steady state while seekers hold the places ``offsets (S, 2)``
+    ``[n, e]`` (metres, relative to the target; ``ring_offsets`` for the even spread), one
+    reading each per step (the config's bearing noise): the Kalman filter of the model
+    linearised at that geometry, iterated to its fixed point.
+
+    ``model_covariance`` is its Riccati fixed point, the covariance the filter believes. The
+    same gain on a target with no process noise leaves the error covariance of the fixed point
+    of ``P = A P A^T + K R K^T``, ``A = (I - K H) F``: the filter still forgets ``Q`` a step, so
+    its error stays above zero even though the target is perfectly predictable. Neither is a
+    bound on another filter; both are what this model allows at this geometry, with no
+    particles, no linearisation error and no search (the geometry held exactly). A geometry
+    that never sees along some direction (one seeker, or all on one line of sight) does not
+    settle: a ValueError."""
+    places = np.asarray(offsets, dtype=np.float64)
+    if places.ndim != 2 or places.shape[1] != 2 or len(places) < 1:
+        raise ValueError(f"offsets must be (S, 2) [n, e] metres, got shape {places.shape}")
+    ranges = np.hypot(places[:, 0], places[:, 1])
+    if not (np.all(np.isfinite(ranges)) and np.all(ranges > 0)):
+        raise ValueError(f"offsets must be finite and away from the target, got {places.tolist()}")
+    n_seekers = len(places)
+    model = TargetMotionModel.from_config(config)
+    f, q = model.transition(config.dt), model.process_noise(config.dt)
+    sensor = BearingSensor(config.bearing_sigma)
+    seekers = np.zeros((n_seekers, 3))
+    seekers[:, :2] = places
+    h = np.zeros((n_seekers, 4))
+    h[:, :2] = sensor.jacobian(seekers, np.zeros(2))
+    r = np.eye(n_seekers) * sensor.sigma**2
+
+    def gain_of(cov: FloatArray) -> FloatArray:  # the Kalman gain after predicting from cov
+        predicted = f @ cov @ f.T + q
+        return predicted @ h.T @ np.linalg.inv(h @ predicted @ h.T + r)
+
+    def posterior(cov: FloatArray) -> FloatArray:
+        return (np.eye(4) - gain_of(cov) @ h) @ (f @ cov @ f.T + q)
+
+    prior = np.diag(np.diag(model.prior_covariance()))
+    cov = _fixed_point(posterior, prior, max_steps, "the filter's covariance")
+    gain = gain_of(cov)
+    a = (np.eye(4) - gain @ h) @ f
+    noise = gain @ r @ gain.T
+    error = _fixed_point(lambda p: a @ p @ a.T + noise, noise, max_steps, "the error covariance")
+    return HeldGeometryLimit(cov, error, mean_norm(cov[:2, :2]), mean_norm(error[:2, :2]))

@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -214,3 +220,130 @@ def test_patrol_floor_is_the_same_for_the_eight_initial_conditions() -> None:
     assert result.per_condition.shape == (8,)
     np.testing.assert_allclose(result.per_condition, result.value, rtol=1e-9)
     assert result.value == pytest.approx(result.solved.value, rel=1e-9)
+
+
+# ----------------------------------------------------------- a geometry held for ever
+def test_mean_norm_known_answers() -> None:
+    """``E |x|`` is ``sigma sqrt(pi / 2)`` for an isotropic Gaussian (the Rayleigh mean) and
+    matches a large sample for an elongated, tilted one."""
+    assert bounds.mean_norm(4.0 * np.eye(2)) == pytest.approx(2.0 * np.sqrt(np.pi / 2), rel=1e-12)
+    cov = np.array([[4.0, 1.2], [1.2, 1.0]])
+    sample = np.random.default_rng(0).multivariate_normal(np.zeros(2), cov, size=2_000_000)
+    assert bounds.mean_norm(cov) == pytest.approx(np.linalg.norm(sample, axis=1).mean(), rel=2e-3)
+    for bad in (np.eye(3), np.zeros((2, 2)), np.array([[1.0, np.nan], [np.nan, 1.0]])):
+        with pytest.raises(ValueError, match="covariance"):
+            bounds.mean_norm(bad)
+
+
+@pytest.mark.parametrize("n_seekers", [2, 3, 4])
+def test_held_geometry_limit_is_the_riccati_and_lyapunov_fixed_points(n_seekers: int) -> None:
+    """The filter's covariance is the discrete algebraic Riccati equation's solution and the
+    error covariance the discrete Lyapunov equation's (scipy's solvers, an independent route),
+    both isotropic in position for the ring of ``ring_bearings``."""
+    linalg = pytest.importorskip("scipy.linalg")
+    distance = 18.0
+    places = bounds.ring_offsets(n_seekers, distance)
+    limit = bounds.held_geometry_limit(CONFIG, places)
+    angles = bounds.ring_bearings(n_seekers)
+    np.testing.assert_allclose(np.hypot(places[:, 0], places[:, 1]), distance, rtol=1e-15)
+    seekers = np.zeros((n_seekers, 3))
+    seekers[:, :2] = places
+    h = np.zeros((n_seekers, 4))
+    h[:, :2] = BearingSensor(SIGMA).jacobian(seekers, np.zeros(2))
+    # the bearing of the target from a seeker at -d u(angle) is angle, its gradient u_perp / d
+    np.testing.assert_allclose(
+        h[:, :2], np.stack([-np.sin(angles), np.cos(angles)], axis=1) / distance, atol=1e-15
+    )
+    f, q = bounds.transition_matrix(CONFIG), bounds.process_noise(CONFIG)
+    r = SIGMA**2 * np.eye(n_seekers)
+    predicted = linalg.solve_discrete_are(f.T, h.T, q, r)
+    gain = predicted @ h.T @ np.linalg.inv(h @ predicted @ h.T + r)
+    posterior = (np.eye(4) - gain @ h) @ predicted
+    np.testing.assert_allclose(limit.model_covariance, posterior, rtol=1e-9, atol=1e-10)
+    a = (np.eye(4) - gain @ h) @ f
+    error = linalg.solve_discrete_lyapunov(a, gain @ r @ gain.T)
+    np.testing.assert_allclose(limit.error_covariance, error, rtol=1e-9, atol=1e-10)
+    for cov in (limit.model_covariance, limit.error_covariance):
+        np.testing.assert_allclose(cov[:2, :2], cov[0, 0] * np.eye(2), rtol=1e-6, atol=1e-12)
+    assert limit.mean_error == pytest.approx(np.sqrt(error[0, 0] * np.pi / 2), rel=1e-9)
+    # a target with no process noise is tracked better than the model fears, never perfectly
+    assert 0.3 < limit.mean_error < limit.model_mean_error
+
+
+def test_held_geometry_limit_falls_with_seekers_and_rises_with_distance() -> None:
+    errors = {
+        (s, d): bounds.held_geometry_limit(CONFIG, bounds.ring_offsets(s, d)).mean_error
+        for s in (2, 3, 4)
+        for d in (15.0, 20.0, 30.0)
+    }
+    for d in (15.0, 20.0, 30.0):
+        assert errors[(2, d)] > errors[(3, d)] > errors[(4, d)]
+    for s in (2, 3, 4):
+        assert errors[(s, 15.0)] < errors[(s, 20.0)] < errors[(s, 30.0)]
+    # less process noise in the belief, less error: the noise is what the team cannot average
+    quieter = ScenarioConfig(position_noise=0.35)
+    pair = bounds.ring_offsets(2, 15.0)
+    assert bounds.held_geometry_limit(quieter, pair).mean_error < 0.8 * errors[(2, 15.0)]
+    # the ring turned as a whole reads the same (the model is isotropic)
+    turned = bounds.held_geometry_limit(CONFIG, bounds.ring_offsets(2, 15.0, turn=0.7))
+    assert turned.mean_error == pytest.approx(errors[(2, 15.0)], rel=1e-9)
+    assert bounds.ring_offsets(3, 20.0, turn=np.zeros(5)).shape == (5, 3, 2)
+
+
+def test_held_geometry_limit_checks_its_arguments() -> None:
+    with pytest.raises(ValueError, match="n_seekers must be an integer >= 2"):
+        bounds.ring_offsets(1, 15.0)
+    with pytest.raises(ValueError, match="n_seekers must be an integer >= 2"):
+        bounds.ring_bearings(True)
+    for bad in (0.0, -3.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="distance must be a positive number"):
+            bounds.ring_offsets(2, bad)
+    for shape in [(3,), (2, 3), (0, 2)]:
+        with pytest.raises(ValueError, match=r"offsets must be \(S, 2\)"):
+            bounds.held_geometry_limit(CONFIG, np.ones(shape))
+    with pytest.raises(ValueError, match="offsets must be finite and away from the target"):
+        bounds.held_geometry_limit(CONFIG, [[0.0, 0.0], [10.0, 0.0]])
+    # one seeker, or two on one line of sight, never see along it: no steady state
+    for places in ([[15.0, 0.0]], [[15.0, 0.0], [-15.0, 0.0]]):
+        with pytest.raises(ValueError, match="did not settle in 2000 steps"):
+            bounds.held_geometry_limit(CONFIG, places, max_steps=2_000)
+
+
+def test_team_limit_script_holds_the_ring_and_meets_the_linear_limit(tmp_path: Path) -> None:
+    """``benchmarks/team_limit.py`` end to end on ten episodes: the oracle that holds two
+    seekers 20 m from the true target, 90 degrees apart, tracks with the default particle
+    filter within 10 % of ``held_geometry_limit``'s figure, on both targets."""
+    out = tmp_path / "limit.json"
+    root = Path(__file__).resolve().parent.parent
+    result = subprocess.run(
+        [
+            sys.executable,
+            "benchmarks/team_limit.py",
+            "--seeds",
+            "0-9",
+            "--seekers",
+            "2",
+            "--distances",
+            "20",
+            "--position-noise",
+            "1.0",
+            "--json",
+            str(out),
+        ],
+        cwd=root,
+        env={**os.environ, "PYTHONPATH": str(root)},
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert result.returncode == 0, result.stderr
+    record = json.loads(out.read_text())
+    (linear,) = record["linear"]
+    expected = bounds.held_geometry_limit(CONFIG, bounds.ring_offsets(2, 20.0)).mean_error
+    assert linear["mean_error_m"] == pytest.approx(expected, rel=1e-12)
+    assert [row["target"] for row in record["held"]] == ["patrol", "constant_velocity"]
+    for row in record["held"]:
+        assert len(row["per_episode_settled_m"]) == 10
+        assert row["held_within_0.5m_pct"] > 95.0
+        assert row["settled_m"] == pytest.approx(expected, rel=0.1)
+        assert row["lost"] == 0
