@@ -163,6 +163,11 @@ RESULTS_SECTIONS: tuple[tuple[str, str, str], ...] = (
         "team:docs/team.json",
     ),
     (
+        "What the belief allows a team: seekers held around the true target (an oracle)",
+        "python benchmarks/team_limit.py --seeds 0-99 --json benchmarks/results/team_limit.json",
+        "team_limit:benchmarks/results/team_limit.json",
+    ),
+    (
         "Two seekers with velocity actions",
         "multiseek compare --n-seekers 2 --controllers circle,greedy,mpc,mappo,mappo_mixed,"
         "mappo+shield,mappo_mixed+shield "
@@ -509,6 +514,45 @@ def sampling_table(path: Path) -> str:
     )
 
 
+def team_limit_table(path: Path) -> str:
+    """The table of ``benchmarks/team_limit.py``'s JSON: the oracle's settled error (mean and
+    95 % interval) at each stand-off beside the linear limit of the belief's default motion
+    model (``multiseek.bounds.held_geometry_limit``) there."""
+    from multiseek.config import ScenarioConfig
+
+    data = json.loads(path.read_text())
+    held = data["held"]
+    distances = sorted({row["distance_m"] for row in held})
+    default_noise = ScenarioConfig().position_noise  # the linear rows of the default belief
+    linear = {
+        (row["n_seekers"], row["distance_m"]): row["mean_error_m"]
+        for row in data["linear"]
+        if row["position_noise_m"] == default_noise
+    }
+    lines = [
+        "| target | S | "
+        + " | ".join(f"held at {d:g} m" for d in distances)
+        + " | linear limit at "
+        + " / ".join(f"{d:g}" for d in distances)
+        + " m |",
+        "|---|---|" + "---|" * (len(distances) + 1),
+    ]
+    cells: dict[tuple[str, int], dict[float, str]] = {}
+    for row in held:
+        low, high = row["settled_ci95"]
+        cells.setdefault((row["target"], row["n_seekers"]), {})[row["distance_m"]] = (
+            f"{row['settled_m']:.3f} ({low:.3f}-{high:.3f})"
+        )
+    for (target, s), by_distance in cells.items():
+        limits = " / ".join(f"{linear[(s, d)]:.3f}" for d in distances)
+        lines.append(
+            f"| {target.replace('_', ' ')} | {s} | "
+            + " | ".join(by_distance.get(d, "-") for d in distances)
+            + f" | {limits} |"
+        )
+    return "\n".join(lines)
+
+
 TABLES = {
     "compare": compare_table,
     "sampling": sampling_table,
@@ -518,6 +562,7 @@ TABLES = {
     "learned_seeds_runs": learned_seeds_all_tables,
     "team": team_table,
     "team_pivot": team_pivot_table,
+    "team_limit": team_limit_table,
     "circle_escape": circle_escape_table,
     "cotrain": cotrain_table,
     "belief": belief_table,
