@@ -290,6 +290,27 @@ def test_held_geometry_limit_falls_with_seekers_and_rises_with_distance() -> Non
     assert bounds.ring_offsets(3, 20.0, turn=np.zeros(5)).shape == (5, 3, 2)
 
 
+def test_the_even_spread_is_the_best_held_geometry_at_a_range() -> None:
+    """At one range, no other split of the lines of sight does better than ``ring_offsets``:
+    two seekers 90 degrees apart beat every other separation, and three 60 degrees apart beat
+    random spreads; a seeker farther out only loses."""
+    distance = 15.0
+
+    def error(angles: list[float] | np.ndarray, ranges: float | np.ndarray = distance) -> float:
+        a = np.asarray(angles)
+        places = -np.asarray(ranges)[..., None] * np.stack([np.cos(a), np.sin(a)], axis=-1)
+        return bounds.held_geometry_limit(CONFIG, places).mean_error
+
+    even2 = bounds.held_geometry_limit(CONFIG, bounds.ring_offsets(2, distance)).mean_error
+    for separation in (30, 60, 80, 100, 120, 150):
+        assert error([0.0, np.radians(separation)]) > even2
+    assert error([0.0, np.pi / 2], np.array([distance, 20.0])) > even2
+    even3 = bounds.held_geometry_limit(CONFIG, bounds.ring_offsets(3, distance)).mean_error
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        assert error(np.sort(rng.uniform(0.0, np.pi, 3))) >= even3 - 1e-9
+
+
 def test_held_geometry_limit_checks_its_arguments() -> None:
     with pytest.raises(ValueError, match="n_seekers must be an integer >= 2"):
         bounds.ring_offsets(1, 15.0)
