@@ -53,6 +53,29 @@ def ring_places(config: ScenarioConfig, targets: NDArray[np.float64], distance: 
     return targets[:, None, :] + ring_offsets(config.n_seekers, distance, turn)
 
 
+def spread_check(config: ScenarioConfig, distance: float) -> dict[str, Any]:
+    """The linear limit of other geometries at ``distance``: two seekers at separations of 45
+    to 135 degrees, three at the best of 300 random spreads (seed 0) against the even one, and
+    the pair with one seeker 5 m farther out (metres of mean error)."""
+
+    def error(angles: Any, ranges: Any = distance) -> float:
+        a = np.asarray(angles, dtype=np.float64)
+        places = -np.asarray(ranges)[..., None] * np.stack([np.cos(a), np.sin(a)], axis=-1)
+        return held_geometry_limit(config, places).mean_error
+
+    rng = np.random.default_rng(0)
+    random3 = [error(np.sort(rng.uniform(0.0, math.pi, 3))) for _ in range(300)]
+    return {
+        "distance_m": distance,
+        "pair_by_separation_deg": {
+            str(sep): error([0.0, math.radians(sep)]) for sep in (45, 60, 75, 90, 105, 120, 135)
+        },
+        "trio_even": error(ring_bearings(3)),
+        "trio_best_of_300_random": min(random3),
+        "pair_one_5m_farther": error([0.0, math.pi / 2], np.array([distance, distance + 5.0])),
+    }
+
+
 def held(target: str, n_seekers: int, distance: float, seeds: range) -> dict[str, Any]:
     """The oracle run of ``held`` (module docstring) over ``seeds``, one batch."""
     config = ScenarioConfig(n_seekers=n_seekers, target_motion=target)
@@ -130,6 +153,8 @@ def main() -> None:
             if x["position_noise_m"] == noise
         ]
         print(f"linear, position noise {noise:g} m: " + ", ".join(cells), flush=True)
+    spreads = spread_check(ScenarioConfig(), min(distances))
+    print(f"spreads at {min(distances):g} m: {spreads}", flush=True)
     rows = []
     start = time.perf_counter()
     for target in TARGETS:
@@ -158,6 +183,7 @@ def main() -> None:
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         "machine": machine(),
         "linear": linear,
+        "spreads": spreads,
         "held": rows,
     }
     if args.json:
