@@ -165,7 +165,7 @@ if want team; then
         --workers 2 --action-mode continuous --json docs/team_continuous.json \
         --png docs/team_continuous.png
     # docs/team.md, "What the belief allows a team": seekers held around the true target (an
-    # oracle) against the linear limit of the belief's motion model (2 minutes)
+    # oracle) against the linear limit of the belief's motion model (1 minute)
     python benchmarks/team_limit.py --seeds "0-$((episodes - 1))" --json benchmarks/results/team_limit.json
 fi
 # the TorchRL face's sampling throughput with a MAPPO-size policy in the loop
