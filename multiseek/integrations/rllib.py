@@ -36,14 +36,7 @@ from ray.rllib.utils.metrics.metrics_logger import MetricsLogger
 from ray.rllib.utils.typing import AgentID, MultiAgentDict
 from ray.tune.registry import register_env as _tune_register_env
 
-from multiseek.config import (
-    ScenarioConfig,
-    check_fields,
-    non_negative,
-    number,
-    positive,
-    within,
-)
+from multiseek.config import ScenarioConfig, check_fields, non_negative, number, positive, within
 from multiseek.env import MultiSeekEnv
 from multiseek.integrations.curves import curve_panels, table_row
 from multiseek.rng import TRAINING_SEED_BASE, training_seed

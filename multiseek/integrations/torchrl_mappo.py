@@ -56,14 +56,7 @@ from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
 from torchrl.modules import MultiAgentMLP, ProbabilisticActor, TanhNormal
 from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
-from multiseek.config import (
-    ScenarioConfig,
-    check_fields,
-    non_negative,
-    number,
-    positive,
-    within,
-)
+from multiseek.config import ScenarioConfig, check_fields, non_negative, number, positive, within
 from multiseek.integrations.curves import curve_panels, table_row
 from multiseek.integrations.torchrl import SEEKER_GROUP, TARGET_GROUP, MultiSeekTorchEnv
 from multiseek.policies import (
