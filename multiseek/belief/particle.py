@@ -441,16 +441,12 @@ class ParticleBelief:
         np.divide(w, total, out=self._weights[lo:hi])
 
     def _log_weights_chunk(
-        self,
-        lo: int,
-        hi: int,
-        rngs: Generators,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        sensor: Sensor,
+        self, lo: int, hi: int, rngs: Generators, readings: Readings
     ) -> tuple[NDArray[np.floating], NDArray[np.floating]]:
-        """Log-weights ``(hi - lo, T, N)`` of environments ``lo:hi`` and their row maxima
-        (filters whose reading is impossible re-drawn from the prior, flagged)."""
+        """Log-weights ``(hi - lo, T, N)`` of environments ``lo:hi`` (``rngs`` theirs, the
+        step's ``readings`` of every environment) and their row maxima (filters whose reading
+        is impossible re-drawn from the prior, flagged)."""
+        z, seekers, sensor = readings
         z, seekers = z[lo:hi], seekers[lo:hi]
         particles = self.particles[lo:hi]
         ll, gate = self._readings_log_likelihood(sensor, z, seekers, particles)
@@ -464,7 +460,7 @@ class ParticleBelief:
         bad = self._confirmed(lo, hi, bad, peak)
         self.reset_flags[lo:hi] = bad
         if bad.any():
-            peak = self._redraw_impossible(lo, rngs, z, seekers, sensor, ll, bad)
+            peak = self._redraw_impossible(lo, rngs, readings, ll, bad)
         return ll, peak
 
     def _outlier_terms(self, sensor: Sensor, n_seekers: int) -> tuple[float, float]:
@@ -552,23 +548,22 @@ class ParticleBelief:
         self,
         lo: int,
         rngs: Generators,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        sensor: Sensor,
+        readings: Readings,
         ll: NDArray[np.floating],
         bad: NDArray[np.bool_],
     ) -> NDArray[np.floating]:
         """Re-draw from the prior the filters ``bad (c, T)`` of environments ``lo:lo + c``
-        (``z``, ``seekers`` of those environments) and their rows of the log-weights ``ll``
-        (0 where the reading stays impossible); returns the new row maxima."""
+        (``rngs`` theirs, the step's ``readings`` of every environment) and their rows of the
+        log-weights ``ll`` (0 where the reading stays impossible); returns the new row maxima."""
+        z, seekers, sensor = readings
         particles = self.particles[lo : lo + ll.shape[0]]
         for b, j in zip(*np.nonzero(bad), strict=True):
             self.state[:, lo + b, j] = self.prior(rngs[b], self.config.n_particles).T
             self._restart_velocity_variance(lo + b, j)
             row = self._readings_log_likelihood(
                 sensor,
-                z[b : b + 1, :, j : j + 1],
-                seekers[b : b + 1],
+                z[lo + b : lo + b + 1, :, j : j + 1],
+                seekers[lo + b : lo + b + 1],
                 particles[b : b + 1, j : j + 1],
             )[0][0, 0]
             ll[b, j] = row if np.isfinite(row).any() else 0.0
@@ -647,11 +642,10 @@ class ParticleBelief:
 
     def _weigh(self, rngs: list[np.random.Generator], readings: Readings) -> NDArray[np.bool_]:
         """``update`` on the normalised generators (numpy or kernels)."""
-        z, seekers, sensor = readings
         self._prepare_update()
         run_chunks(
             lambda lo, hi: self._update_chunk(
-                lo, hi, *self._log_weights_chunk(lo, hi, rngs[lo:hi], z, seekers, sensor)
+                lo, hi, *self._log_weights_chunk(lo, hi, rngs[lo:hi], readings)
             ),
             self._spans_for(rngs),
         )
@@ -757,7 +751,7 @@ class ParticleBelief:
                 return
             self._predict_chunk(lo, hi, r, dt, own)
             if compiled:
-                ll, peak = self._log_weights_chunk(lo, hi, r, z, seekers, sensor)
+                ll, peak = self._log_weights_chunk(lo, hi, r, readings)
                 if ll.dtype == DTYPE:
                     kernels.get()["relative_log_weights"](ll, peak, LOG_FLOOR[np.float32])
                     np.exp(ll, out=ll)
@@ -765,7 +759,7 @@ class ParticleBelief:
                     return
                 self._update_chunk(lo, hi, ll, peak)
             else:
-                self._update_chunk(lo, hi, *self._log_weights_chunk(lo, hi, r, z, seekers, sensor))
+                self._update_chunk(lo, hi, *self._log_weights_chunk(lo, hi, r, readings))
             self._resample_chunk(lo, hi, r)  # into _spare
             _summaries_of(self._spare, lo, hi, self.config, seekers, radius, out)
 
@@ -854,7 +848,7 @@ class ParticleBelief:
                 self._streak[lo:hi] = 0
         self.reset_flags[lo:hi] = bad
         if impossible:
-            peak = self._redraw_impossible(lo, rngs, z[lo:hi], seekers[lo:hi], sensor, ll, bad)
+            peak = self._redraw_impossible(lo, rngs, (z, seekers, sensor), ll, bad)
         k["relative_log_weights"](ll, peak, LOG_FLOOR[np.float32])
         return np.exp(ll, out=ll)
 
