@@ -89,6 +89,8 @@ LOG_FLOOR: dict[type, np.floating] = {
 #: one step's readings: bearings ``z (B, S, T)`` (radians), the seekers ``(B, S, 3)`` that
 #: took them (metres, heading), and the sensor that models them
 Readings = tuple[NDArray[np.floating], NDArray[np.floating], Sensor]
+#: ``Readings`` as the kernels' bearing path takes them: ``z`` and seekers contiguous float64
+BearingReadings = tuple[NDArray[np.float64], NDArray[np.float64], BearingSensor]
 
 
 def get_num_threads() -> int:
@@ -737,16 +739,19 @@ class ParticleBelief:
         if compiled:  # the kernels' contiguous inputs, once for every chunk
             seekers32 = np.ascontiguousarray(seekers[..., :2], dtype=DTYPE)
         if whole:
-            seekers64 = np.ascontiguousarray(seekers, dtype=np.float64)
-            z64 = np.ascontiguousarray(z, dtype=np.float64)
+            assert isinstance(sensor, BearingSensor)
+            readings64: BearingReadings = (
+                np.ascontiguousarray(z, dtype=np.float64),
+                np.ascontiguousarray(seekers, dtype=np.float64),
+                sensor,
+            )
             kernels.arctan2_matches_numpy()  # probed once, here rather than on the pool's threads
 
         def weigh_and_resample(lo: int, hi: int) -> None:  # into _spare, summaries into out
             r = rngs[lo:hi]
             own = None if calls is None else (calls[0], calls[1], calls[2][lo:hi])
             if whole:
-                assert isinstance(sensor, BearingSensor)
-                w = self._weigh_bearing_compiled(lo, hi, r, dt, own, z64, seekers64, sensor)
+                w = self._weigh_bearing_compiled(lo, hi, r, dt, own, readings64)
                 self._resample_compiled(lo, hi, r, w, own, seekers32, radius, out)
                 return
             self._predict_chunk(lo, hi, r, dt, own)
@@ -792,20 +797,14 @@ class ParticleBelief:
         return calls
 
     def _weigh_bearing_compiled(
-        self,
-        lo: int,
-        hi: int,
-        rngs: Generators,
-        dt: float,
-        calls: Any,
-        z: NDArray[np.float64],
-        seekers: NDArray[np.float64],
-        sensor: BearingSensor,
+        self, lo: int, hi: int, rngs: Generators, dt: float, calls: Any, readings: BearingReadings
     ) -> NDArray[np.float32]:
         """``_predict_chunk`` then ``_log_weights_chunk`` and ``_update_chunk``'s relative
-        weights ``exp(max(ll - peak, floor))`` for the bearing sensor, by the kernels around
-        numpy's ``log``/``cos``/``sin``, ``arctan2`` and ``exp``: the same numbers. Returns the
-        chunk's relative weights ``(hi - lo, T, N)`` float32 (a reused buffer)."""
+        weights ``exp(max(ll - peak, floor))`` for the bearing sensor (the step's ``readings``
+        of every environment), by the kernels around numpy's ``log``/``cos``/``sin``,
+        ``arctan2`` and ``exp``: the same numbers. Returns the chunk's relative weights
+        ``(hi - lo, T, N)`` float32 (a reused buffer)."""
+        z, seekers, sensor = readings
         k = kernels.get()
         buf = self._scratch(lo, hi, seekers.shape[1])
         self._predict_compiled(lo, hi, rngs, dt, calls, seekers)
@@ -848,7 +847,7 @@ class ParticleBelief:
                 self._streak[lo:hi] = 0
         self.reset_flags[lo:hi] = bad
         if impossible:
-            peak = self._redraw_impossible(lo, rngs, (z, seekers, sensor), ll, bad)
+            peak = self._redraw_impossible(lo, rngs, readings, ll, bad)
         k["relative_log_weights"](ll, peak, LOG_FLOOR[np.float32])
         return np.exp(ll, out=ll)
 
