@@ -89,6 +89,8 @@ LOG_FLOOR: dict[type, np.floating] = {
 #: one step's readings: bearings ``z (B, S, T)`` (radians), the seekers ``(B, S, 3)`` that
 #: took them (metres, heading), and the sensor that models them
 Readings = tuple[NDArray[np.floating], NDArray[np.floating], Sensor]
+#: ``Readings`` as the kernels' bearing path takes them: ``z`` and seekers contiguous float64
+BearingReadings = tuple[NDArray[np.float64], NDArray[np.float64], BearingSensor]
 
 
 def get_num_threads() -> int:
@@ -441,16 +443,12 @@ class ParticleBelief:
         np.divide(w, total, out=self._weights[lo:hi])
 
     def _log_weights_chunk(
-        self,
-        lo: int,
-        hi: int,
-        rngs: Generators,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        sensor: Sensor,
+        self, lo: int, hi: int, rngs: Generators, readings: Readings
     ) -> tuple[NDArray[np.floating], NDArray[np.floating]]:
-        """Log-weights ``(hi - lo, T, N)`` of environments ``lo:hi`` and their row maxima
-        (filters whose reading is impossible re-drawn from the prior, flagged)."""
+        """Log-weights ``(hi - lo, T, N)`` of environments ``lo:hi`` (``rngs`` theirs, the
+        step's ``readings`` of every environment) and their row maxima (filters whose reading
+        is impossible re-drawn from the prior, flagged)."""
+        z, seekers, sensor = readings
         z, seekers = z[lo:hi], seekers[lo:hi]
         particles = self.particles[lo:hi]
         ll, gate = self._readings_log_likelihood(sensor, z, seekers, particles)
@@ -464,7 +462,7 @@ class ParticleBelief:
         bad = self._confirmed(lo, hi, bad, peak)
         self.reset_flags[lo:hi] = bad
         if bad.any():
-            peak = self._redraw_impossible(lo, rngs, z, seekers, sensor, ll, bad)
+            peak = self._redraw_impossible(lo, rngs, readings, ll, bad)
         return ll, peak
 
     def _outlier_terms(self, sensor: Sensor, n_seekers: int) -> tuple[float, float]:
@@ -552,23 +550,22 @@ class ParticleBelief:
         self,
         lo: int,
         rngs: Generators,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        sensor: Sensor,
+        readings: Readings,
         ll: NDArray[np.floating],
         bad: NDArray[np.bool_],
     ) -> NDArray[np.floating]:
         """Re-draw from the prior the filters ``bad (c, T)`` of environments ``lo:lo + c``
-        (``z``, ``seekers`` of those environments) and their rows of the log-weights ``ll``
-        (0 where the reading stays impossible); returns the new row maxima."""
+        (``rngs`` theirs, the step's ``readings`` of every environment) and their rows of the
+        log-weights ``ll`` (0 where the reading stays impossible); returns the new row maxima."""
+        z, seekers, sensor = readings
         particles = self.particles[lo : lo + ll.shape[0]]
         for b, j in zip(*np.nonzero(bad), strict=True):
             self.state[:, lo + b, j] = self.prior(rngs[b], self.config.n_particles).T
             self._restart_velocity_variance(lo + b, j)
             row = self._readings_log_likelihood(
                 sensor,
-                z[b : b + 1, :, j : j + 1],
-                seekers[b : b + 1],
+                z[lo + b : lo + b + 1, :, j : j + 1],
+                seekers[lo + b : lo + b + 1],
                 particles[b : b + 1, j : j + 1],
             )[0][0, 0]
             ll[b, j] = row if np.isfinite(row).any() else 0.0
@@ -647,11 +644,10 @@ class ParticleBelief:
 
     def _weigh(self, rngs: list[np.random.Generator], readings: Readings) -> NDArray[np.bool_]:
         """``update`` on the normalised generators (numpy or kernels)."""
-        z, seekers, sensor = readings
         self._prepare_update()
         run_chunks(
             lambda lo, hi: self._update_chunk(
-                lo, hi, *self._log_weights_chunk(lo, hi, rngs[lo:hi], z, seekers, sensor)
+                lo, hi, *self._log_weights_chunk(lo, hi, rngs[lo:hi], readings)
             ),
             self._spans_for(rngs),
         )
@@ -743,21 +739,24 @@ class ParticleBelief:
         if compiled:  # the kernels' contiguous inputs, once for every chunk
             seekers32 = np.ascontiguousarray(seekers[..., :2], dtype=DTYPE)
         if whole:
-            seekers64 = np.ascontiguousarray(seekers, dtype=np.float64)
-            z64 = np.ascontiguousarray(z, dtype=np.float64)
+            assert isinstance(sensor, BearingSensor)
+            readings64: BearingReadings = (
+                np.ascontiguousarray(z, dtype=np.float64),
+                np.ascontiguousarray(seekers, dtype=np.float64),
+                sensor,
+            )
             kernels.arctan2_matches_numpy()  # probed once, here rather than on the pool's threads
 
         def weigh_and_resample(lo: int, hi: int) -> None:  # into _spare, summaries into out
             r = rngs[lo:hi]
             own = None if calls is None else (calls[0], calls[1], calls[2][lo:hi])
             if whole:
-                assert isinstance(sensor, BearingSensor)
-                w = self._weigh_bearing_compiled(lo, hi, r, dt, own, z64, seekers64, sensor)
+                w = self._weigh_bearing_compiled(lo, hi, r, dt, own, readings64)
                 self._resample_compiled(lo, hi, r, w, own, seekers32, radius, out)
                 return
             self._predict_chunk(lo, hi, r, dt, own)
             if compiled:
-                ll, peak = self._log_weights_chunk(lo, hi, r, z, seekers, sensor)
+                ll, peak = self._log_weights_chunk(lo, hi, r, readings)
                 if ll.dtype == DTYPE:
                     kernels.get()["relative_log_weights"](ll, peak, LOG_FLOOR[np.float32])
                     np.exp(ll, out=ll)
@@ -765,7 +764,7 @@ class ParticleBelief:
                     return
                 self._update_chunk(lo, hi, ll, peak)
             else:
-                self._update_chunk(lo, hi, *self._log_weights_chunk(lo, hi, r, z, seekers, sensor))
+                self._update_chunk(lo, hi, *self._log_weights_chunk(lo, hi, r, readings))
             self._resample_chunk(lo, hi, r)  # into _spare
             _summaries_of(self._spare, lo, hi, self.config, seekers, radius, out)
 
@@ -798,20 +797,14 @@ class ParticleBelief:
         return calls
 
     def _weigh_bearing_compiled(
-        self,
-        lo: int,
-        hi: int,
-        rngs: Generators,
-        dt: float,
-        calls: Any,
-        z: NDArray[np.float64],
-        seekers: NDArray[np.float64],
-        sensor: BearingSensor,
+        self, lo: int, hi: int, rngs: Generators, dt: float, calls: Any, readings: BearingReadings
     ) -> NDArray[np.float32]:
         """``_predict_chunk`` then ``_log_weights_chunk`` and ``_update_chunk``'s relative
-        weights ``exp(max(ll - peak, floor))`` for the bearing sensor, by the kernels around
-        numpy's ``log``/``cos``/``sin``, ``arctan2`` and ``exp``: the same numbers. Returns the
-        chunk's relative weights ``(hi - lo, T, N)`` float32 (a reused buffer)."""
+        weights ``exp(max(ll - peak, floor))`` for the bearing sensor (the step's ``readings``
+        of every environment), by the kernels around numpy's ``log``/``cos``/``sin``,
+        ``arctan2`` and ``exp``: the same numbers. Returns the chunk's relative weights
+        ``(hi - lo, T, N)`` float32 (a reused buffer)."""
+        z, seekers, sensor = readings
         k = kernels.get()
         buf = self._scratch(lo, hi, seekers.shape[1])
         self._predict_compiled(lo, hi, rngs, dt, calls, seekers)
@@ -854,7 +847,7 @@ class ParticleBelief:
                 self._streak[lo:hi] = 0
         self.reset_flags[lo:hi] = bad
         if impossible:
-            peak = self._redraw_impossible(lo, rngs, z[lo:hi], seekers[lo:hi], sensor, ll, bad)
+            peak = self._redraw_impossible(lo, rngs, readings, ll, bad)
         k["relative_log_weights"](ll, peak, LOG_FLOOR[np.float32])
         return np.exp(ll, out=ll)
 
