@@ -209,6 +209,15 @@ RESULTS_SECTIONS: tuple[tuple[str, str, str], ...] = (
         "evasive_rounds:docs/evasive_rounds.json",
     ),
     (
+        "The evasive target over three training seeds (the shipped one chosen on seeds 10,000+)",
+        "python benchmarks/evasive_seeds.py --models "
+        "seed0=benchmarks/results/evasive_seeds/seed0/evasive_target.zip "
+        "seed1=multiseek/models/evasive_target.zip "
+        "seed2=benchmarks/results/evasive_seeds/seed2/evasive_target.zip "
+        "--json benchmarks/results/evasive_seeds/summary.json",
+        "evasive_seeds:benchmarks/results/evasive_seeds/summary.json",
+    ),
+    (
         "The manoeuvre-aware belief against the evasive target (circle)",
         "python benchmarks/belief_study.py evaluation --controllers circle --targets patrol "
         "zigzag evasive --filters default_2k --variants "
@@ -553,6 +562,28 @@ def team_limit_table(path: Path) -> str:
     return "\n".join(lines)
 
 
+def evasive_seeds_table(path: Path) -> str:
+    """The table of ``benchmarks/evasive_seeds.py``'s JSON: circle against each training seed's
+    evasive target on the tuning seeds (which chose the shipped one) and the evaluation seeds."""
+    data = json.loads(path.read_text())
+    lines = [
+        f"| model | training seed | circle settled, tuning seeds {data['tuning_seeds']} (m) "
+        f"| circle settled, evaluation seeds {data['evaluation_seeds']} (m) | localised "
+        "(evaluation) | training (s) |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for name, row in data["models"].items():
+        mark = " (shipped)" if name == data["chosen"] else ""
+        evaluation = row["evaluation"]
+        tuning = _ci(row["tuning"], "tracking_error_settled")
+        settled = _ci(evaluation, "tracking_error_settled")
+        lines.append(
+            f"| {name}{mark} | {row['training_seed']} | {tuning} | {settled} "
+            f"| {100 * evaluation['localized']:.0f} % | {row['wall_time_s']:.0f} |"
+        )
+    return "\n".join(lines)
+
+
 TABLES = {
     "compare": compare_table,
     "sampling": sampling_table,
@@ -567,6 +598,7 @@ TABLES = {
     "cotrain": cotrain_table,
     "belief": belief_table,
     "evasive_rounds": evasive_rounds_table,
+    "evasive_seeds": evasive_seeds_table,
     "evasive_tuning": evasive_tuning_table,
     "rllib_pair": rllib_pair_table,
     "filters": filters_table,

@@ -186,6 +186,11 @@ fi
 # docs/evasive.md: two alternating rounds (the orbit re-tuned on seeds 10,000+, the target
 # retrained; about 25 minutes) and the manoeuvre-aware belief against the evasive target
 if want evasive; then
+    # multiseek/models/EVASIVE.md: the three training seeds of the evasive target (the shipped
+    # one is seed 1, chosen on the tuning seeds 10,000-10,099), 2 minutes
+    python benchmarks/evasive_seeds.py --models seed0=benchmarks/results/evasive_seeds/seed0/evasive_target.zip \
+        seed1=multiseek/models/evasive_target.zip seed2=benchmarks/results/evasive_seeds/seed2/evasive_target.zip \
+        --json benchmarks/results/evasive_seeds/summary.json
     mkdir -p runs/evasive_r2
     multiseek train-target --seeker circle --init multiseek/models/evasive_target.zip --rounds 2 \
         --respond tune --timesteps 30000 --episodes "$episodes" --out runs/evasive_r2/target.zip \
