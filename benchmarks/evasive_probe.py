@@ -12,10 +12,10 @@ import argparse
 from typing import Any
 
 import numpy as np
+from _common import seed_range
 
 from baselines.base import make
 from baselines.evasive import evasive_config, load_evasive_target
-from benchmarks._common import seed_range
 from multiseek.env import MultiSeekEnv
 from multiseek.rollout import rollout
 

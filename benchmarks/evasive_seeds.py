@@ -19,8 +19,9 @@ import time
 from pathlib import Path
 from typing import Any
 
+from _common import seed_range
+
 from baselines.evasive import evaluate, evasive_config, load_target, named_seeker
-from benchmarks._common import seed_range
 from multiseek.benchmark import machine
 
 

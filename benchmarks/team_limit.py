@@ -29,9 +29,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from _common import seed_range
 from numpy.typing import NDArray
 
-from benchmarks._common import seed_range
 from multiseek.benchmark import machine
 from multiseek.bounds import held_geometry_limit, ring_bearings, ring_offsets
 from multiseek.config import ScenarioConfig

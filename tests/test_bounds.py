@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -351,8 +350,7 @@ def test_team_limit_script_holds_the_ring_and_meets_the_linear_limit(tmp_path: P
             "--json",
             str(out),
         ],
-        cwd=root,
-        env={**os.environ, "PYTHONPATH": str(root)},
+        cwd=root,  # as the docs run it: no PYTHONPATH, the installed package
         capture_output=True,
         text=True,
         timeout=300,

@@ -304,3 +304,37 @@ def test_respond_tune_needs_an_orbit_seeker_before_round_zero_trains(tmp_path: P
         evasive.alternate(
             "greedy", rounds=1, respond="tune", timesteps=10**9, episodes=1, out=tmp_path / "t.zip"
         )
+
+
+def test_evasive_seeds_chooses_on_the_tuning_seeds_and_reports_both(tmp_path: Path) -> None:
+    """``benchmarks/evasive_seeds.py`` on two episodes of each kind: every model measured on
+    both seed ranges, the chosen one the largest circle settled error on the tuning seeds."""
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parent.parent
+    out = tmp_path / "seeds.json"
+    models = {
+        "a": "benchmarks/results/evasive_seeds/seed0/evasive_target.zip",
+        "b": "multiseek/models/evasive_target.zip",
+    }
+    result = subprocess.run(
+        [sys.executable, "benchmarks/evasive_seeds.py", "--models"]
+        + [f"{k}={v}" for k, v in models.items()]
+        + ["--tuning-seeds", "10000-10001", "--seeds", "0-1", "--json", str(out)],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert result.returncode == 0, result.stderr
+    record = json.loads(out.read_text())
+    assert set(record["models"]) == {"a", "b"}
+    tuning = {k: v["tuning"]["tracking_error_settled"] for k, v in record["models"].items()}
+    assert record["chosen"] == max(tuning, key=tuning.__getitem__)
+    for name, row in record["models"].items():
+        assert row["path"] == models[name]
+        assert row["tuning"]["episodes"] == row["evaluation"]["episodes"] == 2
+        assert row["tuning"] != row["evaluation"]  # other episodes
+    assert (record["tuning_seeds"], record["evaluation_seeds"]) == ("10000-10001", "0-1")
+    assert "(chosen)" in result.stdout
