@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm.auto import tqdm
 
-from baselines.evaluate import build_controller
+from baselines.evaluate import build_controller, check_controllers
 from multiseek.bounds import (
     bound_check,
     episode_information,
@@ -124,13 +124,7 @@ def run_bound_check(
         raise ValueError(f"episodes must be an integer of at least 2, got {episodes!r}")
     if config.n_targets != 1:
         raise ValueError(f"bound-check needs n_targets=1, got {config.n_targets}")
-    if not controllers:
-        raise ValueError("no controllers given")
-    duplicates = sorted({n for n in controllers if list(controllers).count(n) > 1})
-    if duplicates:  # one row per controller, as compare refuses them
-        raise ValueError(f"controllers named twice: {', '.join(duplicates)}")
-    for name in controllers:
-        build_controller(name, config)
+    check_controllers(controllers, config)  # as compare checks them
     regular_prior_information(config)  # a regular_prior config, checked before any episode
     seeds = list(range(seed, seed + episodes))
     result = BoundCheckResult(config, episodes, seed)

@@ -257,8 +257,9 @@ def buildable_controllers(config: ScenarioConfig) -> tuple[list[str], dict[str, 
     return ok, skipped
 
 
-def check_setup(controllers: Sequence[str], config: ScenarioConfig, target: str) -> None:
-    """Fail at once, before any episode: every controller and the target must be buildable."""
+def check_controllers(controllers: Sequence[str], config: ScenarioConfig) -> None:
+    """Fail at once, before any episode: at least one controller, none named twice (one row
+    each), every one buildable for ``config`` (``build_controller``'s ValueError)."""
     if not controllers:
         raise ValueError("no controllers given")
     duplicates = sorted({n for n in controllers if list(controllers).count(n) > 1})
@@ -266,6 +267,12 @@ def check_setup(controllers: Sequence[str], config: ScenarioConfig, target: str)
         raise ValueError(f"controllers named twice: {', '.join(duplicates)}")
     for name in controllers:
         build_controller(name, config)
+
+
+def check_setup(controllers: Sequence[str], config: ScenarioConfig, target: str) -> None:
+    """Fail at once, before any episode: every controller (``check_controllers``) and the
+    target must be buildable."""
+    check_controllers(controllers, config)
     if target == "evasive":
         try:
             target_policies(MultiSeekEnv(config=config), target)
