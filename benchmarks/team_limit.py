@@ -29,11 +29,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _common import seed_range
+from _common import LOST_M, seed_range
 from numpy.typing import NDArray
 
 from multiseek.benchmark import machine
-from multiseek.bounds import held_geometry_limit, ring_bearings, ring_offsets
+from multiseek.bounds import bearing_offsets, held_geometry_limit, ring_bearings, ring_offsets
 from multiseek.config import ScenarioConfig
 from multiseek.metrics import mean_interval
 from multiseek.rng import spawn
@@ -59,9 +59,7 @@ def spread_check(config: ScenarioConfig, distance: float) -> dict[str, Any]:
     the pair with one seeker 5 m farther out (metres of mean error)."""
 
     def error(angles: Any, ranges: Any = distance) -> float:
-        a = np.asarray(angles, dtype=np.float64)
-        places = -np.asarray(ranges)[..., None] * np.stack([np.cos(a), np.sin(a)], axis=-1)
-        return held_geometry_limit(config, places).mean_error
+        return held_geometry_limit(config, bearing_offsets(angles, ranges)).mean_error
 
     rng = np.random.default_rng(0)
     random3 = [error(np.sort(rng.uniform(0.0, math.pi, 3))) for _ in range(300)]
@@ -108,7 +106,7 @@ def held(target: str, n_seekers: int, distance: float, seeds: range) -> dict[str
         "settled_m": summary.mean,
         "settled_ci95": summary.ci95,
         "collision_pct": 100 * float(np.mean([r["collision_rate"] for r in rows])),
-        "lost": int(sum(v > 10.0 for v in settled)),
+        "lost": int(sum(v > LOST_M for v in settled)),
         "held_within_0.5m_pct": 100 * float(np.mean(gap < 0.5)),
         "per_episode_settled_m": settled,
     }

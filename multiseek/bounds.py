@@ -629,15 +629,23 @@ def ring_bearings(n_seekers: int) -> FloatArray:
     return np.arange(n_seekers, dtype=np.float64) * (math.pi / n_seekers)
 
 
-def ring_offsets(n_seekers: int, distance: float, turn: ArrayLike = 0.0) -> FloatArray:
-    """Seeker places ``(..., S, 2)`` ``[n, e]`` (metres, relative to the target) ``distance``
-    from it, seeing it at ``turn + ring_bearings(S)`` (``turn`` radians, a float or an array
-    ``(...)``)."""
-    d = float(distance)
-    if not (math.isfinite(d) and d > 0):
+def bearing_offsets(bearings: ArrayLike, distance: ArrayLike) -> FloatArray:
+    """Seeker places ``(..., S, 2)`` ``[n, e]`` (metres, relative to the target) that see the
+    target at ``bearings (..., S)`` (radians east of north) from ``distance`` metres (a
+    positive number, or one per seeker, broadcast)."""
+    d = np.asarray(distance, dtype=np.float64)
+    if not (np.all(np.isfinite(d)) and np.all(d > 0)):
         raise ValueError(f"distance must be a positive number of metres, got {distance!r}")
+    angles = np.asarray(bearings, dtype=np.float64)
+    return -d[..., None] * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+
+
+def ring_offsets(n_seekers: int, distance: float, turn: ArrayLike = 0.0) -> FloatArray:
+    """``bearing_offsets`` of the even spread: seeker places ``(..., S, 2)`` ``distance`` from
+    the target, seeing it at ``turn + ring_bearings(S)`` (``turn`` radians, a float or an
+    array ``(...)``)."""
     angles = np.asarray(turn, dtype=np.float64)[..., None] + ring_bearings(n_seekers)
-    return -d * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    return bearing_offsets(angles, distance)
 
 
 def mean_norm(covariance: ArrayLike) -> float:

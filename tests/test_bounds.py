@@ -296,9 +296,7 @@ def test_the_even_spread_is_the_best_held_geometry_at_a_range() -> None:
     distance = 15.0
 
     def error(angles: list[float] | np.ndarray, ranges: float | np.ndarray = distance) -> float:
-        a = np.asarray(angles)
-        places = -np.asarray(ranges)[..., None] * np.stack([np.cos(a), np.sin(a)], axis=-1)
-        return bounds.held_geometry_limit(CONFIG, places).mean_error
+        return bounds.held_geometry_limit(CONFIG, bounds.bearing_offsets(angles, ranges)).mean_error
 
     even2 = bounds.held_geometry_limit(CONFIG, bounds.ring_offsets(2, distance)).mean_error
     for separation in (30, 60, 80, 100, 120, 150):
