@@ -21,15 +21,13 @@ from typing import Any
 
 from _common import seed_range
 
-from baselines.evasive import evaluate, evasive_config, load_target, named_seeker
+from baselines.evasive import TargetPolicy, evaluate, evasive_config, load_target, named_seeker
 from multiseek.benchmark import machine
 
 
-def measure(path: Path, seeds: range) -> dict[str, Any]:
-    """Circle's mean SPEC 4 metrics (with 95 % intervals) against the target model at ``path``
-    over ``seeds``."""
+def measure(target: TargetPolicy, seeds: range) -> dict[str, Any]:
+    """Circle's mean SPEC 4 metrics (with 95 % intervals) against ``target`` over ``seeds``."""
     config = evasive_config()
-    target = load_target(path, config)
     return evaluate(
         named_seeker("circle", config).factory,
         config,
@@ -51,13 +49,13 @@ def main() -> None:
     start = time.perf_counter()
     rows: dict[str, dict[str, Any]] = {}
     for name, path in models.items():
-        meta = json.loads(Path(path).with_suffix(".json").read_text())
+        target = load_target(path, evasive_config())  # the model and its sidecar, once
         rows[name] = {
             "path": path,
-            "training_seed": meta.get("seed"),
-            "wall_time_s": meta.get("wall_time_s"),
-            "tuning": measure(Path(path), args.tuning_seeds),
-            "evaluation": measure(Path(path), args.seeds),
+            "training_seed": target.meta.get("seed"),
+            "wall_time_s": target.meta.get("wall_time_s"),
+            "tuning": measure(target, args.tuning_seeds),
+            "evaluation": measure(target, args.seeds),
         }
     chosen = max(rows, key=lambda n: rows[n]["tuning"]["tracking_error_settled"])
     print("| model | circle settled, tuning seeds (m) | circle settled, evaluation seeds (m) |")
