@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multiseek.actions import velocity_to_action
+from multiseek.arrays import Floats
 from multiseek.config import NumberRule, ScenarioConfig
 from multiseek.rng import check_seed
 from multiseek.views import BeliefView
@@ -75,7 +76,7 @@ class Controller(ABC):
             )
         return self.act(observation, view)
 
-    def velocity_action(self, u_fraction: NDArray[np.floating]) -> Any:
+    def velocity_action(self, u_fraction: Floats) -> Any:
         """A velocity ``[north, east]`` (fraction of full speed) as an action of the config's
         action mode: itself (norm clipped to 1) or the nearest of the 12 headings (hold when
         the velocity is under half speed)."""

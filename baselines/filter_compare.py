@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 from tqdm import tqdm
 
 from baselines.base import make
+from multiseek.arrays import Floats
 from multiseek.belief.ekf import BearingEKF
 from multiseek.belief.filters import ParticleFilter
 from multiseek.belief.ukf import BearingUKF
@@ -135,9 +136,7 @@ class Comparison:
         }
 
 
-def position_nees(
-    state: NDArray[np.floating], cov: NDArray[np.floating], truth: NDArray[np.floating]
-) -> float:
+def position_nees(state: Floats, cov: Floats, truth: Floats) -> float:
     """``e^T P^-1 e`` of the position error ``e = truth - state[:2]`` under ``cov[:2, :2]``
     (inf when the covariance is singular)."""
     e = np.asarray(truth[:2], dtype=np.float64) - np.asarray(state[:2], dtype=np.float64)

@@ -69,6 +69,7 @@ from baselines.safety import (
     Prediction,
     SafetyGeometry,
 )
+from multiseek.arrays import Floats
 from multiseek.belief import grid
 from multiseek.config import ScenarioConfig
 from multiseek.views import BeliefView
@@ -146,7 +147,7 @@ class Greedy(Controller):
         super().reset(seed)
         self._key = None
 
-    def candidate_poses(self, seeker: NDArray[np.floating]) -> NDArray[np.float64]:
+    def candidate_poses(self, seeker: Floats) -> NDArray[np.float64]:
         """The pose ``[n, e, h]`` reached by each discrete action from ``seeker (3,)``:
         ``(13, 3)`` (``SafetyGeometry.candidate_poses``)."""
         return self.safety.candidate_poses(seeker)
@@ -298,9 +299,9 @@ class Greedy(Controller):
 
     def _expected_entropy(
         self,
-        predicted: NDArray[np.floating],
-        ll: NDArray[np.floating],
-        log_prior: NDArray[np.floating],
+        predicted: Floats,
+        ll: Floats,
+        log_prior: Floats,
         bins: list[NDArray[np.intp]],
         n_actions: int,
         k_samples: int,
@@ -317,9 +318,7 @@ class Greedy(Controller):
             entropy.reshape(n_actions, k_samples, n_targets).mean(axis=(1, 2)), dtype=np.float64
         )
 
-    def _bins(
-        self, predicted: NDArray[np.floating]
-    ) -> tuple[NDArray[np.intp], list[NDArray[np.intp]]]:
+    def _bins(self, predicted: Floats) -> tuple[NDArray[np.intp], list[NDArray[np.intp]]]:
         """The particles ``predicted (T, N, 4)`` of each target sorted by their SPEC 3 grid bin
         (``grid.bin_index``): the order ``(T, N)`` and, per target, the first sorted position
         of each occupied bin ``(U_j,)``."""
@@ -331,10 +330,7 @@ class Greedy(Controller):
         return order, starts
 
     def _binned_entropy(
-        self,
-        predicted: NDArray[np.floating],
-        post: NDArray[np.floating],
-        starts: list[NDArray[np.intp]] | None = None,
+        self, predicted: Floats, post: Floats, starts: list[NDArray[np.intp]] | None = None
     ) -> NDArray[np.float64]:
         """Entropy (nats) of the belief binned on the SPEC 3 grid, ``(R, T)``, for weights
         ``post (R, T, N)`` on the shared particles ``predicted (T, N, 4)``.
@@ -358,7 +354,7 @@ class Greedy(Controller):
         self,
         sensor: Sensor,
         seekers: NDArray[np.float64],
-        truths: NDArray[np.floating],
+        truths: Floats,
         noise: NDArray[np.float64] | None,
     ) -> NDArray[np.float64]:
         """Readings ``(A K, 1, T)`` of one seeker's candidate poses ``(A K, 1, 3)`` at the

@@ -92,11 +92,7 @@ class MappoTarget:
     env's ``target_actions``."""
 
     def __init__(
-        self,
-        config: ScenarioConfig,
-        path: str | Path,
-        seed: int | None = None,
-        sample: bool = True,
+        self, config: ScenarioConfig, path: str | Path, seed: int | None = None, sample: bool = True
     ) -> None:
         if not config.learned_target:
             raise ValueError(

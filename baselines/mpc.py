@@ -44,6 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from baselines.base import NON_NEGATIVE, POSITIVE, POSITIVE_INTEGER, Controller, register
+from multiseek.arrays import Floats
 from multiseek.config import NumberRule, ScenarioConfig
 from multiseek.views import BeliefView
 from multiseek.world.sensors import BearingSensor
@@ -397,9 +398,7 @@ class MPC(Controller):
             guess[i] = (speed * direction)[:, None]
         return guess
 
-    def planned_positions(
-        self, seeker_index: int, start: NDArray[np.floating]
-    ) -> NDArray[np.float64]:
+    def planned_positions(self, seeker_index: int, start: Floats) -> NDArray[np.float64]:
         """Positions ``(H, 2)`` [n, e] of the last plan of ``seeker_index`` from ``start``."""
         if self._plan is None:
             raise ValueError("mpc planned_positions needs a plan: call plan(view) first")

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.arrays import FloatArray, Floats
 from multiseek.belief import grid
 from multiseek.config import ScenarioConfig
 from multiseek.views import BeliefView
@@ -19,7 +20,6 @@ from multiseek.world import dynamics
 from multiseek.world.dynamics import DISCRETE_VELOCITIES, N_DISCRETE_ACTIONS
 from multiseek.world.motion import TargetMotionModel
 
-Array = NDArray[np.float64]
 #: the way out's look-ahead (steps, each action held) and collision weight: greedy's escape
 #: rule defaults, tuned on seeds 10,000+ (docs/team.md), and the shield's way out
 ESCAPE_HORIZON = 5
@@ -35,7 +35,7 @@ class Prediction:
     normalised per target ``(T, N)``."""
 
     particles: NDArray[np.float32]
-    weights: Array
+    weights: FloatArray
 
 
 @dataclass(frozen=True)
@@ -51,7 +51,7 @@ class SafetyGeometry:
     def __post_init__(self) -> None:
         object.__setattr__(self, "motion", TargetMotionModel.from_config(self.config))
 
-    def candidate_poses(self, seeker: NDArray[np.floating]) -> NDArray[np.float64]:
+    def candidate_poses(self, seeker: Floats) -> NDArray[np.float64]:
         """The pose ``[n, e, h]`` reached by each discrete action from ``seeker (3,)``:
         ``(13, 3)`` (the env's own kinematics: clipped to the area, heading kept on hold)."""
         start = np.broadcast_to(np.asarray(seeker, dtype=np.float64), (N_DISCRETE_ACTIONS, 1, 3))
@@ -67,8 +67,8 @@ class SafetyGeometry:
         )
 
     def horizon_score(
-        self, poses: Array, belief: Prediction, horizon: int, collision_weight: float = 0.0
-    ) -> Array:
+        self, poses: FloatArray, belief: Prediction, horizon: int, collision_weight: float = 0.0
+    ) -> FloatArray:
         """The stand-off term ``(S A, T)`` of each seeker's candidate poses ``(S, A, 3)`` (``A``
         the discrete actions, in order) against the ``belief`` predicted one step: ``E_j[max(0,
         1 - r / standoff_radius)]`` after one step, averaged over the steps ``1 .. horizon``
@@ -99,7 +99,7 @@ class SafetyGeometry:
 
     def way_out(
         self,
-        poses: Array,
+        poses: FloatArray,
         belief: Prediction,
         horizon: int = ESCAPE_HORIZON,
         collision_weight: float = ESCAPE_COLLISION_WEIGHT,
@@ -111,8 +111,8 @@ class SafetyGeometry:
         return int(np.argmin(score.sum(axis=-1)))
 
     def mass_inside_along(
-        self, seeker: Array, velocities: Array, belief: Prediction, horizon: int
-    ) -> Array:
+        self, seeker: FloatArray, velocities: FloatArray, belief: Prediction, horizon: int
+    ) -> FloatArray:
         """The most belief mass within the safe distance (summed over targets) at any of the
         steps ``1 .. horizon`` for the seeker at ``seeker (3,)`` holding each velocity
         ``velocities (A, 2)`` (fractions of full speed; the env's kinematics), against the

@@ -37,8 +37,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from baselines.base import FRACTION, NON_NEGATIVE, POSITIVE_INTEGER, Controller
-from baselines.safety import STANDOFF_MARGIN, Array, Prediction, SafetyGeometry
+from baselines.safety import STANDOFF_MARGIN, Prediction, SafetyGeometry
 from multiseek.actions import parse_action
+from multiseek.arrays import FloatArray
 from multiseek.config import ScenarioConfig
 from multiseek.metrics import SEPARATION_DISTANCE
 from multiseek.views import BeliefView
@@ -75,7 +76,7 @@ class Shield(Controller):
         #: the step being decided and, by seeker index, the pose and velocity (fraction of full
         #: speed) of each seeker decided in it so far (as the shield let it through or
         #: replaced it); their next positions are worked out only when a substitute needs them
-        self._decided: tuple[int, dict[int, tuple[Array, Array]]] = (-1, {})
+        self._decided: tuple[int, dict[int, tuple[FloatArray, FloatArray]]] = (-1, {})
         self.safety = SafetyGeometry(config, config.safe_distance + STANDOFF_MARGIN)
         #: the decisions the shield changed since the last ``reset``
         self.interventions = 0
@@ -115,10 +116,10 @@ class Shield(Controller):
 
     def substitute(
         self,
-        velocity: Array,
-        seeker: Array,
+        velocity: FloatArray,
+        seeker: FloatArray,
         belief: Prediction,
-        others: Array | None = None,
+        others: FloatArray | None = None,
     ) -> int:
         """The discrete action that replaces an unsafe ``velocity (2,)`` (fraction of full
         speed) of the seeker at pose ``seeker (3,)``: the safe one nearest it (among those
@@ -137,7 +138,7 @@ class Shield(Controller):
         gap = np.hypot(*(DISCRETE_VELOCITIES - velocity).T)
         return int(np.argmin(np.where(safe, gap, np.inf)))
 
-    def _next_position(self, seeker: Array, velocity: Array) -> NDArray[np.float64]:
+    def _next_position(self, seeker: FloatArray, velocity: FloatArray) -> NDArray[np.float64]:
         """Where the seeker at pose ``seeker (3,)`` is after flying ``velocity (2,)``
         (fraction of full speed) for one step: ``[n, e]`` metres (the env's kinematics)."""
         moved = dynamics.move_seekers(seeker[None, None], velocity[None, None], self.config)

@@ -18,6 +18,7 @@ from baselines.base import (
     Controller,
     register,
 )
+from multiseek.arrays import Floats
 from multiseek.config import NumberRule, ScenarioConfig
 from multiseek.views import BeliefView
 from multiseek.world.dynamics import HOLD_ACTION, N_DISCRETE_ACTIONS
@@ -53,9 +54,9 @@ class _OrbitTeam:
     metres, heading), the team's seeker indices ``members`` (leader first) and the orbit
     centre ``[n, e]`` (m)."""
 
-    seekers: NDArray[np.floating]
+    seekers: Floats
     members: list[int]
-    centre: NDArray[np.floating]
+    centre: Floats
 
     @property
     def size(self) -> int:
@@ -200,11 +201,7 @@ class Circle(Controller):
         return self.velocity_action(u)
 
     def _apart(
-        self,
-        me: NDArray[np.floating],
-        u: NDArray[np.float64],
-        seekers: NDArray[np.floating],
-        index: int,
+        self, me: Floats, u: NDArray[np.float64], seekers: Floats, index: int
     ) -> NDArray[np.float64]:
         """The velocity ``u`` ``[north, east]`` (fraction of full speed) of seeker ``index``
         at ``me`` pushed away from every other seeker of ``seekers (S, 3)`` within
@@ -222,9 +219,7 @@ class Circle(Controller):
             pushed = pushed + push * (1.0 - distance / self.TEAM_SEPARATION)
         return pushed
 
-    def _escape(
-        self, me: NDArray[np.floating], centre: NDArray[np.floating], spread: float
-    ) -> NDArray[np.float64] | None:
+    def _escape(self, me: Floats, centre: Floats, spread: float) -> NDArray[np.float64] | None:
         """Unit velocity ``[north, east]`` straight away from the predicted target ``centre``
         (m) when the seeker ``me`` is within ``safe_distance + escape_margin`` of it (None
         otherwise): full speed out (from the centre itself: north turned by ``spread``
@@ -294,11 +289,7 @@ class Circle(Controller):
         return lag - rank * self.phase_spacing(team.size, self.pair_spacing)
 
     def _orbit(
-        self,
-        me: NDArray[np.floating],
-        centre: NDArray[np.floating],
-        sign: float,
-        spread: float = 0.0,
+        self, me: Floats, centre: Floats, sign: float, spread: float = 0.0
     ) -> NDArray[np.float64]:
         """Unit velocity ``[north, east]``: tangent (``sign`` -1 clockwise on the map) plus
         the radial correction toward the orbit (from the centre itself: north turned by

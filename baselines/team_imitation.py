@@ -161,9 +161,7 @@ class LabelledSeeker:
         return tanh_box_velocity(self.payload, observation, self.rng).astype(np.float32)
 
 
-def collect(
-    task: tuple[ImitationConfig, Mapping[str, Any] | None, list[int]],
-) -> dict[str, Any]:
+def collect(task: tuple[ImitationConfig, Mapping[str, Any] | None, list[int]]) -> dict[str, Any]:
     """The episodes ``seeds`` flown by the expert (``payload`` None) or the MLP: the
     observations ``(n, dim)``, the expert's actions ``(n, 2)`` and each episode's settled
     error (m), collision and separation rates."""

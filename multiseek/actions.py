@@ -14,6 +14,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
+from multiseek.arrays import Floats
 from multiseek.world.dynamics import DISCRETE_VELOCITIES, HOLD_ACTION, N_DISCRETE_ACTIONS
 
 
@@ -65,7 +66,7 @@ def parse_action(agent: str, action: Any, mode: str) -> NDArray[np.float64]:
     return arr
 
 
-def velocity_to_action(u_fraction: NDArray[np.floating], mode: str) -> Any:
+def velocity_to_action(u_fraction: Floats, mode: str) -> Any:
     """A velocity ``[north, east]`` (fraction of full speed) as an action of ``mode``: itself
     (norm clipped to 1, float32) or the nearest of the 12 headings (hold when the velocity is
     under half speed)."""

@@ -85,6 +85,7 @@ from typing import TYPE_CHECKING, TypedDict
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from multiseek.arrays import FloatArray, Floats
 from multiseek.config import ScenarioConfig
 from multiseek.world.motion import TargetMotionModel
 from multiseek.world.sensors import BearingSensor
@@ -92,7 +93,6 @@ from multiseek.world.sensors import BearingSensor
 if TYPE_CHECKING:
     from typing_extensions import Unpack
 
-FloatArray = NDArray[np.float64]
 #: the motion models of the bound: the filter's noisy constant velocity, or no process noise
 MOTIONS = ("filter", "deterministic")
 
@@ -164,7 +164,7 @@ def _batched(
     return s, t, single
 
 
-def _symmetric(m: NDArray[np.floating]) -> FloatArray:
+def _symmetric(m: Floats) -> FloatArray:
     return np.asarray(0.5 * (m + np.swapaxes(m, -1, -2)), dtype=np.float64)
 
 

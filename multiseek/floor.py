@@ -49,8 +49,9 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from multiseek.arrays import FloatArray
 from multiseek.bounds import (
     bound_settled,
     position_bound,
@@ -62,8 +63,6 @@ from multiseek.bounds import (
 from multiseek.config import ScenarioConfig
 from multiseek.world.dynamics import heading_of, move_targets
 from multiseek.world.sensors import bearing_jacobian_terms, bearing_of
-
-FloatArray = NDArray[np.float64]
 
 #: the default starts: (orbit radius as a multiple of safe_distance, sense: +1 toward increasing
 #: atan2(e, n), i.e. clockwise on a map with north up, -1 the other way)

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.arrays import Floats
 from multiseek.config import ScenarioConfig
 
 METRIC_NAMES = (
@@ -46,7 +47,7 @@ METRIC_NAMES = (
 SEPARATION_DISTANCE = 5.0
 
 
-def seekers_too_close(seekers: NDArray[np.floating]) -> NDArray[np.bool_]:
+def seekers_too_close(seekers: Floats) -> NDArray[np.bool_]:
     """Whether some pair of seekers ``(B, S, 3)`` ``[n, e, h]`` is under
     ``SEPARATION_DISTANCE`` metres apart: ``(B,)`` (all False for one seeker)."""
     pos = np.asarray(seekers, dtype=np.float64)[..., :2]
@@ -82,10 +83,10 @@ class EpisodeMetrics:
     def record(
         self,
         step: NDArray[np.integer],
-        error: NDArray[np.floating],
+        error: Floats,
         collided: NDArray[np.bool_],
-        reward: NDArray[np.floating],
-        seekers: NDArray[np.floating] | None = None,
+        reward: Floats,
+        seekers: Floats | None = None,
     ) -> None:
         """Record step ``step (B,)`` (1-based) of each environment; ``seekers (B, S, 3)`` the
         seekers' poses after the step (None: no separation violation recorded)."""
@@ -100,7 +101,8 @@ class EpisodeMetrics:
         else:  # steps past max_steps are not kept
             rows = np.nonzero(col < self.error.shape[1])[0]
             col = col[rows]
-            error, collided, reward = (np.asarray(x)[rows] for x in (error, collided, reward))
+            error, reward = np.asarray(error)[rows], np.asarray(reward)[rows]
+            collided = np.asarray(collided)[rows]
             close = None if close is None else close[rows]
         self.error[rows, col] = error
         self.collided[rows, col] = collided
@@ -109,12 +111,7 @@ class EpisodeMetrics:
             self.too_close[rows, col] = close
 
     def _record_one(
-        self,
-        col: int,
-        error: float,
-        collided: bool,
-        reward: float,
-        seekers: NDArray[np.floating] | None,
+        self, col: int, error: float, collided: bool, reward: float, seekers: Floats | None
     ) -> None:
         """``record`` of a batch of one: step ``col + 1``, kept when within ``max_steps``."""
         if col >= self.error.shape[1]:
@@ -139,9 +136,9 @@ class EpisodeMetrics:
 
 
 def summarize_episode(
-    error: NDArray[np.floating],
+    error: Floats,
     collided: NDArray[np.bool_],
-    reward: NDArray[np.floating],
+    reward: Floats,
     settle_steps: int,
     localize_threshold: float,
     too_close: NDArray[np.bool_] | None = None,
@@ -212,7 +209,7 @@ class EpisodesSummary:
         return out
 
 
-def mean_interval(values: Sequence[float] | NDArray[np.floating]) -> MetricSummary:
+def mean_interval(values: Sequence[float] | Floats) -> MetricSummary:
     """The mean of ``values`` (per-episode figures, or per-episode paired differences), its
     standard error and normal-approximation 95 % interval ``mean +- 1.96 se`` (None for fewer
     than two values; everything None for none)."""

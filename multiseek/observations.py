@@ -14,6 +14,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
+from multiseek.arrays import Floats
 from multiseek.config import ScenarioConfig
 from multiseek.sim import Simulator
 
@@ -92,11 +93,11 @@ def seeker_observations(sim: Simulator) -> NDArray[np.float32]:
 
 def build_seeker_observations(
     config: ScenarioConfig,
-    seekers: NDArray[np.floating],
-    estimate: NDArray[np.floating],
-    spread: NDArray[np.floating] | None,
-    entropy: NDArray[np.floating],
-    collision: NDArray[np.floating],
+    seekers: Floats,
+    estimate: Floats,
+    spread: Floats | None,
+    entropy: Floats,
+    collision: Floats,
 ) -> NDArray[np.float32]:
     """``paper`` or ``rich`` observations ``(B, S, dim)`` from seekers ``(B, S, 3)``, the
     estimate ``(B, T, 4)``, the position spread ``(B, T, 2)`` (metres, ``rich`` only), the
@@ -144,7 +145,7 @@ def build_seeker_observations(
 
 
 def seeker_grid_observations(
-    config: ScenarioConfig, seekers: NDArray[np.floating], image: NDArray[np.float32]
+    config: ScenarioConfig, seekers: Floats, image: NDArray[np.float32]
 ) -> NDArray[np.float32]:
     """``grid`` observations ``(B, S, T + 1, bins, bins)``: the belief images ``(B, T, bins,
     bins)`` and a channel marking the asking seeker (1.0) and the others (0.5)."""

@@ -21,6 +21,8 @@ from matplotlib.path import Path
 from matplotlib.transforms import Affine2D
 from numpy.typing import NDArray
 
+from multiseek.arrays import Floats
+
 SEEKER_COLOURS = ("tab:blue", "tab:green", "tab:purple", "tab:orange", "tab:cyan", "tab:olive")
 _CHEVRON = Path([(-0.8, -0.6), (0.0, 0.6), (0.8, -0.6), (0.0, -0.1), (-0.8, -0.6)], closed=True)
 MAX_DRAWN_PARTICLES = 1500
@@ -35,10 +37,10 @@ def chevron(heading: float) -> MarkerStyle:
 def draw_scene(
     ax: Axes,
     area: float,
-    particles: NDArray[np.floating],
-    seeker_history: Sequence[NDArray[np.floating]],
-    targets: NDArray[np.floating],
-    estimates: NDArray[np.floating] | None = None,
+    particles: Floats,
+    seeker_history: Sequence[Floats],
+    targets: Floats,
+    estimates: Floats | None = None,
     title: str | None = None,
     safe_distance: float | None = None,
 ) -> None:

@@ -6,11 +6,12 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.arrays import Floats
 from multiseek.config import ScenarioConfig
 
 
 def seeker_rewards(
-    entropy: NDArray[np.floating], collision: NDArray[np.floating], config: ScenarioConfig
+    entropy: Floats, collision: Floats, config: ScenarioConfig
 ) -> NDArray[np.float64]:
     """Per-seeker rewards ``(B, S)`` from entropies ``(B, T)`` (nats) and collision penalties
     ``(B, S, T)`` (belief mass within ``safe_distance``)."""
@@ -21,9 +22,7 @@ def seeker_rewards(
 
 
 def seeker_rewards_of(
-    mean_entropy: NDArray[np.floating],
-    collision_mass: NDArray[np.floating],
-    config: ScenarioConfig,
+    mean_entropy: Floats, collision_mass: Floats, config: ScenarioConfig
 ) -> NDArray[np.float64]:
     """``seeker_rewards`` from its two terms: the mean entropy over targets ``(B,)`` (nats)
     and each seeker's collision penalty summed over targets ``(B, S)``."""
@@ -31,7 +30,7 @@ def seeker_rewards_of(
 
 
 def target_rewards(
-    entropy: NDArray[np.floating], tracking_error: NDArray[np.floating], config: ScenarioConfig
+    entropy: Floats, tracking_error: Floats, config: ScenarioConfig
 ) -> NDArray[np.float64]:
     """Per-target rewards ``(B, T)``: the entropy of the seekers' belief of it (zero-sum with
     their information term), or its tracking error in units of ``safe_distance``."""

@@ -21,6 +21,8 @@ from collections.abc import Iterator, Mapping, Sequence
 import numpy as np
 from numpy.typing import DTypeLike, NDArray
 
+from multiseek.arrays import Floats
+
 Generators = Sequence[np.random.Generator]
 
 
@@ -91,7 +93,7 @@ def as_generators(rng: np.random.Generator | Generators, batch: int) -> list[np.
 
 def standard_normal(
     rngs: Generators, shape: tuple[int, ...], dtype: DTypeLike = np.float64
-) -> NDArray[np.floating]:
+) -> Floats:
     """Draws of shape ``(B, *shape)``: row ``b`` from ``rngs[b]``."""
     out = np.empty((len(rngs), *shape), dtype=dtype)
     for b, rng in enumerate(rngs):

@@ -18,6 +18,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.arrays import Floats
 from multiseek.belief.particle import ParticleBelief
 from multiseek.config import ScenarioConfig, check_belief_memory
 from multiseek.metrics import EpisodeMetrics
@@ -42,21 +43,11 @@ class Belief(Protocol):
     def initialize(self, rngs: Generators, env_ids: Sequence[int] | None = None) -> None: ...
     def predict(self, rngs: Generators, dt: float) -> None: ...
     def update(
-        self,
-        rngs: Generators,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        sensor: Sensor,
+        self, rngs: Generators, z: Floats, seekers: Floats, sensor: Sensor
     ) -> NDArray[np.bool_]: ...
     def resample(self, rngs: Generators) -> None: ...
     def advance(
-        self,
-        rngs: Generators,
-        dt: float,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        sensor: Sensor,
-        radius: float,
+        self, rngs: Generators, dt: float, z: Floats, seekers: Floats, sensor: Sensor, radius: float
     ) -> NDArray[np.float64]:
         """``predict``, ``update``, ``resample``; the mass within ``radius`` of each seeker."""
         ...
@@ -65,7 +56,7 @@ class Belief(Protocol):
     def covariance(self) -> NDArray[np.float64]: ...
     def spread(self) -> NDArray[np.float64]: ...
     def entropy(self) -> NDArray[np.float64]: ...
-    def mass_within(self, points: NDArray[np.floating], radius: float) -> NDArray[np.float64]: ...
+    def mass_within(self, points: Floats, radius: float) -> NDArray[np.float64]: ...
     def image(self) -> NDArray[np.float32]: ...
 
 
@@ -306,9 +297,7 @@ class Simulator:
             target_u = check_velocities("target_u", target_u, (self.batch_size, c.n_targets, 2))
         return self.step_unchecked(seeker_u, target_u)
 
-    def step_unchecked(
-        self, seeker_u: NDArray[np.floating], target_u: NDArray[np.floating] | None = None
-    ) -> StepResult:
+    def step_unchecked(self, seeker_u: Floats, target_u: Floats | None = None) -> StepResult:
         """``step`` without the checks of the velocities (``check_velocities``): for the faces,
         whose checked actions give velocities of the right shape and finite values."""
         if not self._all_reset:

@@ -40,6 +40,7 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.arrays import FloatArray, Floats
 from multiseek.belief.ekf import BearingEKF
 from multiseek.belief.filters import ParticleFilter
 from multiseek.belief.ukf import BearingUKF
@@ -48,8 +49,6 @@ from multiseek.world.sensors import bearing_of
 
 T = TypeVar("T")
 
-#: float64 arrays (times in seconds, positions in metres, bearings in radians)
-FloatArray = NDArray[np.float64]
 REQUIRED_COLUMNS = ("time", "seeker_n", "seeker_e", "heading_deg", "bearing_deg")
 SEEKER_COLUMN = "seeker"
 TRUTH_COLUMNS = ("target_n", "target_e")
@@ -354,9 +353,9 @@ class LogRecorder:
     def record(
         self,
         time: float,
-        seekers: NDArray[np.floating] | Sequence[Sequence[float]],
-        z: NDArray[np.floating] | Sequence[float],
-        target: NDArray[np.floating] | Sequence[float] | None = None,
+        seekers: Floats | Sequence[Sequence[float]],
+        z: Floats | Sequence[float],
+        target: Floats | Sequence[float] | None = None,
     ) -> None:
         """Add the readings ``z (S,)`` of seekers ``(S, 3)`` at ``time`` seconds."""
         poses = np.asarray(seekers, dtype=np.float64)
@@ -421,9 +420,9 @@ class LogRecorder:
 
 
 def log_from_episode(
-    seekers: Sequence[NDArray[np.floating]] | NDArray[np.floating],
-    measurements: Sequence[NDArray[np.floating]] | NDArray[np.floating],
-    targets: Sequence[NDArray[np.floating]] | NDArray[np.floating] | None = None,
+    seekers: Sequence[Floats] | Floats,
+    measurements: Sequence[Floats] | Floats,
+    targets: Sequence[Floats] | Floats | None = None,
     dt: float = 1.0,
     config: ScenarioConfig | None = None,
     belief_seed: int | None = None,
@@ -579,10 +578,7 @@ def write_estimates(path: str | Path, est: TrackEstimates) -> None:
 
 
 def plot_track(
-    log: BearingLog,
-    est: TrackEstimates,
-    path: str | Path,
-    area_size: float | None = None,
+    log: BearingLog, est: TrackEstimates, path: str | Path, area_size: float | None = None
 ) -> None:
     """A PNG of the replay: the seekers' paths, the estimated track with 2-sigma ellipses and
     the true target where known (left); the error or the spread over time (right)."""

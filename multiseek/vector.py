@@ -66,10 +66,7 @@ class SeekerBatch:
 
     # ------------------------------------------------------------------ reset
     def reset(
-        self,
-        ids: Sequence[int],
-        seeds: Sequence[int | None],
-        options: dict[str, Any] | None = None,
+        self, ids: Sequence[int], seeds: Sequence[int | None], options: dict[str, Any] | None = None
     ) -> list[dict[str, Any]]:
         """Start episodes in ``ids``; returns their reset infos (of ``seeker_0``)."""
         ids = list(ids)

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.arrays import Floats
 from multiseek.belief import grid
 from multiseek.belief.gaussian import GaussianBearingFilter, check_dt
 from multiseek.config import ScenarioConfig
@@ -82,9 +83,7 @@ class BearingEKF(GaussianBearingFilter):
         )
         return True
 
-    def state_jacobian(
-        self, x: NDArray[np.floating], poses: NDArray[np.floating]
-    ) -> NDArray[np.float64]:
+    def state_jacobian(self, x: Floats, poses: Floats) -> NDArray[np.float64]:
         """``d h / d x`` ``(S, 4)`` of the relative bearings at state ``x (4,)`` from poses
         ``(S, 3)``: the sensor's Jacobian per metre, zero in the velocities."""
         jac = np.zeros((poses.shape[0], 4))
@@ -144,11 +143,7 @@ class EKFBelief:
         self._cached.clear()
 
     def update(
-        self,
-        rngs: Generators,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        sensor: Sensor,
+        self, rngs: Generators, z: Floats, seekers: Floats, sensor: Sensor
     ) -> NDArray[np.bool_]:
         """Fuse readings ``z (B, S, T)`` from seekers ``(B, S, 3)``; a non-finite reading is
         skipped. Returns the ``(B, T)`` flags of filters re-initialised after a divergence."""
@@ -177,13 +172,7 @@ class EKFBelief:
 
     # ------------------------------------------------------------ summaries
     def advance(
-        self,
-        rngs: Generators,
-        dt: float,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        sensor: Sensor,
-        radius: float,
+        self, rngs: Generators, dt: float, z: Floats, seekers: Floats, sensor: Sensor, radius: float
     ) -> NDArray[np.float64]:
         """One step of the Belief protocol: ``predict``, ``update``, ``resample``; returns the
         mass of each target within ``radius`` of each seeker ``(B, S, T)``."""
@@ -242,7 +231,7 @@ class EKFBelief:
             self._cached["particles"] = pts.astype(np.float32)
         return self._cached["particles"]
 
-    def mass_within(self, points: NDArray[np.floating], radius: float) -> NDArray[np.float64]:
+    def mass_within(self, points: Floats, radius: float) -> NDArray[np.float64]:
         """Gaussian mass of each target within ``radius`` (m) of each point ``(B, S, 2+)``:
         ``(B, S, T)``, the fraction of the ``particles`` samples inside (as the particle
         filter counts its particles)."""

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.arrays import Floats
 from multiseek.belief import grid
 from multiseek.config import ScenarioConfig
 from multiseek.world.motion import TargetMotionModel
@@ -112,7 +113,7 @@ def check_dt(dt: Any) -> float:
     return value
 
 
-def distance_to_wall(pose: NDArray[np.floating], bearing: float, area: float) -> float:
+def distance_to_wall(pose: Floats, bearing: float, area: float) -> float:
     """Distance (m) from ``pose[:2]`` along the absolute ``bearing`` (radians east of north) to
     the edge of the ``[0, area]^2`` box."""
     un, ue = math.cos(bearing), math.sin(bearing)
@@ -125,9 +126,7 @@ def distance_to_wall(pose: NDArray[np.floating], bearing: float, area: float) ->
     return max(best, 1.0) if math.isfinite(best) else area
 
 
-def range_prior_length(
-    pose: NDArray[np.floating], bearing: float, area: float, sigma: float
-) -> float:
+def range_prior_length(pose: Floats, bearing: float, area: float, sigma: float) -> float:
     """Length (m) of the range prior along a reading of absolute ``bearing`` (radians east of
     north) with noise ``sigma`` (radians): the longest ``distance_to_wall`` over the bearings
     within 3 sigma of it. A reading from a seeker at a wall that points just out of the area
@@ -277,7 +276,7 @@ class GaussianBearingFilter(FilterpyNames, ABC):
         )
         return float(grid.entropy_of_mass(mass))
 
-    def _set(self, x: NDArray[np.floating], p: NDArray[np.floating]) -> bool:
+    def _set(self, x: Floats, p: Floats) -> bool:
         """Store the mean clipped to the area and the velocity prior and the conditioned
         covariance; False on divergence (non-finite, or a variance over the limit)."""
         cond = condition_covariance(np.asarray(p, dtype=np.float64))

@@ -13,10 +13,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.arrays import Floats
 from multiseek.config import check_number_array
 
 
-def bin_index(positions: NDArray[np.floating], area: float, bins: int) -> NDArray[np.int64]:
+def bin_index(positions: Floats, area: float, bins: int) -> NDArray[np.int64]:
     """Flat bin ``i * bins + k`` of each position: ``(..., N)``."""
     scale = positions.dtype.type(bins / area) if positions.dtype.kind == "f" else bins / area
     cells = np.multiply(positions[..., :2], scale).astype(np.int64)  # (..., N, 2), truncated
@@ -27,9 +28,7 @@ def bin_index(positions: NDArray[np.floating], area: float, bins: int) -> NDArra
     return flat
 
 
-def _row_bins(
-    positions: NDArray[np.floating], area: float, bins: int
-) -> tuple[NDArray[np.int64], int]:
+def _row_bins(positions: Floats, area: float, bins: int) -> tuple[NDArray[np.int64], int]:
     """Flat bins offset by ``row * bins^2`` (one histogram per leading row), and the row count."""
     flat = bin_index(positions, area, bins)
     n = flat.shape[-1]
@@ -41,7 +40,7 @@ def _row_bins(
 
 
 def bin_mass(
-    positions: NDArray[np.floating], weights: NDArray[np.floating] | None, area: float, bins: int
+    positions: Floats, weights: Floats | None, area: float, bins: int
 ) -> NDArray[np.float64]:
     """Probability mass per bin ``(..., bins * bins)``; ``weights (..., N)`` or uniform if None."""
     if weights is None:
@@ -52,7 +51,7 @@ def bin_mass(
     return mass.reshape(*positions.shape[:-2], bins * bins)
 
 
-def bin_counts(positions: NDArray[np.floating], area: float, bins: int) -> NDArray[np.int64]:
+def bin_counts(positions: Floats, area: float, bins: int) -> NDArray[np.int64]:
     """Number of positions ``(..., N, 2)`` per bin: ``(..., bins * bins)``."""
     idx, rows = _row_bins(positions, area, bins)
     counts = np.bincount(idx, minlength=rows * bins * bins)
@@ -69,7 +68,7 @@ def count_log_count(n: int) -> NDArray[np.float64]:
     return out
 
 
-def sequential_sum(a: NDArray[np.floating], keepdims: bool = False) -> NDArray[np.float64]:
+def sequential_sum(a: Floats, keepdims: bool = False) -> NDArray[np.float64]:
     """Float64 sums over the last axis of ``a (..., N)``, left to right (``((a0 + a1) + a2) +
     ...``, float32 terms cast first): the last of ``np.add.accumulate``'s running sums, whose
     order its definition fixes, unlike ``add.reduce``'s pairwise blocks. The compiled kernels
@@ -82,7 +81,7 @@ def sequential_sum(a: NDArray[np.floating], keepdims: bool = False) -> NDArray[n
 
 def check_binning(
     positions: object, weights: object, area: object, bins: object
-) -> tuple[NDArray[np.floating], NDArray[np.floating] | None]:
+) -> tuple[Floats, Floats | None]:
     """``positions`` and ``weights`` as arrays, or a ValueError naming the argument and the
     value: positions ``(..., N, 2+)`` finite numbers (metres), weights None or ``(..., N)``
     finite non-negative numbers, ``area`` a positive finite number (metres), ``bins`` a
@@ -125,7 +124,7 @@ def entropy(positions: Any, weights: Any, area: float, bins: int) -> NDArray[np.
 
 
 def entropy_unchecked(
-    positions: NDArray[np.floating], weights: NDArray[np.floating] | None, area: float, bins: int
+    positions: Floats, weights: Floats | None, area: float, bins: int
 ) -> NDArray[np.float64]:
     """``entropy`` without the checks, for the beliefs' own particles (the hot path)."""
     if weights is None:
@@ -146,7 +145,7 @@ def entropy_of_counts(counts: NDArray[np.int64], n: int) -> NDArray[np.float64]:
 
 
 def belief_image(
-    positions: NDArray[np.floating], weights: NDArray[np.floating] | None, area: float, bins: int
+    positions: Floats, weights: Floats | None, area: float, bins: int
 ) -> NDArray[np.float32]:
     """The belief as an image ``(..., bins, bins)`` (rows north, columns east), float32 in
     ``[0, 1]``: mass per bin divided by the largest bin's mass."""
@@ -156,9 +155,7 @@ def belief_image(
     return image.reshape(*mass.shape[:-1], bins, bins)
 
 
-def gaussian_bin_mass(
-    mean: NDArray[np.floating], cov: NDArray[np.floating], area: float, bins: int
-) -> NDArray[np.float64]:
+def gaussian_bin_mass(mean: Floats, cov: Floats, area: float, bins: int) -> NDArray[np.float64]:
     """Mass per bin ``(..., bins * bins)`` of a 2-D Gaussian ``mean (..., 2)``, ``cov (..., 2, 2)``
     restricted to the area (renormalised), from its density at the bin centres."""
     centres = (np.arange(bins) + 0.5) * (area / bins)
@@ -174,7 +171,7 @@ def gaussian_bin_mass(
     return p / p.sum(axis=-1, keepdims=True)
 
 
-def entropy_of_mass(mass: NDArray[np.floating]) -> NDArray[np.float64]:
+def entropy_of_mass(mass: Floats) -> NDArray[np.float64]:
     """``-sum p log p`` over the last axis (nats)."""
     m = np.asarray(mass, dtype=np.float64)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -183,10 +180,7 @@ def entropy_of_mass(mass: NDArray[np.floating]) -> NDArray[np.float64]:
 
 
 def mass_within(
-    state: NDArray[np.floating],
-    weights: NDArray[np.floating] | None,
-    points: NDArray[np.floating],
-    radius: float,
+    state: Floats, weights: Floats | None, points: Floats, radius: float
 ) -> NDArray[np.float64]:
     """Belief mass within ``radius`` (metres, strictly inside) of each point ``(B, S, 2+)`` of
     the particles ``state (4+, B, T, N)`` (component-major ``[n, e, ...]``), weighted by

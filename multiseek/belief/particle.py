@@ -48,6 +48,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.arrays import Floats
 from multiseek.belief import grid, kernels
 from multiseek.belief.grid import sequential_sum
 from multiseek.belief.resampling import (
@@ -88,7 +89,7 @@ LOG_FLOOR: dict[type, np.floating] = {
 }
 #: one step's readings: bearings ``z (B, S, T)`` (radians), the seekers ``(B, S, 3)`` that
 #: took them (metres, heading), and the sensor that models them
-Readings = tuple[NDArray[np.floating], NDArray[np.floating], Sensor]
+Readings = tuple[Floats, Floats, Sensor]
 #: ``Readings`` as the kernels' bearing path takes them: ``z`` and seekers contiguous float64
 BearingReadings = tuple[NDArray[np.float64], NDArray[np.float64], BearingSensor]
 
@@ -215,7 +216,7 @@ class ParticleBelief:
         return self._weights
 
     @weights.setter
-    def weights(self, value: NDArray[np.floating]) -> None:
+    def weights(self, value: Floats) -> None:
         self._weights = np.array(value, dtype=np.float64)
         self._weights_stale = False
 
@@ -429,9 +430,7 @@ class ParticleBelief:
             self._chunk_buffers[(lo, hi)] = buf
         return buf
 
-    def _update_chunk(
-        self, lo: int, hi: int, ll: NDArray[np.floating], peak: NDArray[np.floating]
-    ) -> None:
+    def _update_chunk(self, lo: int, hi: int, ll: Floats, peak: Floats) -> None:
         """Normalised weights of environments ``lo:hi`` from their log-weights and maxima
         (``_log_weights_chunk``)."""
         ll -= peak[..., None]
@@ -444,7 +443,7 @@ class ParticleBelief:
 
     def _log_weights_chunk(
         self, lo: int, hi: int, rngs: Generators, readings: Readings
-    ) -> tuple[NDArray[np.floating], NDArray[np.floating]]:
+    ) -> tuple[Floats, Floats]:
         """Log-weights ``(hi - lo, T, N)`` of environments ``lo:hi`` (``rngs`` theirs, the
         step's ``readings`` of every environment) and their row maxima (filters whose reading
         is impossible re-drawn from the prior, flagged)."""
@@ -481,12 +480,8 @@ class ParticleBelief:
         return terms
 
     def _readings_log_likelihood(
-        self,
-        sensor: Sensor,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        particles: NDArray[np.float32],
-    ) -> tuple[NDArray[np.floating], Any]:
+        self, sensor: Sensor, z: Floats, seekers: Floats, particles: NDArray[np.float32]
+    ) -> tuple[Floats, Any]:
         """The log-likelihood ``(c, T, N)`` of readings ``z (c, S, T)`` and the gate under which
         a filter's readings are impossible (a number, or ``(c, T)`` per filter). A reading that
         is not finite is missing: it adds nothing, and the gate is that of the filter's count
@@ -520,12 +515,8 @@ class ParticleBelief:
 
     @staticmethod
     def _log_likelihood(
-        sensor: Sensor,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        particles: NDArray[np.float32],
-        cap: float,
-    ) -> NDArray[np.floating]:
+        sensor: Sensor, z: Floats, seekers: Floats, particles: NDArray[np.float32], cap: float
+    ) -> Floats:
         """``sensor.log_likelihood``, with the outlier floor's ``cap`` where it has one."""
         if cap == math.inf:
             return sensor.log_likelihood(z, seekers, particles)
@@ -533,7 +524,7 @@ class ParticleBelief:
         return sensor.log_likelihood(z, seekers, particles, outlier_cap=cap)
 
     def _confirmed(
-        self, lo: int, hi: int, bad: NDArray[np.bool_], peak: NDArray[np.floating]
+        self, lo: int, hi: int, bad: NDArray[np.bool_], peak: Floats
     ) -> NDArray[np.bool_]:
         """The filters of environments ``lo:hi`` to re-draw: inconsistent (``bad (c, T)``)
         ``reset_after`` steps in a row, or whose log-weights are not finite; the bootstrap
@@ -547,13 +538,8 @@ class ParticleBelief:
         return redraw
 
     def _redraw_impossible(
-        self,
-        lo: int,
-        rngs: Generators,
-        readings: Readings,
-        ll: NDArray[np.floating],
-        bad: NDArray[np.bool_],
-    ) -> NDArray[np.floating]:
+        self, lo: int, rngs: Generators, readings: Readings, ll: Floats, bad: NDArray[np.bool_]
+    ) -> Floats:
         """Re-draw from the prior the filters ``bad (c, T)`` of environments ``lo:lo + c``
         (``rngs`` theirs, the step's ``readings`` of every environment) and their rows of the
         log-weights ``ll`` (0 where the reading stays impossible); returns the new row maxima."""
@@ -630,11 +616,7 @@ class ParticleBelief:
 
     # ----------------------------------------------------------------- update
     def update(
-        self,
-        rngs: Generators,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        sensor: Sensor,
+        self, rngs: Generators, z: Floats, seekers: Floats, sensor: Sensor
     ) -> NDArray[np.bool_]:
         """Weight by ``log p(z | particle)`` for readings ``z (B, S, T)`` from seekers
         ``(B, S, 3)``; a reading that is not finite (NaN: not taken) is skipped. Returns the
@@ -694,13 +676,7 @@ class ParticleBelief:
 
     # ---------------------------------------------------------------- advance
     def advance(
-        self,
-        rngs: Generators,
-        dt: float,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        sensor: Sensor,
-        radius: float,
+        self, rngs: Generators, dt: float, z: Floats, seekers: Floats, sensor: Sensor, radius: float
     ) -> NDArray[np.float64]:
         """``predict``, ``update`` and ``resample`` in one pass per chunk, then the summaries;
         returns the mass of each target within ``radius`` of each seeker ``(B, S, T)``.
@@ -956,7 +932,7 @@ class ParticleBelief:
             )
         return self._cached["entropy"]
 
-    def mass_within(self, points: NDArray[np.floating], radius: float) -> NDArray[np.float64]:
+    def mass_within(self, points: Floats, radius: float) -> NDArray[np.float64]:
         """Belief mass of each target within ``radius`` of each point ``(B, S, 2+)``:
         ``(B, S, T)`` (the collision penalty ``C_ij`` when the points are the seekers)."""
         return grid.mass_within(self.state, self._w(), points, radius)
@@ -1000,7 +976,7 @@ def _summaries_of(
     lo: int,
     hi: int,
     c: ScenarioConfig,
-    points: NDArray[np.floating],
+    points: Floats,
     radius: float,
     out: dict[str, NDArray[np.float64]],
 ) -> None:

@@ -19,6 +19,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.arrays import Floats
 from multiseek.config import check_number_array
 from multiseek.rng import Generators, check_generators, uniform
 
@@ -34,12 +35,12 @@ def _draw(rng: RNG, lead: tuple[int, ...], count: int) -> NDArray[np.float64]:
     return uniform(rng, (*lead[1:], count))
 
 
-def cumulative(weights: NDArray[np.floating]) -> NDArray[np.float64]:
+def cumulative(weights: Floats) -> NDArray[np.float64]:
     """Normalised cumulative weights ``(..., N)`` (float64, last entry exactly 1)."""
     return _cumulative(weights)
 
 
-def _cumulative(weights: NDArray[np.floating]) -> NDArray[np.float64]:
+def _cumulative(weights: Floats) -> NDArray[np.float64]:
     cum = np.add.accumulate(np.asarray(weights, dtype=np.float64), axis=-1)  # == np.cumsum
     cum /= cum[..., -1:]
     cum[..., -1] = 1.0
@@ -104,13 +105,13 @@ def systematic_below(cum: NDArray[np.float64], u: NDArray[np.float64]) -> NDArra
     return below
 
 
-def stratified_from_uniforms(weights: NDArray[np.floating], u: NDArray[np.float64]) -> Indices:
+def stratified_from_uniforms(weights: Floats, u: NDArray[np.float64]) -> Indices:
     """Stratified: one position ``(k + u_k) / N`` in each of ``N`` strata; ``u (..., N)``."""
     u = np.ascontiguousarray(u, dtype=np.float64)
     return indices_from_below(stratified_below(_cumulative(weights), u))
 
 
-def systematic_from_uniforms(weights: NDArray[np.floating], u: NDArray[np.float64]) -> Indices:
+def systematic_from_uniforms(weights: Floats, u: NDArray[np.float64]) -> Indices:
     """Systematic: positions ``(k + u) / N`` with one offset ``u (..., 1)`` per row."""
     return indices_from_below(systematic_below(_cumulative(weights), u))
 
@@ -127,7 +128,7 @@ def _search_rows(cum: NDArray[np.float64], positions: NDArray[np.float64], side:
     return np.clip(idx, 0, n - 1).reshape(*lead, -1)
 
 
-def multinomial_from_uniforms(weights: NDArray[np.floating], u: NDArray[np.float64]) -> Indices:
+def multinomial_from_uniforms(weights: Floats, u: NDArray[np.float64]) -> Indices:
     """Multinomial: ``N`` independent draws from the weights; ``u (..., N)``."""
     return _search_rows(_cumulative(weights), u, side="left")
 
@@ -136,7 +137,7 @@ def multinomial_from_uniforms(weights: NDArray[np.floating], u: NDArray[np.float
 RESIDUAL_TOLERANCE = 1e-9
 
 
-def residual_from_uniforms(weights: NDArray[np.floating], u: NDArray[np.float64]) -> Indices:
+def residual_from_uniforms(weights: Floats, u: NDArray[np.float64]) -> Indices:
     """Residual: ``floor(N w_i)`` copies of each particle, the remaining ``R`` slots drawn
     multinomially from the residual weights with the first ``R`` uniforms of ``u (..., N)``.
 
@@ -210,19 +211,19 @@ def _normalised(w: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 # The resamplers of ``RESAMPLERS`` (the particle filter's, unchecked) and their checked forms.
-def _stratified(weights: NDArray[np.floating], rng: RNG) -> Indices:
+def _stratified(weights: Floats, rng: RNG) -> Indices:
     return stratified_from_uniforms(weights, _draw(rng, weights.shape[:-1], weights.shape[-1]))
 
 
-def _systematic(weights: NDArray[np.floating], rng: RNG) -> Indices:
+def _systematic(weights: Floats, rng: RNG) -> Indices:
     return systematic_from_uniforms(weights, _draw(rng, weights.shape[:-1], 1))
 
 
-def _multinomial(weights: NDArray[np.floating], rng: RNG) -> Indices:
+def _multinomial(weights: Floats, rng: RNG) -> Indices:
     return multinomial_from_uniforms(weights, _draw(rng, weights.shape[:-1], weights.shape[-1]))
 
 
-def _residual(weights: NDArray[np.floating], rng: RNG) -> Indices:
+def _residual(weights: Floats, rng: RNG) -> Indices:
     return residual_from_uniforms(weights, _draw(rng, weights.shape[:-1], weights.shape[-1]))
 
 
@@ -260,7 +261,7 @@ CUMULATIVE_COUNTS: dict[
 
 #: the resamplers by name, unchecked (the particle filter's hot path: its weights are
 #: normalised and finite); ``stratified`` ... ``residual`` are their checked forms
-RESAMPLERS: dict[str, Callable[[NDArray[np.floating], RNG], Indices]] = {
+RESAMPLERS: dict[str, Callable[[Floats, RNG], Indices]] = {
     "stratified": _stratified,
     "systematic": _systematic,
     "multinomial": _multinomial,
@@ -268,7 +269,7 @@ RESAMPLERS: dict[str, Callable[[NDArray[np.floating], RNG], Indices]] = {
 }
 
 
-def effective_sample_size(weights: NDArray[np.floating]) -> NDArray[np.float64]:
+def effective_sample_size(weights: Floats) -> NDArray[np.float64]:
     """``1 / sum w^2`` per row, for normalised weights ``(..., N)``."""
     w = np.asarray(weights, dtype=np.float64)
     return 1.0 / np.sum(w * w, axis=-1)

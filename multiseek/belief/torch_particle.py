@@ -28,6 +28,7 @@ import numpy as np
 import torch
 from numpy.typing import NDArray
 
+from multiseek.arrays import Floats
 from multiseek.belief import grid, kernels
 from multiseek.belief.particle import LOG_FLOOR, ParticleBelief, Readings, run_chunks
 from multiseek.config import ScenarioConfig
@@ -171,7 +172,7 @@ class TorchParticleBelief(ParticleBelief):
         return self._host
 
     @state.setter
-    def state(self, value: NDArray[np.floating]) -> None:
+    def state(self, value: Floats) -> None:
         self._t = torch.as_tensor(np.ascontiguousarray(value, dtype=np.float32), device=self.device)
         self._host = None
 
@@ -184,7 +185,7 @@ class TorchParticleBelief(ParticleBelief):
         return self._tweights.cpu().numpy()
 
     @weights.setter
-    def weights(self, value: NDArray[np.floating]) -> None:
+    def weights(self, value: Floats) -> None:
         self._tweights = torch.as_tensor(np.array(value, dtype=np.float64), device=self.device)
 
     def _set_uniform(self) -> None:
@@ -394,9 +395,7 @@ class TorchParticleBelief(ParticleBelief):
         out["mean"][lo:hi] = (p.sum(dim=-1).double() / n).permute(1, 2, 0)
         out["mass"][lo:hi] = mass_within(p[0], p[1], points[lo:hi], radius)
 
-    def _tensors(
-        self, z: NDArray[np.floating], seekers: NDArray[np.floating]
-    ) -> tuple[torch.Tensor, torch.Tensor]:
+    def _tensors(self, z: Floats, seekers: Floats) -> tuple[torch.Tensor, torch.Tensor]:
         return (
             torch.as_tensor(np.asarray(z, np.float64), device=self.device),
             torch.as_tensor(np.asarray(seekers, np.float64), device=self.device),

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.arrays import Floats
 from multiseek.belief.ekf import EKFBelief
 from multiseek.belief.gaussian import GaussianBearingFilter
 from multiseek.config import ScenarioConfig, check_belief_memory
@@ -44,7 +45,7 @@ SIGMA_POINT_PARAMETERS = (1.0, 2.0, 0.0)
 _RESULTANT_FLOOR = 1e-9
 
 
-def angle_mean(angles: NDArray[np.floating], weights: NDArray[np.floating]) -> NDArray[np.float64]:
+def angle_mean(angles: Floats, weights: Floats) -> NDArray[np.float64]:
     """Weighted circular mean ``(S,)`` in ``[-pi, pi)`` of angles ``(K, S)`` (radians) with
     weights ``(K,)``: ``atan2(sum w sin, sum w cos)`` per column (359 deg and 1 deg average to
     0, not 180). Where the weighted unit vectors cancel (no mean direction) the column falls

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.arrays import Floats
 from multiseek.config import ScenarioConfig
 from multiseek.world.motion import reflect_at_walls
 from multiseek.world.sensors import bearing_of
@@ -35,7 +36,7 @@ def discrete_velocity(actions: NDArray[np.integer]) -> NDArray[np.float64]:
     return DISCRETE_VELOCITIES[np.asarray(actions, dtype=np.int64)]
 
 
-def clip_norm(u: NDArray[np.floating], limit: float = 1.0) -> NDArray[np.float64]:
+def clip_norm(u: Floats, limit: float = 1.0) -> NDArray[np.float64]:
     """Scale each last-axis vector down to norm ``limit`` where it is longer."""
     u = np.asarray(u, dtype=np.float64)
     norm = np.sqrt(np.add.reduce(u * u, axis=-1, keepdims=True))
@@ -44,7 +45,7 @@ def clip_norm(u: NDArray[np.floating], limit: float = 1.0) -> NDArray[np.float64
 
 
 def move_seekers(
-    seekers: NDArray[np.float64], u_fraction: NDArray[np.floating], config: ScenarioConfig
+    seekers: NDArray[np.float64], u_fraction: Floats, config: ScenarioConfig
 ) -> NDArray[np.float64]:
     """Seekers ``(B, S, 3)`` after flying velocity ``u_fraction * seeker_speed`` for ``dt``.
 
@@ -64,7 +65,7 @@ def move_seekers(
     return out
 
 
-def heading_of(velocity: NDArray[np.floating]) -> NDArray[np.float64]:
+def heading_of(velocity: Floats) -> NDArray[np.float64]:
     """Direction of travel ``(...,)`` radians east of north of vectors ``(..., 2)`` ``[north,
     east]``: ``bearing_of`` with ``2 pi`` added where it is negative, so in the closed
     ``[0, 2 pi]``. ``2 pi`` itself comes out where the bearing is negative but smaller in size
@@ -78,10 +79,7 @@ def heading_of(velocity: NDArray[np.floating]) -> NDArray[np.float64]:
 
 
 def move_targets(
-    targets: NDArray[np.float64],
-    velocity: NDArray[np.floating],
-    config: ScenarioConfig,
-    clip: bool = False,
+    targets: NDArray[np.float64], velocity: Floats, config: ScenarioConfig, clip: bool = False
 ) -> NDArray[np.float64]:
     """Targets ``(B, T, 4)`` after flying ``velocity`` (m/s) for ``dt``.
 
@@ -168,7 +166,7 @@ def initial_targets(
 
 
 def perimeter_point(
-    arc: NDArray[np.floating], low: float, high: float
+    arc: Floats, low: float, high: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Points ``(..., 2)`` ``[n, e]`` (metres) at arc length ``arc (...)`` (metres, taken modulo
     the perimeter ``4 (high - low)``) along the square ``[low, high]^2``, and the unit tangents
@@ -295,9 +293,7 @@ def motion_velocity(
 
 
 def regular_prior_velocity(
-    model_velocity: NDArray[np.float64],
-    rngs: list[np.random.Generator],
-    config: ScenarioConfig,
+    model_velocity: NDArray[np.float64], rngs: list[np.random.Generator], config: ScenarioConfig
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The ``regular_prior`` target's velocity ``(B, T, 2)`` (m/s) for the coming step, and its
     model velocity after it ``(B, T, 2)``.

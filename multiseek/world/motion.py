@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.arrays import Floats
 from multiseek.config import ScenarioConfig
 
 if TYPE_CHECKING:
@@ -39,9 +40,7 @@ if TYPE_CHECKING:
 DTYPE = np.float32
 
 
-def reflect_at_walls(
-    pos: NDArray[np.floating], vel: NDArray[np.floating] | None, area: float
-) -> None:
+def reflect_at_walls(pos: Floats, vel: Floats | None, area: float) -> None:
     """Reflect positions ``pos (2, ...)`` or ``(..., 2)`` in place at the walls ``0`` and
     ``area`` (metres; ``-p`` below 0, ``2 area - p`` above), flip the matching components of
     ``vel`` (same shape; None: positions only) and clip what is still outside (a step longer
@@ -225,7 +224,7 @@ class TargetMotionModel:
             vel.copy_(torch.where(below | above, -vel, vel))
             pos.clamp_(0.0, area)
 
-    def predict_mean(self, particles: NDArray[np.floating], dt: float) -> NDArray[np.float32]:
+    def predict_mean(self, particles: Floats, dt: float) -> NDArray[np.float32]:
         """Particles ``(..., 4)`` moved by their own velocity for ``dt`` seconds without noise,
         reflected at the walls (a new float32 array)."""
         out = np.array(particles, dtype=DTYPE)

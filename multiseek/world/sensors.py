@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any, Protocol, TypeAlias, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.arrays import Floats
 from multiseek.config import ScenarioConfig
 from multiseek.rng import Generators, as_generators, standard_normal, uniform
 
@@ -39,19 +40,19 @@ Expr = TypeVar("Expr")
 RandomSource: TypeAlias = np.random.Generator | Generators
 
 
-def wrap_pi(angle: NDArray[np.floating]) -> NDArray[np.floating]:
+def wrap_pi(angle: Floats) -> Floats:
     """Wrap radians to ``[-pi, pi)``, or ``pi`` itself where ``np.mod`` rounds a tiny
     negative ``angle + pi`` up to ``2 pi`` (so the closed ``[-pi, pi]``)."""
     return np.mod(angle + np.pi, TWO_PI) - np.pi
 
 
-def wrap_2pi(angle: NDArray[np.floating]) -> NDArray[np.floating]:
+def wrap_2pi(angle: Floats) -> Floats:
     """Wrap radians to ``[0, 2 pi)``."""
     out = np.mod(angle, TWO_PI)
     return np.where(out >= TWO_PI, 0.0, out)
 
 
-def bearing_of(dn: Any, de: Any, out: NDArray[np.floating] | None = None) -> Any:
+def bearing_of(dn: Any, de: Any, out: Floats | None = None) -> Any:
     """Bearing east of north ``atan2(de, dn)`` radians of the offset ``[dn, de]`` (metres
     north, east): a float for Python floats (``math.atan2``), else an array in the inputs'
     dtype (numpy's ``arctan2``, into ``out`` when given). The one place outside the compiled
@@ -65,9 +66,7 @@ def bearing_of(dn: Any, de: Any, out: NDArray[np.floating] | None = None) -> Any
     return np.arctan2(de, dn, out=out)
 
 
-def true_bearing(
-    seekers: NDArray[np.floating], points: NDArray[np.floating]
-) -> NDArray[np.floating]:
+def true_bearing(seekers: Floats, points: Floats) -> Floats:
     """Bearing east of north ``atan2(e - se, n - sn)`` from each seeker ``(B, S, 3)`` to each
     point ``(B, T, 2+)``: ``(B, S, T)`` radians in ``[-pi, pi]`` (the ends as ``bearing_of``)."""
     dn = points[:, None, :, 0] - seekers[:, :, None, 0]
@@ -93,9 +92,7 @@ def bearing_information_terms(
     return w * (de * de), -(w * dn * de), w * (dn * dn)  # type: ignore[operator]
 
 
-def relative_bearing_to_particles(
-    seekers: NDArray[np.floating], particles: NDArray[np.floating]
-) -> NDArray[np.floating]:
+def relative_bearing_to_particles(seekers: Floats, particles: Floats) -> Floats:
     """Bearing of each particle ``(B, T, N, 4)`` relative to each seeker's heading:
     ``(B, S, T, N)`` radians (not wrapped). Computed in the particles' dtype."""
     s = seekers.astype(particles.dtype)[:, :, None, None, :]
@@ -107,11 +104,11 @@ def relative_bearing_to_particles(
 
 
 def reading_draws(
-    draw: Callable[[Generators, tuple[int, ...]], NDArray[np.floating]],
+    draw: Callable[[Generators, tuple[int, ...]], Floats],
     rng: RandomSource,
-    seekers: NDArray[np.floating],
-    targets: NDArray[np.floating],
-) -> NDArray[np.floating]:
+    seekers: Floats,
+    targets: Floats,
+) -> Floats:
     """The draws behind ``sample``: ``draw`` (``multiseek.rng.standard_normal`` or
     ``uniform``) of one number per seeker per target, ``(B, S, T)`` for seekers ``(B, S, 3)``
     and targets ``(B, T, 4)``, row ``b`` from environment ``b``'s generator."""
@@ -126,23 +123,16 @@ class Sensor(Protocol):
     #: per-seeker log-likelihood below which a reading is treated as impossible under a particle
     gate_log_likelihood: float
 
-    def sample(
-        self, rng: RandomSource, seekers: NDArray[np.floating], targets: NDArray[np.floating]
-    ) -> NDArray[np.float64]:
+    def sample(self, rng: RandomSource, seekers: Floats, targets: Floats) -> NDArray[np.float64]:
         """Readings ``(B, S, T)`` for seekers ``(B, S, 3)`` and targets ``(B, T, 4)``."""
         ...
 
-    def check_readings(self, z: NDArray[np.floating]) -> None:
+    def check_readings(self, z: Floats) -> None:
         """A ValueError naming the values if finite readings ``z`` are not readings of this
         sensor (the standalone filters' check of what a user hands them)."""
         ...
 
-    def log_likelihood(
-        self,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        particles: NDArray[np.floating],
-    ) -> NDArray[np.floating]:
+    def log_likelihood(self, z: Floats, seekers: Floats, particles: Floats) -> Floats:
         """``log p(z | particle)`` summed over seekers: ``(B, T, N)`` for ``z (B, S, T)``,
         seekers ``(B, S, 3)`` and particles ``(B, T, N, 4)``."""
         ...
@@ -161,24 +151,20 @@ class BearingGeometry:
     (absolute, east of north, and relative to the seeker's heading), and the wrapped residual
     of two bearings."""
 
-    def absolute_bearing(
-        self, seeker: NDArray[np.floating], point: NDArray[np.floating]
-    ) -> NDArray[np.float64]:
+    def absolute_bearing(self, seeker: Floats, point: Floats) -> NDArray[np.float64]:
         """``h``: bearing east of north ``(...,)`` radians in ``[-pi, pi]`` (the ends as
         ``bearing_of``) of ``point (..., 2+)`` seen from ``seeker (..., 2+)`` (broadcast)."""
         return np.asarray(
             bearing_of(point[..., 0] - seeker[..., 0], point[..., 1] - seeker[..., 1])
         )
 
-    def relative_bearing(
-        self, seeker: NDArray[np.floating], point: NDArray[np.floating]
-    ) -> NDArray[np.float64]:
+    def relative_bearing(self, seeker: Floats, point: Floats) -> NDArray[np.float64]:
         """The reading's mean: the bearing ``(...,)`` of ``point (..., 2+)`` relative to the
         heading of ``seeker (..., 3)``, radians (not wrapped)."""
         return self.absolute_bearing(seeker, point) - seeker[..., 2]
 
     @staticmethod
-    def residual(a: NDArray[np.floating], b: NDArray[np.floating]) -> NDArray[np.float64]:
+    def residual(a: Floats, b: Floats) -> NDArray[np.float64]:
         """Bearing residual ``a - b`` wrapped to ``[-pi, pi)`` radians (float64)."""
         return np.asarray(wrap_pi(np.asarray(a, dtype=np.float64) - b), dtype=np.float64)
 
@@ -196,20 +182,15 @@ class BearingSensor(BearingGeometry):
         # a reading more than 6 sigma from every particle is treated as impossible
         self.gate_log_likelihood = self._log_norm - 0.5 * 6.0**2
 
-    def check_readings(self, z: NDArray[np.floating]) -> None:
+    def check_readings(self, z: Floats) -> None:
         """Every finite bearing (radians, any multiple of 2 pi) is a reading."""
 
-    def sample(
-        self, rng: RandomSource, seekers: NDArray[np.floating], targets: NDArray[np.floating]
-    ) -> NDArray[np.float64]:
+    def sample(self, rng: RandomSource, seekers: Floats, targets: Floats) -> NDArray[np.float64]:
         noise = reading_draws(standard_normal, rng, seekers, targets)
         return self.readings_from_noise(seekers, targets, noise)
 
     def readings_from_noise(
-        self,
-        seekers: NDArray[np.floating],
-        targets: NDArray[np.floating],
-        noise: NDArray[np.floating],
+        self, seekers: Floats, targets: Floats, noise: Floats
     ) -> NDArray[np.float64]:
         """Readings ``(B, S, T)`` in ``[0, 2 pi)`` of seekers ``(B, S, 3)`` at targets ``(B, T,
         2+)`` for the given standard-normal ``noise`` (broadcast to ``(B, S, T)``): ``sample``
@@ -218,12 +199,8 @@ class BearingSensor(BearingGeometry):
         return np.asarray(wrap_2pi(beta - seekers[:, :, None, 2] + self.sigma * noise), np.float64)
 
     def log_likelihood(
-        self,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        particles: NDArray[np.floating],
-        outlier_cap: float = math.inf,
-    ) -> NDArray[np.floating]:
+        self, z: Floats, seekers: Floats, particles: Floats, outlier_cap: float = math.inf
+    ) -> Floats:
         # residual in turns: t = (z + h - atan2(de, dn)) / 2 pi, wrapped by t - rint(t)
         dtype = particles.dtype.type
         s = seekers.astype(dtype)[:, :, None, None, :]  # (B, S, 1, 1, 3)
@@ -306,9 +283,7 @@ class BearingSensor(BearingGeometry):
         return ll.neg_().add_(self._log_norm * z.shape[1])
 
     # ----------------------------------------------- the measurement model
-    def jacobian(
-        self, seeker: NDArray[np.floating], point: NDArray[np.floating]
-    ) -> NDArray[np.floating]:
+    def jacobian(self, seeker: Floats, point: Floats) -> Floats:
         """``d beta / d [n, e]`` at ``point (..., 2+)`` seen from ``seeker (..., 3)``: ``(..., 2)``
         per metre (for the EKF and the Cramer-Rao bound); the heading does not enter."""
         dn = point[..., 0] - seeker[..., 0]
@@ -317,7 +292,7 @@ class BearingSensor(BearingGeometry):
         return np.stack(bearing_jacobian_terms(dn, de, r2), axis=-1)
 
     def fisher_information(
-        self, seeker: NDArray[np.floating], point: NDArray[np.floating], summed: bool = False
+        self, seeker: Floats, point: Floats, summed: bool = False
     ) -> NDArray[np.float64]:
         """Fisher information ``J^T J / sigma^2`` (per m^2) about the position of ``point (...,
         2+)`` from one reading of ``seeker (..., 3)`` (broadcast): ``(..., 2, 2)``; with
@@ -351,13 +326,13 @@ class FovSensor(BearingGeometry):
         low = min(alpha, 1 - alpha, 0.5)
         self.gate_log_likelihood = math.log(low) - 1e-9 if low > 0 else -math.inf
 
-    def check_readings(self, z: NDArray[np.floating]) -> None:
+    def check_readings(self, z: Floats) -> None:
         """A reading is 0 (no detection) or 1 (detection)."""
         z = np.asarray(z)
         if not np.all((z == 0) | (z == 1)):
             raise ValueError(f"fov readings must be 0 or 1, got {z.tolist()}")
 
-    def probability_one(self, relative: NDArray[np.floating]) -> NDArray[np.floating]:
+    def probability_one(self, relative: Floats) -> Floats:
         """P(z = 1) for a bearing relative to the heading (radians)."""
         off = np.abs(wrap_pi(relative))
         dtype = off.dtype.type
@@ -365,19 +340,12 @@ class FovSensor(BearingGeometry):
         back = off > np.pi - self.half_cone
         return np.where(front, dtype(1 - self.alpha), np.where(back, dtype(self.alpha), dtype(0.5)))
 
-    def sample(
-        self, rng: RandomSource, seekers: NDArray[np.floating], targets: NDArray[np.floating]
-    ) -> NDArray[np.float64]:
+    def sample(self, rng: RandomSource, seekers: Floats, targets: Floats) -> NDArray[np.float64]:
         u = reading_draws(uniform, rng, seekers, targets)
         relative = true_bearing(seekers, targets) - seekers[:, :, None, 2]
         return (u < self.probability_one(relative)).astype(np.float64)
 
-    def log_likelihood(
-        self,
-        z: NDArray[np.floating],
-        seekers: NDArray[np.floating],
-        particles: NDArray[np.floating],
-    ) -> NDArray[np.floating]:
+    def log_likelihood(self, z: Floats, seekers: Floats, particles: Floats) -> Floats:
         p_one = self.probability_one(relative_bearing_to_particles(seekers, particles))
         one = z[..., None].astype(p_one.dtype) > 0.5
         with np.errstate(divide="ignore"):
