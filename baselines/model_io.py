@@ -117,6 +117,13 @@ def load_trainable(path: str | Path, algo: str, env: Any = None, what: str = "mo
         raise ValueError(f"{what} {str(p)!r} does not exist")
     cls = algo_class(algo)
     try:
-        return cls.load(p, env=env, device="cpu", custom_objects={"action_noise": None})
+        with warnings.catch_warnings():
+            # SB3 2.9 says a loaded n-step model's ``n_steps`` "is ignored" because its saved
+            # replay_buffer_class is NStepReplayBuffer, but the saved replay_buffer_kwargs keep
+            # n_steps and gamma, so the returns stay n-step (tests/test_learned.py checks it)
+            warnings.filterwarnings(
+                "ignore", message=r"`n_steps=\d+` is ignored because a custom", category=UserWarning
+            )
+            return cls.load(p, env=env, device="cpu", custom_objects={"action_noise": None})
     except Exception as err:
         raise ValueError(f"cannot load {algo} {what} {str(p)!r}: {err}") from err

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +14,7 @@ pytest.importorskip("stable_baselines3")
 
 from baselines import learned
 from baselines.base import make
+from baselines.model_io import load_trainable
 from multiseek.cli import main
 from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
@@ -29,6 +31,21 @@ TINY_DQN: dict[str, Any] = dict(
 def _tiny_dqn(out: Path, timesteps: int, **kwargs: Any) -> Any:
     """A tiny run of the paper's DQN into ``out`` (``TINY_DQN``, keywords replaced)."""
     return learned.train("dqn", "paper", timesteps=timesteps, out=out, **{**TINY_DQN, **kwargs})
+
+
+def test_a_resumed_tuned_dqn_keeps_its_three_step_returns(tmp_path: Path) -> None:
+    # SB3 warns on load that n_steps "is ignored"; the saved buffer settings keep it
+    p = learned.preset("dqn", "tuned")
+    env = SeekerEnv(config=learned.training_config(p, **SMALL))
+    model = learned.build_model(p, env, 50, seed=1, policy_kwargs={"net_arch": [8]})
+    assert (model.replay_buffer.n_steps, model.replay_buffer.gamma) == (3, 0.98)
+    path = tmp_path / "dqn.zip"
+    learned.save_model(model, path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        resumed = load_trainable(path, "dqn", env=env)
+    assert type(resumed.replay_buffer) is type(model.replay_buffer)
+    assert (resumed.replay_buffer.n_steps, resumed.replay_buffer.gamma) == (3, 0.98)
 
 
 @pytest.mark.parametrize("algo", learned.ALGOS)

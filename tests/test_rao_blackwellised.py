@@ -17,7 +17,7 @@ from multiseek.config import ScenarioConfig
 from multiseek.sim import Simulator
 from multiseek.world.dynamics import discrete_velocity
 
-ZERO_MOMENTS = [np.zeros(1) for _ in range(10)]
+ZERO_MOMENTS = tuple(np.zeros(1) for _ in range(10))
 
 
 def _lower(entries: tuple) -> np.ndarray:

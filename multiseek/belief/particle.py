@@ -335,7 +335,9 @@ class ParticleBelief:
         """The 10 entries of the predict noise's Cholesky factor from the particle moments
         (``(c, T, 1)`` arrays): ``kernels.jitter_factor``, or with the chunk's velocity
         ``variance (c, T, C)`` ``kernels.rao_blackwellised_factor`` (``variance`` advanced
-        in place). The numpy and the torch reference (the kernel computes the same)."""
+        in place). The numpy and the torch reference (the kernel computes the same).
+        ``moments`` go to the compiled functions as a tuple (numba deprecates lists)."""
+        moments = tuple(moments)
         if variance is None:
             return kernels.jitter_factor(
                 moments,
@@ -345,7 +347,7 @@ class ParticleBelief:
                 self._class_velocity_variance,
             )
         if self._jitter_h2 == 0.0:  # as the kernel: no moments without a jitter
-            moments = [np.zeros_like(m) for m in moments]
+            moments = tuple(np.zeros_like(m) for m in moments)
         factor, variance[...] = kernels.rao_blackwellised_factor(
             moments,
             self._jitter_h2,
