@@ -1,7 +1,7 @@
 """The array types of the package's signatures, written once.
 
-``Floats`` is what a function accepts (any float dtype, converted inside); ``FloatArray``,
-``BoolArray`` and ``IntArray`` are what functions return. Units and frames are the
+``Floats`` is what a function accepts (any float dtype, converted inside); ``FloatArray``
+is a float64 array, as most functions return. Units and frames are the
 functions' own (metres, radians east of north, ``[north, east]``).
 """
 
@@ -16,9 +16,5 @@ from numpy.typing import NDArray
 Floats: TypeAlias = NDArray[np.floating]
 #: a float64 array
 FloatArray: TypeAlias = NDArray[np.float64]
-#: a boolean array (flags, masks)
-BoolArray: TypeAlias = NDArray[np.bool_]
-#: an int64 array (indices, counts)
-IntArray: TypeAlias = NDArray[np.int64]
 
-__all__ = ["BoolArray", "FloatArray", "Floats", "IntArray"]
+__all__ = ["FloatArray", "Floats"]
