@@ -55,7 +55,7 @@ others' current choice, until no seeker changes, at most ``sweeps`` rounds). Pos
 from __future__ import annotations
 
 import itertools
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -156,7 +156,7 @@ class Greedy(Controller):
         """Expected team cost of the next step over the asking seeker's 13 actions, the others
         at their actions of the joint plan: ``(13,)``."""
         self.plan(view)
-        return self.team_costs[max(view.seeker_index, 0)]
+        return cast("NDArray[np.float64]", self.team_costs[max(view.seeker_index, 0)])
 
     def plan(self, view: BeliefView) -> NDArray[np.intp]:
         """The team's joint action ``(S,)`` for the state of ``view``, planned once per step."""

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import inspect
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -135,7 +135,7 @@ def tanh_box_velocity(
         obs = torch.as_tensor(observation, dtype=torch.float32)[None]
         out = mlp_forward(payload, obs)[0]
         action = tanh_normal_action(payload, out, noise)
-    return action.numpy().astype(np.float64)
+    return cast("NDArray[np.float64]", action.numpy().astype(np.float64))
 
 
 def mixed_team_seeker(config: ScenarioConfig, seed: int | None = None, **kwargs: Any) -> Controller:

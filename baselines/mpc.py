@@ -37,7 +37,7 @@ the shifted previous plan; ``fallbacks`` counts these decisions per episode.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import casadi as ca
 import numpy as np
@@ -274,7 +274,7 @@ class MPC(Controller):
         if self._plan is None or key != self._key:
             self._plan = self._plan_team(seekers, est, view)
             self._key = key
-        return self._plan.u[i]
+        return cast("NDArray[np.float64]", self._plan.u[i])
 
     def _plan_team(
         self, seekers: NDArray[np.float64], est: NDArray[np.float64], view: BeliefView
@@ -403,7 +403,10 @@ class MPC(Controller):
         if self._plan is None:
             raise ValueError("mpc planned_positions needs a plan: call plan(view) first")
         u = self._plan.u[seeker_index]
-        return np.asarray(start, dtype=np.float64)[:2] + self.config.dt * np.cumsum(u.T, axis=0)
+        return cast(
+            "NDArray[np.float64]",
+            np.asarray(start, dtype=np.float64)[:2] + self.config.dt * np.cumsum(u.T, axis=0),
+        )
 
     def act(self, observation: NDArray[np.float32], view: BeliefView) -> Any:
         u = self.plan(view)

@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -68,7 +68,9 @@ class _OrbitTeam:
 
     def distance(self, rank: int) -> np.floating[Any]:
         """Seeker ``rank``'s distance (m) from the centre, in the poses' precision."""
-        return np.hypot(*(self.seekers[self.members[rank], :2] - self.centre))
+        return cast(
+            "np.floating[Any]", np.hypot(*(self.seekers[self.members[rank], :2] - self.centre))
+        )
 
 
 @register("circle")
@@ -240,7 +242,7 @@ class Circle(Controller):
         ends = me + ways * reach
         inside = np.all((ends >= 0.0) & (ends <= c.area_size), axis=1)
         gaps = np.where(inside, np.hypot(*(ends - centre).T), -np.inf)
-        return ways[int(np.argmax(gaps))]
+        return cast("NDArray[np.float64] | None", ways[int(np.argmax(gaps))])
 
     def _to_slot(self, team: _OrbitTeam, rank: int) -> NDArray[np.float64]:
         """Unit velocity ``[north, east]`` of the team's seeker ``rank`` toward its slot (the
@@ -258,7 +260,7 @@ class Circle(Controller):
         dist = float(np.linalg.norm(away))
         if dist > 1e-6:
             way = way + away / dist
-        return way / max(float(np.linalg.norm(way)), 1e-9)
+        return cast("NDArray[np.float64]", way / max(float(np.linalg.norm(way)), 1e-9))
 
     def _speed(self, team: _OrbitTeam, rank: int) -> float:
         """The speed (fraction of full) of the team's seeker ``rank``: full alone, else
@@ -301,4 +303,4 @@ class Circle(Controller):
         radial = away / dist
         tangent = sign * np.array([-radial[1], radial[0]])
         u = tangent - self.gain * (dist - self.radius) / self.radius * radial
-        return u / max(float(np.linalg.norm(u)), 1e-9)
+        return cast("NDArray[np.float64]", u / max(float(np.linalg.norm(u)), 1e-9))

@@ -8,7 +8,7 @@ as a fraction of full speed.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from gymnasium import spaces
@@ -49,7 +49,9 @@ def parse_action(agent: str, action: Any, mode: str) -> NDArray[np.float64]:
     """The velocity fraction ``(2,)`` [north, east] of one agent's action, or a ValueError
     naming the agent and the value."""
     if mode == "discrete":
-        return DISCRETE_VELOCITIES[discrete_action_index(agent, action)].copy()
+        return cast(
+            "NDArray[np.float64]", DISCRETE_VELOCITIES[discrete_action_index(agent, action)].copy()
+        )
     try:
         raw = np.asarray(action)
     except (TypeError, ValueError) as err:

@@ -80,7 +80,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, TypedDict
+from typing import TYPE_CHECKING, TypedDict, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -233,7 +233,7 @@ def _bound(
     f, qm, jm, sig = _model(config, **opts)
     info = measurement_information(s[..., :2], t[..., :2], sig)
     if expected:
-        return _recursion(info.mean(axis=0, keepdims=True), f, qm, jm)[0]
+        return cast("FloatArray", _recursion(info.mean(axis=0, keepdims=True), f, qm, jm)[0])
     out = _recursion(info, f, qm, jm)
     return out[0] if single else out
 
@@ -309,7 +309,7 @@ def episode_position_bound(
     seekers ``(K, S, 3)`` and true targets ``(K, T, 4)`` of steps ``1..K`` (without the initial
     state of step 0)."""
     s, t = _episode(seekers, targets)
-    return position_bound(s, t, config, motion=motion).mean(axis=0)
+    return cast("FloatArray", position_bound(s, t, config, motion=motion).mean(axis=0))
 
 
 def episode_bound_settled(
@@ -637,7 +637,7 @@ def bearing_offsets(bearings: ArrayLike, distance: ArrayLike) -> FloatArray:
     if not (np.all(np.isfinite(d)) and np.all(d > 0)):
         raise ValueError(f"distance must be a positive number of metres, got {distance!r}")
     angles = np.asarray(bearings, dtype=np.float64)
-    return -d[..., None] * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    return cast("FloatArray", -d[..., None] * np.stack([np.cos(angles), np.sin(angles)], axis=-1))
 
 
 def ring_offsets(n_seekers: int, distance: float, turn: ArrayLike = 0.0) -> FloatArray:

@@ -8,7 +8,7 @@ observations ``(B, T, dim)``. Positions in metres (``paper``) or normalised by t
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, TypeVar
+from typing import TYPE_CHECKING, TypeVar, cast
 
 import numpy as np
 from gymnasium import spaces
@@ -187,4 +187,4 @@ def target_observations(sim: Simulator) -> NDArray[np.float32]:
         axis=-1,
     )
     out = np.concatenate([own, seek.reshape(b, t, -1), belief], axis=-1)
-    return np.clip(out, -1.0, 1.0).astype(np.float32)
+    return cast("NDArray[np.float32]", np.clip(out, -1.0, 1.0).astype(np.float32))

@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import math
 from collections.abc import Iterator, Mapping, Sequence
+from typing import cast
 
 import numpy as np
 from numpy.typing import DTypeLike, NDArray
@@ -76,7 +77,7 @@ def check_generators(rngs: object, count: int, name: str = "rngs") -> list[np.ra
     for i, rng in enumerate(out):
         if not isinstance(rng, np.random.Generator):
             raise ValueError(f"{name}[{i}] must be a numpy.random.Generator, got {rng!r}")
-    return out
+    return cast("list[np.random.Generator]", out)
 
 
 def as_generators(rng: np.random.Generator | Generators, batch: int) -> list[np.random.Generator]:

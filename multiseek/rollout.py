@@ -6,7 +6,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -36,8 +36,8 @@ def step_ms_per_seeker(calls: Sequence[float], n_seekers: int) -> list[float]:
     if n_seekers < 1 or times.size % n_seekers:
         raise ValueError(f"n_seekers {n_seekers} does not divide the {times.size} seeker calls")
     if n_seekers == 1:
-        return times.tolist()
-    return (times.reshape(-1, n_seekers).sum(axis=1) / n_seekers).tolist()
+        return cast("list[float]", times.tolist())
+    return cast("list[float]", (times.reshape(-1, n_seekers).sum(axis=1) / n_seekers).tolist())
 
 
 def rollout(

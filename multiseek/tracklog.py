@@ -35,7 +35,7 @@ import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -475,7 +475,7 @@ class TrackEstimates:
         """Position error ``(K,)`` metres against the true target, if the log has it."""
         if self.truth is None:
             return None
-        return np.linalg.norm(self.state[:, :2] - self.truth, axis=1)
+        return cast("FloatArray | None", np.linalg.norm(self.state[:, :2] - self.truth, axis=1))
 
     def summary(self) -> dict[str, Any]:
         """Figures for a table: steps, resets, final estimate and spread, errors if known."""

@@ -6,7 +6,7 @@ from __future__ import annotations
 import inspect
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -48,7 +48,7 @@ def observation_from_view(view: BeliefView, config: ScenarioConfig) -> NDArray[n
         np.asarray(view.entropy)[None],
         collision[None],
     )
-    return out[0, i]
+    return cast("NDArray[np.float32]", out[0, i])
 
 
 class LearnedController(Controller):

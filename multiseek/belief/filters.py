@@ -18,7 +18,7 @@ update (``estimate``, ``cov``, ``particles``, ...) runs the pending predict firs
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -141,12 +141,12 @@ class ParticleFilter(FilterpyNames):
     @property
     def estimate(self) -> NDArray[np.float64]:
         """Weighted mean ``(4,)`` ``[n, e, vn, ve]``."""
-        return self.belief.estimate()[0, 0].copy()
+        return cast("NDArray[np.float64]", self.belief.estimate()[0, 0].copy())
 
     @property
     def cov(self) -> NDArray[np.float64]:
         """Weighted covariance ``(4, 4)`` of ``[n, e, vn, ve]`` (m^2, m^2/s, m^2/s^2)."""
-        return self.belief.covariance()[0, 0].copy()
+        return cast("NDArray[np.float64]", self.belief.covariance()[0, 0].copy())
 
     def entropy(self) -> float:
         """Entropy (nats) of the particles binned on the ``entropy_bins`` grid."""
@@ -155,7 +155,7 @@ class ParticleFilter(FilterpyNames):
     @property
     def particles(self) -> NDArray[np.float32]:
         """Particles ``(N, 4)`` (a copy)."""
-        return self.belief.particles[0, 0].copy()
+        return cast("NDArray[np.float32]", self.belief.particles[0, 0].copy())
 
     @property
     def weights(self) -> NDArray[np.float64]:
@@ -166,4 +166,7 @@ class ParticleFilter(FilterpyNames):
         """The belief image ``(bins, bins)`` in ``[0, 1]``."""
         c = self.config
         w = None if self.belief.uniform_weights else self.belief.weights[0]
-        return grid.belief_image(self.belief.particles[0], w, c.area_size, c.entropy_bins)[0]
+        return cast(
+            "NDArray[np.float32]",
+            grid.belief_image(self.belief.particles[0], w, c.area_size, c.entropy_bins)[0],
+        )

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -93,7 +93,7 @@ def _has_bool(value: Any) -> bool:
     if isinstance(value, (bool, np.bool_)):
         return True
     if isinstance(value, np.ndarray):
-        return value.dtype.kind == "b"
+        return cast("bool", value.dtype.kind == "b")
     if isinstance(value, (list, tuple)):
         return any(_has_bool(v) for v in value)
     return False
@@ -154,7 +154,7 @@ def condition_covariance(p: NDArray[np.float64]) -> NDArray[np.float64] | None:
         return None
     floor = max(_EIG_FLOOR_ABS, _EIG_FLOOR_REL * float(vals.max()))
     p = (vecs * np.maximum(vals, floor)) @ vecs.T
-    return 0.5 * (p + p.T)
+    return cast("NDArray[np.float64] | None", 0.5 * (p + p.T))
 
 
 class FilterpyNames:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import functools
 import math
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,7 +44,7 @@ def bin_mass(
 ) -> NDArray[np.float64]:
     """Probability mass per bin ``(..., bins * bins)``; ``weights (..., N)`` or uniform if None."""
     if weights is None:
-        return bin_counts(positions, area, bins) / positions.shape[-2]
+        return cast("NDArray[np.float64]", bin_counts(positions, area, bins) / positions.shape[-2])
     idx, rows = _row_bins(positions, area, bins)
     w = np.asarray(weights, np.float64).ravel()
     mass = np.asarray(np.bincount(idx, weights=w, minlength=rows * bins * bins), np.float64)
@@ -168,7 +168,7 @@ def gaussian_bin_mass(mean: Floats, cov: Floats, area: float, bins: int) -> NDAr
     logp = -0.5 * maha
     logp -= logp.max(axis=-1, keepdims=True)
     p = np.exp(logp)
-    return p / p.sum(axis=-1, keepdims=True)
+    return cast("NDArray[np.float64]", p / p.sum(axis=-1, keepdims=True))
 
 
 def entropy_of_mass(mass: Floats) -> NDArray[np.float64]:
@@ -176,7 +176,7 @@ def entropy_of_mass(mass: Floats) -> NDArray[np.float64]:
     m = np.asarray(mass, dtype=np.float64)
     with np.errstate(divide="ignore", invalid="ignore"):
         terms = np.where(m > 0, m * np.log(np.where(m > 0, m, 1.0)), 0.0)
-    return -terms.sum(axis=-1)
+    return cast("NDArray[np.float64]", -terms.sum(axis=-1))
 
 
 def mass_within(
@@ -196,5 +196,7 @@ def mass_within(
     inside = np.less(dn, dtype(radius * radius))
     if weights is None:
         count = np.count_nonzero(inside, axis=-1)
-        return np.true_divide(count, state.shape[-1])
-    return np.einsum("btn,bstn->bst", weights, inside.astype(np.float64))
+        return cast("NDArray[np.float64]", np.true_divide(count, state.shape[-1]))
+    return cast(
+        "NDArray[np.float64]", np.einsum("btn,bstn->bst", weights, inside.astype(np.float64))
+    )

@@ -43,7 +43,7 @@ import math
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -557,7 +557,7 @@ class ParticleBelief:
                 particles[b : b + 1, j : j + 1],
             )[0][0, 0]
             ll[b, j] = row if np.isfinite(row).any() else 0.0
-        return ll.max(axis=-1)
+        return cast("Floats", ll.max(axis=-1))
 
     def _resample_chunk(self, lo: int, hi: int, rngs: Generators) -> None:
         """Resample environments ``lo:hi`` from ``state`` into ``_spare``."""
@@ -827,7 +827,7 @@ class ParticleBelief:
         if impossible:
             peak = self._redraw_impossible(lo, rngs, readings, ll, bad)
         k["relative_log_weights"](ll, peak, LOG_FLOOR[np.float32])
-        return np.exp(ll, out=ll)
+        return cast("NDArray[np.float32]", np.exp(ll, out=ll))
 
     def _resample_compiled(
         self,
@@ -970,7 +970,7 @@ def _equal_weight_spread(
     np.square(squares, out=squares)
     var = np.add.reduce(squares, axis=-1, dtype=np.float64)
     np.true_divide(var, n, out=var, casting="unsafe")
-    return np.sqrt(var.transpose(1, 2, 0))
+    return cast("NDArray[np.float64]", np.sqrt(var.transpose(1, 2, 0)))
 
 
 def _summaries_of(

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -91,7 +92,7 @@ def stratified_below(cum: NDArray[np.float64], u: NDArray[np.float64]) -> NDArra
         hit = np.take(u, below) < frac  # u contiguous: flat index k + row * N
     np.add(k, hit, out=below)
     below[..., -1] = n
-    return below
+    return cast("NDArray[np.int64]", below)
 
 
 def systematic_below(cum: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.int64]:
@@ -102,7 +103,7 @@ def systematic_below(cum: NDArray[np.float64], u: NDArray[np.float64]) -> NDArra
     np.minimum(below, n, out=below)
     np.maximum(below, 0, out=below)
     below[..., -1] = n
-    return below
+    return cast("NDArray[np.int64]", below)
 
 
 def stratified_from_uniforms(weights: Floats, u: NDArray[np.float64]) -> Indices:
@@ -125,7 +126,7 @@ def _search_rows(cum: NDArray[np.float64], positions: NDArray[np.float64], side:
     offsets = np.arange(c.shape[0], dtype=np.float64)[:, None] * 2.0
     idx = np.searchsorted((c + offsets).ravel(), (p + offsets).ravel(), side=side)  # type: ignore[call-overload]
     idx = idx.reshape(p.shape) - np.arange(c.shape[0])[:, None] * n
-    return np.clip(idx, 0, n - 1).reshape(*lead, -1)
+    return cast("Indices", np.clip(idx, 0, n - 1).reshape(*lead, -1))
 
 
 def multinomial_from_uniforms(weights: Floats, u: NDArray[np.float64]) -> Indices:
@@ -207,7 +208,7 @@ def _normalised(w: NDArray[np.float64]) -> NDArray[np.float64]:
     total = w.sum(axis=-1, keepdims=True)
     if np.all(np.abs(total - 1.0) <= 1e-9):
         return w
-    return w / total
+    return cast("NDArray[np.float64]", w / total)
 
 
 # The resamplers of ``RESAMPLERS`` (the particle filter's, unchecked) and their checked forms.
@@ -272,4 +273,4 @@ RESAMPLERS: dict[str, Callable[[Floats, RNG], Indices]] = {
 def effective_sample_size(weights: Floats) -> NDArray[np.float64]:
     """``1 / sum w^2`` per row, for normalised weights ``(..., N)``."""
     w = np.asarray(weights, dtype=np.float64)
-    return 1.0 / np.sum(w * w, axis=-1)
+    return cast("NDArray[np.float64]", 1.0 / np.sum(w * w, axis=-1))

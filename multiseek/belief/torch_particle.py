@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch
@@ -304,8 +304,10 @@ class TorchParticleBelief(ParticleBelief):
 
         def of(zs: torch.Tensor, ss: torch.Tensor, cap: float) -> torch.Tensor:
             if cap == math.inf:
-                return sensor.log_likelihood_torch(zs, ss, north, east)
-            return sensor.log_likelihood_torch(zs, ss, north, east, outlier_cap=cap)
+                return cast("torch.Tensor", sensor.log_likelihood_torch(zs, ss, north, east))
+            return cast(
+                "torch.Tensor", sensor.log_likelihood_torch(zs, ss, north, east, outlier_cap=cap)
+            )
 
         finite = torch.isfinite(z)
         if bool(finite.all()):

@@ -28,7 +28,7 @@ Needs the ``marl`` extra (``pip install 'multiseek[marl]'``).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch
@@ -237,11 +237,11 @@ class MultiSeekTorchEnv(EnvBase):
                 raise ValueError(
                     f"discrete actions must be integers in [0, {N_DISCRETE_ACTIONS}), got {a}"
                 )
-            return DISCRETE_VELOCITIES[a]
+            return cast("NDArray[np.float64]", DISCRETE_VELOCITIES[a])
         a = a.astype(np.float64)
         if not np.all(np.isfinite(a)) or np.any(np.abs(a) > 1.0):
             raise ValueError(f"continuous actions must be finite and lie in [-1, 1], got {a}")
-        return a
+        return cast("NDArray[np.float64]", a)
 
     # ----------------------------------------------------------------- output
     def _output(

@@ -6,6 +6,8 @@ velocities ``[vn, ve]`` m/s, headings radians east of north. Arrays are batch-fi
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -75,7 +77,9 @@ def heading_of(velocity: Floats) -> NDArray[np.float64]:
     for ``[+0.0, +-0.0]`` (``-0.0`` for ``[+0.0, -0.0]``) and ``pi`` for ``[-0.0, +-0.0]``
     (arctan2's signed zeros)."""
     heading = bearing_of(velocity[..., 0], velocity[..., 1])
-    return np.where(heading < 0, heading + 2 * np.pi, heading)  # [0, 2 pi], as np.mod gives
+    return cast(
+        "NDArray[np.float64]", np.where(heading < 0, heading + 2 * np.pi, heading)
+    )  # [0, 2 pi], as np.mod gives
 
 
 def move_targets(
@@ -188,7 +192,7 @@ def _toward(
 ) -> NDArray[np.float64]:
     delta = goal - pos
     dist = np.linalg.norm(delta, axis=-1, keepdims=True)
-    return speed * delta / np.maximum(dist, 1e-9)
+    return cast("NDArray[np.float64]", speed * delta / np.maximum(dist, 1e-9))
 
 
 def scripted_target_velocity(

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, Protocol, TypeAlias, TypeVar
+from typing import TYPE_CHECKING, Any, Protocol, TypeAlias, TypeVar, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -43,7 +43,7 @@ RandomSource: TypeAlias = np.random.Generator | Generators
 def wrap_pi(angle: Floats) -> Floats:
     """Wrap radians to ``[-pi, pi)``, or ``pi`` itself where ``np.mod`` rounds a tiny
     negative ``angle + pi`` up to ``2 pi`` (so the closed ``[-pi, pi]``)."""
-    return np.mod(angle + np.pi, TWO_PI) - np.pi
+    return cast("Floats", np.mod(angle + np.pi, TWO_PI) - np.pi)
 
 
 def wrap_2pi(angle: Floats) -> Floats:
@@ -100,7 +100,7 @@ def relative_bearing_to_particles(seekers: Floats, particles: Floats) -> Floats:
     de = particles[:, None, :, :, 1] - s[..., 1]
     out = bearing_of(dn, de, out=de)
     out -= s[..., 2]
-    return out
+    return cast("Floats", out)
 
 
 def reading_draws(
@@ -245,7 +245,7 @@ class BearingSensor(BearingGeometry):
         ``S log_norm - cap`` (one reading capped, or their summed residual as large), in
         ``dtype`` arithmetic; returned as the next value above, for a ``<`` test."""
         edge = self.residual_constants(n_seekers, dtype)[2] - dtype(cap)
-        return np.nextafter(edge, dtype(np.inf))
+        return cast("np.floating", np.nextafter(edge, dtype(np.inf)))
 
     def residual_constants(
         self, n_seekers: int, dtype: type
@@ -338,7 +338,10 @@ class FovSensor(BearingGeometry):
         dtype = off.dtype.type
         front = off < self.half_cone
         back = off > np.pi - self.half_cone
-        return np.where(front, dtype(1 - self.alpha), np.where(back, dtype(self.alpha), dtype(0.5)))
+        return cast(
+            "Floats",
+            np.where(front, dtype(1 - self.alpha), np.where(back, dtype(self.alpha), dtype(0.5))),
+        )
 
     def sample(self, rng: RandomSource, seekers: Floats, targets: Floats) -> NDArray[np.float64]:
         u = reading_draws(uniform, rng, seekers, targets)
@@ -350,7 +353,7 @@ class FovSensor(BearingGeometry):
         one = z[..., None].astype(p_one.dtype) > 0.5
         with np.errstate(divide="ignore"):
             ll = np.log(np.where(one, p_one, 1 - p_one))
-        return ll.sum(axis=1)
+        return cast("Floats", ll.sum(axis=1))
 
     def log_likelihood_torch(
         self, z: torch.Tensor, seekers: torch.Tensor, north: torch.Tensor, east: torch.Tensor
