@@ -17,6 +17,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.markers import MarkerStyle
+from matplotlib.patches import Circle
 from matplotlib.path import Path
 from matplotlib.transforms import Affine2D
 from numpy.typing import NDArray
@@ -70,7 +71,7 @@ def draw_scene(
             )
     if safe_distance is not None and ages:
         for n, e, _ in np.asarray(seeker_history[-1]):
-            ax.add_patch(plt.Circle((e, n), safe_distance, fill=False, ls=":", color="grey"))
+            ax.add_patch(Circle((e, n), safe_distance, fill=False, ls=":", color="grey"))
     tg = np.asarray(targets)
     ax.plot(tg[:, 1], tg[:, 0], "x", color="red", markersize=10, mew=2.5)
     if estimates is not None:

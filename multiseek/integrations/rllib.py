@@ -85,7 +85,7 @@ class MultiSeekRLlibEnv(MultiAgentEnv):
         if not (math.isfinite(self.reward_scale) and self.reward_scale > 0):
             raise ValueError(f"reward_scale must be positive, got {self.reward_scale!r}")
         self.par_env = MultiSeekEnv(render_mode=render_mode, **kwargs)
-        super().__init__()
+        super().__init__()  # type: ignore[no-untyped-call, unused-ignore]  # ray: untyped
         self.render_mode = render_mode
         names: list[str] = list(self.par_env.possible_agents)
         self.possible_agents = list(names)
