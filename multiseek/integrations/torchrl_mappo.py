@@ -461,6 +461,9 @@ def _ppo_learner(
         critic_network=critic,
         clip_epsilon=cfg.clip_epsilon,
         entropy_coeff=cfg.entropy_coeff,
+        # each minibatch's advantages standardised over all of it, the agents' dimension
+        # included (one shared actor; the loss warns of that dimension). TorchRL's MAPPO
+        # example turns this off instead; every shipped team was trained with it on
         normalize_advantage=True,
     )
     keys: dict[str, Any] = {
