@@ -38,6 +38,7 @@ from multiseek.config import ScenarioConfig
 from multiseek.metrics import mean_interval
 from multiseek.rng import spawn
 from multiseek.sim import Simulator
+from multiseek.world.sensors import bearing_of
 
 TARGETS = ("patrol", "constant_velocity")
 
@@ -47,7 +48,7 @@ def ring_places(config: ScenarioConfig, targets: NDArray[np.float64], distance: 
     2)``, at ``ring_offsets`` turned so that the ring's middle faces the area's centre (the
     seekers stay inside the area where the target allows)."""
     centre = config.area_size / 2
-    towards = np.arctan2(centre - targets[:, 1], centre - targets[:, 0])  # (B,) east of north
+    towards = bearing_of(centre - targets[:, 0], centre - targets[:, 1])  # (B,) east of north
     # seeker i sees the target at turn + i pi / S: the ring's middle lies towards the centre
     turn = towards - math.pi - ring_bearings(config.n_seekers)[-1] / 2
     return targets[:, None, :] + ring_offsets(config.n_seekers, distance, turn)

@@ -712,16 +712,19 @@ def held_geometry_limit(
     h[:, :2] = sensor.jacobian(seekers, np.zeros(2))
     r = np.eye(n_seekers) * sensor.sigma**2
 
-    def gain_of(cov: FloatArray) -> FloatArray:  # the Kalman gain after predicting from cov
-        predicted = f @ cov @ f.T + q
-        return predicted @ h.T @ np.linalg.inv(h @ predicted @ h.T + r)
+    def predicted(cov: FloatArray) -> FloatArray:
+        return f @ cov @ f.T + q
+
+    def gain_of(prediction: FloatArray) -> FloatArray:  # the Kalman gain of a predicted cov
+        return prediction @ h.T @ np.linalg.inv(h @ prediction @ h.T + r)
 
     def posterior(cov: FloatArray) -> FloatArray:
-        return (np.eye(4) - gain_of(cov) @ h) @ (f @ cov @ f.T + q)
+        prediction = predicted(cov)
+        return (np.eye(4) - gain_of(prediction) @ h) @ prediction
 
     prior = np.diag(np.diag(model.prior_covariance()))
     cov = _fixed_point(posterior, prior, max_steps, "the filter's covariance")
-    gain = gain_of(cov)
+    gain = gain_of(predicted(cov))
     a = (np.eye(4) - gain @ h) @ f
     noise = gain @ r @ gain.T
     error = _fixed_point(lambda p: a @ p @ a.T + noise, noise, max_steps, "the error covariance")

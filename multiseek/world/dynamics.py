@@ -77,9 +77,8 @@ def heading_of(velocity: Floats) -> NDArray[np.float64]:
     for ``[+0.0, +-0.0]`` (``-0.0`` for ``[+0.0, -0.0]``) and ``pi`` for ``[-0.0, +-0.0]``
     (arctan2's signed zeros)."""
     heading = bearing_of(velocity[..., 0], velocity[..., 1])
-    return cast(
-        "NDArray[np.float64]", np.where(heading < 0, heading + 2 * np.pi, heading)
-    )  # [0, 2 pi], as np.mod gives
+    # [0, 2 pi], as np.mod gives
+    return cast("NDArray[np.float64]", np.where(heading < 0, heading + 2 * np.pi, heading))
 
 
 def move_targets(
