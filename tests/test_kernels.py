@@ -141,6 +141,69 @@ def test_kernel_path_with_numpys_arctan2_is_the_same(kernels_flag, monkeypatch) 
     _assert_same_steps(reference, with_kernel)
 
 
+def test_kernel_path_with_numpys_log_exp_sin_cos_is_the_same(kernels_flag, monkeypatch) -> None:
+    """The compiled step with numpy's float32 ``log``, ``exp``, ``cos`` and ``sin`` (what runs
+    where the probe finds the ports unlike numpy's loops) gives the episode the ports give, and
+    the numpy passes', for the default filter and the paper's bootstrap filter."""
+    for extra in ({"n_seekers": 2}, {"particle_filter": "bootstrap", "n_targets": 2}):
+        config = ScenarioConfig(max_steps=40, **extra)
+        kernels_flag(True)
+        with_ports = _episode(config, 3, 20)
+        monkeypatch.setattr(kernels, "_transcendentals_same", False)
+        assert not kernels.transcendentals_match_numpy()
+        with_numpy = _episode(config, 3, 20)
+        monkeypatch.undo()
+        kernels_flag(False)
+        reference = _episode(config, 3, 20)
+        _assert_same_steps(with_numpy, with_ports)
+        _assert_same_steps(reference, with_ports)
+
+
+def test_ported_log_exp_sin_cos_give_numpys_bits() -> None:
+    """The compiled ports of numpy's float32 ``log``, ``exp``, ``cos`` and ``sin`` give numpy's
+    bits on the inputs the filter feeds them (every Box-Muller radius and angle of 2^18 random
+    words, every relative log-weight of a random sample in [-87, 0]), on the decades and
+    specials around them, and on the two inputs that tell a fused quadrant from an unfused
+    one; ``box_muller_transcendentals`` and ``relative_weights`` equal numpy's ufuncs on them.
+    Where numpy's loops are not the AVX2 ones the probe says so and numpy runs (skipped)."""
+    if not kernels.transcendentals_match_numpy():
+        pytest.skip("numpy's float32 loops here are not the AVX2 ones the kernels port")
+    rng = np.random.default_rng(11)
+    words = rng.integers(0, 2**32, (2, 1 << 18), dtype=np.uint64).astype(np.float32)
+    radius = (words[0] + np.float32(0.5)) * np.float32(2.0**-32)
+    angle = words[1] * np.float32(2 * np.pi * 2.0**-32)
+    bits = rng.integers(1, 0x7F800000, 1 << 16, dtype=np.int64).astype(np.int32)
+    specials = np.array([0.0, -0.0, -2.0, np.inf, -np.inf, np.nan, 1e-42, 1.0], np.float32)
+    witnesses = np.array([-1.0397208, 3.926991], np.float32)
+    cases = {
+        np.log: [radius, bits.view(np.float32), specials],
+        np.exp: [rng.uniform(-87, 0, 1 << 16), rng.uniform(-110, 95, 1 << 12), specials],
+        np.cos: [angle, rng.uniform(-2000, 2000, 1 << 14), witnesses, specials[5:6]],
+        np.sin: [angle, rng.uniform(-2000, 2000, 1 << 14), witnesses, specials[5:6]],
+    }
+    compiled = kernels.get()["transcendentals"]
+    with np.errstate(all="ignore"):
+        for which, ufunc in enumerate(kernels.TRANSCENDENTALS):
+            x = np.concatenate([np.asarray(v, np.float32) for v in [*cases[ufunc], witnesses]])
+            out = np.empty_like(x)
+            compiled(which, x, out)
+            np.testing.assert_array_equal(out.view(np.int32), ufunc(x).view(np.int32))
+    shape = (4, 1 << 12)
+    r, a = radius[: shape[0] * shape[1]].reshape(shape), angle[: shape[0] * shape[1]].reshape(shape)
+    r_out, a_out, cosine = r.copy(), a.copy(), np.empty(shape, np.float32)
+    sine = kernels.box_muller_transcendentals(r_out, a_out, cosine)
+    assert sine is a_out
+    for mine, ufunc, x in ((r_out, np.log, r), (cosine, np.cos, a), (sine, np.sin, a)):
+        np.testing.assert_array_equal(mine.view(np.int32), ufunc(x).view(np.int32))
+    ll = rng.uniform(-120, 3, (3, 2, 2000)).astype(np.float32)
+    peak = ll.max(axis=-1)
+    peak[0, 0] = np.float32(-1.0)  # a row whose values lie above its peak
+    expected = np.exp(np.maximum(ll - peak[..., None], np.float32(-87.0)))
+    weights = kernels.relative_weights(ll, peak, np.float32(-87.0))
+    assert weights is ll
+    np.testing.assert_array_equal(weights.view(np.int32), expected.view(np.int32))
+
+
 def test_kernels_on_threads_equal_one_thread(kernels_flag, monkeypatch) -> None:
     """Chunks of a few environments on the pool give what one thread gives."""
     kernels_flag(True)

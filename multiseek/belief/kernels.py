@@ -233,6 +233,12 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
     g = globals()
     g["_next_word"] = _c_call(numba, "uint64")
     g["_next_double"] = _c_call(numba, "float64")
+    g["_fma"], g["_float_bits"], g["_bits_float"] = _float32_intrinsics(numba)
+    inline = numba.njit(
+        nogil=True, cache=cache, fastmath=False, error_model="numpy", inline="always"
+    )
+    for name in ("_log_f32", "_exp_f32", "_sincos_f32"):
+        g[name] = inline(_PYTHON[name])
     # the kernels call these by their global names: make those names the compiled functions
     for name in (
         "_jitter_covariance",
@@ -256,8 +262,56 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
         "bearing_log_weights",
         "resample",
         "arctan2_f32",
+        "box_muller_transcendentals",
+        "relative_weights",
+        "transcendentals",
     )
     return {n: jit(_PYTHON[f"_{n}"]) for n in names}
+
+
+def _float32_intrinsics(numba: Any) -> tuple[Any, Any, Any]:
+    """numba intrinsics ``fma(a, b, c)`` (float32 ``a * b + c`` rounded once, LLVM's
+    ``llvm.fma``, one ``vfmadd`` where the loop vectorises), ``float_bits(x)`` (a float32's
+    bits as int32) and ``bits_float(i)`` (int32 bits as a float32)."""
+    from llvmlite import ir
+    from numba import types
+    from numba.extending import intrinsic
+
+    def fma(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            return builder.fma(*args)
+
+        return types.float32(types.float32, types.float32, types.float32), codegen
+
+    def float_bits(typingctx: Any, x: Any) -> Any:
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            return builder.bitcast(args[0], ir.IntType(32))
+
+        return types.int32(types.float32), codegen
+
+    def bits_float(typingctx: Any, i: Any) -> Any:
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            return builder.bitcast(args[0], ir.FloatType())
+
+        return types.float32(types.int32), codegen
+
+    fma.__name__, float_bits.__name__, bits_float.__name__ = "_fma", "_float_bits", "_bits_float"
+    return intrinsic(fma), intrinsic(float_bits), intrinsic(bits_float)
+
+
+def _fma(a: np.float32, b: np.float32, c: np.float32) -> np.float32:
+    """float32 ``a * b + c``, one rounding (replaced by the compiled intrinsic at load)."""
+    raise RuntimeError("compiled kernels only")
+
+
+def _float_bits(x: np.float32) -> np.int32:
+    """A float32's bits as int32 (replaced by the compiled intrinsic at load)."""
+    raise RuntimeError("compiled kernels only")
+
+
+def _bits_float(i: np.int32) -> np.float32:
+    """int32 bits as a float32 (replaced by the compiled intrinsic at load)."""
+    raise RuntimeError("compiled kernels only")
 
 
 # ----------------------------------------------------------------------------- kernels
@@ -960,6 +1014,262 @@ def _arctan2_f32(y: NDArray[np.float32], x: NDArray[np.float32], out: NDArray[np
     return outside
 
 
+# numpy's own float32 SIMD loops of ``log``, ``exp``, ``sin`` and ``cos`` on x86 with AVX2 and
+# FMA3 (numpy's ``simd_log_FLOAT`` and ``simd_exp_FLOAT`` of ``loops_exponent_log``, and
+# ``simd_sincos_f32`` of ``loops_trigonometric``), one lane at a time: the same float32
+# operations in the same order, each fused multiply-add where numpy's build fuses (its explicit
+# ones, and in sin/cos the quadrant's ``x * 2/pi + magic`` that the compiler contracts), and the
+# branches as selects so that the loops vectorise. Used only where
+# ``transcendentals_match_numpy`` finds them equal to numpy's on this machine; every float32 of
+# their domains here is checked by ``benchmarks/transcendentals_exhaustive.py``.
+def _hex32(text: str) -> np.float32:
+    return np.float32(float.fromhex(text))
+
+
+_LOG_P = tuple(
+    _F32(v)
+    for v in (
+        0.0,
+        9.999999999999998702752e-01,
+        2.112677543073053063722e00,
+        1.480000633576506585156e00,
+        3.808837741388407920751e-01,
+        2.589979117907922693523e-02,
+    )
+)
+_LOG_Q = tuple(
+    _F32(v)
+    for v in (
+        1.0,
+        2.612677543073109236779e00,
+        2.453006071784736363091e00,
+        9.864942958519418960339e-01,
+        1.546476374983906719538e-01,
+        5.875095403124574342950e-03,
+    )
+)
+_LN2_F32, _SQRT_HALF_F32 = _F32(0.6931471805599453), _F32(0.7071067811865476)
+_F32_TINY = _F32(np.finfo(np.float32).tiny)
+_TWO_POW_100 = np.array([0x71800000], dtype=np.int32).view(np.float32)[0]
+_EXP_P = tuple(
+    _F32(v)
+    for v in (
+        9.999999999980870924916e-01,
+        7.257664613233124478488e-01,
+        2.473615434895520810817e-01,
+        5.114512081637298353406e-02,
+        6.757896990527504603057e-03,
+        5.082762527590693718096e-04,
+    )
+)
+_EXP_Q = (_F32(1.0), _F32(-2.742335390411667452936e-01), _F32(2.159509375685829852307e-02))
+_ROUNDING_MAGIC = _hex32("0x1.8p+23")  # x + 1.5 2^23 - 1.5 2^23 rounds x to an integer
+_LN2_HIGH, _LN2_LOW = _F32(-6.93145752e-1), _F32(-1.42860677e-6)
+_LOG2E_F32 = _F32(1.4426950408889634)
+_EXP_MAX, _EXP_MIN = _F32(88.72283935546875), _F32(-103.97208404541015625)
+_TWO_OVER_PI = _hex32("0x1.45f306p-1")
+_HALF_PI_PARTS = (_hex32("-0x1.921fb0p+00"), _hex32("-0x1.5110b4p-22"), _hex32("-0x1.846988p-48"))
+_COS_C = tuple(
+    _hex32(h) for h in ("0x1p+0", "-0x1p-1", "0x1.55553cp-5", "-0x1.6c06dcp-10", "0x1.98e616p-16")
+)
+_SIN_C = tuple(
+    _hex32(h) for h in ("-0x1.555556p-3", "0x1.11119ap-7", "-0x1.a06bbap-13", "0x1.7d3bbcp-19")
+)
+#: numpy's sin/cos loops leave |x| beyond these to the C library: the ports' domain
+SINCOS_LIMIT = _F32(71476.0625)
+_NAN_F32, _INF_F32 = _F32(np.nan), _F32(np.inf)
+_MINUS_NAN_F32 = np.array([0xFFC00000], dtype=np.uint32).view(np.float32)[0]
+
+
+def _log_f32(x: np.float32) -> np.float32:
+    """numpy's float32 ``log`` (its AVX2 loop) of one float32: ``x = m 2^k`` with
+    ``m`` in ``(sqrt(1/2), sqrt(2)]`` (denormals scaled by 2^100 first), then ``k ln 2 +
+    P(m - 1) / Q(m - 1)`` in fused steps; NaN, negative, zero and infinite ``x`` as numpy."""
+    zero, one = _F32(0.0), _F32(1.0)
+    negative = x < zero
+    v = zero if negative else x
+    denormal = v < _F32_TINY
+    v = v * _TWO_POW_100 if denormal else v
+    bits = _float_bits(v)
+    exponent = _F32(np.int32((bits >> 23) - 126))
+    exponent = exponent - _F32(100.0) if denormal else exponent
+    m = _bits_float(np.int32((bits & 0x7FFFFF) | (126 << 23)))
+    low = m <= _SQRT_HALF_F32
+    m = (m + m) if low else m
+    exponent = (exponent - one) if low else exponent
+    m = m - one
+    p0, p1, p2, p3, p4, p5 = _LOG_P
+    q0, q1, q2, q3, q4, q5 = _LOG_Q
+    num = _fma(_fma(_fma(_fma(_fma(p5, m, p4), m, p3), m, p2), m, p1), m, p0)
+    den = _fma(_fma(_fma(_fma(_fma(q5, m, q4), m, q3), m, q2), m, q1), m, q0)
+    out = _fma(exponent, _LN2_F32, num / den)
+    out = _NAN_F32 if x != x else out
+    out = _MINUS_NAN_F32 if negative else out
+    out = -_INF_F32 if x == zero else out
+    return _INF_F32 if x == _INF_F32 else out
+
+
+def _exp_f32(x: np.float32) -> np.float32:
+    """numpy's float32 ``exp`` (its AVX2 loop) of one float32: ``k = rint(x log2 e)``,
+    ``r = x - k ln 2`` (Cody-Waite, two parts), ``P(r) / Q(r)`` scaled by ``2^k`` through the
+    exponent bits (below ``k = -125`` by a division, numpy's denormal path); infinity from
+    88.72, zero below -103.97, NaN as numpy."""
+    zero = _F32(0.0)
+    above, below, nan = x >= _EXP_MAX, x <= _EXP_MIN, x != x
+    v = zero if (above or below or nan) else x
+    k = v * _LOG2E_F32
+    k = k + _ROUNDING_MAGIC  # not fused in numpy's build
+    k = k - _ROUNDING_MAGIC
+    r = _fma(k, _LN2_HIGH, v)
+    r = _fma(k, _LN2_LOW, r)
+    r = _fma(k, zero, r)
+    p0, p1, p2, p3, p4, p5 = _EXP_P
+    q0, q1, q2 = _EXP_Q
+    num = _fma(_fma(_fma(_fma(_fma(p5, r, p4), r, p3), r, p2), r, p1), r, p0)
+    poly = num / _fma(_fma(q2, r, q1), r, q0)
+    lowest = _F32(-125.0)
+    if k <= lowest:  # 2^k below the normal range: 2^-125 by the bits, the rest by a division
+        scale = _F32(np.int32(np.int32(1) << np.int32(lowest - k)))
+        out = _bits_float(np.int32(_float_bits(poly) - (125 << 23))) / scale
+    else:
+        out = _bits_float(np.int32(_float_bits(poly) + (np.int32(k) << 23)))
+    out = _NAN_F32 if nan else out
+    out = _INF_F32 if above else out
+    return zero if below else out
+
+
+def _sincos_f32(x: np.float32, cosine: bool) -> np.float32:
+    """numpy's float32 ``cos`` (``cosine``) or ``sin`` (its AVX2 loop) of one float32 with
+    ``|x| <= SINCOS_LIMIT``: quadrant ``k = rint(x 2/pi)`` (one fused multiply-add with the
+    rounding constant), ``r = x - k pi/2`` (Cody-Waite, three parts), the sine or cosine
+    polynomial of ``r`` by the quadrant, its sign by the quadrant; NaN as numpy."""
+    zero = _F32(0.0)
+    nan = x != x
+    v = zero if nan else x
+    k = _fma(v, _TWO_OVER_PI, _ROUNDING_MAGIC) - _ROUNDING_MAGIC
+    high, middle, low = _HALF_PI_PARTS
+    r = _fma(k, low, _fma(k, middle, _fma(k, high, v)))
+    r2 = r * r
+    c0, c2, c4, c6, c8 = _COS_C
+    s3, s5, s7, s9 = _SIN_C
+    cos_r = _fma(_fma(_fma(_fma(c8, r2, c6), r2, c4), r2, c2), r2, c0)
+    sin_r = _fma(_fma(_fma(_fma(_fma(s9, r2, s7), r2, s5), r2, s3), r2, zero), r, r)
+    quadrant = np.int32(k) + (np.int32(1) if cosine else np.int32(0))
+    out = sin_r if (quadrant & 1) == 0 else cos_r
+    out = (zero - out) if (quadrant & 2) == 2 else out
+    return _NAN_F32 if nan else out
+
+
+def _box_muller_transcendentals(
+    radius: NDArray[np.float32], angle: NDArray[np.float32], cosine: NDArray[np.float32]
+) -> None:
+    """In place, ``(c, half)`` each: ``radius = log(radius)``, ``cosine = cos(angle)``,
+    ``angle = sin(angle)`` (numpy's float32 loops' bits; angles within ``SINCOS_LIMIT``)."""
+    for b in range(radius.shape[0]):
+        for i in range(radius.shape[1]):
+            radius[b, i] = _log_f32(radius[b, i])
+        for i in range(angle.shape[1]):
+            a = angle[b, i]
+            cosine[b, i] = _sincos_f32(a, True)
+            angle[b, i] = _sincos_f32(a, False)
+
+
+def _relative_weights(
+    log_likelihood: NDArray[np.float32], peak: NDArray[np.float32], floor: np.float32
+) -> None:
+    """In place: ``exp(max(ll - peak, floor))`` per row of ``(c, T, N)`` (``peak (c, T)``),
+    ``_relative_log_weights`` then numpy's float32 ``exp``, in one pass."""
+    for b in range(log_likelihood.shape[0]):
+        for j in range(log_likelihood.shape[1]):
+            top = peak[b, j]
+            for i in range(log_likelihood.shape[2]):
+                v = log_likelihood[b, j, i] - top
+                if v < floor:
+                    v = floor
+                log_likelihood[b, j, i] = _exp_f32(v)
+
+
+def _transcendentals(which: int, x: NDArray[np.float32], out: NDArray[np.float32]) -> None:
+    """``out = f(x)`` (1-d float32) for ``f`` = log, exp, cos, sin (``which`` 0-3), the
+    ports one by one (the probe's and the exhaustive check's entry)."""
+    for i in range(x.size):
+        v = x[i]
+        if which == 0:
+            out[i] = _log_f32(v)
+        elif which == 1:
+            out[i] = _exp_f32(v)
+        else:
+            out[i] = _sincos_f32(v, which == 2)
+
+
+#: the ufuncs that ``_transcendentals`` ports, in the order of its ``which``
+TRANSCENDENTALS = (np.log, np.exp, np.cos, np.sin)
+#: inputs where a port that fused (exp) or did not fuse (cos) the quadrant's multiply-add
+#: would differ from numpy's loop (found by the exhaustive check)
+_FUSION_WITNESSES = (_F32(-1.0397208), _F32(3.926991))
+_transcendentals_same: bool | None = None
+
+
+def transcendentals_match_numpy() -> bool:
+    """True when the compiled ports of numpy's float32 ``log``, ``exp``, ``cos`` and ``sin``
+    give numpy's bits on this machine (numba installed, numpy's loops the AVX2 ones, as on
+    x86 without AVX-512), probed once: 2^16 random floats of each function's range (log: all
+    positive floats, denormals and specials; exp: -104 to 89; sin, cos: within 1,000 radians)
+    and the inputs that tell a fused from an unfused quadrant. Elsewhere the filter keeps
+    numpy's ufuncs."""
+    global _transcendentals_same
+    if _transcendentals_same is None:
+        _transcendentals_same = False
+        if (compiled := _KERNELS.load()) is not None:
+            rng = np.random.default_rng(0)
+            n = 1 << 16
+            specials = np.array([0.0, -0.0, -1.0, np.inf, -np.inf, np.nan, 1e-40, 1.0], np.float32)
+            bits = rng.integers(1, 0x7F800000, n, dtype=np.int64).astype(np.int32)
+            inputs = (
+                np.concatenate([bits.view(np.float32), specials]),
+                np.concatenate([rng.uniform(-104, 89, n), specials, _FUSION_WITNESSES]),
+                np.concatenate([rng.uniform(-1000, 1000, n), [np.nan], _FUSION_WITNESSES]),
+                np.concatenate([rng.uniform(-1000, 1000, n), [np.nan], _FUSION_WITNESSES]),
+            )
+            same = True
+            with np.errstate(all="ignore"):
+                for which, (ufunc, x) in enumerate(zip(TRANSCENDENTALS, inputs, strict=True)):
+                    x = np.ascontiguousarray(x, dtype=np.float32)
+                    out = np.empty_like(x)
+                    compiled["transcendentals"](which, x, out)
+                    same &= bool(np.array_equal(out.view(np.int32), ufunc(x).view(np.int32)))
+            _transcendentals_same = same
+    return _transcendentals_same
+
+
+def box_muller_transcendentals(
+    radius: NDArray[np.float32], angle: NDArray[np.float32], cosine: NDArray[np.float32]
+) -> NDArray[np.float32]:
+    """numpy's ``log(radius, out=radius)``, ``cos(angle, out=cosine)`` and ``sin(angle,
+    out=angle)`` for C-contiguous float32 ``(c, half)`` arrays (``radius`` in ``(0, 1]``,
+    ``angle`` in ``[0, 2 pi)``), by one compiled loop where ``transcendentals_match_numpy()``
+    (the same bits), else by numpy; returns ``angle``, now the sines."""
+    if transcendentals_match_numpy():
+        get()["box_muller_transcendentals"](radius, angle, cosine)
+        return angle
+    np.log(radius, out=radius)
+    np.cos(angle, out=cosine)
+    return np.sin(angle, out=angle)
+
+
+def relative_weights(
+    log_likelihood: NDArray[np.float32], peak: NDArray[np.float32], floor: np.float32
+) -> NDArray[np.float32]:
+    """In place and returned: ``exp(max(ll - peak, floor))`` of the float32 log-weights
+    ``(c, T, N)`` and their row maxima ``peak (c, T)``, numpy's ``exp`` bits (in one compiled
+    pass where ``transcendentals_match_numpy()``)."""
+    if transcendentals_match_numpy():
+        get()["relative_weights"](log_likelihood, peak, floor)
+        return log_likelihood
+    get()["relative_log_weights"](log_likelihood, peak, floor)
+    return np.exp(log_likelihood, out=log_likelihood)
+
+
 #: the kernels as plain Python functions (``_build`` compiles these)
 _PYTHON: dict[str, Any] = {
     f.__name__: f
@@ -982,6 +1292,12 @@ _PYTHON: dict[str, Any] = {
         _bearing_log_weights,
         _resample,
         _arctan2_f32,
+        _log_f32,
+        _exp_f32,
+        _sincos_f32,
+        _box_muller_transcendentals,
+        _relative_weights,
+        _transcendentals,
     )
 }
 

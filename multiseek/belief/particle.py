@@ -381,9 +381,7 @@ class ParticleBelief:
         else:  # random_raw's words, drawn and converted in one pass
             words, address, states = _NO_WORDS, calls[0], calls[2]
         k["box_muller_inputs"](words, address, states, radius, angle, U32_SCALE, U32_ANGLE)
-        np.log(radius, out=radius)
-        np.cos(angle, out=cosine)
-        sine = np.sin(angle, out=angle)
+        sine = kernels.box_muller_transcendentals(radius, angle, cosine)
         if seekers is None:
             seekers, offsets = _NO_SEEKERS, (_NO_OFFSETS, _NO_OFFSETS)
         else:
@@ -611,6 +609,8 @@ class ParticleBelief:
         velocities are clipped and positions reflected at the walls (velocity flipped there).
         The recursions are in docs/belief.md."""
         rngs = as_generators(rngs, self.batch_size)
+        if kernels.enabled():  # probed once, here rather than on the pool's threads
+            kernels.transcendentals_match_numpy()
         run_chunks(
             lambda lo, hi: self._predict_chunk(lo, hi, rngs[lo:hi], dt), self._spans_for(rngs)
         )
@@ -723,7 +723,9 @@ class ParticleBelief:
                 np.ascontiguousarray(seekers, dtype=np.float64),
                 sensor,
             )
-            kernels.arctan2_matches_numpy()  # probed once, here rather than on the pool's threads
+            # probed once, here rather than on the pool's threads
+            kernels.arctan2_matches_numpy()
+            kernels.transcendentals_match_numpy()
 
         def weigh_and_resample(lo: int, hi: int) -> None:  # into _spare, summaries into out
             r = rngs[lo:hi]
@@ -736,8 +738,7 @@ class ParticleBelief:
             if compiled:
                 ll, peak = self._log_weights_chunk(lo, hi, r, readings)
                 if ll.dtype == DTYPE:
-                    kernels.get()["relative_log_weights"](ll, peak, LOG_FLOOR[np.float32])
-                    np.exp(ll, out=ll)
+                    kernels.relative_weights(ll, peak, LOG_FLOOR[np.float32])
                     self._resample_compiled(lo, hi, r, ll, own, seekers32, radius, out)
                     return
                 self._update_chunk(lo, hi, ll, peak)
@@ -826,8 +827,7 @@ class ParticleBelief:
         self.reset_flags[lo:hi] = bad
         if impossible:
             peak = self._redraw_impossible(lo, rngs, readings, ll, bad)
-        k["relative_log_weights"](ll, peak, LOG_FLOOR[np.float32])
-        return cast("NDArray[np.float32]", np.exp(ll, out=ll))
+        return kernels.relative_weights(ll, peak, LOG_FLOOR[np.float32])
 
     def _resample_compiled(
         self,
