@@ -11,16 +11,20 @@ bearing likelihood's offsets (the predict kernel implements
 ``TargetMotionModel.predict`` bit for bit), the bearing residuals with the row maxima and the
 impossible-reading gate, the relative weights, and one resampling kernel for the
 normalisation, the cumulative weights, the stratified or systematic counts, the indices, the
-gather, the entropy grid, the mean and the collision mass. The transcendental functions stay in
-numpy (``log``, ``cos``, ``sin``, ``exp``): its SIMD loops are faster here than numba's scalar
-libm calls, and they set the bits. The sensor's float32 ``arctan2`` is the exception where
-numpy has no SIMD loop of its own (x86 without AVX-512, where it calls fdlibm's ``atan2f`` per
-element): ``arctan2_f32`` runs fdlibm's algorithm as a vectorised loop, the same bits, used
-only where ``arctan2_matches_numpy`` finds it equal to numpy's on a probe.
+gather, the entropy grid, the mean and the collision mass. numpy's float32 transcendental
+functions set the bits of the noise (``log``, ``cos``, ``sin``), the weights (``exp``) and the
+bearings (``arctan2``); the kernels run them as numpy's own algorithms, vectorised, only where
+a probe finds them equal to numpy's on this machine, and numpy's ufuncs elsewhere:
+``arctan2_f32`` is fdlibm's ``atan2f``, which numpy calls per element on x86 without AVX-512
+(``arctan2_matches_numpy``); ``box_muller_transcendentals`` and ``relative_weights`` run ports of
+numpy's AVX2 loops of ``log``, ``exp``, ``sin`` and ``cos`` (``transcendentals_match_numpy``;
+every float32 of their ranges is checked by ``benchmarks/transcendentals_exhaustive.py``),
+2-3 times faster than numpy's calls on the filter's arrays of 2,000 to 4,000 values.
 
 The numpy passes stay the reference: every kernel performs the IEEE operations of the pass it
-replaces, in the same order and precision (no fast-math, no fused multiply-add), so an episode
-is the same with and without numba, bit for bit (``tests/test_kernels.py``).
+replaces, in the same order and precision (no fast-math; a fused multiply-add only in the
+ports, exactly where numpy's loops fuse), so an episode is the same with and without numba,
+bit for bit (``tests/test_kernels.py``).
 ``MULTISEEK_KERNELS=0`` or ``set_enabled(False)`` runs the numpy passes. Both sides use only
 orders that are defined publicly, never numpy's internals: every float64 sum (the weights'
 total, the cumulative weights, the mean, the entropy's ``sum c log c``) is sequential, left to
@@ -71,8 +75,10 @@ def set_enabled(flag: bool) -> None:
 
 
 def describe() -> str:
-    """``"numba X.Y (arctan2: compiled|numpy)"`` when the kernels run (whose float32
-    arctangent the filter takes, ``arctan2_matches_numpy``), otherwise why not."""
+    """``"numba X.Y (arctan2: compiled|numpy, log/exp/sin/cos: compiled|numpy, world step:
+    compiled|numpy)"`` when the kernels run (whose float32 arctangent and transcendentals the
+    filter takes: ``arctan2_matches_numpy``, ``transcendentals_match_numpy``), otherwise why
+    not."""
     if _KERNELS.load() is None:
         return f"off (numba not importable: {_KERNELS.error})"
     if not _enabled:
@@ -80,8 +86,12 @@ def describe() -> str:
     import numba
 
     arctan2 = "compiled" if arctan2_matches_numpy() else "numpy"
+    ported = "compiled" if transcendentals_match_numpy() else "numpy"
     world = "compiled" if world_kernels.enabled() else "numpy"
-    return f"numba {numba.__version__} (arctan2: {arctan2}, world step: {world})"
+    return (
+        f"numba {numba.__version__} (arctan2: {arctan2}, log/exp/sin/cos: {ported}, "
+        f"world step: {world})"
+    )
 
 
 def get() -> dict[str, Any]:
@@ -237,7 +247,7 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
     inline = numba.njit(
         nogil=True, cache=cache, fastmath=False, error_model="numpy", inline="always"
     )
-    for name in ("_log_f32", "_exp_f32", "_sincos_f32"):
+    for name in ("_log_f32", "_exp_f32", "_cos_sin_f32", "_sincos_f32"):
         g[name] = inline(_PYTHON[name])
     # the kernels call these by their global names: make those names the compiled functions
     for name in (
@@ -1140,9 +1150,18 @@ def _exp_f32(x: np.float32) -> np.float32:
 
 def _sincos_f32(x: np.float32, cosine: bool) -> np.float32:
     """numpy's float32 ``cos`` (``cosine``) or ``sin`` (its AVX2 loop) of one float32 with
-    ``|x| <= SINCOS_LIMIT``: quadrant ``k = rint(x 2/pi)`` (one fused multiply-add with the
-    rounding constant), ``r = x - k pi/2`` (Cody-Waite, three parts), the sine or cosine
-    polynomial of ``r`` by the quadrant, its sign by the quadrant; NaN as numpy."""
+    ``|x| <= SINCOS_LIMIT`` (``_cos_sin_f32``'s one of the two)."""
+    cos_x, sin_x = _cos_sin_f32(x)
+    return cos_x if cosine else sin_x
+
+
+def _cos_sin_f32(x: np.float32) -> tuple[np.float32, np.float32]:
+    """numpy's float32 ``(cos(x), sin(x))`` (its AVX2 loops) of one float32 with ``|x| <=
+    SINCOS_LIMIT``, from one reduction: quadrant ``k = rint(x 2/pi)`` (one fused
+    multiply-add with the rounding constant), ``r = x - k pi/2`` (Cody-Waite, three parts),
+    the sine and cosine polynomials of ``r``; the sine of ``x`` takes the sine polynomial
+    where ``k`` is even, the cosine where ``k + 1`` is, each negated where bit 1 of its
+    quadrant is set; NaN as numpy."""
     zero = _F32(0.0)
     nan = x != x
     v = zero if nan else x
@@ -1154,10 +1173,13 @@ def _sincos_f32(x: np.float32, cosine: bool) -> np.float32:
     s3, s5, s7, s9 = _SIN_C
     cos_r = _fma(_fma(_fma(_fma(c8, r2, c6), r2, c4), r2, c2), r2, c0)
     sin_r = _fma(_fma(_fma(_fma(_fma(s9, r2, s7), r2, s5), r2, s3), r2, zero), r, r)
-    quadrant = np.int32(k) + (np.int32(1) if cosine else np.int32(0))
-    out = sin_r if (quadrant & 1) == 0 else cos_r
-    out = (zero - out) if (quadrant & 2) == 2 else out
-    return _NAN_F32 if nan else out
+    quadrant = np.int32(k)
+    sin_x = sin_r if (quadrant & 1) == 0 else cos_r
+    sin_x = (zero - sin_x) if (quadrant & 2) == 2 else sin_x
+    quadrant = quadrant + np.int32(1)
+    cos_x = sin_r if (quadrant & 1) == 0 else cos_r
+    cos_x = (zero - cos_x) if (quadrant & 2) == 2 else cos_x
+    return (_NAN_F32, _NAN_F32) if nan else (cos_x, sin_x)
 
 
 def _box_muller_transcendentals(
@@ -1169,9 +1191,7 @@ def _box_muller_transcendentals(
         for i in range(radius.shape[1]):
             radius[b, i] = _log_f32(radius[b, i])
         for i in range(angle.shape[1]):
-            a = angle[b, i]
-            cosine[b, i] = _sincos_f32(a, True)
-            angle[b, i] = _sincos_f32(a, False)
+            cosine[b, i], angle[b, i] = _cos_sin_f32(angle[b, i])
 
 
 def _relative_weights(
@@ -1294,6 +1314,7 @@ _PYTHON: dict[str, Any] = {
         _arctan2_f32,
         _log_f32,
         _exp_f32,
+        _cos_sin_f32,
         _sincos_f32,
         _box_muller_transcendentals,
         _relative_weights,
