@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from multiseek.arrays import Floats
+from multiseek.arrays import Floats, mean_last, sum_last
 from multiseek.config import ScenarioConfig
 
 
@@ -15,10 +15,7 @@ def seeker_rewards(
 ) -> NDArray[np.float64]:
     """Per-seeker rewards ``(B, S)`` from entropies ``(B, T)`` (nats) and collision penalties
     ``(B, S, T)`` (belief mass within ``safe_distance``)."""
-    # sum / count is what np.mean computes; np.add.reduce is ndarray.sum without its Python
-    # wrapper (hot at B = 1)
-    mean_entropy = np.add.reduce(entropy, axis=-1) / entropy.shape[-1]
-    return seeker_rewards_of(mean_entropy, np.add.reduce(collision, axis=-1), config)
+    return seeker_rewards_of(mean_last(entropy), sum_last(collision), config)
 
 
 def seeker_rewards_of(

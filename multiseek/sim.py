@@ -18,7 +18,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from multiseek.arrays import Floats
+from multiseek.arrays import Floats, mean_last, sum_last
 from multiseek.belief.particle import ParticleBelief
 from multiseek.config import ScenarioConfig, check_belief_memory
 from multiseek.metrics import EpisodeMetrics
@@ -347,12 +347,12 @@ class Simulator:
         belief_rngs = self.belief_rngs
         collision = belief.advance(belief_rngs, c.dt, z, st.seekers, self.sensor, c.safe_distance)
         self._refresh(None, collision)
-        reward = self.seeker_reward  # its mean as sum / count
+        reward = self.seeker_reward
         self.metrics.record(
             st.step,
             self.mean_error,
             self.collided,
-            np.add.reduce(reward, axis=1) / reward.shape[1],
+            mean_last(reward),
             st.seekers,
         )
         return StepResult(self.seeker_reward, self.target_reward, st.step >= c.max_steps)
@@ -398,9 +398,9 @@ class Simulator:
             near = self.true_distance < c.safe_distance  # (B, S, T)
             self.collided = np.logical_or.reduce(near.reshape(near.shape[0], -1), axis=1)
         # the per-environment summaries of the rewards, the metrics and the infos, once
-        self.mean_entropy = np.add.reduce(self.entropy, axis=-1) / self.entropy.shape[-1]
-        self.mean_error = np.add.reduce(self.tracking_error, axis=-1) / targets.shape[1]
-        self.collision_mass = np.add.reduce(collision, axis=-1)  # (B, S)
+        self.mean_entropy = mean_last(self.entropy)
+        self.mean_error = mean_last(self.tracking_error)
+        self.collision_mass = sum_last(collision)  # (B, S)
         if env_ids is None:
             self.seeker_reward = seeker_rewards_of(self.mean_entropy, self.collision_mass, c)
             self.target_reward = target_rewards(self.entropy, self.tracking_error, c)

@@ -42,3 +42,28 @@ def test_target_rewards_entropy_or_tracking_error() -> None:
     np.testing.assert_array_equal(target_rewards(entropy, error, ScenarioConfig()), entropy)
     config = ScenarioConfig(target_reward="tracking_error", safe_distance=15.0)
     np.testing.assert_allclose(target_rewards(entropy, error, config), [[2.0, 0.5]])
+
+
+def test_sums_over_the_last_axis_are_numpys_reduction_bit_for_bit() -> None:
+    """``arrays.sum_last``/``mean_last`` (the rewards' and the step summaries' sums) give
+    ``np.add.reduce(x, axis=-1)`` and its ``/ count`` bit for bit: one entry (where they skip
+    the reduction; -0.0 becomes +0.0 as numpy's does, NaN and denormals kept) and several."""
+    from multiseek.arrays import mean_last, sum_last
+
+    rng = np.random.default_rng(3)
+    specials = np.array([-0.0, 0.0, np.nan, np.inf, -np.inf, 5e-324, -2.5, 1e300])
+    for x in (
+        specials.reshape(-1, 1),
+        specials.reshape(2, 4, 1),
+        rng.standard_normal((3, 2, 5)),
+        rng.standard_normal((4, 2)).astype(np.float32),
+    ):
+        expected = np.add.reduce(x, axis=-1)
+        for mine, reference in (
+            (sum_last(x), expected),
+            (mean_last(x), expected / x.shape[-1]),
+        ):
+            assert mine.dtype == reference.dtype and mine.shape == reference.shape
+            np.testing.assert_array_equal(
+                mine.view(np.uint8), np.ascontiguousarray(reference).view(np.uint8)
+            )

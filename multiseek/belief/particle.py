@@ -685,7 +685,8 @@ class ParticleBelief:
         Exactly the separate calls (the same draws in the same order per environment)."""
         rngs = as_generators(rngs, self.batch_size)
         # resampling only when the ESS is low, or a reading missing (not finite): separately
-        if self.config.resample_ess < 1.0 or not np.isfinite(z).all():
+        # (count_nonzero: a C call, where ndarray.all() goes through numpy's Python wrapper)
+        if self.config.resample_ess < 1.0 or np.count_nonzero(np.isfinite(z)) != np.size(z):
             self.predict(rngs, dt)
             self.update(rngs, z, seekers, sensor)
             self.resample(rngs)
