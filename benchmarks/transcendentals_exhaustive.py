@@ -4,14 +4,19 @@ weights' ``exp``) against numpy's own loops on this machine, comparing bit patte
 to NaN): every float32 of each range below, which holds every input the filter gives them
 (radii in (0, 1], angles in [0, 2 pi), relative log-weights in [-87, 0]). Prints one line per
 range and the total of differing elements; exits 1 if any differ. About two minutes on one
-core; the suite's ``tests/test_kernels.py`` checks a sample.
+core; the suite's ``tests/test_kernels.py`` checks a sample. ``--time`` instead times one
+step's calls at B = 1 (4,000 Box-Muller radii and angles, 2,000 relative log-weights; least
+of 7 x 2,000 calls): numpy's ufuncs against the compiled passes that replace them.
 
-    python benchmarks/transcendentals_exhaustive.py
+    python benchmarks/transcendentals_exhaustive.py [--time]
 """
 
 from __future__ import annotations
 
+import sys
 import time
+import timeit
+from collections.abc import Callable
 
 import numpy as np
 
@@ -46,7 +51,54 @@ def differing(which: int, x: np.ndarray) -> int:
     return int((~same_bits & ~(np.isnan(mine) & np.isnan(expected))).sum())
 
 
+def least_us(call: Callable[[], object]) -> float:
+    return min(timeit.repeat(call, number=2000, repeat=7)) / 2000 * 1e6
+
+
+def timing() -> int:
+    rng = np.random.default_rng(0)
+    words = rng.integers(0, 2**32, (2, 1, 4000), dtype=np.uint64).astype(np.float32)
+    radius = (words[0] + np.float32(0.5)) * np.float32(2.0**-32)
+    angle = words[1] * np.float32(2 * np.pi * 2.0**-32)
+    cosine = np.empty_like(angle)
+    ll = rng.uniform(-120, 0, (1, 1, 2000)).astype(np.float32)
+    peak, floor = np.zeros((1, 1), np.float32), np.float32(-87.0)
+    r, a, w = radius.copy(), angle.copy(), ll.copy()
+    compiled = kernels.get()
+
+    # each call starts from the same inputs, in place, as the filter's step does
+    def numpy_noise() -> None:
+        r[...], a[...] = radius, angle
+        np.log(r, out=r)
+        np.cos(a, out=cosine)
+        np.sin(a, out=a)
+
+    def compiled_noise() -> None:
+        r[...], a[...] = radius, angle
+        compiled["box_muller_transcendentals"](r, a, cosine)
+
+    def numpy_weights() -> None:
+        w[...] = ll
+        compiled["relative_log_weights"](w, peak, floor)
+        np.exp(w, out=w)
+
+    def compiled_weights() -> None:
+        w[...] = ll
+        compiled["relative_weights"](w, peak, floor)
+
+    rows = (
+        ("noise: log, cos, sin of 4,000 each", numpy_noise, compiled_noise),
+        ("weights: floor and exp of 2,000", numpy_weights, compiled_weights),
+    )
+    print(f"ports match numpy here: {kernels.transcendentals_match_numpy()}")
+    for name, by_numpy, by_ports in rows:
+        print(f"{name}: numpy {least_us(by_numpy):.2f} us, compiled {least_us(by_ports):.2f} us")
+    return 0
+
+
 def main() -> int:
+    if "--time" in sys.argv[1:]:
+        return timing()
     if not kernels.transcendentals_match_numpy():
         print("the probe finds the ports unlike numpy's loops here: the filter uses numpy's")
         return 0
