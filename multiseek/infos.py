@@ -67,7 +67,7 @@ def agent_infos(
     mean_entropy = float(sim.mean_entropy[env])  # == entropy.mean()
     mean_error = float(sim.mean_error[env])
     collision = sim.collision_mass[env].tolist()
-    any_reset = np.count_nonzero(reset) > 0 and not first  # reset.any(), without its wrapper
+    any_reset = bool(np.count_nonzero(reset)) and not first  # reset.any(), without its wrapper
     # NaN after a reset (Simulator.reset clears the readings), the step's readings after it
     measurements = sim.measurements[env]
     for i, a in enumerate(seekers):
