@@ -58,7 +58,8 @@ if [[ " $only " == *" belief_tuning "* ]]; then  # docs/belief.md, "Tuning"
         --out docs/belief_tuning.json
 fi
 
-# speed first, on a quiet machine, beside the paper's own simulator (pip install pyfebol==0.5.4):
+# speed first, on a quiet machine, beside the paper's own simulator (pip install pyfebol==0.5.4
+# fast_histogram: pyfebol declares no dependencies, and its loop imports fast_histogram):
 # the default filter and the paper's bootstrap filter interleaved, four runs of each (README "Speed")
 if want bench; then
     for run in 1 2 3 4; do
