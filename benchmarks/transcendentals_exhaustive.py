@@ -79,12 +79,12 @@ def timing() -> int:
 
     def numpy_weights() -> None:
         w[...] = ll
-        compiled["relative_log_weights"](w, peak, floor)
+        compiled["relative_log_weights"](w, peak, floor, False)
         np.exp(w, out=w)
 
     def compiled_weights() -> None:
         w[...] = ll
-        compiled["relative_weights"](w, peak, floor)
+        compiled["relative_log_weights"](w, peak, floor, True)
 
     rows = (
         ("noise: log, cos, sin of 4,000 each", numpy_noise, compiled_noise),

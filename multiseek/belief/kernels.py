@@ -273,7 +273,6 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
         "resample",
         "arctan2_f32",
         "box_muller_transcendentals",
-        "relative_weights",
         "transcendentals",
     )
     return {n: jit(_PYTHON[f"_{n}"]) for n in names}
@@ -800,9 +799,14 @@ def _bearing_log_weights(
 
 
 def _relative_log_weights(
-    log_likelihood: NDArray[np.float32], peak: NDArray[np.float32], floor: np.float32
+    log_likelihood: NDArray[np.float32],
+    peak: NDArray[np.float32],
+    floor: np.float32,
+    exponentiate: bool,
 ) -> None:
-    """In place: ``max(ll - peak, floor)`` per row of ``(c, T, N)`` (``peak (c, T)``)."""
+    """In place: ``max(ll - peak, floor)`` per row of ``(c, T, N)`` (``peak (c, T)``); with
+    ``exponentiate`` its numpy float32 ``exp`` (``_exp_f32``) in the same pass, the relative
+    weights."""
     for b in range(log_likelihood.shape[0]):
         for j in range(log_likelihood.shape[1]):
             top = peak[b, j]
@@ -810,7 +814,7 @@ def _relative_log_weights(
                 v = log_likelihood[b, j, i] - top
                 if v < floor:
                     v = floor
-                log_likelihood[b, j, i] = v
+                log_likelihood[b, j, i] = _exp_f32(v) if exponentiate else v
 
 
 def _resample(
@@ -1194,21 +1198,6 @@ def _box_muller_transcendentals(
             cosine[b, i], angle[b, i] = _cos_sin_f32(angle[b, i])
 
 
-def _relative_weights(
-    log_likelihood: NDArray[np.float32], peak: NDArray[np.float32], floor: np.float32
-) -> None:
-    """In place: ``exp(max(ll - peak, floor))`` per row of ``(c, T, N)`` (``peak (c, T)``),
-    ``_relative_log_weights`` then numpy's float32 ``exp``, in one pass."""
-    for b in range(log_likelihood.shape[0]):
-        for j in range(log_likelihood.shape[1]):
-            top = peak[b, j]
-            for i in range(log_likelihood.shape[2]):
-                v = log_likelihood[b, j, i] - top
-                if v < floor:
-                    v = floor
-                log_likelihood[b, j, i] = _exp_f32(v)
-
-
 def _transcendentals(which: int, x: NDArray[np.float32], out: NDArray[np.float32]) -> None:
     """``out = f(x)`` (1-d float32) for ``f`` = log, exp, cos, sin (``which`` 0-3), the
     ports one by one (the probe's and the exhaustive check's entry)."""
@@ -1284,9 +1273,9 @@ def relative_weights(
     ``(c, T, N)`` and their row maxima ``peak (c, T)``, numpy's ``exp`` bits (in one compiled
     pass where ``transcendentals_match_numpy()``)."""
     if transcendentals_match_numpy():
-        get()["relative_weights"](log_likelihood, peak, floor)
+        get()["relative_log_weights"](log_likelihood, peak, floor, True)
         return log_likelihood
-    get()["relative_log_weights"](log_likelihood, peak, floor)
+    get()["relative_log_weights"](log_likelihood, peak, floor, False)
     return np.exp(log_likelihood, out=log_likelihood)
 
 
@@ -1317,7 +1306,6 @@ _PYTHON: dict[str, Any] = {
         _cos_sin_f32,
         _sincos_f32,
         _box_muller_transcendentals,
-        _relative_weights,
         _transcendentals,
     )
 }
