@@ -347,13 +347,8 @@ class Simulator:
         belief_rngs = self.belief_rngs
         collision = belief.advance(belief_rngs, c.dt, z, st.seekers, self.sensor, c.safe_distance)
         self._refresh(None, collision)
-        reward = self.seeker_reward
         self.metrics.record(
-            st.step,
-            self.mean_error,
-            self.collided,
-            mean_last(reward),
-            st.seekers,
+            st.step, self.mean_error, self.collided, mean_last(self.seeker_reward), st.seekers
         )
         return StepResult(self.seeker_reward, self.target_reward, st.step >= c.max_steps)
 

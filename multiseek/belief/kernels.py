@@ -247,7 +247,7 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
     inline = numba.njit(
         nogil=True, cache=cache, fastmath=False, error_model="numpy", inline="always"
     )
-    for name in ("_log_f32", "_exp_f32", "_cos_sin_f32", "_sincos_f32"):
+    for name in ("_log_f32", "_exp_f32", "_cos_sin_f32"):
         g[name] = inline(_PYTHON[name])
     # the kernels call these by their global names: make those names the compiled functions
     for name in (
@@ -1152,13 +1152,6 @@ def _exp_f32(x: np.float32) -> np.float32:
     return zero if below else out
 
 
-def _sincos_f32(x: np.float32, cosine: bool) -> np.float32:
-    """numpy's float32 ``cos`` (``cosine``) or ``sin`` (its AVX2 loop) of one float32 with
-    ``|x| <= SINCOS_LIMIT`` (``_cos_sin_f32``'s one of the two)."""
-    cos_x, sin_x = _cos_sin_f32(x)
-    return cos_x if cosine else sin_x
-
-
 def _cos_sin_f32(x: np.float32) -> tuple[np.float32, np.float32]:
     """numpy's float32 ``(cos(x), sin(x))`` (its AVX2 loops) of one float32 with ``|x| <=
     SINCOS_LIMIT``, from one reduction: quadrant ``k = rint(x 2/pi)`` (one fused
@@ -1208,7 +1201,8 @@ def _transcendentals(which: int, x: NDArray[np.float32], out: NDArray[np.float32
         elif which == 1:
             out[i] = _exp_f32(v)
         else:
-            out[i] = _sincos_f32(v, which == 2)
+            cos_v, sin_v = _cos_sin_f32(v)
+            out[i] = cos_v if which == 2 else sin_v
 
 
 #: the ufuncs that ``_transcendentals`` ports, in the order of its ``which``
@@ -1304,7 +1298,6 @@ _PYTHON: dict[str, Any] = {
         _log_f32,
         _exp_f32,
         _cos_sin_f32,
-        _sincos_f32,
         _box_muller_transcendentals,
         _transcendentals,
     )

@@ -717,6 +717,7 @@ class ParticleBelief:
         whole = calls is not None and isinstance(sensor, BearingSensor)
         if compiled:  # the kernels' contiguous inputs, once for every chunk
             seekers32 = np.ascontiguousarray(seekers[..., :2], dtype=DTYPE)
+            kernels.transcendentals_match_numpy()  # probed once, not on the pool's threads
         if whole:
             assert isinstance(sensor, BearingSensor)
             readings64: BearingReadings = (
@@ -724,9 +725,7 @@ class ParticleBelief:
                 np.ascontiguousarray(seekers, dtype=np.float64),
                 sensor,
             )
-            # probed once, here rather than on the pool's threads
-            kernels.arctan2_matches_numpy()
-            kernels.transcendentals_match_numpy()
+            kernels.arctan2_matches_numpy()  # probed once, here rather than on the pool's threads
 
         def weigh_and_resample(lo: int, hi: int) -> None:  # into _spare, summaries into out
             r = rngs[lo:hi]
