@@ -3,6 +3,7 @@
 over steps; the kernel-path and the numpy-path phases, whichever ran).
 
     python benchmarks/profile_step.py single
+    python benchmarks/profile_step.py split                # the env's step, part by part
     python benchmarks/profile_step.py phases 256           # threads as configured
     MULTISEEK_THREADS=1 python benchmarks/profile_step.py phases 256
     MULTISEEK_KERNELS=0 python benchmarks/profile_step.py phases 256   # the numpy passes
@@ -13,6 +14,7 @@ from __future__ import annotations
 import collections
 import cProfile
 import functools
+import math
 import pstats
 import sys
 import threading
@@ -27,6 +29,7 @@ from multiseek.config import ScenarioConfig
 from multiseek.env import MultiSeekEnv
 from multiseek.rng import spawn
 from multiseek.sim import Simulator
+from multiseek.world import kernels as world_kernels
 from multiseek.world.dynamics import discrete_velocity
 
 
@@ -47,6 +50,63 @@ def single(steps: int = 1000) -> None:
     run(steps)
     prof.disable()
     pstats.Stats(prof).sort_stats("tottime").print_stats(25)
+
+
+def split(samples: int = 150, steps: int = 20) -> None:
+    """Wall time per step of each part of the PettingZoo env's step, in its own loop (caches
+    as the step leaves them, unlike a part timed alone), in the fastest of ``samples`` runs of
+    ``steps`` steps: the compiled kernels (belief and world), the methods around them, and
+    what remains (the glue: checks, small arrays, dicts)."""
+    times: dict[str, float] = collections.defaultdict(float)
+
+    def timed(owner: Any, name: str, label: str, table: bool = False) -> None:
+        f: Callable[..., Any] = owner[name] if table else getattr(owner, name)
+
+        def g(*a: Any, **k: Any) -> Any:
+            t0 = time.perf_counter()
+            out = f(*a, **k)
+            times[label] += time.perf_counter() - t0
+            return out
+
+        if table:
+            owner[name] = g
+        else:
+            setattr(owner, name, g)
+
+    env = MultiSeekEnv(config=ScenarioConfig())
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    for _ in range(200):  # untimed: kernels loaded
+        if not env.agents:
+            env.reset()
+        env.step({"seeker_0": int(rng.integers(0, 13))})
+    for owner, names in (
+        (MultiSeekEnv, ("step", "_parse_actions", "_observations", "_infos")),
+        (Simulator, ("step_unchecked", "_refresh")),
+        (particle.ParticleBelief, ("advance",)),
+    ):
+        for name in names:
+            timed(owner, name, f"{owner.__name__}.{name}")
+    for table, prefix in ((kernels.get(), "kernel"), (world_kernels.get(), "world kernel")):
+        for name in list(table):
+            timed(table, name, f"{prefix} {name}", table=True)
+    best: tuple[float, dict[str, float]] = (math.inf, {})
+    for k in range(samples):
+        times.clear()
+        for _ in range(steps):
+            if not env.agents:
+                env.reset(seed=k)
+            env.step({"seeker_0": int(rng.integers(0, 13))})
+        if times["MultiSeekEnv.step"] < best[0]:
+            best = (times["MultiSeekEnv.step"], dict(times))
+    parts = {name: v / steps * 1e6 for name, v in best[1].items()}
+    compiled = sum(v for name, v in parts.items() if name.startswith(("kernel", "world")))
+    print(f"kernels: {kernels.describe()}; the fastest of {samples} runs of {steps} steps")
+    for name, v in sorted(parts.items(), key=lambda kv: -kv[1]):
+        print(f"{name:42s} {v:8.1f} us per step")
+    step = parts["MultiSeekEnv.step"]
+    print(f"{'compiled kernels, all':42s} {compiled:8.1f} us per step")
+    print(f"{'the rest (Python, numpy, dicts)':42s} {step - compiled:8.1f} us per step")
 
 
 def phases(b: int, steps: int = 150) -> None:
@@ -100,5 +160,7 @@ def phases(b: int, steps: int = 150) -> None:
 if __name__ == "__main__":
     if len(sys.argv) > 1 and sys.argv[1] == "phases":
         phases(int(sys.argv[2]) if len(sys.argv) > 2 else 16)
+    elif len(sys.argv) > 1 and sys.argv[1] == "split":
+        split()
     else:
         single()
