@@ -247,7 +247,7 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
     inline = numba.njit(
         nogil=True, cache=cache, fastmath=False, error_model="numpy", inline="always"
     )
-    for name in ("_log_f32", "_exp_f32", "_cos_sin_f32"):
+    for name in ("_log_f32", "_exp_f32", "_cos_sin_f32", "_order_key", "_bins_of"):
         g[name] = inline(_PYTHON[name])
     # the kernels call these by their global names: make those names the compiled functions
     for name in (
@@ -475,10 +475,18 @@ def _standard_normals(
     t_count = log_radius.shape[1] // (2 * n)
     for a in range(2):
         base = (a * t_count + j) * n
+        # 1-d views: indexing the 2-d arrays at computed offsets keeps the loop from
+        # vectorising (as in every loop below that takes rows of its arrays first)
+        radii, cosines, sines = (
+            log_radius[row, base : base + n],
+            cosine[row, base : base + n],
+            sine[row, base : base + n],
+        )
+        position, velocity = out[a], out[a + 2]
         for i in range(n):
-            r = np.sqrt(minus_two * log_radius[row, base + i])
-            out[a, i] = cosine[row, base + i] * r
-            out[a + 2, i] = sine[row, base + i] * r
+            r = np.sqrt(minus_two * radii[i])
+            position[i] = cosines[i] * r
+            velocity[i] = sines[i] * r
 
 
 def _step_filter(
@@ -494,18 +502,14 @@ def _step_filter(
     (``walls = (vmax, area)``)."""
     vmax, area = walls
     for a in range(2):
+        position, velocity = state[a, b, j], state[a + 2, b, j]
+        position_noise, velocity_noise = noise[a], noise[a + 2]
         for i in range(state.shape[3]):
             p, v = _step_axis(
-                state[a, b, j, i],
-                state[a + 2, b, j, i],
-                noise[a, i],
-                noise[a + 2, i],
-                dt,
-                vmax,
-                area,
+                position[i], velocity[i], position_noise[i], velocity_noise[i], dt, vmax, area
             )
-            state[a, b, j, i] = p
-            state[a + 2, b, j, i] = v
+            position[i] = p
+            velocity[i] = v
 
 
 def _step_axis(
@@ -553,9 +557,11 @@ def _seeker_offsets(
         sn = np.float32(seekers[b, s, 0])
         se = np.float32(seekers[b, s, 1])
         for j in range(t_count):
+            north_row, east_row = north[row, s, j], east[row, s, j]
+            particle_north, particle_east = state[0, b, j], state[1, b, j]
             for i in range(n):
-                north[row, s, j, i] = state[0, b, j, i] - sn
-                east[row, s, j, i] = state[1, b, j, i] - se
+                north_row[i] = particle_north[i] - sn
+                east_row[i] = particle_east[i] - se
 
 
 #: the particles a filter's jitter covariance is estimated from: every ``stride``-th slot,
@@ -683,13 +689,14 @@ def _jitter_noise(
             factors[k, 8],
             factors[k, 9],
         )
+        n0, n1, n2, n3 = noise[0], noise[1], noise[2], noise[3]
         for i in range(noise.shape[1]):
             if n_classes == 1 or slot_class[i] == k:
-                e0, e1, e2, e3 = noise[0, i], noise[1, i], noise[2, i], noise[3, i]
-                noise[0, i] = f0 * e0
-                noise[1, i] = f1 * e0 + f2 * e1
-                noise[2, i] = (f3 * e0 + f4 * e1) + f5 * e2
-                noise[3, i] = ((f6 * e0 + f7 * e1) + f8 * e2) + f9 * e3
+                e0, e1, e2, e3 = n0[i], n1[i], n2[i], n3[i]
+                n0[i] = f0 * e0
+                n1[i] = f1 * e0 + f2 * e1
+                n2[i] = (f3 * e0 + f4 * e1) + f5 * e2
+                n3[i] = ((f6 * e0 + f7 * e1) + f8 * e2) + f9 * e3
 
 
 def _moments(
@@ -770,32 +777,47 @@ def _bearing_log_weights(
     floor of ``BearingSensor.log_likelihood``; ``inf``: no floor). Returns the number of such
     rows."""
     n_seekers = bearing.shape[1]
-    absolute = np.empty(n_seekers, dtype=np.float32)
+    n = bearing.shape[3]
     impossible = 0
     for b in range(bearing.shape[0]):
         for j in range(bearing.shape[2]):
+            row = log_weights[b, j]
+            # seeker by seeker, each over the particles (the innermost loop vectorises): the
+            # running float32 sums in ``row``, in seeker order, as one loop over the seekers
             for s in range(n_seekers):
-                absolute[s] = np.float32((z[lo + b, s, j] + seekers[lo + b, s, 2]) * inv_turn)
-            top = np.float32(-np.inf)
-            for i in range(bearing.shape[3]):
-                total = np.float32(0.0)
-                for s in range(n_seekers):
-                    turns = bearing[b, s, j, i] * minus_inv_turn
-                    turns = turns + absolute[s]
+                absolute = np.float32((z[lo + b, s, j] + seekers[lo + b, s, 2]) * inv_turn)
+                offsets = bearing[b, s, j]
+                for i in range(n):
+                    turns = offsets[i] * minus_inv_turn
+                    turns = turns + absolute
                     turns = turns - np.rint(turns)
                     turns = turns * scale
                     turns = turns * turns
-                    if turns > cap:  # the outlier floor (cap = inf: none)
-                        turns = cap
-                    total = turns if s == 0 else total + turns
-                value = log_norm - total
-                log_weights[b, j, i] = value
-                if value > top or value != value:
-                    top = value if top == top else top
+                    turns = cap if turns > cap else turns  # the outlier floor (inf: none)
+                    row[i] = turns if s == 0 else row[i] + turns
+            # the row's maximum over the keys of the float bits (ordered as the floats, other
+            # than NaN): an integer maximum vectorises, a float one with NaN does not. No
+            # value is -0.0 (``log_norm - total`` is -0.0 only where ``log_norm``, S times a
+            # logarithm, is -0.0, which a logarithm never is), so the zeros' order is moot
+            top_key = _order_key(_float_bits(np.float32(-np.inf)))
+            nans = 0
+            for i in range(n):
+                value = log_norm - row[i]
+                row[i] = value
+                nans += value != value
+                top_key = max(top_key, _order_key(_float_bits(value)))
+            top = np.float32(np.nan) if nans else _bits_float(_order_key(top_key))
             peak[b, j] = top
             bad[b, j] = not np.isfinite(top) or top < gate
             impossible += bad[b, j]
     return impossible
+
+
+def _order_key(bits: np.int32) -> np.int32:
+    """An int32 key of a float32's bits ordered as the floats (NaN aside; -0.0 before +0.0):
+    the bits for a sign bit 0, the bits with the other 31 flipped for a sign bit 1. It is its
+    own inverse."""
+    return bits ^ ((bits >> np.int32(31)) & np.int32(0x7FFFFFFF))
 
 
 def _relative_log_weights(
@@ -810,11 +832,12 @@ def _relative_log_weights(
     for b in range(log_likelihood.shape[0]):
         for j in range(log_likelihood.shape[1]):
             top = peak[b, j]
-            for i in range(log_likelihood.shape[2]):
-                v = log_likelihood[b, j, i] - top
+            row = log_likelihood[b, j]
+            for i in range(row.shape[0]):
+                v = row[i] - top
                 if v < floor:
                     v = floor
-                log_likelihood[b, j, i] = _exp_f32(v) if exponentiate else v
+                row[i] = _exp_f32(v) if exponentiate else v
 
 
 def _resample(
@@ -863,6 +886,7 @@ def _resample(
     cum = np.empty(n, dtype=np.float64)
     marks = np.empty(n + 1, dtype=np.int64)
     counts = np.empty(cells, dtype=np.int64)
+    bin_of = np.empty((2, n), dtype=np.int32)
     nf = np.float64(n)
     inv_n = -1.0 / n
     counts[:] = 0
@@ -904,26 +928,28 @@ def _resample(
             marks[n] += 1  # below[-1] == N
             first, last_cell = cells, -1  # the occupied cells lie in first..last_cell
             sum_n = sum_e = sum_vn = sum_ve = -0.0
-            src, dst = state[:, b, j], spare[:, b, j]  # (4, N) views
+            src0, src1, src2, src3 = state[0, b, j], state[1, b, j], state[2, b, j], state[3, b, j]
+            dst0, dst1, dst2, dst3 = spare[0, b, j], spare[1, b, j], spare[2, b, j], spare[3, b, j]
             taken = 0
             for k in range(n):
                 taken += marks[k]
-                north = src[0, taken]
-                east = src[1, taken]
-                dst[0, k] = north
-                dst[1, k] = east
-                north_velocity = src[2, taken]
-                east_velocity = src[3, taken]
-                dst[2, k] = north_velocity
-                dst[3, k] = east_velocity
+                north = src0[taken]
+                east = src1[taken]
+                dst0[k] = north
+                dst1[k] = east
+                north_velocity = src2[taken]
+                east_velocity = src3[taken]
+                dst2[k] = north_velocity
+                dst3[k] = east_velocity
                 # the mean's sums, in particle order, as the resampled rows are written
                 sum_n += np.float64(north)
                 sum_e += np.float64(east)
                 sum_vn += np.float64(north_velocity)
                 sum_ve += np.float64(east_velocity)
-                cn = min(max(int(north * bin_scale), 0), bins - 1)
-                ce = min(max(int(east * bin_scale), 0), bins - 1)
-                cell = cn * bins + ce
+            # the grid's counts: each particle's bins in a loop that vectorises, then the cells
+            _bins_of(dst0, dst1, bin_scale, bins, bin_of)
+            for k in range(n):
+                cell = np.int64(bin_of[0, k]) * bins + bin_of[1, k]
                 counts[cell] += 1
                 first = min(first, cell)
                 last_cell = max(last_cell, cell)
@@ -945,11 +971,35 @@ def _resample(
                 se = seekers[b, s, 1]
                 inside = 0
                 for k in range(n):
-                    dn = spare[0, b, j, k] - sn
-                    de = spare[1, b, j, k] - se
+                    dn = dst0[k] - sn
+                    de = dst1[k] - se
                     if dn * dn + de * de < radius_sq:
                         inside += 1
                 mass[b, s, j] = inside / nf
+
+
+_TWO_TO_63 = np.float32(2.0**63)
+
+
+def _bins_of(
+    north: NDArray[np.float32],
+    east: NDArray[np.float32],
+    bin_scale: np.float32,
+    bins: int,
+    out: NDArray[np.int32],
+) -> None:
+    """``out (2, N)``: each position's grid bins ``[i, k]`` as ``grid.bin_index`` finds them,
+    ``int64(pos * bin_scale)`` clipped to ``[0, bins - 1]``, for every float32 (NaN and the
+    values from 2^63 up, whose int64 conversion is the least int64, give 0), by float32
+    clamps and an int32 conversion (which vectorise where the int64 conversion does not)."""
+    top = np.float32(bins - 1)
+    zero = np.float32(0.0)
+    for k in range(north.shape[0]):
+        for a in range(2):
+            x = (north[k] if a == 0 else east[k]) * bin_scale
+            clamped = x if x > zero else zero
+            clamped = clamped if clamped < top else top
+            out[a, k] = np.int32(clamped) if x < _TWO_TO_63 else np.int32(0)
 
 
 # fdlibm's single-precision arctangent (``e_atan2f.c``, ``s_atanf.c``), the one glibc's
@@ -987,13 +1037,13 @@ _F32_MAX = _F32(np.finfo(np.float32).max)
 def _arctan2_f32(y: NDArray[np.float32], x: NDArray[np.float32], out: NDArray[np.float32]) -> int:
     """``out = arctan2(y, x)`` (1-d float32, ``out`` may be ``y``) for finite ``y`` and finite
     nonzero ``x``; returns how many elements lie outside that domain, whose ``out`` holds
-    ``y`` (``arctan2_f32`` recomputes them by numpy)."""
+    ``y`` (``arctan2_f32`` recomputes them by numpy). They are counted in a second loop: a count
+    in the first halves the width its loop vectorises at (4 lanes for 8)."""
     zero, one, two, half3 = _F32(0.0), _F32(1.0), _F32(2.0), _F32(1.5)
     b0, b1, b2, b3, b_limit = _ATAN_BOUNDS
     h0, h1, h2 = _ATAN_HI
     l0, l1, l2 = _ATAN_LO
     a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10 = _AT
-    outside = 0
     for i in range(y.size):
         yv = y[i]
         xv = x[i]
@@ -1023,8 +1073,11 @@ def _arctan2_f32(y: NDArray[np.float32], x: NDArray[np.float32], out: NDArray[np
         # quadrants: pi - (a - pi_lo) for x < 0, the sign of y (fdlibm's four cases)
         angle = (_PI_F32 - (angle - _PI_LO_F32)) if xv < zero else angle
         inside = ax > zero and ax <= _F32_MAX and ay <= _F32_MAX
-        outside += not inside
         out[i] = math.copysign(angle, yv) if inside else yv  # y kept for the numpy pass
+    outside = 0
+    for i in range(y.size):
+        ax = abs(x[i])
+        outside += not (ax > zero and ax <= _F32_MAX and abs(y[i]) <= _F32_MAX)
     return outside
 
 
@@ -1185,10 +1238,11 @@ def _box_muller_transcendentals(
     """In place, ``(c, half)`` each: ``radius = log(radius)``, ``cosine = cos(angle)``,
     ``angle = sin(angle)`` (numpy's float32 loops' bits; angles within ``SINCOS_LIMIT``)."""
     for b in range(radius.shape[0]):
-        for i in range(radius.shape[1]):
-            radius[b, i] = _log_f32(radius[b, i])
-        for i in range(angle.shape[1]):
-            cosine[b, i], angle[b, i] = _cos_sin_f32(angle[b, i])
+        radii, angles, cosines = radius[b], angle[b], cosine[b]
+        for i in range(radii.shape[0]):
+            radii[i] = _log_f32(radii[i])
+        for i in range(angles.shape[0]):
+            cosines[i], angles[i] = _cos_sin_f32(angles[i])
 
 
 def _transcendentals(which: int, x: NDArray[np.float32], out: NDArray[np.float32]) -> None:
@@ -1298,6 +1352,8 @@ _PYTHON: dict[str, Any] = {
         _log_f32,
         _exp_f32,
         _cos_sin_f32,
+        _order_key,
+        _bins_of,
         _box_muller_transcendentals,
         _transcendentals,
     )
