@@ -141,6 +141,83 @@ def test_kernel_path_with_numpys_arctan2_is_the_same(kernels_flag, monkeypatch) 
     _assert_same_steps(reference, with_kernel)
 
 
+def _stopping_batch(
+    kernels_flag, monkeypatch, flag: bool, particle_filter: str
+) -> tuple[list, dict[str, int]]:
+    """Four filters, three fused steps: environment 1's readings are impossible under every
+    particle (its seeker in a corner, the readings pointing out of the area) and environment
+    2 has a particle on its seeker (an offset of zero, outside the compiled arctangent's
+    domain); the others are ordinary. Returns each step's arrays, and (kernels on) how often
+    the fused step stopped at each."""
+    kernels_flag(flag)
+    stops = {"domain": 0, "impossible": 0}
+    outside = kernels.arctan2_outside_domain
+    weights = particle.ParticleBelief._bearing_weights
+
+    def counted_outside(*args):
+        stops["domain"] += 1
+        return outside(*args)
+
+    def counted_weights(self, *args, impossible=None):
+        stops["impossible"] += impossible is not None
+        return weights(self, *args, impossible=impossible)
+
+    monkeypatch.setattr(kernels, "arctan2_outside_domain", counted_outside)
+    monkeypatch.setattr(particle.ParticleBelief, "_bearing_weights", counted_weights)
+    # the bootstrap filter without process noise or velocity: environment 2's particle stays
+    # on its seeker (the default filter's jitter moves it off)
+    quiet = {"position_noise": 0.0, "velocity_noise": 0.0} if particle_filter == "bootstrap" else {}
+    config = ScenarioConfig(
+        n_particles=200, particle_filter=particle_filter, reset_after=2, **quiet
+    )
+    belief = particle.ParticleBelief(config, 4)
+    rngs = [np.random.default_rng(40 + b) for b in range(4)]
+    belief.initialize(rngs)
+    belief.state[2:] = 0.0
+    seekers = np.array(
+        [[[60.0, 70.0, 0.3]], [[0.0, 0.0, 0.0]], [[80.0, 90.0, 1.0]], [[40.0, 120.0, 2.0]]]
+    )
+    belief.state[0, 2, 0, 7], belief.state[1, 2, 0, 7] = 80.0, 90.0
+    # bearings (radians east of north, relative to the heading): environment 1's south-west
+    z = np.array([[[0.5]], [[3.9]], [[2.0]], [[-1.0]]])
+    sensor = Simulator(config).sensor
+    out = []
+    for _ in range(4):
+        mass = belief.advance(rngs, 1.0, z, seekers, sensor, 20.0)
+        out.append(
+            {
+                "state": belief.state.copy(),
+                "mass": mass.copy(),
+                "mean": belief.estimate().copy(),
+                "entropy": belief.entropy().copy(),
+                "flags": belief.reset_flags.copy(),
+            }
+        )
+    return out, stops
+
+
+@pytest.mark.parametrize("particle_filter", ["bootstrap", "rao_blackwellised"])
+def test_fused_step_finishes_the_environments_it_stops_at(
+    particle_filter: str, kernels_flag, monkeypatch
+) -> None:
+    """Where ``kernels.bearing_step`` stops at an environment (an offset outside the
+    arctangent's domain; an impossible reading: the bootstrap filter re-draws at once, the
+    default one after two in a row) the step finishes it and goes on with the next: every
+    filter equals the numpy passes'."""
+    reference, _ = _stopping_batch(kernels_flag, monkeypatch, False, particle_filter)
+    compiled, stops = _stopping_batch(kernels_flag, monkeypatch, True, particle_filter)
+    assert kernels.arctan2_matches_numpy() and kernels.transcendentals_match_numpy()
+    assert stops["impossible"] == 4, stops  # environment 1, every step
+    flagged = [bool(r["flags"][1, 0]) for r in reference]
+    if particle_filter == "bootstrap":
+        assert stops["domain"] >= 1, stops
+        assert flagged == [True] * 4
+    else:
+        assert flagged == [False, True, False, True]  # two in a row, then a re-draw
+    assert not any(r["flags"][[0, 2, 3]].any() for r in reference)
+    _assert_same_steps(reference, compiled)
+
+
 def test_kernel_path_with_numpys_log_exp_sin_cos_is_the_same(kernels_flag, monkeypatch) -> None:
     """The compiled step with numpy's float32 ``log``, ``exp``, ``cos`` and ``sin`` (what runs
     where the probe finds the ports unlike numpy's loops) gives the episode the ports give, and

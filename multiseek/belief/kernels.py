@@ -50,6 +50,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.rng import U32_ANGLE, U32_SCALE
 from multiseek.world import kernels as world_kernels
 from multiseek.world.sensors import bearing_of
 
@@ -142,11 +143,19 @@ def arctan2_f32(
     than numpy's."""
     if not arctan2_matches_numpy():
         return np.asarray(bearing_of(x, y, out=out))
-    flat_y, flat_x, flat_out = y.reshape(-1), x.reshape(-1), out.reshape(-1)
-    if get()["arctan2_f32"](flat_y, flat_x, flat_out):  # zeros, infinities or NaN of x, y
-        rest = np.flatnonzero(~((np.abs(flat_x) > 0) & np.isfinite(flat_x) & np.isfinite(flat_y)))
-        flat_out[rest] = bearing_of(flat_x[rest], flat_y[rest])
+    if get()["arctan2_f32"](y.reshape(-1), x.reshape(-1), out.reshape(-1)):
+        arctan2_outside_domain(y, x, out)  # zeros, infinities or NaN of x, y
     return out
+
+
+def arctan2_outside_domain(
+    y: NDArray[np.float32], x: NDArray[np.float32], out: NDArray[np.float32]
+) -> None:
+    """After the compiled loop, ``out``'s entries outside its domain (``x`` zero, infinite or
+    NaN, or ``y`` not finite) by numpy's ``arctan2``."""
+    flat_y, flat_x, flat_out = y.reshape(-1), x.reshape(-1), out.reshape(-1)
+    rest = np.flatnonzero(~((np.abs(flat_x) > 0) & np.isfinite(flat_x) & np.isfinite(flat_y)))
+    flat_out[rest] = bearing_of(flat_x[rest], flat_y[rest])
 
 
 #: numpy's bit generators whose ``random_raw`` words are their ``next_uint64`` (not MT19937,
@@ -275,7 +284,23 @@ def _build(numba: Any, cache: bool) -> dict[str, Any]:
         "box_muller_transcendentals",
         "transcendentals",
     )
-    return {n: jit(_PYTHON[f"_{n}"]) for n in names}
+    compiled = {n: jit(_PYTHON[f"_{n}"]) for n in names}
+    for name in _BEARING_STEP_PARTS:  # the fused step calls them by their global names
+        g[f"_{name}"] = compiled[name]
+    compiled["bearing_step"] = jit(_PYTHON["_bearing_step"])
+    return compiled
+
+
+#: the kernels that ``_bearing_step`` calls
+_BEARING_STEP_PARTS = (
+    "box_muller_inputs",
+    "box_muller_transcendentals",
+    "predict",
+    "arctan2_f32",
+    "bearing_log_weights",
+    "relative_log_weights",
+    "resample",
+)
 
 
 def _float32_intrinsics(numba: Any) -> tuple[Any, Any, Any]:
@@ -1081,6 +1106,116 @@ def _arctan2_f32(y: NDArray[np.float32], x: NDArray[np.float32], out: NDArray[np
     return outside
 
 
+#: ``bearing_step``'s results: every environment done; one stopped after its bearings (an
+#: offset outside ``_arctan2_f32``'s domain, whose entries numpy still computes); one stopped
+#: after its log-weights (a reading impossible under every particle of a filter: the gate's
+#: re-draw still to run)
+STEP_DONE, STEP_ARCTAN2_DOMAIN, STEP_IMPOSSIBLE = 0, 1, 2
+
+
+def _bearing_step(
+    state: NDArray[np.float32],
+    lo: int,
+    hi: int,
+    draws: tuple[NDArray[np.uint64], np.uint64, np.uint64, NDArray[np.uint64]],
+    motion: tuple[Any, ...],
+    buffers: tuple[NDArray[Any], ...],
+    readings: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float32]],
+    likelihood: tuple[Any, ...],
+    summaries: tuple[Any, ...],
+) -> tuple[int, int]:
+    """The bearing filter's whole step for environments ``lo:hi``, one environment after the
+    other through every kernel, so that each one's arrays stay in the cache: the kernels as
+    ``ParticleBelief`` calls them one by one (``_box_muller_inputs``, drawing;
+    ``_box_muller_transcendentals``, the ports; ``_predict`` with the bearing offsets;
+    ``_arctan2_f32``; ``_bearing_log_weights``; ``_relative_log_weights`` with ``exp``;
+    ``_resample``, drawing), the same numbers and, per generator, the same draws. Only where
+    both probes hold (``arctan2_matches_numpy``, ``transcendentals_match_numpy``).
+
+    Returns ``(STEP_DONE, hi)``, or ``(status, b)`` where environment ``b`` stopped (the ones
+    before it done): ``STEP_ARCTAN2_DOMAIN`` after its offsets' arctangent, ``STEP_IMPOSSIBLE``
+    after its log-weights; the caller finishes it from ``buffers`` and calls again from
+    ``b + 1``.
+
+    ``draws = (words (0, 0), next_word, next_double, states (hi - lo,))``
+    (``bit_generator_calls``); ``motion = (dt, noise, slot_class, weights, walls,
+    variance)`` as ``_predict`` takes them; ``buffers = (radius, angle, cosine, north, east,
+    bearing, log_weights, peak, bad, uniforms)``, scratch arrays of one environment (a first
+    axis of 1); ``readings = (z, seekers, seekers32)`` of every environment (float64 ``(B, S,
+    T)`` and ``(B, S, 3)``, float32 ``(B, S, 2)``); ``likelihood = (minus_inv_turn,
+    inv_turn, scale, log_norm, gate, cap, floor)``; ``summaries = (spare, stratified,
+    radius_sq, bins, bin_scale, count_log_count, log_n, entropy, mean, mass)``, as
+    ``_resample`` takes them."""
+    words, next_word, next_double, states = draws
+    dt, noise, slot_class, weights, walls, variance = motion
+    radius, angle, cosine, north, east, bearing, log_weights, peak, bad, uniforms = buffers
+    z, seekers, seekers32 = readings
+    minus_inv_turn, inv_turn, scale, log_norm, gate, cap, floor = likelihood
+    spare, stratified, radius_sq, bins, bin_scale, count_log_count, log_n = summaries[:7]
+    entropy, mean, mass = summaries[7:]
+    flat_north = north.reshape(north.size)
+    flat_east = east.reshape(east.size)
+    flat_bearing = bearing.reshape(bearing.size)
+    for b in range(lo, hi):
+        own = states[b - lo : b - lo + 1]
+        _box_muller_inputs(words, next_word, own, radius, angle, U32_SCALE, U32_ANGLE)
+        _box_muller_transcendentals(radius, angle, cosine)
+        _predict(
+            state,
+            (radius, cosine, angle),
+            b,
+            b + 1,
+            dt,
+            noise,
+            slot_class,
+            weights,
+            walls,
+            seekers,
+            (north, east),
+            variance,
+        )
+        if _arctan2_f32(flat_east, flat_north, flat_bearing):
+            return STEP_ARCTAN2_DOMAIN, b
+        if _bearing_log_weights(
+            bearing,
+            z,
+            seekers,
+            b,
+            minus_inv_turn,
+            inv_turn,
+            scale,
+            log_norm,
+            gate,
+            cap,
+            log_weights,
+            peak,
+            bad,
+        ):
+            return STEP_IMPOSSIBLE, b
+        _relative_log_weights(log_weights, peak, floor, True)
+        _resample(
+            state,
+            spare,
+            log_weights,
+            uniforms,
+            b,
+            b + 1,
+            stratified,
+            seekers32,
+            radius_sq,
+            bins,
+            bin_scale,
+            count_log_count,
+            log_n,
+            entropy,
+            mean,
+            mass,
+            next_double,
+            own,
+        )
+    return STEP_DONE, hi
+
+
 # numpy's own float32 SIMD loops of ``log``, ``exp``, ``sin`` and ``cos`` on x86 with AVX2 and
 # FMA3 (numpy's ``simd_log_FLOAT`` and ``simd_exp_FLOAT`` of ``loops_exponent_log``, and
 # ``simd_sincos_f32`` of ``loops_trigonometric``), one lane at a time: the same float32
@@ -1356,6 +1491,7 @@ _PYTHON: dict[str, Any] = {
         _bins_of,
         _box_muller_transcendentals,
         _transcendentals,
+        _bearing_step,
     )
 }
 

@@ -78,6 +78,19 @@ _NO_OFFSETS = np.empty((0, 0, 0, 0), dtype=np.float32)
 _NO_STATES = np.empty(0, dtype=np.uint64)
 _NO_WORDS = np.empty((0, 0), dtype=np.uint64)
 _NO_WEIGHTS = np.empty((0, 0, 0))
+#: the scratch arrays that ``kernels.bearing_step`` takes, in its order
+_STEP_BUFFERS = (
+    "radius",
+    "angle",
+    "cosine",
+    "north",
+    "east",
+    "bearing",
+    "log_weights",
+    "peak",
+    "bad",
+    "uniforms",
+)
 #: particles per chunk of environments (a chunk is at least one environment)
 CHUNK_PARTICLES = int(os.environ.get("MULTISEEK_CHUNK_PARTICLES", 32768))
 _threads = int(os.environ.get("MULTISEEK_THREADS", min(os.cpu_count() or 1, 8)))
@@ -726,10 +739,15 @@ class ParticleBelief:
                 sensor,
             )
             kernels.arctan2_matches_numpy()  # probed once, here rather than on the pool's threads
+        # both the compiled arctangent and the ported log/exp/sin/cos: the step in one call
+        fused = whole and kernels.arctan2_matches_numpy() and kernels.transcendentals_match_numpy()
 
         def weigh_and_resample(lo: int, hi: int) -> None:  # into _spare, summaries into out
             r = rngs[lo:hi]
             own = None if calls is None else (calls[0], calls[1], calls[2][lo:hi])
+            if fused:
+                self._bearing_step_compiled(lo, hi, r, dt, own, readings64, seekers32, radius, out)
+                return
             if whole:
                 w = self._weigh_bearing_compiled(lo, hi, r, dt, own, readings64)
                 self._resample_compiled(lo, hi, r, w, own, seekers32, radius, out)
@@ -783,41 +801,49 @@ class ParticleBelief:
         of every environment), by the kernels around numpy's ``log``/``cos``/``sin``,
         ``arctan2`` and ``exp``: the same numbers. Returns the chunk's relative weights
         ``(hi - lo, T, N)`` float32 (a reused buffer)."""
-        z, seekers, sensor = readings
-        k = kernels.get()
+        seekers = readings[1]
         buf = self._scratch(lo, hi, seekers.shape[1])
         self._predict_compiled(lo, hi, rngs, dt, calls, seekers)
         # the offsets' absolute bearings, numpy's arctan2 (by the compiled loop where that gives
         # numpy's bits here), into their own buffer: a loop whose output is its input does not
         # vectorise
-        bearing = kernels.arctan2_f32(buf["east"], buf["north"], out=buf["bearing"])
-        key, constants = self._residual_cache
-        if key != (sensor, seekers.shape[1]):
-            key = (sensor, seekers.shape[1])
-            cap, gate64 = self._outlier_terms(sensor, seekers.shape[1])
-            constants = (
-                *sensor.residual_constants(seekers.shape[1], DTYPE),
-                DTYPE(gate64),
-                DTYPE(cap),
-            )
-            self._residual_cache = (key, constants)
-        minus_inv_turn, scale, log_norm, gate, cap32 = constants
+        kernels.arctan2_f32(buf["east"], buf["north"], out=buf["bearing"])
+        return self._bearing_weights(lo, hi, rngs, readings, buf)
+
+    def _bearing_weights(
+        self,
+        lo: int,
+        hi: int,
+        rngs: Generators,
+        readings: BearingReadings,
+        buf: dict[str, NDArray[Any]],
+        impossible: int | None = None,
+    ) -> NDArray[np.float32]:
+        """The rest of ``_weigh_bearing_compiled`` from the offsets' bearings in ``buf`` (the
+        scratch arrays of environments ``lo:hi``): the log-weights, the gate and its re-draws,
+        the relative weights. ``impossible``: where the log-weights are in ``buf`` already
+        (``kernels.bearing_step`` stopped after them), the count of impossible rows."""
+        z, seekers, sensor = readings
         ll, peak, bad = buf["log_weights"], buf["peak"], buf["bad"]
-        impossible = k["bearing_log_weights"](
-            bearing,
-            z,
-            seekers,
-            lo,
-            minus_inv_turn,
-            INV_TURN,
-            scale,
-            log_norm,
-            gate,
-            cap32,
-            ll,
-            peak,
-            bad,
-        )
+        if impossible is None:
+            minus_inv_turn, scale, log_norm, gate, cap32 = self._residual_constants(
+                sensor, seekers.shape[1]
+            )
+            impossible = kernels.get()["bearing_log_weights"](
+                buf["bearing"],
+                z,
+                seekers,
+                lo,
+                minus_inv_turn,
+                INV_TURN,
+                scale,
+                log_norm,
+                gate,
+                cap32,
+                ll,
+                peak,
+                bad,
+            )
         if self._reset_after > 1:
             if impossible:
                 bad = self._confirmed(lo, hi, bad, peak)
@@ -829,6 +855,100 @@ class ParticleBelief:
             peak = self._redraw_impossible(lo, rngs, readings, ll, bad)
         return kernels.relative_weights(ll, peak, LOG_FLOOR[np.float32])
 
+    def _residual_constants(self, sensor: BearingSensor, n_seekers: int) -> tuple[Any, ...]:
+        """``(minus_inv_turn, scale, log_norm, gate, cap)``, float32, of the bearing
+        likelihood's kernel for ``n_seekers`` readings of ``sensor`` (kept while both stay)."""
+        key, constants = self._residual_cache
+        if key != (sensor, n_seekers):
+            key = (sensor, n_seekers)
+            cap, gate64 = self._outlier_terms(sensor, n_seekers)
+            constants = (
+                *sensor.residual_constants(n_seekers, DTYPE),
+                DTYPE(gate64),
+                DTYPE(cap),
+            )
+            self._residual_cache = (key, constants)
+        return constants
+
+    def _bearing_step_compiled(
+        self,
+        lo: int,
+        hi: int,
+        rngs: Generators,
+        dt: float,
+        calls: Any,
+        readings: BearingReadings,
+        seekers32: NDArray[np.float32],
+        radius: float,
+        out: dict[str, NDArray[np.float64]],
+    ) -> None:
+        """``_weigh_bearing_compiled`` then ``_resample_compiled`` for environments ``lo:hi``
+        by ``kernels.bearing_step``, one environment after the other (its arrays stay in the
+        cache): the same numbers. An environment where the kernel stops (an offset outside
+        its arctangent's domain, an impossible reading) is finished by those methods' parts,
+        and the kernel goes on from the next."""
+        z, seekers, sensor = readings
+        buf = self._scratch(lo, lo + 1, seekers.shape[1])  # one environment's scratch arrays
+        c = self.config
+        n = c.n_particles
+        arrays = tuple(buf[name] for name in _STEP_BUFFERS)
+        motion = (
+            DTYPE(dt),
+            self._kernel_noise,
+            self._slot_class,
+            _NO_WEIGHTS if self.uniform_weights else self.weights,
+            self._kernel_walls,
+            self.velocity_variance,
+        )
+        minus_inv_turn, scale, log_norm, gate, cap32 = self._residual_constants(
+            sensor, seekers.shape[1]
+        )
+        likelihood = (minus_inv_turn, INV_TURN, scale, log_norm, gate, cap32, LOG_FLOOR[DTYPE])
+        summaries = (
+            self._spare,
+            c.resampler == "stratified",
+            DTYPE(radius * radius),
+            c.entropy_bins,
+            self._constants32["bin_scale"],
+            grid.count_log_count(n),
+            math.log(n),
+            out["entropy"],
+            out["mean"],
+            out["mass"],
+        )
+        step = kernels.get()["bearing_step"]
+        start = lo
+        while start < hi:
+            status, stop = step(
+                self.state,
+                start,
+                hi,
+                (_NO_WORDS, calls[0], calls[1], calls[2][start - lo :]),
+                motion,
+                arrays,
+                (z, seekers, seekers32),
+                likelihood,
+                summaries,
+            )
+            if self._reset_after > 1:
+                self._streak[start:stop] = 0  # every reading consistent: no reset flags either
+            if status == kernels.STEP_DONE:
+                return
+            # environment `stop` stopped inside the kernel: its step goes on here
+            row = stop - lo
+            own = (calls[0], calls[1], calls[2][row : row + 1])
+            if status == kernels.STEP_ARCTAN2_DOMAIN:
+                kernels.arctan2_outside_domain(buf["east"], buf["north"], buf["bearing"])
+                w = self._bearing_weights(stop, stop + 1, rngs[row : row + 1], readings, buf)
+            else:
+                w = self._bearing_weights(
+                    stop, stop + 1, rngs[row : row + 1], readings, buf, impossible=1
+                )
+            self._resample_compiled(
+                stop, stop + 1, rngs[row : row + 1], w, own, seekers32, radius, out, buf
+            )
+            start = stop + 1
+
     def _resample_compiled(
         self,
         lo: int,
@@ -839,14 +959,16 @@ class ParticleBelief:
         seekers32: NDArray[np.float32],
         radius: float,
         out: dict[str, NDArray[np.float64]],
+        buf: dict[str, NDArray[Any]] | None = None,
     ) -> None:
         """``_update_chunk``'s normalisation of the relative ``weights (hi - lo, T, N)``,
         ``_resample_chunk`` and ``_summaries_of`` by the kernel: the same numbers. The
-        resampling uniforms are drawn in the kernel when ``calls`` is given."""
+        resampling uniforms are drawn in the kernel when ``calls`` is given (into ``buf``'s,
+        by default the chunk's scratch arrays)."""
         assert self._counts is not None
         c = self.config
         n = c.n_particles
-        u = self._scratch(lo, hi)["uniforms"]
+        u = (self._scratch(lo, hi) if buf is None else buf)["uniforms"]
         if calls is None:
             u[...] = uniform(rngs, u.shape[1:])
             address, states = np.uint64(0), _NO_STATES
