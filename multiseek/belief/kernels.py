@@ -19,7 +19,11 @@ a probe finds them equal to numpy's on this machine, and numpy's ufuncs elsewher
 (``arctan2_matches_numpy``); ``box_muller_transcendentals`` and ``relative_weights`` run ports of
 numpy's AVX2 loops of ``log``, ``exp``, ``sin`` and ``cos`` (``transcendentals_match_numpy``;
 every float32 of their ranges is checked by ``benchmarks/transcendentals_exhaustive.py``),
-2-3 times faster than numpy's calls on the filter's arrays of 2,000 to 4,000 values.
+2-3 times faster than numpy's calls on the filter's arrays of 2,000 to 4,000 values. Where
+both probes hold, ``bearing_step`` runs the whole bearing step by these kernels one
+environment after the other, so that an environment's arrays (about 180 KB at 2,000
+particles) stay in the cache from the draws to the summaries, rather than each kernel
+streaming through the whole chunk's.
 
 The numpy passes stay the reference: every kernel performs the IEEE operations of the pass it
 replaces, in the same order and precision (no fast-math; a fused multiply-add only in the
