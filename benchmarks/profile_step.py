@@ -128,6 +128,7 @@ def phases(b: int, steps: int = 150) -> None:
 
     for name in (
         "_predict_chunk",  # numpy path: draws and arithmetic; kernel path: calls the next
+        "_bearing_step_compiled",  # all of the step's kernels (kernels.bearing_step)
         "_predict_compiled",  # draws, Box-Muller, predict (and the bearing offsets)
         "_weigh_bearing_compiled",  # the above, arctan2, residuals, relative weights, exp
         "_log_weights_chunk",  # numpy path: the likelihood (and re-draws)
