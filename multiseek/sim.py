@@ -316,12 +316,12 @@ class Simulator:
             )
         z: NDArray[np.float64]
         sigma = self._compiled_world_sigma()
-        if sigma is not None:  # the same arithmetic in one compiled call
+        if sigma is not None:  # the same arithmetic compiled (world.kernels.move_and_read)
             # the sensor's draws, as BearingSensor.sample makes them (shapes only)
             noise = reading_draws(standard_normal, rngs, st.seekers, st.targets)
             seekers, targets = np.empty_like(st.seekers), np.empty_like(st.targets)
             z = np.empty(noise.shape)
-            world_kernels.get()["move_and_read"](
+            world_kernels.move_and_read(
                 st.seekers,
                 np.ascontiguousarray(seeker_u, dtype=np.float64),
                 st.targets,

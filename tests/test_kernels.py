@@ -204,6 +204,10 @@ def test_fused_step_finishes_the_environments_it_stops_at(
     arctangent's domain; an impossible reading: the bootstrap filter re-draws at once, the
     default one after two in a row) the step finishes it and goes on with the next: every
     filter equals the numpy passes'."""
+    if not (kernels.arctan2_matches_numpy() and kernels.transcendentals_match_numpy()):
+        pytest.skip(
+            "the fused step runs only where the kernels' arctan2 and log/exp give numpy's bits"
+        )
     reference, _ = _stopping_batch(kernels_flag, monkeypatch, False, particle_filter)
     compiled, stops = _stopping_batch(kernels_flag, monkeypatch, True, particle_filter)
     assert kernels.arctan2_matches_numpy() and kernels.transcendentals_match_numpy()

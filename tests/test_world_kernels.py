@@ -26,7 +26,8 @@ else:
     pytest.importorskip("numba")
 
 pytestmark = pytest.mark.skipif(
-    not world_kernels.matches_numpy(), reason="numpy's float64 loops are not libm's here"
+    not world_kernels.hypot_and_mod_match_numpy(),
+    reason="numpy's float64 hypot or mod are not libm's here",
 )
 
 
@@ -71,9 +72,10 @@ def test_move_and_read_equals_the_numpy_functions(
     moved_targets = dynamics.move_targets(targets, velocity, config, clip=clip)
     readings = sensor.readings_from_noise(moved_seekers, moved_targets, noise)
 
+    compiled = world_kernels.get()
     out_seekers, out_targets = np.empty_like(seekers), np.empty_like(targets)
     out_readings = np.empty(noise.shape)
-    world_kernels.get()["move_and_read"](
+    world_kernels.move_and_read(
         seekers, u, targets, velocity, noise, config.seeker_speed, dt, area, sensor.sigma, clip,
         out_seekers, out_targets, out_readings,
     )  # fmt: skip
@@ -81,14 +83,38 @@ def test_move_and_read_equals_the_numpy_functions(
     assert _same(out_targets, moved_targets)
     assert _same(out_readings, readings)
     assert np.all((out_readings >= 0) & (out_readings < 2 * np.pi))
+    # the two paths, whichever move_and_read took here: in one call where the C library's
+    # atan2 is numpy's; else move, numpy's arctan2 and read (numpy's AVX-512 loop)
+    split_seekers, split_targets = np.empty_like(seekers), np.empty_like(targets)
+    split_readings = np.empty(noise.shape)
+    steps, offsets = np.empty((2, batch, n_seekers)), np.empty((2, *noise.shape))
+    compiled["move"](
+        seekers, u, targets, velocity, config.seeker_speed, dt, area, clip,
+        split_seekers, split_targets, steps, offsets,
+    )  # fmt: skip
+    compiled["read"](
+        seekers, steps, np.arctan2(steps[1], steps[0]), np.arctan2(offsets[1], offsets[0]),
+        noise, sensor.sigma, split_seekers, split_readings,
+    )  # fmt: skip
+    assert _same(split_seekers, moved_seekers)
+    assert _same(split_targets, moved_targets)
+    assert _same(split_readings, readings)
+    if world_kernels.atan2_matches_numpy():
+        one_seekers, one_targets = np.empty_like(seekers), np.empty_like(targets)
+        one_readings = np.empty(noise.shape)
+        compiled["move_and_read"](
+            seekers, u, targets, velocity, noise, config.seeker_speed, dt, area, sensor.sigma,
+            clip, one_seekers, one_targets, one_readings,
+        )  # fmt: skip
+        assert _same(one_seekers, moved_seekers)
+        assert _same(one_targets, moved_targets)
+        assert _same(one_readings, readings)
 
     estimate = rng.uniform(0, area, (batch, n_targets, 4))
     error, distance = np.empty((batch, n_targets)), np.empty((batch, n_seekers, n_targets))
     collided = np.empty(batch, dtype=bool)
     safe = area / 3
-    world_kernels.get()["distances"](
-        out_seekers, out_targets, estimate, safe, error, distance, collided
-    )
+    compiled["distances"](out_seekers, out_targets, estimate, safe, error, distance, collided)
     t, s = out_targets, out_seekers
     assert _same(error, np.hypot(t[..., 0] - estimate[..., 0], t[..., 1] - estimate[..., 1]))
     expected = np.hypot(t[:, None, :, 0] - s[:, :, None, 0], t[:, None, :, 1] - s[:, :, None, 1])

@@ -81,9 +81,9 @@ def set_enabled(flag: bool) -> None:
 
 def describe() -> str:
     """``"numba X.Y (arctan2: compiled|numpy, log/exp/sin/cos: compiled|numpy, world step:
-    compiled|numpy)"`` when the kernels run (whose float32 arctangent and transcendentals the
-    filter takes: ``arctan2_matches_numpy``, ``transcendentals_match_numpy``), otherwise why
-    not."""
+    compiled|compiled, atan2 by numpy|numpy)"`` when the kernels run (whose float32
+    arctangent and transcendentals the filter takes: ``arctan2_matches_numpy``,
+    ``transcendentals_match_numpy``), otherwise why not."""
     if _KERNELS.load() is None:
         return f"off (numba not importable: {_KERNELS.error})"
     if not _enabled:
@@ -93,6 +93,8 @@ def describe() -> str:
     arctan2 = "compiled" if arctan2_matches_numpy() else "numpy"
     ported = "compiled" if transcendentals_match_numpy() else "numpy"
     world = "compiled" if world_kernels.enabled() else "numpy"
+    if world_kernels.enabled() and not world_kernels.atan2_matches_numpy():
+        world = "compiled, atan2 by numpy"
     return (
         f"numba {numba.__version__} (arctan2: {arctan2}, log/exp/sin/cos: {ported}, "
         f"world step: {world})"

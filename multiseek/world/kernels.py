@@ -12,8 +12,10 @@ element, in the same order and precision (no fast-math, no fused multiply-add), 
 the same with and without numba, bit for bit (``tests/test_world_kernels.py``). The random
 draws stay in numpy (the sensor noise is drawn before the kernel, in the reference's order).
 The kernels call the C library's ``atan2`` and ``hypot`` and take Python's float ``%``, as
-numpy's float64 loops do on x86 without AVX-512; ``matches_numpy`` probes that once, and the
-simulator keeps the numpy functions where it fails (numpy's own SIMD loops).
+numpy's float64 loops do on x86 without AVX-512; ``matches_numpy`` probes that once. Where
+only ``atan2`` differs (numpy's AVX-512 loop), the step runs ``move``, numpy's ``arctan2`` of
+its steps and offsets, and ``read``: three calls, the numpy functions' numbers. Where ``hypot``
+or ``%`` differ too, the simulator keeps the numpy functions.
 ``MULTISEEK_KERNELS=0`` or ``set_enabled(False)`` (also ``belief.kernels.set_enabled``) turns
 them off.
 
@@ -31,8 +33,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from multiseek.arrays import Floats
+from multiseek.world.sensors import bearing_of
+
 _enabled = os.environ.get("MULTISEEK_KERNELS", "1") != "0"
-_same: bool | None = None
+_same: tuple[bool, bool] | None = None
 
 
 def set_enabled(flag: bool) -> None:
@@ -42,17 +47,37 @@ def set_enabled(flag: bool) -> None:
 
 
 def enabled() -> bool:
-    """True when the simulator runs the world's step through the kernels."""
-    return _enabled and matches_numpy()
+    """True when the simulator runs the world's step through the kernels (the arctangents by
+    numpy where the C library's ``atan2`` is not numpy's here, ``atan2_matches_numpy``)."""
+    return _enabled and hypot_and_mod_match_numpy()
+
+
+def hypot_and_mod_match_numpy() -> bool:
+    """True when the C library's ``hypot`` and Python's float ``%`` give numpy's float64
+    ``hypot`` and ``mod`` here: the kernels can run (``atan2`` by numpy where it differs)."""
+    return _probed()[1]
 
 
 def matches_numpy() -> bool:
     """True when the kernels' ``atan2``, ``hypot`` and floating ``mod`` give numpy's float64
     ``arctan2``, ``hypot`` and ``mod`` bit for bit on this machine, probed once on random
-    pairs over twelve decades, signed zeros and the multiples of 2 pi."""
+    pairs over twelve decades, signed zeros and the multiples of 2 pi: the step in one call."""
+    atan2_same, rest_same = _probed()
+    return atan2_same and rest_same
+
+
+def atan2_matches_numpy() -> bool:
+    """True when the C library's ``atan2`` gives numpy's float64 ``arctan2`` here (not where
+    numpy runs its AVX-512 loop): the kernels take the arctangents themselves, else numpy takes
+    them between ``move`` and ``read``."""
+    return _probed()[0]
+
+
+def _probed() -> tuple[bool, bool]:
+    """``(atan2 the same, hypot and mod the same)`` as numpy's float64 loops, probed once."""
     global _same
     if _same is None:
-        _same = False
+        _same = (False, False)
         if (compiled := _KERNELS.load()) is not None:
             rng = np.random.default_rng(0)
             y, x = rng.standard_normal((2, 1 << 15)) * 10.0 ** rng.uniform(-6, 6, (2, 1 << 15))
@@ -62,7 +87,8 @@ def matches_numpy() -> bool:
             out = np.empty((3, y.size))
             compiled["probe"](y, x, out)
             reference = np.stack([np.arctan2(y, x), np.hypot(y, x), np.mod(y, 2 * np.pi)])
-            _same = bool(np.array_equal(out.view(np.int64), reference.view(np.int64)))
+            same = out.view(np.int64) == reference.view(np.int64)
+            _same = (bool(same[0].all()), bool(same[1:].all()))
     return _same
 
 
@@ -107,6 +133,48 @@ def get() -> dict[str, Any]:
     return _KERNELS.get()
 
 
+def move_and_read(
+    seekers: NDArray[np.float64],
+    seeker_u: NDArray[np.float64],
+    targets: NDArray[np.float64],
+    target_velocity: NDArray[np.float64],
+    noise: Floats,
+    seeker_speed: float,
+    dt: float,
+    area: float,
+    sigma: float,
+    clip_targets: bool,
+    new_seekers: NDArray[np.float64],
+    new_targets: NDArray[np.float64],
+    readings: NDArray[np.float64],
+) -> None:
+    """One world step, compiled: ``move_seekers(seekers, seeker_u)`` into ``new_seekers``,
+    ``move_targets(targets, target_velocity, clip=clip_targets)`` into ``new_targets`` and
+    ``readings_from_noise(new_seekers, new_targets, noise)`` into ``readings`` (``sigma``
+    radians), the numpy functions' numbers. One kernel call where the C library's ``atan2`` is
+    numpy's here; else ``move``, numpy's ``arctan2`` (``sensors.bearing_of``) of its steps and
+    offsets, and ``read``. Needs ``enabled()``."""
+    compiled = get()
+    if atan2_matches_numpy():
+        compiled["move_and_read"](
+            seekers, seeker_u, targets, target_velocity, noise, seeker_speed, dt, area, sigma,
+            clip_targets, new_seekers, new_targets, readings,
+        )  # fmt: skip
+        return
+    batch, n_seekers, n_targets = readings.shape
+    steps = np.empty((2, batch, n_seekers))
+    offsets = np.empty((2, batch, n_seekers, n_targets))
+    compiled["move"](
+        seekers, seeker_u, targets, target_velocity, seeker_speed, dt, area, clip_targets,
+        new_seekers, new_targets, steps, offsets,
+    )  # fmt: skip
+    step_bearing = bearing_of(steps[0], steps[1])
+    offset_bearing = bearing_of(offsets[0], offsets[1])
+    compiled["read"](
+        seekers, steps, step_bearing, offset_bearing, noise, sigma, new_seekers, readings
+    )
+
+
 # ----------------------------------------------------------------------------- kernels
 # Plain Python over arrays, compiled by numba in nopython mode; each line names the numpy
 # operation it repeats.
@@ -128,25 +196,26 @@ def _probe(y: NDArray[np.float64], x: NDArray[np.float64], out: NDArray[np.float
         out[2, k] = y[k] % _TWO_PI
 
 
-def _move_and_read(
+def _move(
     seekers: NDArray[np.float64],
     seeker_u: NDArray[np.float64],
     targets: NDArray[np.float64],
     target_velocity: NDArray[np.float64],
-    noise: NDArray[np.float64],
     seeker_speed: float,
     dt: float,
     area: float,
-    sigma: float,
     clip_targets: bool,
     new_seekers: NDArray[np.float64],
     new_targets: NDArray[np.float64],
-    readings: NDArray[np.float64],
+    steps: NDArray[np.float64],
+    offsets: NDArray[np.float64],
 ) -> None:
-    """``move_seekers(seekers, seeker_u)`` into ``new_seekers``, ``move_targets(targets,
-    target_velocity, clip=clip_targets)`` into ``new_targets`` and
-    ``readings_from_noise(new_seekers, new_targets, noise)`` into ``readings``, element by
-    element."""
+    """``move_seekers``' positions into ``new_seekers[..., :2]`` and its clipped velocities
+    ``u * seeker_speed`` (m/s) into ``steps`` ``(2, B, S)`` [north, east]; ``move_targets(targets,
+    target_velocity, clip=clip_targets)`` into ``new_targets``; ``true_bearing``'s offsets
+    ``[dn, de]`` (metres) from each moved seeker to each moved target into ``offsets`` ``(2, B,
+    S, T)``. The headings and readings need the arctangents of ``steps`` and ``offsets``
+    (``_read``)."""
     batch, n_seekers = seekers.shape[0], seekers.shape[1]
     n_targets = targets.shape[1]
     unit_step = dt == 1.0
@@ -158,18 +227,14 @@ def _move_and_read(
             factor = 1.0 / (norm if (norm >= 1.0 or norm != norm) else 1.0)
             un = un * factor * seeker_speed
             ue = ue * factor * seeker_speed
+            steps[0, b, i] = un
+            steps[1, b, i] = ue
             for axis in range(2):
                 step = un if axis == 0 else ue
                 pos = seekers[b, i, axis] + (step if unit_step else step * dt)
                 pos = pos if (pos >= 0.0 or pos != pos) else 0.0  # np.maximum(pos, 0)
                 pos = pos if (pos <= area or pos != pos) else area  # np.minimum(pos, area)
                 new_seekers[b, i, axis] = pos
-            heading = seekers[b, i, 2]
-            if math.hypot(un, ue) > 1e-9:  # heading_of: atan2 moved into [0, 2 pi)
-                heading = math.atan2(ue, un)
-                if heading < 0:
-                    heading = heading + _TWO_PI
-            new_seekers[b, i, 2] = heading
         for j in range(n_targets):
             for axis in range(2):
                 velocity = target_velocity[b, j, axis]
@@ -191,10 +256,71 @@ def _move_and_read(
                 new_targets[b, j, 2 + axis] = velocity
         for i in range(n_seekers):
             for j in range(n_targets):
-                dn = new_targets[b, j, 0] - new_seekers[b, i, 0]
-                de = new_targets[b, j, 1] - new_seekers[b, i, 1]
-                beta = math.atan2(de, dn)
-                readings[b, i, j] = _wrap_2pi(beta - new_seekers[b, i, 2] + sigma * noise[b, i, j])
+                offsets[0, b, i, j] = new_targets[b, j, 0] - new_seekers[b, i, 0]
+                offsets[1, b, i, j] = new_targets[b, j, 1] - new_seekers[b, i, 1]
+
+
+def _read(
+    seekers: NDArray[np.float64],
+    steps: NDArray[np.float64],
+    step_bearing: NDArray[np.float64],
+    offset_bearing: NDArray[np.float64],
+    noise: NDArray[np.float64],
+    sigma: float,
+    new_seekers: NDArray[np.float64],
+    readings: NDArray[np.float64],
+) -> None:
+    """``move_seekers``' headings into ``new_seekers[..., 2]`` (the bearing ``step_bearing``
+    ``(B, S)`` of each step moved into ``[0, 2 pi)``, the old heading while holding) and
+    ``readings_from_noise``' readings into ``readings`` (``offset_bearing`` ``(B, S, T)`` the
+    bearings of ``_move``'s offsets), element by element."""
+    for b in range(seekers.shape[0]):
+        for i in range(seekers.shape[1]):
+            heading = seekers[b, i, 2]
+            if math.hypot(steps[0, b, i], steps[1, b, i]) > 1e-9:  # heading_of, in [0, 2 pi)
+                heading = step_bearing[b, i]
+                if heading < 0:
+                    heading = heading + _TWO_PI
+            new_seekers[b, i, 2] = heading
+            for j in range(readings.shape[2]):
+                beta = offset_bearing[b, i, j]
+                readings[b, i, j] = _wrap_2pi(beta - heading + sigma * noise[b, i, j])
+
+
+def _move_and_read(
+    seekers: NDArray[np.float64],
+    seeker_u: NDArray[np.float64],
+    targets: NDArray[np.float64],
+    target_velocity: NDArray[np.float64],
+    noise: NDArray[np.float64],
+    seeker_speed: float,
+    dt: float,
+    area: float,
+    sigma: float,
+    clip_targets: bool,
+    new_seekers: NDArray[np.float64],
+    new_targets: NDArray[np.float64],
+    readings: NDArray[np.float64],
+) -> None:
+    """``move_seekers(seekers, seeker_u)`` into ``new_seekers``, ``move_targets(targets,
+    target_velocity, clip=clip_targets)`` into ``new_targets`` and
+    ``readings_from_noise(new_seekers, new_targets, noise)`` into ``readings``: ``_move``, the
+    C library's ``atan2`` of its steps and offsets, and ``_read``, in one call."""
+    batch, n_seekers, n_targets = readings.shape
+    steps = np.empty((2, batch, n_seekers))
+    offsets = np.empty((2, batch, n_seekers, n_targets))
+    _move(
+        seekers, seeker_u, targets, target_velocity, seeker_speed, dt, area, clip_targets,
+        new_seekers, new_targets, steps, offsets,
+    )  # fmt: skip
+    step_bearing = np.empty((batch, n_seekers))
+    offset_bearing = np.empty((batch, n_seekers, n_targets))
+    for b in range(batch):
+        for i in range(n_seekers):
+            step_bearing[b, i] = math.atan2(steps[1, b, i], steps[0, b, i])
+            for j in range(n_targets):
+                offset_bearing[b, i, j] = math.atan2(offsets[1, b, i, j], offsets[0, b, i, j])
+    _read(seekers, steps, step_bearing, offset_bearing, noise, sigma, new_seekers, readings)
 
 
 def _distances(
@@ -221,16 +347,19 @@ def _distances(
         collided[b] = near
 
 
-_PYTHON = {"wrap_2pi": _wrap_2pi}
+_PYTHON = {"wrap_2pi": _wrap_2pi, "move": _move, "read": _read}
 
 
 def _build(numba: Any, cache: bool) -> dict[str, Any]:
     """Compile (lazily, at first call) every kernel."""
     jit = numba.njit(nogil=True, cache=cache, fastmath=False, error_model="numpy")
-    globals()["_wrap_2pi"] = jit(_PYTHON["wrap_2pi"])
+    for name in ("wrap_2pi", "move", "read"):  # the helpers the kernels call, compiled
+        globals()[f"_{name}"] = jit(_PYTHON[name])
     return {
         "probe": jit(_probe),
         "move_and_read": jit(_move_and_read),
+        "move": _move,
+        "read": _read,
         "distances": jit(_distances),
     }
 
