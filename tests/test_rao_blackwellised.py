@@ -104,15 +104,24 @@ def test_jitter_bandwidth_and_robust_settings() -> None:
 
 def test_a_redrawn_filter_restarts_its_variance() -> None:
     """A reading impossible for every particle, ``reset_after`` steps in a row, re-draws the
-    filter from the prior: its velocity variance is the prior's again, the other env's not."""
+    filter from the prior: its velocity variance is the prior's again, the other env's not.
+    The seekers fly north, then east, so the range is observed and each belief is a blob
+    around its target (a seeker holding still leaves a ray from itself, whose particles near
+    the seeker make any bearing possible)."""
     config = ScenarioConfig(particle_filter="rao_blackwellised", target_motion="stationary")
     sim = Simulator(config, 2)
     sim.reset([np.random.default_rng(b) for b in range(2)])
-    for _ in range(30):
-        sim.step(np.zeros((2, 1, 2)))
+    for k in range(30):
+        velocity = np.zeros((2, 1, 2))
+        velocity[..., 0 if k < 15 else 1] = 1.0  # [north, east], of the seeker's top speed
+        sim.step(velocity)
     settled = sim.belief.velocity_variance.copy()
     assert np.all(settled < config.prior_velocity**2 / 3)
     seekers = sim.state.seekers
+    offsets = sim.belief.state[:2, 0, 0] - seekers[0, 0, :2, None]  # env 0's particles (m)
+    assert (
+        np.hypot(*offsets).min() > 5.0
+    )  # none near the seeker: the reversed reading is impossible
     for _ in range(config.reset_after):  # readings 180 degrees off in env 0 only
         z = sim.sensor.sample(sim.rngs, seekers, sim.state.targets)
         z[0] = (z[0] + math.pi) % (2 * math.pi)
