@@ -889,8 +889,6 @@ class ParticleBelief:
         and the kernel goes on from the next."""
         z, seekers, sensor = readings
         buf = self._scratch(lo, lo + 1, seekers.shape[1])  # one environment's scratch arrays
-        c = self.config
-        n = c.n_particles
         arrays = tuple(buf[name] for name in _STEP_BUFFERS)
         motion = (
             DTYPE(dt),
@@ -904,18 +902,7 @@ class ParticleBelief:
             sensor, seekers.shape[1]
         )
         likelihood = (minus_inv_turn, INV_TURN, scale, log_norm, gate, cap32, LOG_FLOOR[DTYPE])
-        summaries = (
-            self._spare,
-            c.resampler == "stratified",
-            DTYPE(radius * radius),
-            c.entropy_bins,
-            self._constants32["bin_scale"],
-            grid.count_log_count(n),
-            math.log(n),
-            out["entropy"],
-            out["mean"],
-            out["mass"],
-        )
+        summaries = self._resample_summaries(radius, out)
         step = kernels.get()["bearing_step"]
         start = lo
         while start < hi:
@@ -966,23 +953,39 @@ class ParticleBelief:
         resampling uniforms are drawn in the kernel when ``calls`` is given (into ``buf``'s,
         by default the chunk's scratch arrays)."""
         assert self._counts is not None
-        c = self.config
-        n = c.n_particles
         u = (self._scratch(lo, hi) if buf is None else buf)["uniforms"]
         if calls is None:
             u[...] = uniform(rngs, u.shape[1:])
             address, states = np.uint64(0), _NO_STATES
         else:
             address, states = calls[1], calls[2]
+        spare, stratified, *summaries = self._resample_summaries(radius, out)
         kernels.get()["resample"](
             self.state,
-            self._spare,
+            spare,
             weights,
             u,
             lo,
             hi,
-            c.resampler == "stratified",
+            stratified,
             seekers32,
+            *summaries,
+            address,
+            states,
+        )
+
+    def _resample_summaries(
+        self, radius: float, out: dict[str, NDArray[np.float64]]
+    ) -> tuple[Any, ...]:
+        """``kernels.resample``'s arguments beside the particles, in its order: ``(spare,
+        stratified, radius_sq, bins, bin_scale, count_log_count, log_n, entropy, mean,
+        mass)`` (``radius`` metres; the summaries into ``out``'s arrays), which
+        ``kernels.bearing_step`` takes as its ``summaries``."""
+        c = self.config
+        n = c.n_particles
+        return (
+            self._spare,
+            c.resampler == "stratified",
             DTYPE(radius * radius),
             c.entropy_bins,
             self._constants32["bin_scale"],
@@ -991,8 +994,6 @@ class ParticleBelief:
             out["entropy"],
             out["mean"],
             out["mass"],
-            address,
-            states,
         )
 
     # -------------------------------------------------------------- summaries
