@@ -154,12 +154,14 @@ def run_filter(
     z: NDArray[np.float64],
     truth: NDArray[np.float64],
     belief_seed: int,
+    factory: Callable[[ScenarioConfig, int], StandaloneFilter] | None = None,
 ) -> tuple[FilterRun, NDArray[np.float64]]:
     """Filter ``name`` over one episode: seekers ``(K, S, 3)``, readings ``(K, S)``, true targets
-    ``(K, 2+)``. Returns the run and the estimates ``(K, 4)``."""
-    if name not in FILTERS:
+    ``(K, 2+)``. Returns the run and the estimates ``(K, 4)``. ``factory`` builds a filter
+    that is not one of ``FILTERS`` (``name`` then only labels it)."""
+    if factory is None and name not in FILTERS:
         raise ValueError(f"filter must be one of {tuple(FILTERS)}, got {name!r}")
-    f = FILTERS[name](config, belief_seed)
+    f = (factory or FILTERS[name])(config, belief_seed)
     steps = z.shape[0]
     error = np.empty(steps)
     nees = np.empty(steps)

@@ -1,0 +1,53 @@
+"""``benchmarks/belief_gap.py`` (docs/belief.md, "The filter's share of the gap"): the split of
+the closed-loop gap into the filter's and the flight's shares, on made-up episodes whose answers
+are known, and one real episode through the script's harness."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from script_helpers import load_benchmark
+
+belief_gap = load_benchmark("belief_gap")
+belief_study = load_benchmark("belief_study")
+
+
+def test_the_two_shares_add_up_to_the_gap() -> None:
+    rng = np.random.default_rng(0)
+    episodes = [
+        {"seed": k, "flown_2k": 2.3 + a, "replay_50k": 2.25 + b, "flown_50k": 2.2 + c}
+        for k, (a, b, c) in enumerate(rng.normal(0.0, 0.1, (40, 3)))
+    ]
+    row = belief_gap.summarize(episodes)
+    flown_2k = np.array([e["flown_2k"] for e in episodes])
+    replay = np.array([e["replay_50k"] for e in episodes])
+    flown_50k = np.array([e["flown_50k"] for e in episodes])
+    assert row["episodes"] == 40
+    assert row["flown_2k"]["mean"] == pytest.approx(flown_2k.mean())
+    assert row["gap"]["mean"] == pytest.approx((flown_2k - flown_50k).mean())
+    assert row["filter_share"]["mean"] == pytest.approx((flown_2k - replay).mean())
+    assert row["gap"]["mean"] == pytest.approx(
+        row["filter_share"]["mean"] + row["flight_share"]["mean"]
+    )
+    assert row["gap"]["relative"] == pytest.approx(row["gap"]["mean"] / flown_50k.mean())
+    # the paired interval: 1.96 standard errors of the per-episode differences
+    diff = replay - flown_50k
+    half = 1.959963984540054 * diff.std(ddof=1) / math.sqrt(len(diff))
+    assert row["flight_share"]["ci95"] == pytest.approx(half, rel=1e-6)
+    assert row["flown_2k_lost"] == 0
+
+
+def test_an_episode_through_the_harness_matches_the_belief_study() -> None:
+    """The replayed default filter equals the flown one (the script raises otherwise), and both
+    flown figures are the belief study's own for that seed."""
+    out = belief_gap.run(("circle", "patrol", [3]))
+    (episode,) = out["episodes"]
+    study = {
+        name: belief_study.episodes("circle", "patrol", range(3, 4), overrides=overrides)
+        for name, overrides in (("flown_2k", {}), ("flown_50k", belief_gap.REFERENCE))
+    }
+    for name, result in study.items():
+        assert episode[name] == pytest.approx(result["per_episode"][0], abs=1e-12)
+    assert 0.0 < episode["replay_50k"] < 10.0
