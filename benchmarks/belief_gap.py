@@ -19,9 +19,16 @@ planned on 2,000 particles). The default filter replayed on the flight's reading
 (``replay_2k``) must equal ``flown_2k`` exactly; the script checks it. Settled error: the mean
 position error (metres) over the steps after ``settle_steps``, as ``tracking_error_settled``.
 
+``--variants '{NAME: {FIELD: VALUE}}'`` replays more particle filters (the default config with
+those fields) on the same flights, each against ``replay_50k`` (its own filter's share) and
+against the default (``replay_2k``): a screen of filter settings that needs no new flight per
+setting, for the tuning seeds. ``--no-flown-reference`` skips ``flown_50k`` (the slowest part).
+
     PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers circle greedy \\
         --targets patrol constant_velocity --seeds 0-99 --workers 2 \\
         --json benchmarks/results/belief_gap.json
+    PYTHONPATH=$PWD python benchmarks/belief_gap.py --seeds 10000-10099 --no-flown-reference \
+        --variants '{"ess0.5": {"resample_ess": 0.5}}' --json benchmarks/results/belief_replay.json
 """
 
 from __future__ import annotations
@@ -58,19 +65,29 @@ def reference_filter(config: ScenarioConfig, seed: int) -> ParticleFilter:
     return ParticleFilter(config=config.replace(**REFERENCE), seed=seed)
 
 
+def _variant_filter(config: ScenarioConfig, seed: int) -> ParticleFilter:
+    """A replayed variant: the particle filter of ``config``, seeded like the env's belief."""
+    return ParticleFilter(config=config, seed=seed)
+
+
 def settled(error: np.ndarray, settle_steps: int) -> float:
     """Mean of the per-step errors after ``settle_steps`` (``tracking_error_settled``)."""
     return float(error[settle_steps:].mean()) if error.size > settle_steps else float(error[-1])
 
 
-def run(task: tuple[str, str, list[int]]) -> dict[str, Any]:
-    """One chunk of seeds of one controller and target: the three figures per seed."""
-    controller, target, seeds = task
+#: one task: controller, target, seeds, the replayed variants, whether to fly on the reference
+Task = tuple[str, str, list[int], dict[str, dict[str, Any]], bool]
+
+
+def run(task: Task) -> dict[str, Any]:
+    """One chunk of seeds of one controller and target: the figures per seed."""
+    controller, target, seeds, variants, fly_reference = task
     config = scenario(target)
     env = MultiSeekEnv(config=config)
     reference_env = MultiSeekEnv(config=config.replace(**REFERENCE))
     policy = make(controller, config, seed=0)
     reference_policy = make(controller, reference_env.config, seed=0)
+    variant_configs = {name: config.replace(**fields) for name, fields in variants.items()}
     out = []
     for seed in seeds:
         episode = rollout(env, dict.fromkeys(env.seekers, policy), seed=seed, record=True)
@@ -90,41 +107,79 @@ def run(task: tuple[str, str, list[int]]) -> dict[str, Any]:
             "bootstrap_50k", config, seekers, readings, truth, belief_seed, reference_filter
         )
         replay_s = time.perf_counter() - started
-        reference = rollout(
-            reference_env, dict.fromkeys(reference_env.seekers, reference_policy), seed=seed
-        )
-        out.append(
-            {
-                "seed": seed,
-                "flown_2k": flown,
-                "replay_50k": settled(ref.error, config.settle_steps),
-                "flown_50k": float(reference.metrics["tracking_error_settled"]),
-                "replay_50k_s": replay_s,
-            }
-        )
+        row: dict[str, Any] = {
+            "seed": seed,
+            "flown_2k": flown,
+            "replay_50k": settled(ref.error, config.settle_steps),
+            "replay_50k_s": replay_s,
+        }
+        for name, variant in variant_configs.items():
+            replayed, _ = run_filter(
+                name, variant, seekers, readings, truth, belief_seed, _variant_filter
+            )
+            row[name] = settled(replayed.error, config.settle_steps)
+            row[f"{name}_resets"] = replayed.resets
+        if fly_reference:
+            reference = rollout(
+                reference_env, dict.fromkeys(reference_env.seekers, reference_policy), seed=seed
+            )
+            row["flown_50k"] = float(reference.metrics["tracking_error_settled"])
+        out.append(row)
     env.close()
     reference_env.close()
     return {"controller": controller, "target": target, "episodes": out}
 
 
-def summarize(episodes: list[dict[str, Any]]) -> dict[str, Any]:
-    """Means ± 95 % and the paired differences of the three figures over ``episodes``."""
-    values = {c: np.array([e[c] for e in episodes]) for c in COLUMNS}
+def summarize(episodes: list[dict[str, Any]], variants: tuple[str, ...] = ()) -> dict[str, Any]:
+    """Means ± 95 % and the paired differences over ``episodes``: the three figures (where
+    ``flown_50k`` was flown) and each replayed variant's."""
+    columns = [c for c in COLUMNS if c in episodes[0]]
+    values = {c: np.array([e[c] for e in episodes]) for c in (*columns, *variants)}
     row: dict[str, Any] = {"episodes": len(episodes)}
-    for c in COLUMNS:
+    for c in values:
         mean, half = _common.paired_difference(values[c], np.zeros_like(values[c]))
         row[c] = {"mean": mean, "ci95": half}
         row[f"{c}_lost"] = int((values[c] > _common.LOST_M).sum())
-    pairs = {
-        "gap": ("flown_2k", "flown_50k"),
-        "filter_share": ("flown_2k", "replay_50k"),
-        "flight_share": ("replay_50k", "flown_50k"),
-    }
-    reference = float(values["flown_50k"].mean())
+    pairs = {"filter_share": ("flown_2k", "replay_50k")}
+    if "flown_50k" in values:
+        pairs |= {"gap": ("flown_2k", "flown_50k"), "flight_share": ("replay_50k", "flown_50k")}
+    for name in variants:
+        pairs |= {f"{name}_share": (name, "replay_50k"), f"{name}_gain": (name, "flown_2k")}
+    reference = float(values["flown_50k" if "flown_50k" in values else "replay_50k"].mean())
     for name, (a, b) in pairs.items():
         mean, half = _common.paired_difference(values[a], values[b])
         row[name] = {"mean": mean, "ci95": half, "relative": mean / reference}
+    for name in variants:
+        row[f"{name}_resets"] = int(sum(e[f"{name}_resets"] for e in episodes))
     return row
+
+
+def share_cell(row: dict[str, Any], key: str) -> str:
+    """``+mean ± ci (+relative %)`` of the paired difference ``row[key]``."""
+    d = row[key]
+    return f"{d['mean']:+.3f} ± {d['ci95']:.3f} ({100 * d['relative']:+.1f} %)"
+
+
+def variants_markdown(rows: dict[str, dict[str, Any]], variants: tuple[str, ...]) -> str:
+    """The replayed variants: settled error, against the 50k filter on the same readings and
+    against the default."""
+    lines = [
+        "| controller | target | filter | settled error (m) | against the 50k filter, same "
+        "readings | against the default | lost | resets |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for key, row in rows.items():
+        controller, target = key.split("/")
+        for name in ("flown_2k", *variants, "replay_50k"):
+            value = f"{row[name]['mean']:.3f} ± {row[name]['ci95']:.3f}"
+            share = "filter_share" if name == "flown_2k" else f"{name}_share"
+            against = share_cell(row, share) if name != "replay_50k" else ""
+            gain = share_cell(row, f"{name}_gain") if name in variants else ""
+            resets = str(row.get(f"{name}_resets", ""))
+            label = {"flown_2k": "default", "replay_50k": "bootstrap_50k"}.get(name, name)
+            cells = [controller, target, label, value, against, gain, str(row[f"{name}_lost"])]
+            lines.append("| " + " | ".join([*cells, resets]) + " |")
+    return "\n".join(lines)
 
 
 def markdown(rows: dict[str, dict[str, Any]]) -> str:
@@ -137,10 +192,7 @@ def markdown(rows: dict[str, dict[str, Any]]) -> str:
     for key, row in rows.items():
         controller, target = key.split("/")
         cells = [f"{row[c]['mean']:.3f} ± {row[c]['ci95']:.3f}" for c in COLUMNS]
-        shares = [
-            f"{row[s]['mean']:+.3f} ± {row[s]['ci95']:.3f} ({100 * row[s]['relative']:+.1f} %)"
-            for s in ("gap", "filter_share", "flight_share")
-        ]
+        shares = [share_cell(row, s) for s in ("gap", "filter_share", "flight_share")]
         lines.append("| " + " | ".join([controller, target, *cells, *shares]) + " |")
     return "\n".join(lines)
 
@@ -152,12 +204,29 @@ def main() -> None:
     parser.add_argument("--seeds", type=_common.seed_range, default="0-99")
     parser.add_argument("--chunk", type=int, default=5, help="episodes per task")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--variants", type=json.loads, default={}, help="JSON {name: fields}")
+    parser.add_argument("--no-flown-reference", action="store_true", help="skip flown_50k")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
+    variants: dict[str, dict[str, Any]] = args.variants
+    reserved = {*COLUMNS, "replay_2k", "seed"}
+    if reserved & set(variants):
+        parser.error(f"--variants: names {sorted(reserved & set(variants))} are taken")
+    for name, fields in variants.items():  # a bad field is argparse's error before any run
+        try:
+            ScenarioConfig().replace(**fields)
+        except (TypeError, ValueError) as error:
+            parser.error(f"--variants {name!r}: {error}")
+    fly = not args.no_flown_reference
     os.environ.setdefault("MULTISEEK_THREADS", "1")  # one numba thread per worker
     seeds = list(args.seeds)
     chunks = [seeds[i : i + args.chunk] for i in range(0, len(seeds), args.chunk)]
-    tasks = [(c, t, chunk) for c in args.controllers for t in args.targets for chunk in chunks]
+    tasks = [
+        (c, t, chunk, variants, fly)
+        for c in args.controllers
+        for t in args.targets
+        for chunk in chunks
+    ]
     runs: dict[str, list[dict[str, Any]]] = {
         f"{c}/{t}": [] for c in args.controllers for t in args.targets
     }
@@ -165,18 +234,24 @@ def main() -> None:
     with ProcessPoolExecutor(args.workers) as pool:
         for out in tqdm(pool.map(run, tasks), total=len(tasks), desc="belief gap"):
             runs[f"{out['controller']}/{out['target']}"].extend(out["episodes"])
-    rows = {key: summarize(episodes) for key, episodes in runs.items()}
+    names = tuple(variants)
+    rows = {key: summarize(episodes, names) for key, episodes in runs.items()}
     if args.json is not None:
         payload = {
             "seeds": [seeds[0], seeds[-1]],
             "reference": REFERENCE,
+            "variants": variants,
+            "flown_reference": fly,
             "machine": machine(),
             "seconds": time.perf_counter() - started,
             "rows": rows,
             "per_episode": {k: sorted(v, key=lambda e: e["seed"]) for k, v in runs.items()},
         }
         args.json.write_text(json.dumps(payload, indent=1) + "\n")
-    print(markdown(rows))
+    if fly:
+        print(markdown(rows))
+    if names or not fly:
+        print(variants_markdown(rows, names))
 
 
 if __name__ == "__main__":

@@ -42,8 +42,12 @@ def test_the_two_shares_add_up_to_the_gap() -> None:
 def test_an_episode_through_the_harness_matches_the_belief_study() -> None:
     """The replayed default filter equals the flown one (the script raises otherwise), and both
     flown figures are the belief study's own for that seed."""
-    out = belief_gap.run(("circle", "patrol", [3]))
+    variants = {"default_again": {}, "ess0.5": {"resample_ess": 0.5}}
+    out = belief_gap.run(("circle", "patrol", [3], variants, True))
     (episode,) = out["episodes"]
+    # a variant with no fields is the default filter replayed: the flown figure exactly
+    assert episode["default_again"] == episode["flown_2k"]
+    assert episode["ess0.5"] != episode["flown_2k"]
     study = {
         name: belief_study.episodes("circle", "patrol", range(3, 4), overrides=overrides)
         for name, overrides in (("flown_2k", {}), ("flown_50k", belief_gap.REFERENCE))
@@ -51,3 +55,19 @@ def test_an_episode_through_the_harness_matches_the_belief_study() -> None:
     for name, result in study.items():
         assert episode[name] == pytest.approx(result["per_episode"][0], abs=1e-12)
     assert 0.0 < episode["replay_50k"] < 10.0
+    row = belief_gap.summarize(out["episodes"] * 2, tuple(variants))
+    assert row["default_again_gain"]["mean"] == 0.0
+    assert row["ess0.5_share"]["mean"] == pytest.approx(episode["ess0.5"] - episode["replay_50k"])
+
+
+def test_a_bad_variant_field_is_refused_before_any_run(capsys: pytest.CaptureFixture[str]) -> None:
+    import sys
+
+    argv = sys.argv
+    sys.argv = ["belief_gap.py", "--variants", '{"x": {"n_particle": 5}}']
+    try:
+        with pytest.raises(SystemExit):
+            belief_gap.main()
+    finally:
+        sys.argv = argv
+    assert "--variants 'x'" in capsys.readouterr().err
