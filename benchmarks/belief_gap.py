@@ -22,7 +22,9 @@ position error (metres) over the steps after ``settle_steps``, as ``tracking_err
 ``--variants '{NAME: {FIELD: VALUE}}'`` replays more particle filters (the default config with
 those fields) on the same flights, each against ``replay_50k`` (its own filter's share) and
 against the default (``replay_2k``): a screen of filter settings that needs no new flight per
-setting, for the tuning seeds. ``--no-flown-reference`` skips ``flown_50k`` (the slowest part).
+setting, for the tuning seeds. ``--no-flown-reference`` skips ``flown_50k`` (the slowest
+part). A variant's field ``belief_class: "module:Class"`` replays a prototype of
+``benchmarks/rbpf/`` (a ``ParticleBelief`` subclass) in place of the library's filter.
 
     PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers circle greedy \\
         --targets patrol constant_velocity --seeds 0-99 --workers 2 \\
@@ -34,9 +36,12 @@ setting, for the tuning seeds. ``--no-flown-reference`` skips ``flown_50k`` (the
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import os
+import sys
 import time
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -48,6 +53,7 @@ from tqdm import tqdm
 from baselines.base import make
 from baselines.filter_compare import run_filter
 from baselines.render_episode import scenario
+from multiseek.belief import filters
 from multiseek.belief.filters import ParticleFilter
 from multiseek.benchmark import machine
 from multiseek.config import ScenarioConfig
@@ -70,6 +76,30 @@ def _variant_filter(config: ScenarioConfig, seed: int) -> ParticleFilter:
     return ParticleFilter(config=config, seed=seed)
 
 
+def _prototype_factory(belief_class: str) -> Callable[[ScenarioConfig, int], ParticleFilter]:
+    """A replayed prototype: ``ParticleFilter`` over ``belief_class`` (``module:Class`` of
+    ``benchmarks/rbpf/``, a ``ParticleBelief`` subclass) instead of ``ParticleBelief``."""
+    module, _, name = belief_class.partition(":")
+    sys.path.insert(0, str(Path(__file__).resolve().parent / "rbpf"))
+    cls = getattr(importlib.import_module(module), name)
+
+    def build(config: ScenarioConfig, seed: int) -> ParticleFilter:
+        original = filters.ParticleBelief
+        filters.ParticleBelief = cls
+        try:
+            return ParticleFilter(config=config, seed=seed)
+        finally:
+            filters.ParticleBelief = original
+
+    return build
+
+
+def split_fields(fields: dict[str, Any]) -> tuple[dict[str, Any], str | None]:
+    """A variant's config fields and its ``belief_class`` (None: the library's filter)."""
+    config_fields = {k: v for k, v in fields.items() if k != "belief_class"}
+    return config_fields, fields.get("belief_class")
+
+
 def settled(error: np.ndarray, settle_steps: int) -> float:
     """Mean of the per-step errors after ``settle_steps`` (``tracking_error_settled``)."""
     return float(error[settle_steps:].mean()) if error.size > settle_steps else float(error[-1])
@@ -87,7 +117,13 @@ def run(task: Task) -> dict[str, Any]:
     reference_env = MultiSeekEnv(config=config.replace(**REFERENCE))
     policy = make(controller, config, seed=0)
     reference_policy = make(controller, reference_env.config, seed=0)
-    variant_configs = {name: config.replace(**fields) for name, fields in variants.items()}
+    variant_configs, factories = {}, {}
+    for name, fields in variants.items():
+        config_fields, belief_class = split_fields(fields)
+        variant_configs[name] = config.replace(**config_fields)
+        factories[name] = (
+            _variant_filter if belief_class is None else _prototype_factory(belief_class)
+        )
     out = []
     for seed in seeds:
         episode = rollout(env, dict.fromkeys(env.seekers, policy), seed=seed, record=True)
@@ -115,7 +151,7 @@ def run(task: Task) -> dict[str, Any]:
         }
         for name, variant in variant_configs.items():
             replayed, _ = run_filter(
-                name, variant, seekers, readings, truth, belief_seed, _variant_filter
+                name, variant, seekers, readings, truth, belief_seed, factories[name]
             )
             row[name] = settled(replayed.error, config.settle_steps)
             row[f"{name}_resets"] = replayed.resets
@@ -186,14 +222,15 @@ def markdown(rows: dict[str, dict[str, Any]]) -> str:
     """The table of docs/belief.md, "The filter's share of the gap"."""
     head = (
         "| controller | target | flown on 2k (m) | 50k on those readings (m) | flown on 50k (m) "
-        "| gap | the filter's share | the flight's share |"
+        "| gap | the filter's share | the flight's share | lost (flown on 2k / on 50k) |"
     )
-    lines = [head, "|---|---|---|---|---|---|---|---|"]
+    lines = [head, "|---|---|---|---|---|---|---|---|---|"]
     for key, row in rows.items():
         controller, target = key.split("/")
         cells = [f"{row[c]['mean']:.3f} ± {row[c]['ci95']:.3f}" for c in COLUMNS]
         shares = [share_cell(row, s) for s in ("gap", "filter_share", "flight_share")]
-        lines.append("| " + " | ".join([controller, target, *cells, *shares]) + " |")
+        lost = f"{row['flown_2k_lost']} / {row['flown_50k_lost']}"
+        lines.append("| " + " | ".join([controller, target, *cells, *shares, lost]) + " |")
     return "\n".join(lines)
 
 
@@ -214,7 +251,7 @@ def main() -> None:
         parser.error(f"--variants: names {sorted(reserved & set(variants))} are taken")
     for name, fields in variants.items():  # a bad field is argparse's error before any run
         try:
-            ScenarioConfig().replace(**fields)
+            ScenarioConfig().replace(**split_fields(fields)[0])
         except (TypeError, ValueError) as error:
             parser.error(f"--variants {name!r}: {error}")
     fly = not args.no_flown_reference

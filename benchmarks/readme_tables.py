@@ -245,6 +245,23 @@ def suite_tables(path: Path) -> str:
     )
 
 
+def belief_gap_table(path: Path) -> str:
+    """``benchmarks/belief_gap.py``'s JSON (flown on the reference too): each seeker's gap to
+    the 50,000-particle filter, split into the filter's and the flight's shares."""
+    from belief_gap import markdown as gap_markdown
+
+    return gap_markdown(json.loads(path.read_text())["rows"])
+
+
+def belief_replay_table(path: Path) -> str:
+    """``benchmarks/belief_gap.py``'s JSON with ``--variants``: each replayed filter against
+    the 50,000-particle filter on the same readings and against the default."""
+    from belief_gap import variants_markdown
+
+    data = json.loads(path.read_text())
+    return variants_markdown(data["rows"], tuple(data["variants"]))
+
+
 def rllib_pair_table(path: Path) -> str:
     """The table of ``benchmarks/rllib/eval_pair.py``'s JSON: each seeker against the patrol
     target and against the shipped RLlib target, the same seeds."""
@@ -597,6 +614,8 @@ TABLES = {
     "circle_escape": circle_escape_table,
     "cotrain": cotrain_table,
     "belief": belief_table,
+    "belief_gap": belief_gap_table,
+    "belief_replay": belief_replay_table,
     "evasive_rounds": evasive_rounds_table,
     "evasive_seeds": evasive_seeds_table,
     "evasive_tuning": evasive_tuning_table,

@@ -56,6 +56,38 @@ if [[ " $only " == *" belief_tuning "* ]]; then  # docs/belief.md, "Tuning"
                      "bw0.6": {"regularisation_bandwidth": 0.6}, "bw0.8": {"regularisation_bandwidth": 0.8},
                      "no_floor": {"outlier_probability": 0.0}}' \
         --out docs/belief_tuning.json
+    # docs/belief.md, "Replays on the tuning seeds": filters replayed on greedy's and circle's
+    # flights against the 50,000-particle filter on the same readings (about 17 minutes)
+    replay() {  # NAME VARIANTS
+        PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers greedy circle \
+            --targets patrol constant_velocity --seeds 10000-10099 --no-flown-reference \
+            --variants "$2" --json "benchmarks/results/belief_replay/$1.json"
+    }
+    replay screen1 '{"ess0.5": {"resample_ess": 0.5}, "ess0.8": {"resample_ess": 0.8}, "systematic": {"resampler": "systematic"},
+        "residual": {"resampler": "residual"}, "bw0.1": {"rao_blackwellised_bandwidth": 0.1},
+        "bw0.3": {"rao_blackwellised_bandwidth": 0.3}, "floor0": {"outlier_probability": 0.0}}'
+    replay particles '{"n3k": {"n_particles": 3000}, "n4k": {"n_particles": 4000}, "n8k": {"n_particles": 8000},
+        "rb_50k": {"n_particles": 50000}, "bootstrap_2k": {"particle_filter": "bootstrap"}}'
+    replay ablation_50k '{"rb_50k": {"n_particles": 50000}, "rb_50k_bw0": {"n_particles": 50000, "rao_blackwellised_bandwidth": 0.0},
+        "rb_50k_floor0": {"n_particles": 50000, "outlier_probability": 0.0},
+        "rb_50k_bw0_floor0": {"n_particles": 50000, "rao_blackwellised_bandwidth": 0.0, "outlier_probability": 0.0},
+        "reg_50k": {"n_particles": 50000, "particle_filter": "regularised"}}'
+    replay velocity_box_50k '{"boot_50k_v3": {"particle_filter": "bootstrap", "n_particles": 50000, "prior_velocity": 3.0},
+        "rb_50k_v3": {"n_particles": 50000, "prior_velocity": 3.0}, "rb_50k_v1.8": {"n_particles": 50000, "prior_velocity": 1.8}}'
+    replay margin '{"margin0.5": {"belief_class": "box_pf:HalfMarginParticleBelief"},
+        "margin0.25": {"belief_class": "box_pf:QuarterMarginParticleBelief"},
+        "margin0.5_50k": {"belief_class": "box_pf:HalfMarginParticleBelief", "n_particles": 50000}}'
+    # the two short checks of the prototypes (4 and 10 seeds of circle's and greedy's patrol)
+    PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers circle --targets patrol \
+        --seeds 10000-10003 --chunk 2 --no-flown-reference \
+        --variants '{"hard": {"belief_class": "box_pf:HardClipParticleBelief"}, "box": {"belief_class": "box_pf:BoxParticleBelief"},
+                     "box_50k": {"belief_class": "box_pf:BoxParticleBelief", "n_particles": 50000}}' \
+        --json benchmarks/results/belief_replay/moment_match_4seeds.json
+    PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers circle greedy --targets patrol \
+        --seeds 10000-10009 --no-flown-reference \
+        --variants '{"margin1": {"belief_class": "box_pf:MarginParticleBelief"}, "margin0.5": {"belief_class": "box_pf:HalfMarginParticleBelief"},
+                     "margin1_50k": {"belief_class": "box_pf:MarginParticleBelief", "n_particles": 50000}}' \
+        --json benchmarks/results/belief_replay/margin_10seeds.json
 fi
 
 # speed first, on a quiet machine, beside the paper's own simulator (pip install pyfebol==0.5.4
@@ -143,6 +175,11 @@ if want belief; then
         --filters default_2k bootstrap_2k bootstrap_50k --reference bootstrap_50k \
         --section hover_filters --seeds "$episodes" --out benchmarks/results/hover_filters.json
     python benchmarks/belief_study.py motion --seeds 50
+    # docs/belief.md, "The filter's share of the gap": the closed-loop gap to the 50,000-particle
+    # filter split into the filter's share and the flight's (about 16 minutes)
+    PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers greedy circle \
+        --targets patrol constant_velocity --seeds "0-$((episodes - 1))" \
+        --json benchmarks/results/belief_gap.json
     # docs/belief.md, "Less position noise with a few manoeuvring slots" (the table there is
     # written by hand from these JSON files' summaries)
     python benchmarks/belief_study.py motion --seeds 50 --out benchmarks/results/motion_mixtures_rb.json \
