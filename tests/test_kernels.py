@@ -52,6 +52,9 @@ CONFIGS = [
     {"particle_filter": "rao_blackwellised", "motion_model": "manoeuvre", "dt": 0.5},
     {"particle_filter": "rao_blackwellised", "rao_blackwellised_bandwidth": 0.0},
     {"particle_filter": "rao_blackwellised", "resample_ess": 0.5, "n_targets": 2},
+    # its velocity box with a margin: one bound per filter, and one per velocity-noise class
+    {"rao_blackwellised_box_margin": 0.5, "prior_velocity": 0.6},
+    {"rao_blackwellised_box_margin": 2.0, "motion_model": "manoeuvre", "prior_velocity": 1.0},
 ]
 
 
@@ -467,6 +470,7 @@ kernel_configs = st.fixed_dictionaries(
         "particle_filter": st.sampled_from(["regularised", "bootstrap", "rao_blackwellised"]),
         "regularisation_bandwidth": st.floats(0.0, 2.0),
         "rao_blackwellised_bandwidth": st.floats(0.0, 2.0),
+        "rao_blackwellised_box_margin": st.floats(0.0, 3.0),
         "outlier_probability": st.floats(0.0, 0.5),
         "reset_after": st.integers(1, 4),
     }

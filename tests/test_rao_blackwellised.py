@@ -163,3 +163,52 @@ def test_localises_a_constant_velocity_target_and_its_velocity() -> None:
     velocity = np.hypot(*(est[:, 2:] - truth[:, 2:]).T)
     assert position.mean() < 5.0 and velocity.mean() < 0.5
     assert np.all(position < 10.0) and np.median(velocity) < 0.25
+
+
+@pytest.mark.parametrize("backend", ["numpy", "torch"])
+@pytest.mark.parametrize("margin", [0.5, 2.0])
+def test_the_box_margin_keeps_each_velocity_mean_inside_the_box(
+    backend: str, margin: float
+) -> None:
+    """``rao_blackwellised_box_margin = k``: every velocity mean stays within ``prior_velocity
+    - k sqrt(p)`` per axis (``p`` the filter's velocity variance after the step; the bound
+    floored at 0). Without the margin the means reach the box itself (the premise)."""
+
+    def means_and_variance(k: float) -> tuple[np.ndarray, np.ndarray]:
+        config = ScenarioConfig(
+            rao_blackwellised_box_margin=k, backend=backend, n_particles=600, prior_velocity=1.0
+        )
+        belief = ParticleBelief(config, 2) if backend == "numpy" else Simulator(config, 2).belief
+        rngs = [np.random.default_rng(b) for b in range(2)]
+        belief.initialize(rngs)
+        for _ in range(6):
+            belief.predict(rngs, config.dt)
+        return np.abs(belief.particles[..., 2:]), belief.velocity_variance
+
+    speeds, variance = means_and_variance(margin)
+    bound = np.maximum(1.0 - margin * np.sqrt(variance[..., 0]), 0.0)  # (B, T)
+    assert np.all(speeds <= bound[..., None, None].astype(np.float32))
+    plain, _ = means_and_variance(0.0)
+    assert plain.max() == np.float32(1.0)
+    assert plain.max() > bound.max()
+
+
+def test_no_box_margin_is_the_filter_as_it_was() -> None:
+    """The margin's default (0) leaves the step's numbers as they were, and a margin moves
+    them; the field is checked at construction and only the Rao-Blackwellised filter uses it."""
+
+    def episode(**fields: float | str) -> np.ndarray:
+        sim = Simulator(ScenarioConfig(max_steps=20, **fields), 1)
+        sim.reset([np.random.default_rng(4)])
+        for k in range(15):
+            sim.step(discrete_velocity(np.array([[k % 13]])))
+        return sim.belief.particles.copy()
+
+    np.testing.assert_array_equal(episode(), episode(rao_blackwellised_box_margin=0.0))
+    assert not np.array_equal(episode(), episode(rao_blackwellised_box_margin=0.5))
+    np.testing.assert_array_equal(
+        episode(particle_filter="bootstrap"),
+        episode(particle_filter="bootstrap", rao_blackwellised_box_margin=0.5),
+    )
+    with pytest.raises(ValueError, match="rao_blackwellised_box_margin"):
+        ScenarioConfig(rao_blackwellised_box_margin=-0.1)

@@ -421,7 +421,7 @@ def _predict(
     noise: tuple[np.float32, NDArray[np.float32], float, float, NDArray[np.float64]],
     slot_class: NDArray[np.int64],
     weights: NDArray[np.float64],
-    walls: tuple[np.float32, np.float32],
+    walls: tuple[np.float32, np.float32, float],
     seekers: NDArray[np.float64],
     offsets: tuple[NDArray[np.float32], NDArray[np.float32]],
     variance: NDArray[np.float64],
@@ -429,9 +429,11 @@ def _predict(
     """``TargetMotionModel.predict`` (``ParticleBelief._predict_chunk``) for environments
     ``lo:hi``, with the model's float32 parameters: ``pos += vel dt`` then ``+= noise``,
     ``vel += noise`` clipped to ``[-vmax, vmax]``, positions reflected at the walls ``[0,
-    area]`` (velocity flipped); ``walls = (vmax, area)``. The standard normals ``e`` are
-    ``standard_normal_f32``'s (``_standard_normals``) of ``box_muller = (log_radius, cosine,
-    sine)``, each ``(hi - lo, 2 T N)``. ``noise = (position_noise, velocity_sigma (N,), h2,
+    area]`` (velocity flipped); ``walls = (vmax, area, margin)``, ``margin`` the
+    Rao-Blackwellised filter's box margin (its means clipped to ``max(vmax - margin sqrt(p),
+    0)`` per velocity-noise class, ``ParticleBelief.velocity_bound``). The standard normals
+    ``e`` are ``standard_normal_f32``'s (``_standard_normals``) of ``box_muller = (log_radius,
+    cosine, sine)``, each ``(hi - lo, 2 T N)``. ``noise = (position_noise, velocity_sigma (N,), h2,
     q_position, q_velocity (C,))``: with ``h2 = 0`` the bootstrap filter's noise ``e
     position_noise`` and ``e velocity_sigma``; else the regularised filter's ``L e``
     (``_jitter_noise``): per filter the (weighted, when ``weights (B, T, N)`` is not empty)
@@ -446,18 +448,21 @@ def _predict(
     advanced in place by one step): its factor is ``rao_blackwellised_factor``'s (the
     regularised filter and the bootstrap filter pass an empty ``(0, 0, 0)``)."""
     position_noise, velocity_sigma, h2, q_position, q_velocity = noise
+    vmax, area, margin = walls
     marginal = variance.shape[0] > 0
     t_count = state.shape[2]
     n = state.shape[3]
     n_classes = q_velocity.shape[0]
     stride = max(1, n // MOMENT_SAMPLES)
     factors = np.empty((n_classes, 10), dtype=np.float32)
+    bounds = np.empty(n_classes, dtype=np.float32)  # each class's velocity bound (m/s)
     moments = np.empty(10)
     e = np.empty((4, n), dtype=np.float32)
     for b in range(lo, hi):
         row = b - lo
         for j in range(t_count):
             _standard_normals(box_muller, row, j, e)
+            bounds[:] = vmax
             if h2 > 0.0 or marginal:
                 if h2 > 0.0:
                     _moments(state, weights, b, j, stride, weights.shape[0] > 0, moments)
@@ -473,6 +478,9 @@ def _predict(
                             q_velocity[k],
                             variance[b, j, k],
                         )
+                        if margin > 0.0:  # velocity_bound: float64, then float32
+                            edge = np.float64(vmax) - margin * np.sqrt(variance[b, j, k])
+                            bounds[k] = np.float32(edge if edge > 0.0 else 0.0)
                     else:
                         entries = jitter_factor(
                             moments, h2, np.float64(dt), q_position, q_velocity[k]
@@ -485,7 +493,7 @@ def _predict(
                     for i in range(n):
                         e[a, i] = e[a, i] * position_noise
                         e[a + 2, i] = e[a + 2, i] * velocity_sigma[i]
-            _step_filter(state, b, j, e, dt, walls)
+            _step_filter(state, b, j, e, dt, area, bounds, slot_class)
         _seeker_offsets(state, b, row, seekers, offsets)
 
 
@@ -526,21 +534,39 @@ def _step_filter(
     j: int,
     noise: NDArray[np.float32],
     dt: np.float32,
-    walls: tuple[np.float32, np.float32],
+    area: np.float32,
+    bounds: NDArray[np.float32],
+    slot_class: NDArray[np.int64],
 ) -> None:
     """One predict step of filter ``(b, j)`` of ``state (4, B, T, N)`` with the additive
-    noise ``(4, N)`` float32 ``[n, e, vn, ve]``, by ``_step_axis`` per axis and particle
-    (``walls = (vmax, area)``)."""
-    vmax, area = walls
+    noise ``(4, N)`` float32 ``[n, e, vn, ve]``, by ``_step_axis`` per axis and particle:
+    velocities clipped to ``bounds (C,)`` float32 m/s, the bound of each slot's class
+    (``slot_class (N,)``), positions reflected at ``[0, area]``."""
+    single = bounds.shape[0] == 1
     for a in range(2):
         position, velocity = state[a, b, j], state[a + 2, b, j]
         position_noise, velocity_noise = noise[a], noise[a + 2]
-        for i in range(state.shape[3]):
-            p, v = _step_axis(
-                position[i], velocity[i], position_noise[i], velocity_noise[i], dt, vmax, area
-            )
-            position[i] = p
-            velocity[i] = v
+        if single:  # one bound: the loop as it vectorises
+            vmax = bounds[0]
+            for i in range(state.shape[3]):
+                p, v = _step_axis(
+                    position[i], velocity[i], position_noise[i], velocity_noise[i], dt, vmax, area
+                )
+                position[i] = p
+                velocity[i] = v
+        else:
+            for i in range(state.shape[3]):
+                p, v = _step_axis(
+                    position[i],
+                    velocity[i],
+                    position_noise[i],
+                    velocity_noise[i],
+                    dt,
+                    bounds[slot_class[i]],
+                    area,
+                )
+                position[i] = p
+                velocity[i] = v
 
 
 def _step_axis(

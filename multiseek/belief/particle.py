@@ -208,7 +208,14 @@ class ParticleBelief:
             self._position_variance,
             self._class_velocity_variance,
         )
-        self._kernel_walls = (self._constants32["prior_velocity"], self._constants32["area_size"])
+        #: the Rao-Blackwellised filter's box margin (standard deviations of its velocity;
+        #: ``rao_blackwellised_box_margin``, 0 for the other filters)
+        self._box_margin = config.rao_blackwellised_box_margin if self.rao_blackwellised else 0.0
+        self._kernel_walls = (
+            self._constants32["prior_velocity"],
+            self._constants32["area_size"],
+            float(self._box_margin),
+        )
         self._cached: dict[str, NDArray[np.float64]] = {}
         #: the position spread is computed in ``advance``'s chunks, on the pool's threads (the
         #: ``rich`` observations read it every step)
@@ -290,9 +297,21 @@ class ParticleBelief:
             weights = None if self.uniform_weights else self.weights[lo:hi]
             variance = self.velocity_variance[lo:hi] if self.rao_blackwellised else None
             noise = self._jittered_noise(p, noise, dt, weights, variance)
-            self.motion.predict_with_noise(p, noise, dt)
+            self.motion.predict_with_noise(p, noise, dt, self.velocity_bound(variance))
             return
         self.motion.predict(p, noise, dt, self._velocity_sigma32)
+
+    def velocity_bound(self, variance: NDArray[np.float64] | None) -> NDArray[np.float32] | None:
+        """The bound ``(c, T, N)`` float32 (m/s) of each particle's velocity mean, from the
+        velocity ``variance (c, T, C)`` after the step: ``max(prior_velocity - margin sqrt(p),
+        0)`` per slot's class (the kernel's numbers: float64, then float32); None where the
+        means are clipped at ``prior_velocity`` (no margin, or not the Rao-Blackwellised
+        filter)."""
+        if variance is None or self._box_margin == 0.0:
+            return None
+        vmax = np.float64(self._constants32["prior_velocity"])
+        edge = np.maximum(vmax - self._box_margin * np.sqrt(variance), 0.0).astype(DTYPE)
+        return np.ascontiguousarray(edge[..., self._slot_class])
 
     def _jittered_noise(
         self,

@@ -243,8 +243,14 @@ class TorchParticleBelief(ParticleBelief):
         if self._jitter_h2 > 0.0 or self.rao_blackwellised:
             weights = None if self._tweights is None else self._tweights[lo:hi]
             variance = self.velocity_variance[lo:hi] if self.rao_blackwellised else None
+            step = self._jittered_noise_torch(p, noise, dt, weights, variance)  # advances it
+            bound = self.velocity_bound(variance)
             self.motion.predict_torch(
-                p, self._jittered_noise_torch(p, noise, dt, weights, variance), dt, None
+                p,
+                step,
+                dt,
+                None,
+                None if bound is None else torch.as_tensor(bound, device=p.device),
             )
             return
         self.motion.predict_torch(p, noise, dt, self._velocity_sigma_t)

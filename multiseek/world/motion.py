@@ -169,11 +169,17 @@ class TargetMotionModel:
         self.predict_with_noise(state, noise, dt)
 
     def predict_with_noise(
-        self, state: NDArray[np.float32], step: NDArray[np.float32], dt: float
+        self,
+        state: NDArray[np.float32],
+        step: NDArray[np.float32],
+        dt: float,
+        velocity_bound: NDArray[np.float32] | None = None,
     ) -> None:
         """``predict`` with the step's additive noise ``step (4, ..., N)`` float32 already
         drawn and scaled (the regularised filter's correlated jitter plus process noise):
-        ``pos += vel dt + step_pos``, ``vel += step_vel``, clipped and reflected."""
+        ``pos += vel dt + step_pos``, ``vel += step_vel``, clipped and reflected. The velocity
+        is clipped to ``+-prior_velocity``, or to ``+-velocity_bound`` (float32 m/s, of the
+        shape ``(..., N)``: the Rao-Blackwellised filter's box for its means)."""
         pos, vel = state[:2], state[2:]
         if dt == 1.0:
             pos += vel  # vel * 1 is vel exactly
@@ -181,9 +187,13 @@ class TargetMotionModel:
             pos += vel * DTYPE(dt)
         pos += step[:2]
         vel += step[2:]
-        vmax = DTYPE(self.prior_velocity)
-        np.minimum(vel, vmax, out=vel)
-        np.maximum(vel, -vmax, out=vel)
+        if velocity_bound is None:
+            vmax = DTYPE(self.prior_velocity)
+            np.minimum(vel, vmax, out=vel)
+            np.maximum(vel, -vmax, out=vel)
+        else:
+            np.minimum(vel, velocity_bound, out=vel)
+            np.maximum(vel, -velocity_bound, out=vel)
         area = DTYPE(self.area_size)
         if np.minimum.reduce(pos, axis=None) < 0 or np.maximum.reduce(pos, axis=None) > area:
             reflect_at_walls(pos, vel, self.area_size)
@@ -194,10 +204,12 @@ class TargetMotionModel:
         noise: torch.Tensor,
         dt: float,
         velocity_sigma: torch.Tensor | float | None,
+        velocity_bound: torch.Tensor | None = None,
     ) -> None:
         """``predict`` on a float32 torch tensor ``state (4, ..., N)`` (the torch backend), in
         place, with ``noise`` of the same shape (consumed); ``velocity_sigma=None``: ``noise``
-        is the step's additive noise, already scaled (``predict_with_noise``)."""
+        is the step's additive noise, already scaled (``predict_with_noise``, whose
+        ``velocity_bound`` this takes as a float32 tensor)."""
         import torch
 
         pos, vel = state[:2], state[2:]
@@ -213,8 +225,12 @@ class TargetMotionModel:
         if velocity_sigma is not None:
             step.mul_(velocity_sigma)
         vel.add_(step)
-        vmax = float(DTYPE(self.prior_velocity))
-        vel.clamp_(-vmax, vmax)
+        if velocity_bound is None:
+            vmax = float(DTYPE(self.prior_velocity))
+            vel.clamp_(-vmax, vmax)
+        else:
+            torch.minimum(vel, velocity_bound, out=vel)
+            torch.maximum(vel, -velocity_bound, out=vel)
         area = float(DTYPE(self.area_size))
         low, high = pos.aminmax()
         if bool(low < 0) or bool(high > area):
