@@ -88,6 +88,13 @@ if [[ " $only " == *" belief_tuning "* ]]; then  # docs/belief.md, "Tuning"
         --variants '{"margin1": {"belief_class": "box_pf:MarginParticleBelief"}, "margin0.5": {"belief_class": "box_pf:HalfMarginParticleBelief"},
                      "margin1_50k": {"belief_class": "box_pf:MarginParticleBelief", "n_particles": 50000}}' \
         --json benchmarks/results/belief_replay/margin_10seeds.json
+    # docs/belief.md, "The margin in the library, in closed loop": the box margin 0.5 flown
+    # on the tuning seeds (greedy about 25 minutes, circle 10)
+    for ctrl in greedy circle; do
+        python benchmarks/belief_study.py tuning --controllers "$ctrl" --seeds 100 --greedy-seeds 100 \
+            --filters default_2k bootstrap_50k --variants '{"margin0.5": {"rao_blackwellised_box_margin": 0.5}}' \
+            --section tuning --out "benchmarks/results/box_margin/tuning_$ctrl.json"
+    done
 fi
 
 # speed first, on a quiet machine, beside the paper's own simulator (pip install pyfebol==0.5.4
@@ -180,6 +187,17 @@ if want belief; then
     PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers greedy circle \
         --targets patrol constant_velocity --seeds "0-$((episodes - 1))" \
         --json benchmarks/results/belief_gap.json
+    # the box margin 0.5 (chosen on the tuning seeds, not the default) on the evaluation seeds
+    margin='{"margin0.5": {"rao_blackwellised_box_margin": 0.5}}'
+    for target in patrol constant_velocity; do
+        python benchmarks/belief_study.py evaluation --controllers greedy --targets "$target" \
+            --seeds "$episodes" --greedy-seeds "$episodes" --filters default_2k bootstrap_50k \
+            --variants "$margin" --section evaluation \
+            --out "benchmarks/results/box_margin/evaluation_greedy_$target.json"
+    done
+    python benchmarks/belief_study.py evaluation --controllers circle --seeds "$episodes" \
+        --filters default_2k bootstrap_50k --variants "$margin" --section evaluation \
+        --out benchmarks/results/box_margin/evaluation_circle.json
     # docs/belief.md, "Less position noise with a few manoeuvring slots" (the table there is
     # written by hand from these JSON files' summaries)
     python benchmarks/belief_study.py motion --seeds 50 --out benchmarks/results/motion_mixtures_rb.json \
