@@ -81,11 +81,17 @@ def safety_row(episodes: Sequence[Mapping[str, float]]) -> dict[str, float]:
     }
 
 
+def mean_ci95(values: Sequence[float] | np.ndarray) -> tuple[float, float]:
+    """The mean of ``values`` and the half-width of its 95 % interval
+    (``multiseek.metrics.mean_interval``)."""
+    interval = mean_interval(np.asarray(values))
+    return _defined(interval.mean), Z_95 * _defined(interval.se)
+
+
 def paired_difference(values: Sequence[float], reference: Sequence[float]) -> tuple[float, float]:
     """The mean of ``values - reference`` over the same episodes and the half-width of its
     95 % interval."""
-    diff = mean_interval(np.asarray(values) - np.asarray(reference))
-    return _defined(diff.mean), Z_95 * _defined(diff.se)
+    return mean_ci95(np.asarray(values) - np.asarray(reference))
 
 
 def welch_interval(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:

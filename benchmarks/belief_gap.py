@@ -80,7 +80,9 @@ def _prototype_factory(belief_class: str) -> Callable[[ScenarioConfig, int], Par
     """A replayed prototype: ``ParticleFilter`` over ``belief_class`` (``module:Class`` of
     ``benchmarks/rbpf/``, a ``ParticleBelief`` subclass) instead of ``ParticleBelief``."""
     module, _, name = belief_class.partition(":")
-    sys.path.insert(0, str(Path(__file__).resolve().parent / "rbpf"))
+    prototypes = str(Path(__file__).resolve().parent / "rbpf")
+    if prototypes not in sys.path:
+        sys.path.insert(0, prototypes)
     cls = getattr(importlib.import_module(module), name)
 
     def build(config: ScenarioConfig, seed: int) -> ParticleFilter:
@@ -114,9 +116,10 @@ def run(task: Task) -> dict[str, Any]:
     controller, target, seeds, variants, fly_reference = task
     config = scenario(target)
     env = MultiSeekEnv(config=config)
-    reference_env = MultiSeekEnv(config=config.replace(**REFERENCE))
     policy = make(controller, config, seed=0)
-    reference_policy = make(controller, reference_env.config, seed=0)
+    if fly_reference:
+        reference_env = MultiSeekEnv(config=config.replace(**REFERENCE))
+        reference_policy = make(controller, reference_env.config, seed=0)
     variant_configs, factories = {}, {}
     for name, fields in variants.items():
         config_fields, belief_class = split_fields(fields)
@@ -162,7 +165,8 @@ def run(task: Task) -> dict[str, Any]:
             row["flown_50k"] = float(reference.metrics["tracking_error_settled"])
         out.append(row)
     env.close()
-    reference_env.close()
+    if fly_reference:
+        reference_env.close()
     return {"controller": controller, "target": target, "episodes": out}
 
 
@@ -173,7 +177,7 @@ def summarize(episodes: list[dict[str, Any]], variants: tuple[str, ...] = ()) ->
     values = {c: np.array([e[c] for e in episodes]) for c in (*columns, *variants)}
     row: dict[str, Any] = {"episodes": len(episodes)}
     for c in values:
-        mean, half = _common.paired_difference(values[c], np.zeros_like(values[c]))
+        mean, half = _common.mean_ci95(values[c])
         row[c] = {"mean": mean, "ci95": half}
         row[f"{c}_lost"] = int((values[c] > _common.LOST_M).sum())
     pairs = {"filter_share": ("flown_2k", "replay_50k")}

@@ -187,13 +187,9 @@ class TargetMotionModel:
             pos += vel * DTYPE(dt)
         pos += step[:2]
         vel += step[2:]
-        if velocity_bound is None:
-            vmax = DTYPE(self.prior_velocity)
-            np.minimum(vel, vmax, out=vel)
-            np.maximum(vel, -vmax, out=vel)
-        else:
-            np.minimum(vel, velocity_bound, out=vel)
-            np.maximum(vel, -velocity_bound, out=vel)
+        vmax = DTYPE(self.prior_velocity) if velocity_bound is None else velocity_bound
+        np.minimum(vel, vmax, out=vel)
+        np.maximum(vel, -vmax, out=vel)
         area = DTYPE(self.area_size)
         if np.minimum.reduce(pos, axis=None) < 0 or np.maximum.reduce(pos, axis=None) > area:
             reflect_at_walls(pos, vel, self.area_size)
@@ -225,12 +221,11 @@ class TargetMotionModel:
         if velocity_sigma is not None:
             step.mul_(velocity_sigma)
         vel.add_(step)
-        if velocity_bound is None:
+        if velocity_bound is None:  # (torch types clamp_'s float and tensor bounds apart)
             vmax = float(DTYPE(self.prior_velocity))
             vel.clamp_(-vmax, vmax)
         else:
-            torch.minimum(vel, velocity_bound, out=vel)
-            torch.maximum(vel, -velocity_bound, out=vel)
+            vel.clamp_(-velocity_bound, velocity_bound)
         area = float(DTYPE(self.area_size))
         low, high = pos.aminmax()
         if bool(low < 0) or bool(high > area):
