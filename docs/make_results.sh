@@ -74,10 +74,11 @@ if [[ " $only " == *" belief_tuning "* ]]; then  # docs/belief.md, "Tuning"
         "reg_50k": {"n_particles": 50000, "particle_filter": "regularised"}}'
     replay velocity_box_50k '{"boot_50k_v3": {"particle_filter": "bootstrap", "n_particles": 50000, "prior_velocity": 3.0},
         "rb_50k_v3": {"n_particles": 50000, "prior_velocity": 3.0}, "rb_50k_v1.8": {"n_particles": 50000, "prior_velocity": 1.8}}'
-    replay margin '{"margin0.5": {"belief_class": "box_pf:HalfMarginParticleBelief"},
-        "margin0.25": {"belief_class": "box_pf:QuarterMarginParticleBelief"},
-        "margin0.5_50k": {"belief_class": "box_pf:HalfMarginParticleBelief", "n_particles": 50000}}'
-    # the two short checks of the prototypes (4 and 10 seeds of circle's and greedy's patrol)
+    replay margin '{"margin0.5": {"rao_blackwellised_box_margin": 0.5},
+        "margin0.25": {"rao_blackwellised_box_margin": 0.25},
+        "margin0.5_50k": {"rao_blackwellised_box_margin": 0.5, "n_particles": 50000}}'
+    # two short checks (4 and 10 seeds of circle's and greedy's patrol): the moment-matching
+    # prototype, and the margins 1 and 0.5
     PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers circle --targets patrol \
         --seeds 10000-10003 --chunk 2 --no-flown-reference \
         --variants '{"hard": {"belief_class": "box_pf:HardClipParticleBelief"}, "box": {"belief_class": "box_pf:BoxParticleBelief"},
@@ -85,8 +86,8 @@ if [[ " $only " == *" belief_tuning "* ]]; then  # docs/belief.md, "Tuning"
         --json benchmarks/results/belief_replay/moment_match_4seeds.json
     PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers circle greedy --targets patrol \
         --seeds 10000-10009 --no-flown-reference \
-        --variants '{"margin1": {"belief_class": "box_pf:MarginParticleBelief"}, "margin0.5": {"belief_class": "box_pf:HalfMarginParticleBelief"},
-                     "margin1_50k": {"belief_class": "box_pf:MarginParticleBelief", "n_particles": 50000}}' \
+        --variants '{"margin1": {"rao_blackwellised_box_margin": 1.0}, "margin0.5": {"rao_blackwellised_box_margin": 0.5},
+                     "margin1_50k": {"rao_blackwellised_box_margin": 1.0, "n_particles": 50000}}' \
         --json benchmarks/results/belief_replay/margin_10seeds.json
     # docs/belief.md, "The margin in the library, in closed loop": the box margin 0.5 flown
     # on the tuning seeds (greedy about 25 minutes, circle 10)

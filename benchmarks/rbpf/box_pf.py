@@ -14,11 +14,11 @@ Here the mean becomes the mean of the clipped velocity instead, per axis
 (the variance ``p`` stays shared and unchanged: only the first moment is matched). That is
 worse than the default (docs/belief.md): applied every step, it pulls the same uncertainty
 inward again and again, where the exact model's clip of a point velocity is idempotent.
-``MarginParticleBelief`` and its halves clip the means at ``prior_velocity - k sqrt(p)``
-instead (``k`` = 1, 0.5, 0.25); ``HardClipParticleBelief`` is the library's step, a check of
-this code (the default's figures exactly). Numpy only:
-``BoxParticleBelief`` turns the compiled kernels off for its own calls, so that its predict is
-this one. Use it through ``benchmarks/belief_gap.py --variants '{"box": {"belief_class":
+Clipping the means at ``prior_velocity - k sqrt(p)`` instead, prototyped here first, is now
+the library's ``rao_blackwellised_box_margin``. ``HardClipParticleBelief`` is the library's
+step, a check of this code (the default's figures exactly). Numpy only:
+``BoxParticleBelief`` turns the compiled kernels off for its own calls, so that its predict
+is this one. Use it through ``benchmarks/belief_gap.py --variants '{"box": {"belief_class":
 "box_pf:BoxParticleBelief"}}'``.
 """
 
@@ -54,8 +54,6 @@ class BoxParticleBelief(ParticleBelief):
 
     #: clip the means as the library does (``HardClipParticleBelief``)
     hard_clip = False
-    #: clip the means at ``prior_velocity - margin * s`` instead of matching (0: match)
-    margin = 0.0
 
     def __init__(self, config: Any, batch_size: int) -> None:
         if config.particle_filter != "rao_blackwellised" or config.motion_model != "cv":
@@ -95,10 +93,6 @@ class BoxParticleBelief(ParticleBelief):
         if self.hard_clip:  # the library's step (a check of this class: the default's numbers)
             np.minimum(vel, np.float32(vmax), out=vel)
             np.maximum(vel, -np.float32(vmax), out=vel)
-        elif self.margin > 0.0:  # the means kept margin * s inside the box
-            edge = vmax - self.margin * np.sqrt(variance[..., :1])[None]
-            np.minimum(vel, edge.astype(np.float32), out=vel)
-            np.maximum(vel, -edge.astype(np.float32), out=vel)
         else:
             s = np.broadcast_to(np.sqrt(variance[..., :1])[None], vel.shape)
             vel[...] = expected_clip(vel.astype(np.float64), s, vmax)
@@ -111,21 +105,3 @@ class HardClipParticleBelief(BoxParticleBelief):
     """The library's step through this numpy code: the default filter's numbers exactly."""
 
     hard_clip = True
-
-
-class MarginParticleBelief(BoxParticleBelief):
-    """The means clipped one velocity standard deviation inside the box."""
-
-    margin = 1.0
-
-
-class HalfMarginParticleBelief(BoxParticleBelief):
-    """The means clipped half a velocity standard deviation inside the box."""
-
-    margin = 0.5
-
-
-class QuarterMarginParticleBelief(BoxParticleBelief):
-    """The means clipped a quarter of a velocity standard deviation inside the box."""
-
-    margin = 0.25
