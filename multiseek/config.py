@@ -237,9 +237,10 @@ class ScenarioConfig:
     #: the Rao-Blackwellised filter's velocity box: each particle's velocity mean is clipped
     #: to ``+-(prior_velocity - margin sqrt(p))`` per axis, ``p`` the filter's velocity
     #: variance (m/s)^2, so that its velocity Gaussian keeps inside the box that the bootstrap
-    #: filter clips every velocity to (0: the means clipped at ``prior_velocity``, as before;
-    #: docs/belief.md, "The filter's share of the gap, and the velocity box")
-    rao_blackwellised_box_margin: float = non_negative(0.0)
+    #: filter clips every velocity to (0.5, chosen on the tuning seeds; 0: the means clipped
+    #: at ``prior_velocity``, the default before; docs/belief.md, "The filter's share of the
+    #: gap, and the velocity box")
+    rao_blackwellised_box_margin: float = non_negative(0.5)
     #: weight of the uniform outlier component mixed into each bearing reading's density
     outlier_probability: float = within(0.01, 0.0, 0.5)
     #: consecutive steps whose readings the whole belief finds inconsistent before it is

@@ -193,9 +193,10 @@ def test_the_box_margin_keeps_each_velocity_mean_inside_the_box(
     assert plain.max() > bound.max()
 
 
-def test_no_box_margin_is_the_filter_as_it_was() -> None:
-    """The margin's default (0) leaves the step's numbers as they were, and a margin moves
-    them; the field is checked at construction and only the Rao-Blackwellised filter uses it."""
+def test_the_box_margin_default_and_its_scope() -> None:
+    """The margin's default is 0.5; another margin (0: the filter as it was before) moves the
+    step's numbers; the field is checked at construction and only the Rao-Blackwellised filter
+    uses it."""
 
     def episode(**fields: float | str) -> np.ndarray:
         sim = Simulator(ScenarioConfig(max_steps=20, **fields), 1)
@@ -204,8 +205,9 @@ def test_no_box_margin_is_the_filter_as_it_was() -> None:
             sim.step(discrete_velocity(np.array([[k % 13]])))
         return sim.belief.particles.copy()
 
-    np.testing.assert_array_equal(episode(), episode(rao_blackwellised_box_margin=0.0))
-    assert not np.array_equal(episode(), episode(rao_blackwellised_box_margin=0.5))
+    assert ScenarioConfig().rao_blackwellised_box_margin == 0.5
+    np.testing.assert_array_equal(episode(), episode(rao_blackwellised_box_margin=0.5))
+    assert not np.array_equal(episode(), episode(rao_blackwellised_box_margin=0.0))
     np.testing.assert_array_equal(
         episode(particle_filter="bootstrap"),
         episode(particle_filter="bootstrap", rao_blackwellised_box_margin=0.5),
