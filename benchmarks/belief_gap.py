@@ -23,7 +23,9 @@ position error (metres) over the steps after ``settle_steps``, as ``tracking_err
 those fields) on the same flights, each against ``replay_50k`` (its own filter's share) and
 against the default (``replay_2k``): a screen of filter settings that needs no new flight per
 setting, for the tuning seeds. ``--no-flown-reference`` skips ``flown_50k`` (the slowest
-part). A variant's field ``belief_class: "module:Class"`` replays a prototype of
+part). ``--fields '{FIELD: VALUE}'`` sets config fields of the flown filter (and so of every
+variant, which adds its own on top): ``{"rao_blackwellised_box_margin": 0.0}`` is the default
+filter before 2026-12-25, which the stored splits and replays of docs/belief.md were run on. A variant's field ``belief_class: "module:Class"`` replays a prototype of
 ``benchmarks/rbpf/`` (a ``ParticleBelief`` subclass) in place of the library's filter.
 
     PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers circle greedy \\
@@ -107,14 +109,15 @@ def settled(error: np.ndarray, settle_steps: int) -> float:
     return float(error[settle_steps:].mean()) if error.size > settle_steps else float(error[-1])
 
 
-#: one task: controller, target, seeds, the replayed variants, whether to fly on the reference
-Task = tuple[str, str, list[int], dict[str, dict[str, Any]], bool]
+#: one task: controller, target, seeds, the replayed variants, whether to fly on the reference,
+#: the flown filter's config fields
+Task = tuple[str, str, list[int], dict[str, dict[str, Any]], bool, dict[str, Any]]
 
 
 def run(task: Task) -> dict[str, Any]:
     """One chunk of seeds of one controller and target: the figures per seed."""
-    controller, target, seeds, variants, fly_reference = task
-    config = scenario(target)
+    controller, target, seeds, variants, fly_reference, fields = task
+    config = scenario(target, **fields)
     env = MultiSeekEnv(config=config)
     policy = make(controller, config, seed=0)
     if fly_reference:
@@ -247,15 +250,23 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--variants", type=json.loads, default={}, help="JSON {name: fields}")
     parser.add_argument("--no-flown-reference", action="store_true", help="skip flown_50k")
+    parser.add_argument(
+        "--fields", type=json.loads, default={}, help="JSON {field: value} of the flown filter"
+    )
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     variants: dict[str, dict[str, Any]] = args.variants
     reserved = {*COLUMNS, "replay_2k", "seed"}
     if reserved & set(variants):
         parser.error(f"--variants: names {sorted(reserved & set(variants))} are taken")
+    base: dict[str, Any] = args.fields
+    try:
+        ScenarioConfig(**base)
+    except (TypeError, ValueError) as error:
+        parser.error(f"--fields: {error}")
     for name, fields in variants.items():  # a bad field is argparse's error before any run
         try:
-            ScenarioConfig().replace(**split_fields(fields)[0])
+            ScenarioConfig(**base).replace(**split_fields(fields)[0])
         except (TypeError, ValueError) as error:
             parser.error(f"--variants {name!r}: {error}")
     fly = not args.no_flown_reference
@@ -263,7 +274,7 @@ def main() -> None:
     seeds = list(args.seeds)
     chunks = [seeds[i : i + args.chunk] for i in range(0, len(seeds), args.chunk)]
     tasks = [
-        (c, t, chunk, variants, fly)
+        (c, t, chunk, variants, fly, base)
         for c in args.controllers
         for t in args.targets
         for chunk in chunks
@@ -281,6 +292,7 @@ def main() -> None:
         payload = {
             "seeds": [seeds[0], seeds[-1]],
             "reference": REFERENCE,
+            "fields": base,
             "variants": variants,
             "flown_reference": fly,
             "machine": machine(),

@@ -47,8 +47,9 @@ from multiseek.rollout import rollout
 OUT = Path(__file__).resolve().parents[1] / "docs" / "belief_study.json"
 #: the filters compared (config overrides); the last is the reference of the paired differences
 FILTERS: dict[str, dict[str, Any]] = {
-    "default_2k": {},  # the Rao-Blackwellised filter since 2026-12-22
-    "regularised_2k": {"particle_filter": "regularised"},  # the default before
+    "default_2k": {},  # the Rao-Blackwellised filter (since 2026-12-22), box margin 0.5
+    "margin0_2k": {"rao_blackwellised_box_margin": 0.0},  # the default before 2026-12-25
+    "regularised_2k": {"particle_filter": "regularised"},  # the default before 2026-12-22
     "bootstrap_2k": {"particle_filter": "bootstrap"},
     "bootstrap_10k": {"particle_filter": "bootstrap", "n_particles": 10_000},
     "bootstrap_50k": {"particle_filter": "bootstrap", "n_particles": 50_000},

@@ -58,10 +58,12 @@ if [[ " $only " == *" belief_tuning "* ]]; then  # docs/belief.md, "Tuning"
         --out docs/belief_tuning.json
     # docs/belief.md, "Replays on the tuning seeds": filters replayed on greedy's and circle's
     # flights against the 50,000-particle filter on the same readings (about 17 minutes)
+    # (on the default filter before 2026-12-25, the box margin 0, which they diagnosed)
+    margin0='{"rao_blackwellised_box_margin": 0.0}'
     replay() {  # NAME VARIANTS
         PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers greedy circle \
             --targets patrol constant_velocity --seeds 10000-10099 --no-flown-reference \
-            --variants "$2" --json "benchmarks/results/belief_replay/$1.json"
+            --fields "$margin0" --variants "$2" --json "benchmarks/results/belief_replay/$1.json"
     }
     replay screen1 '{"ess0.5": {"resample_ess": 0.5}, "ess0.8": {"resample_ess": 0.8}, "systematic": {"resampler": "systematic"},
         "residual": {"resampler": "residual"}, "bw0.1": {"rao_blackwellised_bandwidth": 0.1},
@@ -80,20 +82,20 @@ if [[ " $only " == *" belief_tuning "* ]]; then  # docs/belief.md, "Tuning"
     # two short checks (4 and 10 seeds of circle's and greedy's patrol): the moment-matching
     # prototype, and the margins 1 and 0.5
     PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers circle --targets patrol \
-        --seeds 10000-10003 --chunk 2 --no-flown-reference \
+        --seeds 10000-10003 --chunk 2 --no-flown-reference --fields "$margin0" \
         --variants '{"hard": {"belief_class": "box_pf:HardClipParticleBelief"}, "box": {"belief_class": "box_pf:BoxParticleBelief"},
                      "box_50k": {"belief_class": "box_pf:BoxParticleBelief", "n_particles": 50000}}' \
         --json benchmarks/results/belief_replay/moment_match_4seeds.json
     PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers circle greedy --targets patrol \
-        --seeds 10000-10009 --no-flown-reference \
+        --seeds 10000-10009 --no-flown-reference --fields "$margin0" \
         --variants '{"margin1": {"rao_blackwellised_box_margin": 1.0}, "margin0.5": {"rao_blackwellised_box_margin": 0.5},
                      "margin1_50k": {"rao_blackwellised_box_margin": 1.0, "n_particles": 50000}}' \
         --json benchmarks/results/belief_replay/margin_10seeds.json
-    # docs/belief.md, "The margin in the library, in closed loop": the box margin 0.5 flown
-    # on the tuning seeds (greedy about 25 minutes, circle 10)
+    # docs/belief.md, "The margin in the library, in closed loop": the box margin 0.5 (the
+    # default since) against 0 flown on the tuning seeds (greedy about 25 minutes, circle 10)
     for ctrl in greedy circle; do
         python benchmarks/belief_study.py tuning --controllers "$ctrl" --seeds 100 --greedy-seeds 100 \
-            --filters default_2k bootstrap_50k --variants '{"margin0.5": {"rao_blackwellised_box_margin": 0.5}}' \
+            --filters margin0_2k bootstrap_50k --variants '{"margin0.5": {"rao_blackwellised_box_margin": 0.5}}' \
             --section tuning --out "benchmarks/results/box_margin/tuning_$ctrl.json"
     done
 fi
@@ -184,21 +186,15 @@ if want belief; then
         --section hover_filters --seeds "$episodes" --out benchmarks/results/hover_filters.json
     python benchmarks/belief_study.py motion --seeds 50
     # docs/belief.md, "The filter's share of the gap": the closed-loop gap to the 50,000-particle
-    # filter split into the filter's share and the flight's (about 16 minutes)
+    # filter split into the filter's share and the flight's (about 16 minutes each), on the
+    # default filter before 2026-12-25 (the box margin 0, the split that diagnosed it) and on
+    # the default
     PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers greedy circle \
         --targets patrol constant_velocity --seeds "0-$((episodes - 1))" \
-        --json benchmarks/results/belief_gap.json
-    # the box margin 0.5 (chosen on the tuning seeds, not the default) on the evaluation seeds
-    margin='{"margin0.5": {"rao_blackwellised_box_margin": 0.5}}'
-    for target in patrol constant_velocity; do
-        python benchmarks/belief_study.py evaluation --controllers greedy --targets "$target" \
-            --seeds "$episodes" --greedy-seeds "$episodes" --filters default_2k bootstrap_50k \
-            --variants "$margin" --section evaluation \
-            --out "benchmarks/results/box_margin/evaluation_greedy_$target.json"
-    done
-    python benchmarks/belief_study.py evaluation --controllers circle --seeds "$episodes" \
-        --filters default_2k bootstrap_50k --variants "$margin" --section evaluation \
-        --out benchmarks/results/box_margin/evaluation_circle.json
+        --fields '{"rao_blackwellised_box_margin": 0.0}' --json benchmarks/results/belief_gap.json
+    PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers greedy circle \
+        --targets patrol constant_velocity --seeds "0-$((episodes - 1))" \
+        --json benchmarks/results/belief_gap_default.json
     # docs/belief.md, "Less position noise with a few manoeuvring slots" (the table there is
     # written by hand from these JSON files' summaries)
     python benchmarks/belief_study.py motion --seeds 50 --out benchmarks/results/motion_mixtures_rb.json \

@@ -43,7 +43,7 @@ def test_an_episode_through_the_harness_matches_the_belief_study() -> None:
     """The replayed default filter equals the flown one (the script raises otherwise), and both
     flown figures are the belief study's own for that seed."""
     variants = {"default_again": {}, "ess0.5": {"resample_ess": 0.5}}
-    out = belief_gap.run(("circle", "patrol", [3], variants, True))
+    out = belief_gap.run(("circle", "patrol", [3], variants, True, {}))
     (episode,) = out["episodes"]
     # a variant with no fields is the default filter replayed: the flown figure exactly
     assert episode["default_again"] == episode["flown_2k"]
@@ -60,14 +60,38 @@ def test_an_episode_through_the_harness_matches_the_belief_study() -> None:
     assert row["ess0.5_share"]["mean"] == pytest.approx(episode["ess0.5"] - episode["replay_50k"])
 
 
-def test_a_bad_variant_field_is_refused_before_any_run(capsys: pytest.CaptureFixture[str]) -> None:
+def test_the_flown_filters_fields_set_the_flight_and_every_variant() -> None:
+    """``--fields`` flies the default filter with those fields (here the margin 0, the default
+    before 2026-12-25): its flight is the belief study's with those overrides, a variant with
+    no fields of its own is that filter replayed (the flown figure exactly), and a variant's
+    fields go on top (the margin 0.5 again replays another filter)."""
+    margin0 = {"rao_blackwellised_box_margin": 0.0}
+    variants = {"inherits": {}, "margin0.5": {"rao_blackwellised_box_margin": 0.5}}
+    out = belief_gap.run(("circle", "patrol", [3], variants, False, margin0))
+    (episode,) = out["episodes"]
+    study = belief_study.episodes("circle", "patrol", range(3, 4), overrides=margin0)
+    assert episode["flown_2k"] == pytest.approx(study["per_episode"][0], abs=1e-12)
+    assert episode["inherits"] == episode["flown_2k"]
+    assert episode["margin0.5"] != episode["flown_2k"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--variants", '{"x": {"n_particle": 5}}'], "--variants 'x'"),
+        (["--fields", '{"rao_blackwellised_box_margin": -1}'], "--fields"),
+    ],
+)
+def test_a_bad_field_is_refused_before_any_run(
+    capsys: pytest.CaptureFixture[str], argv: list[str], message: str
+) -> None:
     import sys
 
-    argv = sys.argv
-    sys.argv = ["belief_gap.py", "--variants", '{"x": {"n_particle": 5}}']
+    before = sys.argv
+    sys.argv = ["belief_gap.py", *argv]
     try:
         with pytest.raises(SystemExit):
             belief_gap.main()
     finally:
-        sys.argv = argv
-    assert "--variants 'x'" in capsys.readouterr().err
+        sys.argv = before
+    assert message in capsys.readouterr().err
