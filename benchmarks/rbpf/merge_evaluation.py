@@ -1,15 +1,17 @@
-"""Put the evaluation runs of this machine (seeds 0-99) into docs/belief_study.json's
-``evaluation`` section, which docs/belief.md's table reads.
+"""Put the evaluation runs of seeds 0-99 into docs/belief_study.json's ``evaluation`` section,
+which docs/belief.md's table reads: what ``belief_study.py evaluation --seeds 100
+--greedy-seeds 100`` computes, run in pieces on one machine (the AMD EPYC with AVX-512,
+2026-12-25, after the box margin 0.5 became the default).
 
-The runs are what ``belief_study.py evaluation`` computes for those filters (the same
-``belief_study.episodes`` on the same seeds): ``default_2k`` (the Rao-Blackwellised default,
-``rao_blackwellised_2k`` there), ``regularised_2k`` (the default before) and circle's
-``bootstrap_50k`` (``benchmarks/rbpf/run.py --evaluation``: ``evaluation_circle.json``,
-``evaluation_greedy.json``, 2026-12-22); the bootstrap filter at 2,000 and 10,000 particles
-(``evaluation_bootstrap.json``) and greedy's 50,000-particle reference
-(``evaluation_greedy50k.json``, about 25 s an episode), both joined from pieces by
-``combine_runs.py`` (2026-12-23). A run no file replaces is kept from the run of 2026-12-15 on
-the Intel machine and stamped so. Every run names its machine.
+The pieces (``benchmarks/results/belief_eval/``, ``belief_study.py evaluation --section
+evaluation --out``): ``circle.json``, every filter of ``belief_study.FILTERS`` for circle;
+``greedy_2k_10k.json``, every filter but the 50,000-particle reference for greedy. Greedy's
+reference (about 10 s an episode), which no margin touches (the bootstrap filter has none), is
+the one flown on the same seeds on the same machine the day before the change
+(``benchmarks/results/box_margin/evaluation_greedy_{patrol,constant_velocity}.json``, run by
+docs/make_results.sh at the time). Those files' other two runs are checked against the pieces
+episode for episode: their ``default_2k`` (the margin 0 then) against ``margin0_2k``, and
+their ``margin0.5`` against ``default_2k``; a mismatch stops the merge.
 
     PYTHONPATH=$PWD python benchmarks/rbpf/merge_evaluation.py
 """
@@ -19,56 +21,47 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 import belief_study  # noqa: E402
 
-from multiseek.benchmark import machine  # noqa: E402
 from multiseek.config import ScenarioConfig  # noqa: E402
 
-STUDY = ROOT / "benchmarks" / "results" / "rbpf"
-EARLIER = "Intel Xeon (AVX-512), 2 cores, 2026-12-15 (the run before this change)"
-NAMES = {"rao_blackwellised_2k": "default_2k", "regularised_2k": "regularised_2k"}
-#: the runs of this machine, in the order they are put in (a later file's run replaces an
-#: earlier one's)
-SOURCES = (
-    "evaluation_circle.json",
-    "evaluation_greedy.json",
-    "evaluation_bootstrap.json",
-    "evaluation_greedy50k.json",
-)
+PIECES = ROOT / "benchmarks" / "results" / "belief_eval"
+BOX_MARGIN = ROOT / "benchmarks" / "results" / "box_margin"
+#: in a box-margin file, the run of a filter named otherwise in the pieces
+RENAMED = {"default_2k": "margin0_2k", "margin0.5": "default_2k"}
+
+
+def runs_of(path: Path) -> dict[str, dict[str, Any]]:
+    return json.loads(path.read_text())["evaluation"]["runs"]
 
 
 def main() -> None:
-    path = ROOT / "docs" / "belief_study.json"
-    doc = json.loads(path.read_text())
-    section = doc["evaluation"]
-    here = machine()
-    for runs in section["runs"].values():
-        if "regularised_2k" not in runs and "machine" not in runs.get("default_2k", {}):
-            runs.pop("default_2k", None)  # the regularised filter's run of 2026-12-15
-        for run in runs.values():
-            run.setdefault("machine", EARLIER)
-    for name in SOURCES:
-        if not (STUDY / name).exists():
-            print(f"{name}: not there, its runs are kept as they are")
-            continue
-        new = json.loads((STUDY / name).read_text())["runs"]
-        for key, runs in new.items():
-            target = section["runs"][key]
-            for source, run in runs.items():
-                label = NAMES.get(source, source)
-                if source.startswith("bootstrap_") or source in NAMES:
-                    target[label] = {**run, "machine": run.get("machine", here)}
-    order = ["default_2k", "regularised_2k", "bootstrap_2k", "bootstrap_10k", "bootstrap_50k"]
+    runs: dict[str, dict[str, Any]] = {}
+    for name in ("circle.json", "greedy_2k_10k.json"):
+        for key, filters in runs_of(PIECES / name).items():
+            runs.setdefault(key, {}).update(filters)
+    for target in ("patrol", "constant_velocity"):
+        key = f"greedy/{target}"
+        earlier = runs_of(BOX_MARGIN / f"evaluation_greedy_{target}.json")[key]
+        for name, label in RENAMED.items():
+            if earlier[name]["per_episode"] != runs[key][label]["per_episode"]:
+                raise SystemExit(f"{key}: {name} of the box-margin run is not {label} here")
+        runs[key]["bootstrap_50k"] = earlier["bootstrap_50k"]
     threshold = ScenarioConfig().localize_threshold
-    for key in section["runs"]:
-        runs = section["runs"][key]
-        section["runs"][key] = {n: runs[n] for n in order if n in runs}
-        section["summary"][key] = belief_study.summary(section["runs"][key], threshold)
-    path.write_text(json.dumps(doc, indent=1) + "\n")
-    print(belief_study.filter_table(section["summary"]))
+    summary: dict[str, Any] = {}
+    for key in runs:
+        runs[key] = {n: runs[key][n] for n in belief_study.FILTERS if n in runs[key]}
+        missing = set(belief_study.FILTERS) - set(runs[key])
+        if missing:
+            raise SystemExit(f"{key}: no run of {sorted(missing)}")
+        summary[key] = belief_study.summary(runs[key], threshold)
+    seeds = {"circle": 100, "greedy": 100, "first": 0}
+    belief_study.save("evaluation", {"seeds": seeds, "summary": summary, "runs": runs})
+    print(belief_study.filter_table(summary))
 
 
 if __name__ == "__main__":
