@@ -182,7 +182,7 @@ if want belief; then
     python benchmarks/belief_study.py evaluation --seeds "$episodes" --greedy-seeds "$episodes"
     # docs/belief.md, "A poor geometry": the hovering seeker, whose bearings come from one point
     python benchmarks/belief_study.py evaluation --controllers hover --targets patrol constant_velocity \
-        --filters default_2k bootstrap_2k bootstrap_50k --reference bootstrap_50k \
+        --filters default_2k margin0_2k bootstrap_2k bootstrap_50k --reference bootstrap_50k \
         --section hover_filters --seeds "$episodes" --out benchmarks/results/hover_filters.json
     python benchmarks/belief_study.py motion --seeds 50
     # docs/belief.md, "The filter's share of the gap": the closed-loop gap to the 50,000-particle
