@@ -25,8 +25,9 @@ against the default (``replay_2k``): a screen of filter settings that needs no n
 setting, for the tuning seeds. ``--no-flown-reference`` skips ``flown_50k`` (the slowest
 part). ``--fields '{FIELD: VALUE}'`` sets config fields of the flown filter (and so of every
 variant, which adds its own on top): ``{"rao_blackwellised_box_margin": 0.0}`` is the default
-filter before 2026-12-25, which the stored splits and replays of docs/belief.md were run on. A variant's field ``belief_class: "module:Class"`` replays a prototype of
-``benchmarks/rbpf/`` (a ``ParticleBelief`` subclass) in place of the library's filter.
+filter before 2026-12-25, which the stored splits and replays of docs/belief.md were run on.
+A variant's field ``belief_class: "module:Class"`` replays a prototype of ``benchmarks/rbpf/``
+(a ``ParticleBelief`` subclass) in place of the library's filter.
 
     PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers circle greedy \\
         --targets patrol constant_velocity --seeds 0-99 --workers 2 \\
