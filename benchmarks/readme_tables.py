@@ -349,6 +349,14 @@ def team_table(path: Path) -> str:
     return str(team_markdown(json.loads(path.read_text())["rows"]))
 
 
+def shield_table(path: Path) -> str:
+    """The shield against each controller it wraps, on the same episodes of one
+    ``benchmarks/team_table.py --json`` file (``benchmarks/team_paired.py``)."""
+    from team_paired import shield_markdown
+
+    return shield_markdown(json.loads(path.read_text()))
+
+
 def circle_escape_table(path: Path) -> str:
     """The escape-rule tuning of ``benchmarks/tune_circle_escape.py --json``."""
     from tune_circle_escape import markdown as escape_markdown
@@ -610,6 +618,7 @@ TABLES = {
     "learned_seeds_runs": learned_seeds_all_tables,
     "team": team_table,
     "team_pivot": team_pivot_table,
+    "shield": shield_table,
     "team_limit": team_limit_table,
     "circle_escape": circle_escape_table,
     "cotrain": cotrain_table,

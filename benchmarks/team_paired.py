@@ -3,12 +3,16 @@
 the mean difference ``A - B`` with its 95 % interval, per target and team size::
 
     python benchmarks/team_paired.py docs/team_continuous.json --a mappo_mixed --b greedy
+
+and, for ``benchmarks/readme_tables.py``'s ``shield`` tables, each controller against itself
+behind the shield (``shield_markdown``).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -38,6 +42,40 @@ def paired_rows(document: dict[str, Any], a: str, b: str) -> list[dict[str, Any]
             row[figure] = [mean, mean - half, mean + half]
         out.append(row)
     return out
+
+
+SHIELDED = ("mappo", "mappo_mixed", "circle")
+
+
+def shield_markdown(document: dict[str, Any], bases: Sequence[str] = SHIELDED) -> str:
+    """Each controller against itself behind the shield (``NAME+shield``) on the same episodes
+    of one team table: collision steps (%) and the worst episode's (%), unshielded -> shielded,
+    and the settled-error difference shielded - unshielded (m, 95 % interval)."""
+    actions = "velocity" if document.get("action_mode") == "continuous" else "discrete"
+    rows = {
+        (r["controller"], r["target"], r["n_seekers"]): r
+        for r in document["rows"]
+        if "per_episode" in r
+    }
+    lines = [
+        "| controller | actions | target | S | collision % (unshielded -> shielded) "
+        "| worst ep. (%) | settled diff (m) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for base in bases:
+        paired = paired_rows(document, f"{base}+shield", base)
+        for r in sorted(paired, key=lambda r: (r["target"] != "patrol", r["n_seekers"])):
+            key = (r["target"], r["n_seekers"])
+            plain, shielded = rows[(base, *key)], rows[(f"{base}+shield", *key)]
+            m, lo, hi = r["settled_m"]
+            lines.append(
+                f"| {base} | {actions} | {r['target'].replace('_', ' ')} | {r['n_seekers']} "
+                f"| {plain['collision_pct']:.2f} -> {shielded['collision_pct']:.2f} "
+                f"| {plain['worst_episode_collision_pct']:.0f} -> "
+                f"{shielded['worst_episode_collision_pct']:.0f} "
+                f"| {m:+.3f} [{lo:+.3f}, {hi:+.3f}] |"
+            )
+    return "\n".join(lines)
 
 
 def main() -> None:

@@ -562,3 +562,39 @@ def test_team_paired_differences_match_seeds() -> None:
     assert out["settled_m"][0] == pytest.approx(-1.0 / 3)
     assert out["collision_rate"][0] == pytest.approx(0.0)
     assert module.paired_rows(document, "a", "c") == []
+
+
+def test_shield_table_pairs_each_controller_with_itself_behind_the_shield() -> None:
+    """``team_paired.shield_markdown``: one row per (target, S) where both ran, the collision
+    shares and worst episodes unshielded -> shielded, the settled difference shielded - plain."""
+    module = load_benchmark("team_paired")
+
+    def row(controller: str, target: str, settled: list[float], worst: float) -> dict[str, Any]:
+        return {
+            "controller": controller,
+            "target": target,
+            "n_seekers": 2,
+            "collision_pct": worst / 2,
+            "worst_episode_collision_pct": worst,
+            "per_episode": [
+                {"seed": s, "settled_m": v, "collision_rate": 0.0} for s, v in enumerate(settled)
+            ],
+        }
+
+    document = {
+        "action_mode": "continuous",
+        "rows": [
+            row("circle", "constant_velocity", [2.0, 2.0], 8.0),
+            row("circle+shield", "constant_velocity", [2.5, 2.1], 2.0),
+            row("circle", "patrol", [1.0, 1.0], 4.0),
+            row("circle+shield", "patrol", [1.0, 1.0], 0.0),
+            row("greedy", "patrol", [1.0, 1.0], 0.0),  # no shielded twin: no row
+        ],
+    }
+    lines = module.shield_markdown(document).splitlines()
+    assert lines[0].startswith("| controller | actions | target | S |")
+    assert len(lines) == 4  # header, rule, patrol first, then constant velocity
+    assert lines[2].startswith("| circle | velocity | patrol | 2 | 2.00 -> 0.00 | 4 -> 0 | +0.000")
+    assert lines[3].startswith("| circle | velocity | constant velocity | 2 | 4.00 -> 1.00 |")
+    assert "| 8 -> 2 |" in lines[3]
+    assert "+0.300 [" in lines[3]
