@@ -209,7 +209,8 @@ def markdown(out: dict[str, Any]) -> str:
         f"(`{any_run['command'].split(' --out')[0]}`, per seed). Training seeds {seeds}.",
         "",
         "| algorithm | settled error (m), mean over seeds [t 95 % CI] | per seed | paper's "
-        "settled error (m) | collisions (%) | shipped seed (median on selection seeds) |",
+        "settled error (m) | collisions (%) | median run on selection seeds (what `--ship` "
+        "copies) |",
         "|---|---|---|---|---|---|",
     ]
     for a in algos:

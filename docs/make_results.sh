@@ -172,10 +172,12 @@ if want team2; then
                          \"shipped_continuous\": {\"config\": {\"action_mode\": \"continuous\"}},
                          \"reseeded_continuous\": {\"path\": \"$reseeded\", \"config\": {\"action_mode\": \"continuous\"}}}"
     done
-    # (--circle: circle's compare run of the sitting of docs/learned_seeds.json, the box margin 0
-    # on the AVX2 AMD, 2026-12-24; docs/compare_patrol.json once the learned section is rerun)
+    # (--after: the SB3 runs retrained after the training-seed mend, the box margin 0 on the AVX2
+    # AMD, 2026-12-24, the study of the shipped models, kept in benchmarks/results/learned_seeds_margin0/;
+    # --circle: circle's compare run of that sitting)
     python benchmarks/training_seeds.py --before benchmarks/results/training_seeds/learned_seeds_before.json \
-        --after docs/learned_seeds.json --circle benchmarks/results/compare_patrol_avx2.json --team docs/compare_team2.json \
+        --after benchmarks/results/learned_seeds_margin0/learned_seeds.json \
+        --circle benchmarks/results/compare_patrol_avx2.json --team docs/compare_team2.json \
         --team-heldout benchmarks/results/training_seeds/team2_seeds200.json \
         --json benchmarks/results/training_seeds/summary.json
 fi
