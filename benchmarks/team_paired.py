@@ -19,13 +19,18 @@ from typing import Any
 from _common import paired_difference
 
 
-def paired_rows(document: dict[str, Any], a: str, b: str) -> list[dict[str, Any]]:
-    """One row per (target, team size) where both controllers have per-episode records."""
-    rows = {
+def rows_by_key(document: dict[str, Any]) -> dict[tuple[str, str, int], dict[str, Any]]:
+    """The rows with per-episode records, by (controller, target, team size)."""
+    return {
         (r["controller"], r["target"], r["n_seekers"]): r
         for r in document["rows"]
         if "per_episode" in r
     }
+
+
+def paired_rows(document: dict[str, Any], a: str, b: str) -> list[dict[str, Any]]:
+    """One row per (target, team size) where both controllers have per-episode records."""
+    rows = rows_by_key(document)
     out = []
     for (name, target, size), first in rows.items():
         second = rows.get((b, target, size))
@@ -52,11 +57,7 @@ def shield_markdown(document: dict[str, Any], bases: Sequence[str] = SHIELDED) -
     of one team table: collision steps (%) and the worst episode's (%), unshielded -> shielded,
     and the settled-error difference shielded - unshielded (m, 95 % interval)."""
     actions = "velocity" if document.get("action_mode") == "continuous" else "discrete"
-    rows = {
-        (r["controller"], r["target"], r["n_seekers"]): r
-        for r in document["rows"]
-        if "per_episode" in r
-    }
+    rows = rows_by_key(document)
     lines = [
         "| controller | actions | target | S | collision % (unshielded -> shielded) "
         "| worst ep. (%) | settled diff (m) |",

@@ -16,6 +16,9 @@ cd "$(dirname "$0")/.."
 export MPLBACKEND=Agg
 episodes=100
 filter_episodes=50
+# the default filter before 2026-12-25 (the box margin 0), which the gap split and the replays
+# of docs/belief.md diagnosed; their commands pin it with belief_gap.py --fields
+margin0='{"rao_blackwellised_box_margin": 0.0}'
 [ "${FAST:-0}" = 1 ] && episodes=10 && filter_episodes=5
 all="bench compare learned bound suite filters team2 cotrain belief team sampling backends evasive rllib"
 only="${ONLY:-$all}"
@@ -59,7 +62,6 @@ if [[ " $only " == *" belief_tuning "* ]]; then  # docs/belief.md, "Tuning"
     # docs/belief.md, "Replays on the tuning seeds": filters replayed on greedy's and circle's
     # flights against the 50,000-particle filter on the same readings (about 17 minutes)
     # (on the default filter before 2026-12-25, the box margin 0, which they diagnosed)
-    margin0='{"rao_blackwellised_box_margin": 0.0}'
     replay() {  # NAME VARIANTS
         PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers greedy circle \
             --targets patrol constant_velocity --seeds 10000-10099 --no-flown-reference \
@@ -195,7 +197,7 @@ if want belief; then
     # the default
     PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers greedy circle \
         --targets patrol constant_velocity --seeds "0-$((episodes - 1))" \
-        --fields '{"rao_blackwellised_box_margin": 0.0}' --json benchmarks/results/belief_gap.json
+        --fields "$margin0" --json benchmarks/results/belief_gap.json
     PYTHONPATH=$PWD python benchmarks/belief_gap.py --controllers greedy circle \
         --targets patrol constant_velocity --seeds "0-$((episodes - 1))" \
         --json benchmarks/results/belief_gap_default.json

@@ -35,18 +35,28 @@ BOX_MARGIN = ROOT / "benchmarks" / "results" / "box_margin"
 RENAMED = {"default_2k": "margin0_2k", "margin0.5": "default_2k"}
 
 
-def runs_of(path: Path) -> dict[str, dict[str, Any]]:
-    return json.loads(path.read_text())["evaluation"]["runs"]
+def evaluation_of(path: Path) -> dict[str, Any]:
+    """The ``evaluation`` section of a ``belief_study.py --out`` file."""
+    return json.loads(path.read_text())["evaluation"]
 
 
 def main() -> None:
     runs: dict[str, dict[str, Any]] = {}
-    for name in ("circle.json", "greedy_2k_10k.json"):
-        for key, filters in runs_of(PIECES / name).items():
+    #: each controller's episode count from its own piece, and the first seed they share
+    seeds: dict[str, int] = {}
+    firsts: set[int] = set()
+    for controller, name in (("circle", "circle.json"), ("greedy", "greedy_2k_10k.json")):
+        piece = evaluation_of(PIECES / name)
+        seeds[controller] = piece["seeds"][controller]
+        firsts.add(piece["seeds"]["first"])
+        for key, filters in piece["runs"].items():
             runs.setdefault(key, {}).update(filters)
+    if len(firsts) != 1:
+        raise SystemExit(f"the pieces start at different seeds: {sorted(firsts)}")
+    seeds["first"] = firsts.pop()
     for target in ("patrol", "constant_velocity"):
         key = f"greedy/{target}"
-        earlier = runs_of(BOX_MARGIN / f"evaluation_greedy_{target}.json")[key]
+        earlier = evaluation_of(BOX_MARGIN / f"evaluation_greedy_{target}.json")["runs"][key]
         for name, label in RENAMED.items():
             if earlier[name]["per_episode"] != runs[key][label]["per_episode"]:
                 raise SystemExit(f"{key}: {name} of the box-margin run is not {label} here")
@@ -59,7 +69,6 @@ def main() -> None:
         if missing:
             raise SystemExit(f"{key}: no run of {sorted(missing)}")
         summary[key] = belief_study.summary(runs[key], threshold)
-    seeds = {"circle": 100, "greedy": 100, "first": 0}
     belief_study.save("evaluation", {"seeds": seeds, "summary": summary, "runs": runs})
     print(belief_study.filter_table(summary))
 
